@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(anc VERSION 0.1.0 LANGUAGES CXX)
+
+# Active noise control over acoustic sensor networks: diffusion multi-rate LMS.
+# One target per layer (anc::dsp, anc::platform, anc::engine, anc::io); tests,
+# benchmarks and the CLI behind options. Warnings are set per target.
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(ANC_BUILD_TESTS "Build the unit tests" ON)
+option(ANC_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(ANC_BUILD_TOOLS "Build the anc command-line tool" ON)
+option(ANC_NATIVE "Optimise for the build machine (-march=native); default is portable x86-64" OFF)
+set(ANC_SANITIZE "" CACHE STRING "Sanitizer for every target: '', 'address', 'thread', 'undefined'")
+
+# Common settings, applied target by target (never through CMAKE_CXX_FLAGS).
+add_library(anc_options INTERFACE)
+add_library(anc::options ALIAS anc_options)
+target_compile_options(anc_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast)
+if(ANC_NATIVE)
+  target_compile_options(anc_options INTERFACE -march=native)
+endif()
+if(ANC_SANITIZE)
+  target_compile_options(anc_options INTERFACE -fsanitize=${ANC_SANITIZE} -fno-omit-frame-pointer -g)
+  target_link_options(anc_options INTERFACE -fsanitize=${ANC_SANITIZE})
+endif()
+
+add_subdirectory(dsp)
+add_subdirectory(platform)
+add_subdirectory(engine)
+add_subdirectory(io)
+
+if(ANC_BUILD_TOOLS)
+  add_subdirectory(tools/anc)
+endif()
+if(ANC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(ANC_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

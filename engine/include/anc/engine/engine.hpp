@@ -1,0 +1,158 @@
+// The network engine: N nodes of two-rate (Fx)DMLMS, processed block by block.
+//
+// Modes (§3, §4 of the spec):
+//   estimation   DMLMS: inputs x_k, d_k; e_k = d_k − y_k.
+//   anc_offline  FxDMLMS with a simulated plant: inputs x_k and the primary
+//                noise d_k; e_k = d_k − (s_k ∗ y_k); the regressors are
+//                filtered by the model ŝ_k (= s_k unless given).
+//   anc_live     FxDMLMS with measured error: inputs x_k and e_k (from the
+//                error microphones); outputs y_k to the loudspeakers.
+//
+// Real-time contract: the constructor allocates everything and validates the
+// configuration (throwing std::invalid_argument naming the config key);
+// process() is noexcept, allocates nothing, takes no lock and makes no system
+// call (unless EngineConfig::measure_time asks for the monotonic clock, which
+// is a vDSO read). Control arrives over a lock-free SPSC queue drained at the
+// start of each block; telemetry leaves over another. A watchdog resets any
+// node whose output or weights go non-finite or explode; no NaN/Inf ever
+// reaches an output.
+//
+// The interface does not expose the state layout, so the per-node state can be
+// rearranged (e.g. structure of arrays across nodes) without changing callers.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "anc/dsp/realtime.hpp"
+#include "anc/engine/network.hpp"
+#include "anc/platform/spsc_queue.hpp"
+
+namespace anc {
+
+enum class Mode { estimation, anc_offline, anc_live };
+enum class Update { every_sample, slow_rate };
+enum class Strategy { diffusion, centralized };
+
+struct EngineConfig {
+  Mode mode = Mode::anc_offline;
+  std::size_t nodes = 1;
+
+  // [filter]
+  std::size_t fast_taps = 16;  // M1 >= 1
+  std::size_t slow_taps = 8;   // M2 >= 0 (0 = single-rate)
+  double mu_fast = 0.005;      // μ1 >= 0
+  double mu_slow = 0.005;      // μ2 >= 0
+  bool normalized = false;     // NLMS on ‖x‖² + ‖u‖²
+  double epsilon = 1e-6;       // NLMS regularisation
+  double leakage = 0.0;        // γ >= 0
+  Update update = Update::every_sample;
+  std::size_t combine_every = 1;  // combine every K-th adaptation
+
+  // [rates]
+  std::size_t decimation = 2;            // Δ >= 1
+  std::size_t phase = 0;                 // δ < Δ
+  std::vector<double> decimator_coeffs;  // explicit taps; empty = default design
+  std::size_t decimator_taps = 0;        // default design length; 0 = 16Δ + 1
+
+  // [network]
+  Strategy strategy = Strategy::diffusion;
+  CombinationMatrix combination;  // nodes == 0: identity (non-cooperative)
+
+  // [paths]: one row per node, or a single row shared by all nodes.
+  std::vector<std::vector<double>> secondary;        // s_k, the simulated plant (anc_offline)
+  std::vector<std::vector<double>> secondary_model;  // ŝ_k; empty = secondary
+
+  /// Slow channel source: false = the node's own reference (default), true =
+  /// a separate input channel per node (BlockIo::slow).
+  bool separate_slow_input = false;
+
+  // Watchdog: reset a node whose |y| exceeds output_limit or is non-finite, or
+  // whose weight norm ‖w‖² + ‖h‖² exceeds weight_limit² (checked per block).
+  double watchdog_output_limit = 1e6;
+  double watchdog_weight_limit = 1e6;
+
+  std::size_t control_capacity = 256;
+  std::size_t telemetry_capacity = 0;  // 0 = no telemetry
+  bool measure_time = false;           // block compute time in telemetry
+};
+
+/// Planar channel view: channel k starts at data + k·stride.
+template <class T>
+struct PlanarView {
+  T* data = nullptr;
+  std::size_t stride = 0;
+  T* channel(std::size_t k) const noexcept { return data + k * stride; }
+  explicit operator bool() const noexcept { return data != nullptr; }
+};
+
+template <class T>
+struct BlockIo {
+  std::size_t frames = 0;
+  PlanarView<const T> x;     // references x_k
+  PlanarView<const T> d;     // primary noise / desired d_k, or the measured e_k (anc_live)
+  PlanarView<const T> slow;  // slow-channel sources (separate_slow_input only)
+  PlanarView<T> e;           // residual e_k (optional)
+  PlanarView<T> y;           // controller output y_k (optional)
+};
+
+struct ControlMessage {
+  enum class Kind : std::uint8_t { set_mu_fast, set_mu_slow, freeze, resume, reset, bypass_on, bypass_off };
+  Kind kind = Kind::freeze;
+  std::int32_t node = -1;  // reset: one node, or -1 for all
+  double value = 0.0;      // set_mu_*: the new step size
+};
+
+struct TelemetryRecord {
+  enum class Kind : std::uint8_t { node_block, divergence };
+  Kind kind = Kind::node_block;
+  std::uint32_t node = 0;
+  std::uint64_t block = 0;
+  float error_power = 0.f;        // mean e² over the block
+  float disturbance_power = 0.f;  // mean d² over the block (anc_live: mean e², no d)
+  float weight_norm = 0.f;        // sqrt(‖w‖² + ‖h‖²) at block end
+  float compute_us = 0.f;         // block compute time (measure_time)
+  std::uint32_t resets = 0;       // watchdog resets of this node so far
+};
+
+template <class T>
+class Engine {
+ public:
+  explicit Engine(const EngineConfig& config);
+  ~Engine();
+  Engine(const Engine&) = delete;
+  Engine& operator=(const Engine&) = delete;
+
+  /// Processes io.frames fast samples for every node.
+  ANC_REALTIME void process(const BlockIo<T>& io) noexcept;
+
+  /// Clears every node's weights and histories (and the simulated plant).
+  void reset() noexcept;
+
+  platform::SpscQueue<ControlMessage>& control() noexcept;
+  platform::SpscQueue<TelemetryRecord>& telemetry() noexcept;
+
+  // Inspection (not thread-safe against process()).
+  const EngineConfig& config() const noexcept;
+  std::span<const T> fast_weights(std::size_t k) const noexcept;  // w_k
+  std::span<const T> slow_weights(std::size_t k) const noexcept;  // h_k
+  std::span<const T> decimator_taps() const noexcept;
+  double decimator_group_delay() const noexcept;
+  std::uint32_t watchdog_resets(std::size_t k) const noexcept;
+  std::uint64_t samples_processed() const noexcept;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+extern template class Engine<float>;
+extern template class Engine<double>;
+
+/// The decimator taps an EngineConfig selects (explicit, or the default design).
+std::vector<double> decimator_taps_for(const EngineConfig& config);
+
+}  // namespace anc

@@ -1,0 +1,453 @@
+#include "anc/engine/engine.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "anc/dsp/design.hpp"
+#include "anc/dsp/fir.hpp"
+#include "anc/dsp/kernels.hpp"
+#include "anc/dsp/two_rate_regressor.hpp"
+#include "anc/platform/denormals.hpp"
+
+namespace anc {
+namespace {
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
+
+void check_paths(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
+  if (rows.size() != 1 && rows.size() != nodes)
+    bad(std::string(key) + ": expected 1 row or one per node (" + std::to_string(nodes) + "), got " +
+        std::to_string(rows.size()));
+  for (const auto& r : rows) {
+    if (r.empty()) bad(std::string(key) + ": a path needs at least one tap");
+    for (double v : r)
+      if (!std::isfinite(v)) bad(std::string(key) + ": taps must be finite");
+  }
+}
+
+void validate(const EngineConfig& c) {
+  if (c.nodes < 1) bad("network.nodes must be >= 1");
+  if (c.fast_taps < 1) bad("filter.fast_taps must be >= 1");
+  if (!(c.mu_fast >= 0.0) || !std::isfinite(c.mu_fast)) bad("filter.mu_fast must be finite and >= 0");
+  if (!(c.mu_slow >= 0.0) || !std::isfinite(c.mu_slow)) bad("filter.mu_slow must be finite and >= 0");
+  if (!(c.epsilon > 0.0)) bad("filter.epsilon must be > 0");
+  if (!(c.leakage >= 0.0) || !std::isfinite(c.leakage)) bad("filter.leakage must be finite and >= 0");
+  if (c.combine_every < 1) bad("network.combine_every must be >= 1");
+  if (c.decimation < 1) bad("rates.decimation must be >= 1");
+  if (c.phase >= c.decimation) bad("rates.phase must be < rates.decimation");
+  for (double v : c.decimator_coeffs)
+    if (!std::isfinite(v)) bad("rates.decimator_coeffs must be finite");
+  if (c.combination.nodes != 0) {
+    if (c.combination.nodes != c.nodes) bad("network: combination matrix size differs from network.nodes");
+    for (std::size_t k = 0; k < c.nodes; ++k) {
+      double sum = 0.0;
+      for (std::size_t l = 0; l < c.nodes; ++l) {
+        if (c.combination(l, k) < 0.0) bad("network: combination weights must be non-negative");
+        sum += c.combination(l, k);
+      }
+      if (std::abs(sum - 1.0) > 1e-9) bad("network: combination matrix columns must sum to 1");
+    }
+  }
+  if (c.mode == Mode::anc_offline && c.secondary.empty())
+    bad("paths.secondary is required for ANC with a simulated plant");
+  if (!c.secondary.empty()) check_paths(c.secondary, c.nodes, "paths.secondary");
+  if (!c.secondary_model.empty()) check_paths(c.secondary_model, c.nodes, "paths.secondary_model");
+  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
+    bad("paths.secondary_model is required for live ANC");
+  if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0)) bad("watchdog limits must be > 0");
+}
+
+std::size_t longest(const std::vector<std::vector<double>>& rows) {
+  std::size_t n = 0;
+  for (const auto& r : rows) n = std::max(n, r.size());
+  return n;
+}
+
+/// Rows padded to a common length `len`, one per node, converted to T.
+template <class T>
+std::vector<T> per_node_rows(const std::vector<std::vector<double>>& rows, std::size_t nodes, std::size_t len) {
+  std::vector<T> out(nodes * len, T{});
+  for (std::size_t k = 0; k < nodes; ++k) {
+    const auto& r = rows.size() == 1 ? rows[0] : rows[k];
+    for (std::size_t i = 0; i < r.size(); ++i) out[k * len + i] = static_cast<T>(r[i]);
+  }
+  return out;
+}
+
+template <class T>
+inline bool finite(T v) noexcept {
+  return std::isfinite(v);
+}
+
+}  // namespace
+
+std::vector<double> decimator_taps_for(const EngineConfig& c) {
+  if (!c.decimator_coeffs.empty()) return c.decimator_coeffs;
+  const std::size_t n = c.decimator_taps ? c.decimator_taps : dsp::default_decimator_taps(c.decimation);
+  std::vector<double> taps(n);
+  dsp::design_antialias<double>(taps, c.decimation);
+  return taps;
+}
+
+template <class T>
+struct Engine<T>::State {
+  EngineConfig cfg;
+  std::size_t n = 0, m1 = 0, m2 = 0;
+  bool filtered = false;  // FxDMLMS regressors
+
+  std::vector<T> dec_taps, model_taps, plant_taps;
+  std::size_t ls_model = 0, ls_plant = 0;
+  std::vector<T> reg_storage, plant_storage;
+  std::vector<dsp::TwoRateRegressor<T>> reg;
+  std::vector<dsp::Fir<T>> plant;
+
+  // Weights: node k's fast weights at w[k·m1], slow at h[k·m2]. Two buffers
+  // each (current and adapted, "phi/psi"), swapped instead of copied.
+  std::vector<T> wbuf[2], hbuf[2];
+  T* w = nullptr;
+  T* h = nullptr;
+  T* phi = nullptr;
+  T* psi = nullptr;
+  std::vector<T> err;  // e_k of the current sample used for adaptation
+
+  // Combination in CSR form: for node k, entries [row[k], row[k+1]) of (col, c).
+  std::vector<std::uint32_t> nb_row, nb_col;
+  std::vector<T> nb_c;
+
+  // Schedules.
+  std::size_t until_slow = 0;     // fast samples to the next n = Δm + δ
+  std::size_t until_combine = 0;  // adaptations to the next combine
+  std::uint64_t samples = 0, blocks = 0;
+
+  T mu1{}, mu2{};
+  bool frozen = false, bypass = false;
+
+  // Watchdog and telemetry accumulators.
+  std::vector<std::uint32_t> resets;
+  std::vector<double> acc_e, acc_d;
+  platform::SpscQueue<ControlMessage> control;
+  platform::SpscQueue<TelemetryRecord> telemetry;
+
+  explicit State(const EngineConfig& c)
+      : cfg(c), control(c.control_capacity), telemetry(c.telemetry_capacity ? c.telemetry_capacity : 1) {}
+
+  T* wk(std::size_t k) const noexcept { return w + k * m1; }
+  T* hk(std::size_t k) const noexcept { return h + k * m2; }
+
+  void reset_node(std::size_t k) noexcept {
+    std::fill_n(wk(k), m1, T{});
+    std::fill_n(hk(k), m2, T{});
+    std::fill_n(phi + k * m1, m1, T{});
+    std::fill_n(psi + k * m2, m2, T{});
+    reg[k].reset();
+    err[k] = T{};
+  }
+
+  /// A watchdog reset: clears node k and reports it.
+  void trip(std::size_t k) noexcept {
+    if (cfg.strategy == Strategy::centralized) {
+      for (std::size_t j = 0; j < n; ++j) reset_node(j);
+    } else {
+      reset_node(k);
+    }
+    ++resets[k];
+    if (cfg.telemetry_capacity) {
+      TelemetryRecord r;
+      r.kind = TelemetryRecord::Kind::divergence;
+      r.node = static_cast<std::uint32_t>(k);
+      r.block = blocks;
+      r.resets = resets[k];
+      (void)telemetry.try_push(r);
+    }
+  }
+
+  void drain_control() noexcept {
+    ControlMessage m;
+    while (control.try_pop(m)) {
+      switch (m.kind) {
+        case ControlMessage::Kind::set_mu_fast:
+          if (m.value >= 0.0 && std::isfinite(m.value)) mu1 = static_cast<T>(m.value);
+          break;
+        case ControlMessage::Kind::set_mu_slow:
+          if (m.value >= 0.0 && std::isfinite(m.value)) mu2 = static_cast<T>(m.value);
+          break;
+        case ControlMessage::Kind::freeze: frozen = true; break;
+        case ControlMessage::Kind::resume: frozen = false; break;
+        case ControlMessage::Kind::bypass_on: bypass = true; break;
+        case ControlMessage::Kind::bypass_off: bypass = false; break;
+        case ControlMessage::Kind::reset:
+          if (m.node < 0) {
+            for (std::size_t k = 0; k < n; ++k) reset_node(k);
+          } else if (static_cast<std::size_t>(m.node) < n) {
+            reset_node(static_cast<std::size_t>(m.node));
+          }
+          break;
+      }
+    }
+  }
+
+  const T* fast_regressor(std::size_t k) const noexcept {
+    return filtered ? reg[k].filtered_fast() : reg[k].fast();
+  }
+  const T* slow_regressor(std::size_t k) const noexcept {
+    return filtered ? reg[k].filtered_slow() : reg[k].slow();
+  }
+
+  /// μ' scale for node k: 1 (plain) or 1/(ε + ‖r_fast‖² + ‖r_slow‖²) (NLMS).
+  T norm_scale(std::size_t k) const noexcept {
+    if (!cfg.normalized) return T(1);
+    const T p = dsp::energy(fast_regressor(k), m1) + dsp::energy(slow_regressor(k), m2);
+    return T(1) / (static_cast<T>(cfg.epsilon) + p);
+  }
+
+  /// Adapt (φ, ψ from w, h) then combine, for every node (§3).
+  void adapt_diffusion() noexcept {
+    const T keep1 = T(1) - mu1 * static_cast<T>(cfg.leakage);
+    const T keep2 = T(1) - mu2 * static_cast<T>(cfg.leakage);
+    for (std::size_t k = 0; k < n; ++k) {
+      const T scale = norm_scale(k) * err[k];
+      dsp::lms_adapt(phi + k * m1, wk(k), fast_regressor(k), keep1, mu1 * scale, m1);
+      dsp::lms_adapt(psi + k * m2, hk(k), slow_regressor(k), keep2, mu2 * scale, m2);
+    }
+    if (until_combine != 0) {
+      --until_combine;
+      std::swap(w, phi);
+      std::swap(h, psi);
+      return;
+    }
+    until_combine = cfg.combine_every - 1;
+    for (std::size_t k = 0; k < n; ++k) {
+      T* wo = wk(k);
+      T* ho = hk(k);
+      std::fill_n(wo, m1, T{});
+      std::fill_n(ho, m2, T{});
+      for (std::uint32_t j = nb_row[k]; j < nb_row[k + 1]; ++j) {
+        const std::size_t l = nb_col[j];
+        dsp::axpy(wo, phi + l * m1, nb_c[j], m1);
+        dsp::axpy(ho, psi + l * m2, nb_c[j], m2);
+      }
+    }
+  }
+
+  /// Fusion centre: one shared (w, h), w ← (1 − μγ)w + (μ/N) Σ_k μ'_k e_k r_k.
+  void adapt_centralized() noexcept {
+    const T keep1 = T(1) - mu1 * static_cast<T>(cfg.leakage);
+    const T keep2 = T(1) - mu2 * static_cast<T>(cfg.leakage);
+    const T inv_n = T(1) / static_cast<T>(n);
+    dsp::lms_adapt(phi, w, w, keep1, T{}, m1);
+    dsp::lms_adapt(psi, h, h, keep2, T{}, m2);
+    for (std::size_t k = 0; k < n; ++k) {
+      const T scale = norm_scale(k) * err[k] * inv_n;
+      dsp::axpy(phi, fast_regressor(k), mu1 * scale, m1);
+      dsp::axpy(psi, slow_regressor(k), mu2 * scale, m2);
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      std::copy_n(phi, m1, wk(k));
+      std::copy_n(psi, m2, hk(k));
+    }
+  }
+
+  void process(const BlockIo<T>& io) noexcept {
+    platform::ScopedNoDenormals no_denormals;
+    std::chrono::steady_clock::time_point t0{};
+    if (cfg.measure_time) t0 = std::chrono::steady_clock::now();
+    drain_control();
+    std::fill(acc_e.begin(), acc_e.end(), 0.0);
+    std::fill(acc_d.begin(), acc_d.end(), 0.0);
+    const T out_limit = static_cast<T>(cfg.watchdog_output_limit);
+
+    for (std::size_t i = 0; i < io.frames; ++i) {
+      const bool slow_instant = (until_slow == 0);
+      until_slow = slow_instant ? cfg.decimation - 1 : until_slow - 1;
+      const bool adapt = !frozen && !bypass && (cfg.update == Update::every_sample || slow_instant);
+
+      for (std::size_t k = 0; k < n; ++k) {
+        T x = io.x.channel(k)[i];
+        T d = io.d ? io.d.channel(k)[i] : T{};
+        T s = cfg.separate_slow_input ? io.slow.channel(k)[i] : x;
+        if (!finite(x) || !finite(d) || !finite(s)) {
+          trip(k);
+          if (!finite(x)) x = T{};
+          if (!finite(d)) d = T{};
+          if (!finite(s)) s = T{};
+        }
+        reg[k].step(x, s);
+        T y = bypass ? T{} : dsp::dot(wk(k), reg[k].fast(), m1) + dsp::dot(hk(k), reg[k].slow(), m2);
+        if (!(std::abs(y) <= out_limit)) {  // also catches NaN
+          trip(k);
+          y = T{};
+        }
+        T e;
+        switch (cfg.mode) {
+          case Mode::estimation: e = d - y; break;
+          case Mode::anc_offline: e = d - plant[k].step(y); break;
+          default: e = d; break;  // anc_live: d carries the measured error
+        }
+        err[k] = e;
+        if (io.e) io.e.channel(k)[i] = e;
+        if (io.y) io.y.channel(k)[i] = y;
+        acc_e[k] += static_cast<double>(e) * static_cast<double>(e);
+        acc_d[k] += static_cast<double>(d) * static_cast<double>(d);
+      }
+      if (adapt) {
+        if (cfg.strategy == Strategy::centralized) {
+          adapt_centralized();
+        } else {
+          adapt_diffusion();
+        }
+      }
+    }
+
+    // Block-rate watchdog on the weight norms, then telemetry.
+    const double limit2 = cfg.watchdog_weight_limit * cfg.watchdog_weight_limit;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double norm2 = static_cast<double>(dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2));
+      if (!(norm2 <= limit2)) trip(k);
+    }
+    samples += io.frames;
+    if (cfg.telemetry_capacity) {
+      float us = 0.f;
+      if (cfg.measure_time)
+        us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
+      const double inv = io.frames ? 1.0 / static_cast<double>(io.frames) : 0.0;
+      for (std::size_t k = 0; k < n; ++k) {
+        TelemetryRecord r;
+        r.node = static_cast<std::uint32_t>(k);
+        r.block = blocks;
+        r.error_power = static_cast<float>(acc_e[k] * inv);
+        r.disturbance_power = static_cast<float>(acc_d[k] * inv);
+        r.weight_norm = static_cast<float>(std::sqrt(static_cast<double>(dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2))));
+        r.compute_us = us;
+        r.resets = resets[k];
+        (void)telemetry.try_push(r);
+      }
+    }
+    ++blocks;
+  }
+};
+
+template <class T>
+Engine<T>::Engine(const EngineConfig& config) {
+  validate(config);
+  auto s = std::make_unique<State>(config);
+  State& st = *s;
+  const EngineConfig& c = st.cfg;
+  st.n = c.nodes;
+  st.m1 = c.fast_taps;
+  st.m2 = c.slow_taps;
+  st.filtered = c.mode != Mode::estimation;
+  st.mu1 = static_cast<T>(c.mu_fast);
+  st.mu2 = static_cast<T>(c.mu_slow);
+
+  const std::vector<double> dec = decimator_taps_for(c);
+  st.dec_taps.assign(dec.begin(), dec.end());
+  if (st.filtered) {
+    const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
+    st.ls_model = longest(model);
+    st.model_taps = per_node_rows<T>(model, st.n, st.ls_model);
+  }
+  if (c.mode == Mode::anc_offline) {
+    st.ls_plant = longest(c.secondary);
+    st.plant_taps = per_node_rows<T>(c.secondary, st.n, st.ls_plant);
+  }
+
+  dsp::TwoRateShape shape;
+  shape.fast_taps = st.m1;
+  shape.slow_taps = st.m2;
+  shape.factor = c.decimation;
+  shape.phase = c.phase;
+  shape.decimator_taps = st.dec_taps.size();
+  shape.model_taps = st.ls_model;
+  const std::size_t per_reg = dsp::TwoRateRegressor<T>::storage_size(shape);
+  st.reg_storage.assign(per_reg * st.n, T{});
+  st.reg.reserve(st.n);
+  for (std::size_t k = 0; k < st.n; ++k) {
+    std::span<const T> model;
+    if (st.filtered) model = std::span<const T>(st.model_taps).subspan(k * st.ls_model, st.ls_model);
+    st.reg.emplace_back(shape, std::span<const T>(st.dec_taps), model,
+                        std::span<T>(st.reg_storage).subspan(k * per_reg, per_reg));
+  }
+  if (c.mode == Mode::anc_offline) {
+    const std::size_t per_fir = dsp::Fir<T>::state_size(st.ls_plant);
+    st.plant_storage.assign(per_fir * st.n, T{});
+    st.plant.reserve(st.n);
+    for (std::size_t k = 0; k < st.n; ++k)
+      st.plant.emplace_back(std::span<const T>(st.plant_taps).subspan(k * st.ls_plant, st.ls_plant),
+                            std::span<T>(st.plant_storage).subspan(k * per_fir, per_fir));
+  }
+
+  for (int b = 0; b < 2; ++b) {
+    st.wbuf[b].assign(st.n * st.m1, T{});
+    st.hbuf[b].assign(st.n * st.m2, T{});
+  }
+  st.w = st.wbuf[0].data();
+  st.phi = st.wbuf[1].data();
+  st.h = st.hbuf[0].data();
+  st.psi = st.hbuf[1].data();
+  st.err.assign(st.n, T{});
+  st.resets.assign(st.n, 0);
+  st.acc_e.assign(st.n, 0.0);
+  st.acc_d.assign(st.n, 0.0);
+
+  st.nb_row.assign(st.n + 1, 0);
+  for (std::size_t k = 0; k < st.n; ++k) {
+    for (std::size_t l = 0; l < st.n; ++l) {
+      const double cv = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+      if (cv != 0.0) {
+        st.nb_col.push_back(static_cast<std::uint32_t>(l));
+        st.nb_c.push_back(static_cast<T>(cv));
+      }
+    }
+    st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
+  }
+  s_ = std::move(s);
+  reset();
+}
+
+template <class T>
+Engine<T>::~Engine() = default;
+
+template <class T>
+void Engine<T>::process(const BlockIo<T>& io) noexcept {
+  s_->process(io);
+}
+
+template <class T>
+void Engine<T>::reset() noexcept {
+  State& st = *s_;
+  for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);
+  for (auto& p : st.plant) p.reset();
+  st.until_slow = st.cfg.phase;
+  st.until_combine = st.cfg.combine_every - 1;
+  st.samples = 0;
+  st.blocks = 0;
+}
+
+template <class T>
+platform::SpscQueue<ControlMessage>& Engine<T>::control() noexcept { return s_->control; }
+template <class T>
+platform::SpscQueue<TelemetryRecord>& Engine<T>::telemetry() noexcept { return s_->telemetry; }
+template <class T>
+const EngineConfig& Engine<T>::config() const noexcept { return s_->cfg; }
+template <class T>
+std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept { return {s_->wk(k), s_->m1}; }
+template <class T>
+std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept { return {s_->hk(k), s_->m2}; }
+template <class T>
+std::span<const T> Engine<T>::decimator_taps() const noexcept { return s_->dec_taps; }
+template <class T>
+double Engine<T>::decimator_group_delay() const noexcept {
+  return 0.5 * static_cast<double>(s_->dec_taps.size() - 1);
+}
+template <class T>
+std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
+template <class T>
+std::uint64_t Engine<T>::samples_processed() const noexcept { return s_->samples; }
+
+template class Engine<float>;
+template class Engine<double>;
+
+}  // namespace anc

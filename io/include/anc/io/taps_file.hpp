@@ -1,0 +1,17 @@
+// Text files of filter taps: one tap per line (one path), or one row of
+// whitespace- or comma-separated taps per line (one path per node).
+// Blank lines and lines starting with '#' are ignored.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace anc::io {
+
+/// Throws std::runtime_error naming the file (and line) on any problem.
+std::vector<std::vector<double>> read_taps_file(const std::string& path);
+
+/// Writes one row per path, full precision; throws std::runtime_error on failure.
+void write_taps_file(const std::string& path, const std::vector<std::vector<double>>& rows);
+
+}  // namespace anc::io

@@ -1,0 +1,11 @@
+// Subcommands of the `anc` tool. Each registers itself on the CLI11 app and
+// runs when selected; errors are reported as one line on stderr.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace anc::cli {
+
+void add_demo(CLI::App& app);
+
+}  // namespace anc::cli

@@ -1,0 +1,20 @@
+// anc: active noise control over acoustic sensor networks (DMLMS / FxDMLMS).
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"anc: diffusion multi-rate LMS active noise control over acoustic sensor networks"};
+  app.require_subcommand(1);
+  anc::cli::add_demo(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "anc: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
