@@ -1,1 +1,2 @@
+# Google Benchmark suite (performance issue).
 find_package(benchmark REQUIRED)
