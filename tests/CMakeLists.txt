@@ -12,3 +12,8 @@ function(anc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+anc_add_test(test_dsp test_decimator.cpp test_fir.cpp LIBS anc::engine)
+anc_add_test(test_network test_network.cpp LIBS anc::engine)
+anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::engine)
+# Replaces global operator new/malloc: its own executable, nothing else linked in.
+anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine)

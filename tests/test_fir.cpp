@@ -1,0 +1,54 @@
+// FIR filter and delay line against a naive direct-form convolution.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "anc/dsp/fir.hpp"
+#include "anc/engine/random.hpp"
+#include "engine_harness.hpp"
+
+using namespace anc;
+
+TEST(Fir, MatchesDirectConvolutionForAwkwardSizes) {
+  Rng rng(2);
+  const auto x = test::gaussian_signal(rng, 1001);
+  for (std::size_t taps : {1u, 2u, 13u, 25u}) {
+    const auto b = test::gaussian_signal(rng, taps);
+    std::vector<double> ref(x.size(), 0.0);
+    for (std::size_t n = 0; n < x.size(); ++n)
+      for (std::size_t i = 0; i < taps && i <= n; ++i) ref[n] += b[i] * x[n - i];
+    for (std::size_t block : {1u, 7u, 64u, 300u, 1001u}) {
+      std::vector<double> state(dsp::Fir<double>::state_size(taps));
+      dsp::Fir<double> fir(b, state);
+      std::vector<double> out(x.size() + 3, -1.0);
+      for (std::size_t t = 0; t < x.size(); t += block) {
+        const std::size_t len = std::min(block, x.size() - t);
+        fir.process({x.data() + t, len}, {out.data() + t, len});
+      }
+      for (std::size_t n = 0; n < x.size(); ++n) ASSERT_NEAR(out[n], ref[n], 1e-12) << taps << " " << block;
+      for (std::size_t n = x.size(); n < out.size(); ++n) EXPECT_EQ(out[n], -1.0) << "overrun";
+    }
+  }
+}
+
+TEST(Fir, ResetIsDeterministic) {
+  Rng rng(3);
+  const auto x = test::gaussian_signal(rng, 200);
+  const auto b = test::gaussian_signal(rng, 9);
+  std::vector<double> state(dsp::Fir<double>::state_size(b.size()));
+  dsp::Fir<double> fir(b, state);
+  std::vector<double> first(x.size()), second(x.size());
+  fir.process(x, first);
+  fir.reset();
+  fir.process(x, second);
+  EXPECT_EQ(first, second);
+}
+
+TEST(DelayLine, WindowIsNewestFirstAcrossWraps) {
+  std::vector<int> storage(dsp::DelayLine<int>::storage_size(5));
+  dsp::DelayLine<int> line(storage, 5);
+  for (int v = 1; v <= 23; ++v) {
+    line.push(v);
+    for (int i = 0; i < 5; ++i) EXPECT_EQ(line.window()[i], v - i > 0 ? v - i : 0);
+  }
+}
