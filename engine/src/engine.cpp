@@ -267,7 +267,7 @@ struct Engine<T>::State {
       for (std::size_t k = 0; k < n; ++k) {
         T x = io.x.channel(k)[i];
         T d = io.d ? io.d.channel(k)[i] : T{};
-        T s = cfg.separate_slow_input ? io.slow.channel(k)[i] : x;
+        T s = (cfg.separate_slow_input && io.slow) ? io.slow.channel(k)[i] : x;
         if (!finite(x) || !finite(d) || !finite(s)) {
           trip(k);
           if (!finite(x)) x = T{};

@@ -94,7 +94,7 @@ struct BlockIo {
   std::size_t frames = 0;
   PlanarView<const T> x;     // references x_k
   PlanarView<const T> d;     // primary noise / desired d_k, or the measured e_k (anc_live)
-  PlanarView<const T> slow;  // slow-channel sources (separate_slow_input only)
+  PlanarView<const T> slow;  // slow-channel sources (separate_slow_input; absent = x)
   PlanarView<T> e;           // residual e_k (optional)
   PlanarView<T> y;           // controller output y_k (optional)
 };
