@@ -1,0 +1,105 @@
+// Q15 two-rate (filtered-x) LMS: the controller output and the adapt step of
+// §3/§4 in fixed point, after CMSIS-DSP's arm_lms_q15 (§8 of the spec).
+//
+// Weight format: with a headroom post_shift p (0 <= p <= 7) a weight int16 w
+// stands for w·2^(p−15), so weights span [−2^p, 2^p). Signals are Q15.
+//
+// Output (arm_lms_q15): y = sat16((Σ w_i x_i + Σ h_i u_i) >> (15 − p)).
+// Scaling and overflow: one exact int64 accumulator for both branches,
+// arithmetic shift right (truncation), saturation to int16.
+//
+// Adapt step, per tap (φ = (1 − μγ)w + μ' e r of §3):
+//     φ_i = sat16(w_i + round((α·r_i − λ_s·w_i) / 2^s))
+// with α = μ·e (Q15 × Q15, exact in int32) and, for plain LMS, s = 30 + p;
+// λ_s = μγ·2^s is the leakage in the same scale, so the update and the leakage
+// share one rounding. Scaling and overflow: |α·r| < 2^45 and |λ_s·w| < 2^62
+// (s <= 47, μγ < 1), so the int64 sum is exact; the rounding is to nearest
+// (ties towards +∞), never truncation — truncation biases every update by
+// −½ LSB and makes the weights drift; the result saturates to int16.
+// Unlike arm_lms_q15, α = μ·e is not rounded back to Q15 before the tap
+// product: at small errors that rounding would zero the whole update.
+// Updates smaller than ½ LSB of a weight still vanish (the Q15 dead zone).
+//
+// Normalized LMS without division: μ' = μ / 2^⌊log2(ε + P)⌋ with P = ‖x'‖² +
+// ‖u'‖² (exact int64 sum of squares in Q30), i.e. s = p + k, k = ⌊log2(ε+P)⌋
+// (one CLZ). The effective step lies in [μ/(ε+P), 2μ/(ε+P)) — at most a factor
+// two above exact NLMS, hence stable for every μ < 1 (exact NLMS is stable for
+// μ < 2). s is clamped to [1, 47] (k > 47 − p needs ‖r‖² >= 2^(17−p) in real
+// units, i.e. thousands of full-scale taps).
+//
+// Real-time: every function here is integer-only, noexcept, allocation-free.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "anc/dsp/q15.hpp"
+
+namespace anc::dsp {
+
+inline constexpr int kQ15MaxPostShift = 7;
+inline constexpr int kQ15LeakShift = 47;  // λ is kept as μγ·2^47
+
+/// The wide controller output before saturation: (Σ w x + Σ h u) >> (15 − p).
+ANC_REALTIME constexpr std::int64_t lms_output_wide_q15(const q15_t* w, const q15_t* x, std::size_t m1, const q15_t* h,
+                                                        const q15_t* u, std::size_t m2, int post_shift) noexcept {
+  return mac_q15(mac_q15(0, w, x, m1), h, u, m2) >> (15 - post_shift);
+}
+
+/// y = sat16((Σ w x + Σ h u) >> (15 − p)) (arm_lms_q15's output stage).
+ANC_REALTIME constexpr q15_t lms_output_q15(const q15_t* w, const q15_t* x, std::size_t m1, const q15_t* h,
+                                            const q15_t* u, std::size_t m2, int post_shift) noexcept {
+  return sat16(lms_output_wide_q15(w, x, m1, h, u, m2, post_shift));
+}
+
+/// The per-sample constants of one adapt step.
+struct LmsStepQ15 {
+  std::int32_t alpha = 0;   // μ·e (Q30)
+  std::int64_t lambda = 0;  // μγ·2^shift
+  int shift = 30;           // s
+};
+
+/// λ = μγ·2^47 from μ (Q15) and γ·2^32 (gamma_q32); set-up / block rate.
+constexpr std::int64_t leak_q47(q15_t mu, std::uint32_t gamma_q32) noexcept {
+  return static_cast<std::int64_t>(mu) * static_cast<std::int64_t>(gamma_q32);
+}
+
+/// λ rescaled from 2^47 to 2^s (rounded), 1 <= s <= 47.
+ANC_REALTIME constexpr std::int64_t leak_at(std::int64_t lambda47, int s) noexcept {
+  return s >= kQ15LeakShift ? lambda47 : round_shift(lambda47, kQ15LeakShift - s);
+}
+
+/// Plain LMS: s = 30 + p.
+ANC_REALTIME constexpr LmsStepQ15 lms_step_q15(q15_t mu, q15_t e, std::int64_t lambda47, int post_shift) noexcept {
+  LmsStepQ15 st;
+  st.alpha = static_cast<std::int32_t>(mu) * static_cast<std::int32_t>(e);
+  st.shift = 30 + post_shift;
+  st.lambda = leak_at(lambda47, st.shift);
+  return st;
+}
+
+/// Normalized LMS by a power-of-two estimate of ε + P (P, ε in Q30, ε >= 1).
+ANC_REALTIME constexpr LmsStepQ15 nlms_step_q15(q15_t mu, q15_t e, std::int64_t power_q30, std::int64_t eps_q30,
+                                                std::int64_t lambda47, int post_shift) noexcept {
+  LmsStepQ15 st;
+  st.alpha = static_cast<std::int32_t>(mu) * static_cast<std::int32_t>(e);
+  int s = post_shift + floor_log2(static_cast<std::uint64_t>(power_q30 + eps_q30));
+  st.shift = s < 1 ? 1 : (s > kQ15LeakShift ? kQ15LeakShift : s);
+  st.lambda = leak_at(lambda47, st.shift);
+  return st;
+}
+
+/// Σ r_i² in Q30, the power P of a regressor (exact in int64).
+ANC_REALTIME constexpr std::int64_t energy_q15(const q15_t* r, std::size_t n) noexcept { return mac_q15(0, r, r, n); }
+
+/// φ_i = sat16(w_i + round((α·r_i − λ·w_i) / 2^s)); `out` may alias `w`.
+ANC_REALTIME constexpr void lms_update_q15(q15_t* out, const q15_t* w, const q15_t* r, std::size_t n,
+                                           const LmsStepQ15& st) noexcept {
+  const std::int64_t half = std::int64_t{1} << (st.shift - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int64_t acc = static_cast<std::int64_t>(st.alpha) * r[i] - st.lambda * w[i];
+    out[i] = sat16(static_cast<std::int64_t>(w[i]) + ((acc + half) >> st.shift));
+  }
+}
+
+}  // namespace anc::dsp
