@@ -29,7 +29,7 @@ namespace anc::dsp {
 class TwoRateRegressorQ15 {
  public:
   using Line = DelayLine<q15_t>;
-  static constexpr std::size_t storage_size(const TwoRateShape& s) noexcept {
+  static std::size_t storage_size(const TwoRateShape& s) noexcept {
     std::size_t n = Line::storage_size(s.fast_history()) + Line::storage_size(s.slow_taps);
     if (s.slow_taps > 0) n += DecimatorQ15::state_size(s.decimator_taps);
     if (s.filtered()) {

@@ -78,6 +78,10 @@ struct EngineConfig {
   std::size_t control_capacity = 256;
   std::size_t telemetry_capacity = 0;  // 0 = no telemetry
   bool measure_time = false;           // block compute time in telemetry
+
+  // Q15 kernel (EngineQ15): weight headroom p, weights span [−2^p, 2^p)
+  // (arm_lms_q15's postShift), 0 <= p <= 7.
+  int q15_post_shift = 2;
 };
 
 /// Planar channel view: channel k starts at data + k·stride.

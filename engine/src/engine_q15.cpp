@@ -1,0 +1,427 @@
+#include "anc/engine/engine_q15.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "anc/dsp/q15_combine.hpp"
+#include "anc/dsp/q15_fir.hpp"
+#include "anc/dsp/q15_lms.hpp"
+#include "anc/dsp/q15_two_rate_regressor.hpp"
+
+namespace anc {
+namespace {
+
+using dsp::q15_t;
+
+[[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
+
+void check_rows(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
+  if (rows.size() != 1 && rows.size() != nodes)
+    bad(std::string(key) + ": expected 1 row or one per node (" + std::to_string(nodes) + "), got " +
+        std::to_string(rows.size()));
+  for (const auto& r : rows)
+    if (r.empty()) bad(std::string(key) + ": a path needs at least one tap");
+}
+
+/// The configuration checks of Engine<T> that also apply here, plus the Q15 ones.
+void validate_q15(const EngineConfig& c) {
+  if (c.nodes < 1) bad("network.nodes must be >= 1");
+  if (c.fast_taps < 1) bad("filter.fast_taps must be >= 1");
+  if (!(c.mu_fast >= 0.0 && c.mu_fast < 1.0)) bad("filter.mu_fast must be in [0, 1) for kernel q15");
+  if (!(c.mu_slow >= 0.0 && c.mu_slow < 1.0)) bad("filter.mu_slow must be in [0, 1) for kernel q15");
+  if (!(c.epsilon > 0.0 && c.epsilon < 1e6)) bad("filter.epsilon must be in (0, 1e6) for kernel q15");
+  if (!(c.leakage >= 0.0 && c.leakage < 1.0)) bad("filter.leakage must be in [0, 1) for kernel q15");
+  if (c.combine_every < 1) bad("network.combine_every must be >= 1");
+  if (c.decimation < 1) bad("rates.decimation must be >= 1");
+  if (c.phase >= c.decimation) bad("rates.phase must be < rates.decimation");
+  if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
+    bad("filter.q15_post_shift must be in [0, " + std::to_string(dsp::kQ15MaxPostShift) + "]");
+  if (c.strategy != Strategy::diffusion) bad("network.strategy: only diffusion is supported by kernel q15");
+  if (c.combination.nodes != 0 && c.combination.nodes != c.nodes)
+    bad("network: combination matrix size differs from network.nodes");
+  if (c.mode == Mode::anc_offline && c.secondary.empty())
+    bad("paths.secondary is required for ANC with a simulated plant");
+  if (!c.secondary.empty()) check_rows(c.secondary, c.nodes, "paths.secondary");
+  if (!c.secondary_model.empty()) check_rows(c.secondary_model, c.nodes, "paths.secondary_model");
+  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
+    bad("paths.secondary_model is required for live ANC");
+  if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0)) bad("watchdog limits must be > 0");
+}
+
+/// Converts taps to Q15, naming the key, node and tap of a value that does not fit.
+void to_q15_taps(const std::vector<double>& in, q15_t* out, const std::string& where) {
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    bool ok = std::isfinite(in[i]);
+    out[i] = dsp::to_q15(in[i], ok);
+    if (!ok)
+      bad(where + ": tap " + std::to_string(i) + " (" + std::to_string(in[i]) +
+          ") does not fit Q15 [-1, 1); scale the path");
+  }
+}
+
+std::vector<q15_t> per_node_q15(const std::vector<std::vector<double>>& rows, std::size_t nodes, std::size_t len,
+                                const char* key) {
+  std::vector<q15_t> out(nodes * len, 0);
+  for (std::size_t k = 0; k < nodes; ++k) {
+    const bool shared = rows.size() == 1;
+    to_q15_taps(shared ? rows[0] : rows[k], out.data() + k * len,
+                shared ? std::string(key) : std::string(key) + " (node " + std::to_string(k) + ")");
+  }
+  return out;
+}
+
+std::size_t longest(const std::vector<std::vector<double>>& rows) {
+  std::size_t n = 0;
+  for (const auto& r : rows) n = std::max(n, r.size());
+  return n;
+}
+
+/// Step size to Q15 (block rate: set-up and control messages).
+bool mu_to_q15(double v, q15_t& out) noexcept {
+  if (!(v >= 0.0 && v < 1.0)) return false;
+  bool ok = true;
+  const q15_t q = dsp::to_q15(v, ok);
+  if (!ok) return false;
+  out = q;
+  return true;
+}
+
+}  // namespace
+
+struct EngineQ15::State {
+  EngineConfig cfg;
+  std::size_t n = 0, m1 = 0, m2 = 0;
+  int p = 0;
+  bool filtered = false;
+
+  std::vector<q15_t> dec_taps, model_taps, plant_taps;
+  std::size_t ls_model = 0, ls_plant = 0;
+  std::vector<q15_t> reg_storage, plant_storage;
+  std::vector<dsp::TwoRateRegressorQ15> reg;
+  std::vector<dsp::FirQ15> plant;
+
+  std::vector<q15_t> wbuf[2], hbuf[2];
+  q15_t* w = nullptr;
+  q15_t* h = nullptr;
+  q15_t* phi = nullptr;
+  q15_t* psi = nullptr;
+  std::vector<q15_t> err;
+
+  std::vector<std::uint32_t> nb_row, nb_col;
+  std::vector<std::int32_t> nb_c;  // Q15 in [0, 32768], columns sum to 32768
+
+  std::size_t until_slow = 0, until_combine = 0;
+  std::uint64_t samples = 0, blocks = 0;
+
+  q15_t mu1 = 0, mu2 = 0;
+  std::uint32_t gamma_q32 = 0;       // γ·2^32
+  std::int64_t lam1 = 0, lam2 = 0;   // μγ·2^47
+  std::int64_t eps_q30 = 1;          // ε·2^30, >= 1
+  std::int64_t out_limit = 0;        // |y| limit in output LSBs (> 32767: never)
+  std::int64_t weight_limit2 = 0;    // (‖w‖² + ‖h‖²) limit in weight LSB²
+  bool frozen = false, bypass = false;
+
+  std::vector<std::uint32_t> resets;
+  std::vector<std::uint64_t> sat;
+  std::vector<std::int64_t> acc_e, acc_d;
+  platform::SpscQueue<ControlMessage> control;
+  platform::SpscQueue<TelemetryRecord> telemetry;
+
+  explicit State(const EngineConfig& c)
+      : cfg(c), control(c.control_capacity), telemetry(c.telemetry_capacity ? c.telemetry_capacity : 1) {}
+
+  q15_t* wk(std::size_t k) const noexcept { return w + k * m1; }
+  q15_t* hk(std::size_t k) const noexcept { return h + k * m2; }
+
+  void update_leak() noexcept {
+    lam1 = dsp::leak_q47(mu1, gamma_q32);
+    lam2 = dsp::leak_q47(mu2, gamma_q32);
+  }
+
+  void reset_node(std::size_t k) noexcept {
+    std::fill_n(wk(k), m1, q15_t{0});
+    std::fill_n(hk(k), m2, q15_t{0});
+    std::fill_n(phi + k * m1, m1, q15_t{0});
+    std::fill_n(psi + k * m2, m2, q15_t{0});
+    reg[k].reset();
+    err[k] = 0;
+  }
+
+  void trip(std::size_t k) noexcept {
+    reset_node(k);
+    ++resets[k];
+    if (cfg.telemetry_capacity) {
+      TelemetryRecord r;
+      r.kind = TelemetryRecord::Kind::divergence;
+      r.node = static_cast<std::uint32_t>(k);
+      r.block = blocks;
+      r.resets = resets[k];
+      (void)telemetry.try_push(r);
+    }
+  }
+
+  void drain_control() noexcept {
+    ControlMessage m;
+    while (control.try_pop(m)) {
+      switch (m.kind) {
+        case ControlMessage::Kind::set_mu_fast:
+          if (mu_to_q15(m.value, mu1)) update_leak();
+          break;
+        case ControlMessage::Kind::set_mu_slow:
+          if (mu_to_q15(m.value, mu2)) update_leak();
+          break;
+        case ControlMessage::Kind::freeze: frozen = true; break;
+        case ControlMessage::Kind::resume: frozen = false; break;
+        case ControlMessage::Kind::bypass_on: bypass = true; break;
+        case ControlMessage::Kind::bypass_off: bypass = false; break;
+        case ControlMessage::Kind::reset:
+          if (m.node < 0) {
+            for (std::size_t k = 0; k < n; ++k) reset_node(k);
+          } else if (static_cast<std::size_t>(m.node) < n) {
+            reset_node(static_cast<std::size_t>(m.node));
+          }
+          break;
+      }
+    }
+  }
+
+  const q15_t* fast_regressor(std::size_t k) const noexcept {
+    return filtered ? reg[k].filtered_fast() : reg[k].fast();
+  }
+  const q15_t* slow_regressor(std::size_t k) const noexcept {
+    return filtered ? reg[k].filtered_slow() : reg[k].slow();
+  }
+
+  void adapt_diffusion() noexcept {
+    for (std::size_t k = 0; k < n; ++k) {
+      const q15_t* rf = fast_regressor(k);
+      const q15_t* rs = slow_regressor(k);
+      dsp::LmsStepQ15 s1, s2;
+      if (cfg.normalized) {
+        const std::int64_t power = dsp::energy_q15(rf, m1) + dsp::energy_q15(rs, m2);
+        s1 = dsp::nlms_step_q15(mu1, err[k], power, eps_q30, lam1, p);
+        s2 = dsp::nlms_step_q15(mu2, err[k], power, eps_q30, lam2, p);
+      } else {
+        s1 = dsp::lms_step_q15(mu1, err[k], lam1, p);
+        s2 = dsp::lms_step_q15(mu2, err[k], lam2, p);
+      }
+      dsp::lms_update_q15(phi + k * m1, wk(k), rf, m1, s1);
+      dsp::lms_update_q15(psi + k * m2, hk(k), rs, m2, s2);
+    }
+    if (until_combine != 0) {
+      --until_combine;
+      std::swap(w, phi);
+      std::swap(h, psi);
+      return;
+    }
+    until_combine = cfg.combine_every - 1;
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::uint32_t b = nb_row[k], cnt = nb_row[k + 1] - nb_row[k];
+      dsp::combine_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt);
+      dsp::combine_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt);
+    }
+  }
+
+  std::int64_t weight_norm2(std::size_t k) const noexcept {
+    return dsp::energy_q15(wk(k), m1) + dsp::energy_q15(hk(k), m2);
+  }
+
+  void process(const BlockIoQ15& io) noexcept {
+    std::chrono::steady_clock::time_point t0{};
+    if (cfg.measure_time) t0 = std::chrono::steady_clock::now();
+    drain_control();
+    std::fill(acc_e.begin(), acc_e.end(), 0);
+    std::fill(acc_d.begin(), acc_d.end(), 0);
+
+    for (std::size_t i = 0; i < io.frames; ++i) {
+      const bool slow_instant = (until_slow == 0);
+      until_slow = slow_instant ? cfg.decimation - 1 : until_slow - 1;
+      const bool adapt = !frozen && !bypass && (cfg.update == Update::every_sample || slow_instant);
+
+      for (std::size_t k = 0; k < n; ++k) {
+        const q15_t x = io.x.channel(k)[i];
+        const q15_t d = io.d ? io.d.channel(k)[i] : q15_t{0};
+        const q15_t s = cfg.separate_slow_input ? io.slow.channel(k)[i] : x;
+        reg[k].step(x, s);
+        std::int64_t yw =
+            bypass ? 0 : dsp::lms_output_wide_q15(wk(k), reg[k].fast(), m1, hk(k), reg[k].slow(), m2, p);
+        if (yw > out_limit || yw < -out_limit) {
+          trip(k);
+          yw = 0;
+        }
+        bool saturated = yw > dsp::kQ15Max || yw < dsp::kQ15Min;
+        const q15_t y = dsp::sat16(yw);
+        std::int32_t ew;
+        switch (cfg.mode) {
+          case Mode::estimation: ew = std::int32_t{d} - y; break;
+          case Mode::anc_offline: ew = std::int32_t{d} - plant[k].step(y); break;
+          default: ew = d; break;  // anc_live: d carries the measured error
+        }
+        saturated = saturated || ew > dsp::kQ15Max || ew < dsp::kQ15Min;
+        const q15_t e = dsp::sat16(ew);
+        sat[k] += saturated ? 1u : 0u;
+        err[k] = e;
+        if (io.e) io.e.channel(k)[i] = e;
+        if (io.y) io.y.channel(k)[i] = y;
+        acc_e[k] += std::int32_t{e} * e;
+        acc_d[k] += std::int32_t{d} * d;
+      }
+      if (adapt) adapt_diffusion();
+    }
+
+    for (std::size_t k = 0; k < n; ++k)
+      if (weight_norm2(k) > weight_limit2) trip(k);
+    samples += io.frames;
+    if (cfg.telemetry_capacity) {  // block rate: conversion to real units
+      float us = 0.f;
+      if (cfg.measure_time)
+        us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
+      const double inv = io.frames ? 1.0 / (static_cast<double>(io.frames) * 1073741824.0) : 0.0;
+      const double wl = std::ldexp(1.0, p - 15);
+      for (std::size_t k = 0; k < n; ++k) {
+        TelemetryRecord r;
+        r.node = static_cast<std::uint32_t>(k);
+        r.block = blocks;
+        r.error_power = static_cast<float>(static_cast<double>(acc_e[k]) * inv);
+        r.disturbance_power = static_cast<float>(static_cast<double>(acc_d[k]) * inv);
+        r.weight_norm = static_cast<float>(std::sqrt(static_cast<double>(weight_norm2(k))) * wl);
+        r.compute_us = us;
+        r.resets = resets[k];
+        (void)telemetry.try_push(r);
+      }
+    }
+    ++blocks;
+  }
+};
+
+EngineQ15::EngineQ15(const EngineConfig& config) {
+  validate_q15(config);
+  auto s = std::make_unique<State>(config);
+  State& st = *s;
+  const EngineConfig& c = st.cfg;
+  st.n = c.nodes;
+  st.m1 = c.fast_taps;
+  st.m2 = c.slow_taps;
+  st.p = c.q15_post_shift;
+  st.filtered = c.mode != Mode::estimation;
+  if (!mu_to_q15(c.mu_fast, st.mu1)) bad("filter.mu_fast does not fit Q15");
+  if (!mu_to_q15(c.mu_slow, st.mu2)) bad("filter.mu_slow does not fit Q15");
+  st.gamma_q32 = static_cast<std::uint32_t>(std::min(std::llround(std::ldexp(c.leakage, 32)), 0xffffffffll));
+  st.update_leak();
+  st.eps_q30 = std::max<std::int64_t>(1, std::llround(std::ldexp(c.epsilon, 30)));
+  // Watchdog limits in integer units; a limit beyond the representable range never trips.
+  const double out_lsb = std::ldexp(c.watchdog_output_limit, 15);
+  st.out_limit = out_lsb > 65536.0 ? std::int64_t{65536} : static_cast<std::int64_t>(out_lsb);
+  const double wl2 = std::ldexp(c.watchdog_weight_limit * c.watchdog_weight_limit, 2 * (15 - st.p));
+  st.weight_limit2 = wl2 > 9.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(wl2);
+
+  const std::vector<double> dec = decimator_taps_for(c);
+  st.dec_taps.assign(dec.size(), 0);
+  to_q15_taps(dec, st.dec_taps.data(), c.decimator_coeffs.empty() ? "rates.decimator (default design)"
+                                                                   : "rates.decimator_coeffs");
+  if (st.filtered) {
+    const bool own = !c.secondary_model.empty();
+    const auto& model = own ? c.secondary_model : c.secondary;
+    st.ls_model = longest(model);
+    st.model_taps = per_node_q15(model, st.n, st.ls_model, own ? "paths.secondary_model" : "paths.secondary");
+  }
+  if (c.mode == Mode::anc_offline) {
+    st.ls_plant = longest(c.secondary);
+    st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant, "paths.secondary");
+  }
+
+  dsp::TwoRateShape shape;
+  shape.fast_taps = st.m1;
+  shape.slow_taps = st.m2;
+  shape.factor = c.decimation;
+  shape.phase = c.phase;
+  shape.decimator_taps = st.dec_taps.size();
+  shape.model_taps = st.ls_model;
+  const std::size_t per_reg = dsp::TwoRateRegressorQ15::storage_size(shape);
+  st.reg_storage.assign(per_reg * st.n, 0);
+  st.reg.reserve(st.n);
+  for (std::size_t k = 0; k < st.n; ++k) {
+    std::span<const q15_t> model;
+    if (st.filtered) model = std::span<const q15_t>(st.model_taps).subspan(k * st.ls_model, st.ls_model);
+    st.reg.emplace_back(shape, std::span<const q15_t>(st.dec_taps), model,
+                        std::span<q15_t>(st.reg_storage).subspan(k * per_reg, per_reg));
+  }
+  if (c.mode == Mode::anc_offline) {
+    const std::size_t per_fir = dsp::FirQ15::state_size(st.ls_plant);
+    st.plant_storage.assign(per_fir * st.n, 0);
+    st.plant.reserve(st.n);
+    for (std::size_t k = 0; k < st.n; ++k)
+      st.plant.emplace_back(std::span<const q15_t>(st.plant_taps).subspan(k * st.ls_plant, st.ls_plant),
+                            std::span<q15_t>(st.plant_storage).subspan(k * per_fir, per_fir));
+  }
+
+  for (int b = 0; b < 2; ++b) {
+    st.wbuf[b].assign(st.n * st.m1, 0);
+    st.hbuf[b].assign(st.n * st.m2, 0);
+  }
+  st.w = st.wbuf[0].data();
+  st.phi = st.wbuf[1].data();
+  st.h = st.hbuf[0].data();
+  st.psi = st.hbuf[1].data();
+  st.err.assign(st.n, 0);
+  st.resets.assign(st.n, 0);
+  st.sat.assign(st.n, 0);
+  st.acc_e.assign(st.n, 0);
+  st.acc_d.assign(st.n, 0);
+
+  // Combination: quantize each column (largest remainder), keep the non-zeros.
+  st.nb_row.assign(st.n + 1, 0);
+  std::vector<double> col(st.n);
+  std::vector<std::int32_t> qcol(st.n);
+  for (std::size_t k = 0; k < st.n; ++k) {
+    for (std::size_t l = 0; l < st.n; ++l)
+      col[l] = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+    if (!dsp::quantize_column_q15(col.data(), st.n, qcol.data()))
+      bad("network: combination column " + std::to_string(k) + " must be non-negative and sum to 1");
+    for (std::size_t l = 0; l < st.n; ++l) {
+      if (qcol[l] != 0) {
+        st.nb_col.push_back(static_cast<std::uint32_t>(l));
+        st.nb_c.push_back(qcol[l]);
+      }
+    }
+    st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
+  }
+  s_ = std::move(s);
+  reset();
+}
+
+EngineQ15::~EngineQ15() = default;
+
+void EngineQ15::process(const BlockIoQ15& io) noexcept { s_->process(io); }
+
+void EngineQ15::reset() noexcept {
+  State& st = *s_;
+  for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);
+  for (auto& p : st.plant) p.reset();
+  st.until_slow = st.cfg.phase;
+  st.until_combine = st.cfg.combine_every - 1;
+  st.samples = 0;
+  st.blocks = 0;
+}
+
+platform::SpscQueue<ControlMessage>& EngineQ15::control() noexcept { return s_->control; }
+platform::SpscQueue<TelemetryRecord>& EngineQ15::telemetry() noexcept { return s_->telemetry; }
+const EngineConfig& EngineQ15::config() const noexcept { return s_->cfg; }
+std::span<const std::int16_t> EngineQ15::fast_weights(std::size_t k) const noexcept { return {s_->wk(k), s_->m1}; }
+std::span<const std::int16_t> EngineQ15::slow_weights(std::size_t k) const noexcept { return {s_->hk(k), s_->m2}; }
+std::span<const std::int16_t> EngineQ15::decimator_taps() const noexcept { return s_->dec_taps; }
+int EngineQ15::post_shift() const noexcept { return s_->p; }
+double EngineQ15::weight_lsb() const noexcept { return std::ldexp(1.0, s_->p - 15); }
+double EngineQ15::decimator_group_delay() const noexcept {
+  return 0.5 * static_cast<double>(s_->dec_taps.size() - 1);
+}
+std::uint32_t EngineQ15::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
+std::uint64_t EngineQ15::saturations(std::size_t k) const noexcept { return s_->sat[k]; }
+std::uint64_t EngineQ15::samples_processed() const noexcept { return s_->samples; }
+
+}  // namespace anc
