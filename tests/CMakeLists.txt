@@ -12,3 +12,6 @@ function(anc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+
+# Q15 fixed-point path (issue 5).
+anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
