@@ -15,3 +15,4 @@ endfunction()
 
 # Q15 fixed-point path (issue 5).
 anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
+anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::engine)

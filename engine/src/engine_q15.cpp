@@ -315,15 +315,25 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   st.update_leak();
   st.eps_q30 = std::max<std::int64_t>(1, std::llround(std::ldexp(c.epsilon, 30)));
   // Watchdog limits in integer units; a limit beyond the representable range never trips.
+  // The wide output (before saturation) is compared, so a limit above full
+  // scale still catches a runaway controller.
   const double out_lsb = std::ldexp(c.watchdog_output_limit, 15);
-  st.out_limit = out_lsb > 65536.0 ? std::int64_t{65536} : static_cast<std::int64_t>(out_lsb);
+  st.out_limit = out_lsb > 4.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(out_lsb);
   const double wl2 = std::ldexp(c.watchdog_weight_limit * c.watchdog_weight_limit, 2 * (15 - st.p));
   st.weight_limit2 = wl2 > 9.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(wl2);
 
   const std::vector<double> dec = decimator_taps_for(c);
   st.dec_taps.assign(dec.size(), 0);
-  to_q15_taps(dec, st.dec_taps.data(), c.decimator_coeffs.empty() ? "rates.decimator (default design)"
-                                                                   : "rates.decimator_coeffs");
+  if (c.decimator_coeffs.empty()) {
+    // The default design may have a tap of exactly 1 (Δ = 1 is a pure delay):
+    // clamp to 1 − 2^−15 (a −0.0003 dB gain error) rather than refuse it.
+    for (std::size_t i = 0; i < dec.size(); ++i) {
+      bool ok = true;
+      st.dec_taps[i] = dsp::to_q15(dec[i], ok);
+    }
+  } else {
+    to_q15_taps(dec, st.dec_taps.data(), "rates.decimator_coeffs");
+  }
   if (st.filtered) {
     const bool own = !c.secondary_model.empty();
     const auto& model = own ? c.secondary_model : c.secondary;
