@@ -16,3 +16,8 @@ endfunction()
 # Q15 fixed-point path (issue 5).
 anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
 anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::engine)
+# Self-contained Q15 checker (no gtest): also cross-built for armhf and run
+# under qemu-user by tools/cross-check, which compares its hashes with this build's.
+add_executable(q15_crosscheck q15_crosscheck.cpp)
+target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
+add_test(NAME q15_crosscheck COMMAND q15_crosscheck)

@@ -7,6 +7,7 @@ ANC_PACKAGES=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev
   python3-matplotlib
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
 )
 
 anc_install_packages() {
