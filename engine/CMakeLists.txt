@@ -2,6 +2,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 add_library(anc_engine
   src/engine.cpp
+  src/experiment.cpp
   src/network.cpp
   src/scenario.cpp
   src/wiener.cpp)
