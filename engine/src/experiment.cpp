@@ -311,30 +311,37 @@ StepsizeGrid run_e1_stepsize(const E1Scenario& sc, const std::vector<double>& mu
         c.mu_slow = mu[i2];
         Engine<double> engine(c);
         run_record(engine, s.x.data(), s.d.data(), static_cast<double*>(nullptr), y.data(), frames);
-        double acc = 0.0;
+        double acc = 0.0, all = 0.0;
         for (std::size_t k = 0; k < n; ++k)
-          for (std::size_t i = frames - tail; i < frames; ++i) {
+          for (std::size_t i = 0; i < frames; ++i) {
             const double err = s.z[k * frames + i] - y[k * frames + i];
-            acc += err * err;
+            all += err * err;
+            if (i >= frames - tail) acc += err * err;
           }
         std::uint32_t resets = 0;
         for (std::size_t k = 0; k < n; ++k) resets += engine.watchdog_resets(k);
         out[i1 * g + i2] = acc / static_cast<double>(n * tail);
         out[g * g + i1 * g + i2] = static_cast<double>(resets);
+        out[2 * g * g + i1 * g + i2] = all / static_cast<double>(n * frames);
       }
     }
   };
-  const std::vector<double> mean = mean_over_trials(run.trials, run.threads, 2 * g * g, trial, run.progress);
+  const std::vector<double> mean = mean_over_trials(run.trials, run.threads, 3 * g * g, trial, run.progress);
   StepsizeGrid r;
   r.mu = mu;
   r.tail_fraction = tail_fraction;
   r.emse.assign(mean.begin(), mean.begin() + static_cast<std::ptrdiff_t>(g * g));
+  r.emse_all.assign(mean.begin() + static_cast<std::ptrdiff_t>(2 * g * g), mean.end());
   r.resets.resize(g * g);
   for (std::size_t i = 0; i < g * g; ++i)
     r.resets[i] = static_cast<std::uint32_t>(std::lround(mean[g * g + i] * static_cast<double>(run.trials)));
   const auto best = static_cast<std::size_t>(std::min_element(r.emse.begin(), r.emse.end()) - r.emse.begin());
   r.best_fast = best / g;
   r.best_slow = best % g;
+  const auto best_all =
+      static_cast<std::size_t>(std::min_element(r.emse_all.begin(), r.emse_all.end()) - r.emse_all.begin());
+  r.best_fast_all = best_all / g;
+  r.best_slow_all = best_all % g;
   return r;
 }
 

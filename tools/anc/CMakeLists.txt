@@ -2,3 +2,5 @@
 find_package(CLI11 REQUIRED)
 add_executable(anc main.cpp demo.cpp)
 target_link_libraries(anc PRIVATE anc::engine anc::io anc::options CLI11::CLI11)
+target_sources(anc PRIVATE experiment.cpp)
+target_compile_definitions(anc PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

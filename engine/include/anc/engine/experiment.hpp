@@ -108,9 +108,13 @@ E1Result run_e1(const E1Scenario& sc, const std::vector<Variant>& variants, cons
 struct StepsizeGrid {
   std::vector<double> mu;    // the grid values, used for μ1 and μ2
   std::vector<double> emse;  // steady-state EMSE (linear), emse[i1·size + i2] for (μ1 = mu[i1], μ2 = mu[i2])
+  /// EMSE averaged over all iterations (linear), same layout: a figure of
+  /// merit that also rewards fast convergence.
+  std::vector<double> emse_all;
   std::vector<std::uint32_t> resets;  // watchdog resets summed over trials and nodes, same layout
   double tail_fraction = 0.1;
-  std::size_t best_fast = 0, best_slow = 0;  // argmin indices
+  std::size_t best_fast = 0, best_slow = 0;          // argmin of emse
+  std::size_t best_fast_all = 0, best_slow_all = 0;  // argmin of emse_all
 };
 StepsizeGrid run_e1_stepsize(const E1Scenario& sc, const std::vector<double>& mu, const RunOptions& run,
                              double tail_fraction = 0.1);

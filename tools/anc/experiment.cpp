@@ -1,0 +1,441 @@
+// `anc experiment NAME`: the paper's experiments (§7) as CSV + PNG + summary.md.
+//
+// The C++ side runs the Monte-Carlo trials (anc::experiment) and writes data;
+// tools/plot_experiment.py (Debian's python3-matplotlib) draws the figures
+// from the CSVs. Every file is written under a temporary name and renamed
+// when complete.
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <complex>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "anc/engine/experiment.hpp"
+#include "commands.hpp"
+
+#ifndef ANC_SOURCE_DIR
+#define ANC_SOURCE_DIR "."
+#endif
+
+extern char** environ;
+
+namespace anc::cli {
+namespace {
+
+namespace fs = std::filesystem;
+namespace ex = anc::experiment;
+
+const std::vector<std::string> kExperiments = {"e1-topology", "e1-stepsize", "e1-learning", "e3-topology",
+                                               "e3-learning"};
+
+struct ExperimentOptions {
+  std::string name;
+  std::size_t trials = 100;
+  std::string out;
+  std::size_t threads = 0;
+  std::uint64_t seed = 7;
+  std::size_t iterations = 0;  // 0 = the experiment's default
+  bool no_plot = false;
+};
+
+double db(double v) { return 10.0 * std::log10(v); }
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+std::string g17(double v) { return fmt("%.17g", v); }
+std::string db2(double v) { return fmt("%.2f", db(v)); }
+
+/// Writes `text` to dir/name through a temporary file and a rename.
+void write_file(const fs::path& dir, const std::string& name, const std::string& text) {
+  const fs::path path = dir / name;
+  const fs::path tmp = dir / (name + ".tmp");
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+    f << text;
+    f.flush();
+    if (!f) throw std::runtime_error("write failed: " + tmp.string());
+  }
+  fs::rename(tmp, path);
+}
+
+/// Progress bar on stderr: "  e1-learning [#####.....] 50/100 trials".
+ex::Progress progress_bar(const std::string& label) {
+  const bool tty = isatty(STDERR_FILENO) != 0;
+  return [label, tty](std::size_t done, std::size_t total) {
+    // Not a terminal (a log): one line per tenth instead of a redrawn bar.
+    if (!tty && done != total && (done * 10 / total) == ((done - 1) * 10 / total)) return;
+    const std::size_t width = 30, fill = done * width / total;
+    std::string bar(fill, '#');
+    bar.append(width - fill, '.');
+    std::fprintf(stderr, "%s  %-12s [%s] %zu/%zu trials", tty ? "\r" : "", label.c_str(), bar.c_str(), done, total);
+    if (done == total || !tty) std::fputc('\n', stderr);
+    std::fflush(stderr);
+  };
+}
+
+std::string nodes_csv(const Graph& g, const std::vector<double>& variance, const std::vector<double>* snr,
+                      const std::vector<double>* noise) {
+  std::ostringstream s;
+  s << "node,x,y,degree,variance" << (snr ? ",snr_db,noise_variance" : "") << "\n";
+  for (std::size_t k = 0; k < g.nodes; ++k) {
+    s << k << ',' << g17(g.positions[k][0]) << ',' << g17(g.positions[k][1]) << ',' << g.degree(k) << ','
+      << g17(variance[k]);
+    if (snr) s << ',' << g17((*snr)[k]) << ',' << g17((*noise)[k]);
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string edges_csv(const Graph& g) {
+  std::ostringstream s;
+  s << "a,b\n";
+  for (const auto& [a, b] : g.edges()) s << a << ',' << b << "\n";
+  return s.str();
+}
+
+/// Learning curves in dB, one column per curve, one row per iteration.
+std::string curves_csv(const std::vector<std::pair<std::string, const std::vector<double>*>>& cols) {
+  std::ostringstream s;
+  s << "iteration";
+  for (const auto& c : cols) s << ',' << c.first;
+  s << "\n";
+  const std::size_t rows = cols.empty() ? 0 : cols[0].second->size();
+  for (std::size_t i = 0; i < rows; ++i) {
+    s << i;
+    for (const auto& c : cols) s << ',' << fmt("%.6f", db((*c.second)[i]));
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::string graph_summary(const Graph& g) {
+  std::size_t dmin = g.nodes, dmax = 0, sum = 0;
+  for (std::size_t k = 0; k < g.nodes; ++k) {
+    dmin = std::min(dmin, g.degree(k));
+    dmax = std::max(dmax, g.degree(k));
+    sum += g.degree(k);
+  }
+  std::ostringstream s;
+  s << g.nodes << " nodes, " << g.edges().size() << " edges, closed-neighbourhood size n_k from " << dmin << " to "
+    << dmax << " (mean " << fmt("%.2f", static_cast<double>(sum) / static_cast<double>(g.nodes))
+    << "), geometric seed used " << g.seed_used;
+  return s.str();
+}
+
+std::string vec_str(const std::vector<double>& v, const char* f = "%.4f") {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(f, v[i]);
+  return s + "]";
+}
+
+struct Context {
+  ExperimentOptions opt;
+  fs::path dir;
+  std::ostringstream summary;
+  ex::RunOptions run() const {
+    ex::RunOptions r;
+    r.trials = opt.trials;
+    r.threads = opt.threads;
+    return r;
+  }
+};
+
+ex::E1Options e1_options(const Context& cx) {
+  ex::E1Options o;
+  o.seed = cx.opt.seed;
+  if (cx.opt.iterations) o.iterations = cx.opt.iterations;
+  return o;
+}
+
+ex::E3Options e3_options(const Context& cx) {
+  ex::E3Options o;
+  o.scenario.seed = cx.opt.seed;
+  if (cx.opt.iterations) o.iterations = cx.opt.iterations;
+  return o;
+}
+
+void e1_parameters(std::ostringstream& s, const ex::E1Scenario& sc) {
+  const ex::E1Options& o = sc.options;
+  s << "- Network: geometric, radius " << o.radius << ", " << graph_summary(sc.graph) << "; Metropolis combination\n"
+    << "- Filter: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", decimation Δ = " << o.decimation
+    << ", phase δ = " << o.phase << ", slow channel = default decimator of the node's own input ("
+    << decimator_taps_for(sc.config).size() << "-tap Kaiser low-pass), plain LMS, no leakage\n"
+    << "- Inputs: white Gaussian, σ²_k ~ U[" << o.var_lo << ", " << o.var_hi << "]; SNR of z_k over v_k ~ U["
+    << o.snr_lo_db << ", " << o.snr_hi_db << "] dB; E[z_k²] = σ²_k · " << fmt("%.4f", sc.output_gain)
+    << " (exact, averaged over the Δ phases)\n"
+    << "- Unknown system z_k(n) = x_kᵀw° + u_kᵀh° with the same two-rate regressor; [w°; h°] Gaussian, unit norm:"
+    << " w° = " << vec_str(sc.w_opt) << ", h° = " << vec_str(sc.h_opt) << "\n"
+    << "- Scenario (graph, σ²_k, SNR_k, w°, h°) fixed by the seed; trial t draws x_k and v_k from Rng(seed, t)\n"
+    << "- Iterations: " << o.iterations << "; steady state = mean of the trial-averaged curve over the last 10 % ("
+    << (o.iterations + 9) / 10 << " iterations)\n";
+}
+
+void run_e1_topology(Context& cx) {
+  const ex::E1Scenario sc = ex::make_e1_scenario(e1_options(cx));
+  write_file(cx.dir, "e1_nodes.csv", nodes_csv(sc.graph, sc.variance, &sc.snr_db, &sc.noise_variance));
+  write_file(cx.dir, "e1_edges.csv", edges_csv(sc.graph));
+  auto& s = cx.summary;
+  s << "## e1-topology (Fig. 3, Fig. 4)\n\n";
+  e1_parameters(s, sc);
+  s << "\nFigures: `fig3_e1_topology.png`, `fig4_e1_variance_snr.png`; data: `e1_nodes.csv`, `e1_edges.csv`.\n\n";
+}
+
+void run_e1_stepsize(Context& cx) {
+  const ex::E1Scenario sc = ex::make_e1_scenario(e1_options(cx));
+  const std::vector<double> mu = {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  ex::RunOptions run = cx.run();
+  run.progress = progress_bar("e1-stepsize");
+  const ex::StepsizeGrid g = ex::run_e1_stepsize(sc, mu, run);
+  std::ostringstream csv;
+  csv << "mu_fast,mu_slow,emse_db,emse_all_db,watchdog_resets,best,best_all\n";
+  const std::size_t n = mu.size();
+  for (std::size_t i1 = 0; i1 < n; ++i1)
+    for (std::size_t i2 = 0; i2 < n; ++i2)
+      csv << mu[i1] << ',' << mu[i2] << ',' << fmt("%.6f", db(g.emse[i1 * n + i2])) << ','
+          << fmt("%.6f", db(g.emse_all[i1 * n + i2])) << ',' << g.resets[i1 * n + i2] << ','
+          << (i1 == g.best_fast && i2 == g.best_slow ? 1 : 0) << ','
+          << (i1 == g.best_fast_all && i2 == g.best_slow_all ? 1 : 0) << "\n";
+  write_file(cx.dir, "e1_stepsize.csv", csv.str());
+
+  auto& s = cx.summary;
+  s << "## e1-stepsize (Fig. 5)\n\n";
+  e1_parameters(s, sc);
+  s << "- Grid: μ1 × μ2 over " << vec_str(mu, "%.2f") << "; " << cx.opt.trials << " trials per cell\n\n"
+    << "Steady-state EMSE [dB] (rows μ1, columns μ2):\n\n| μ1 \\ μ2 |";
+  for (double m : mu) s << ' ' << m << " |";
+  s << "\n|---|";
+  for (std::size_t i = 0; i < n; ++i) s << "---|";
+  s << "\n";
+  for (std::size_t i1 = 0; i1 < n; ++i1) {
+    s << "| " << mu[i1] << " |";
+    for (std::size_t i2 = 0; i2 < n; ++i2) {
+      const bool best = i1 == g.best_fast && i2 == g.best_slow;
+      s << ' ' << (best ? "**" : "") << db2(g.emse[i1 * n + i2]) << (best ? "**" : "") << " |";
+    }
+    s << "\n";
+  }
+  std::uint64_t resets = 0;
+  for (auto r : g.resets) resets += r;
+  // The paper's best cell, μ1 = μ2 = 0.4 (an entry of the grid).
+  const auto p4 = static_cast<std::size_t>(std::find(mu.begin(), mu.end(), 0.4) - mu.begin());
+  s << "\n**Best cell: μ1 = " << mu[g.best_fast] << ", μ2 = " << mu[g.best_slow] << ", steady-state EMSE "
+    << db2(g.emse[g.best_fast * n + g.best_slow]) << " dB** (the paper reports μ1 = μ2 = 0.4; our μ1 = μ2 = 0.4 cell: "
+    << db2(g.emse[p4 * n + p4]) << " dB). Watchdog resets over the whole grid: " << resets << ".\n\n"
+    << "Averaged over all " << sc.options.iterations << " iterations instead (a figure of merit that also rewards "
+    << "fast convergence), the best cell is μ1 = " << mu[g.best_fast_all] << ", μ2 = " << mu[g.best_slow_all] << " ("
+    << db2(g.emse_all[g.best_fast_all * n + g.best_slow_all]) << " dB; the 0.4/0.4 cell: " << db2(g.emse_all[p4 * n + p4])
+    << " dB).\n\n"
+    << "Figure: `fig5_e1_stepsize.png`; data: `e1_stepsize.csv`.\n\n";
+}
+
+void run_e1_learning(Context& cx) {
+  const ex::E1Scenario sc = ex::make_e1_scenario(e1_options(cx));
+  const std::vector<ex::Variant> variants = ex::e1_learning_variants(sc);
+  ex::RunOptions run = cx.run();
+  run.progress = progress_bar("e1-learning");
+  const ex::E1Result r = ex::run_e1(sc, variants, run);
+  std::vector<std::pair<std::string, const std::vector<double>*>> cols;
+  for (std::size_t v = 0; v < variants.size(); ++v) cols.emplace_back("emse_db_" + r.emse.names[v], &r.emse.values[v]);
+  for (std::size_t v = 0; v < variants.size(); ++v) cols.emplace_back("msd_db_" + r.msd.names[v], &r.msd.values[v]);
+  write_file(cx.dir, "e1_learning.csv", curves_csv(cols));
+
+  auto& s = cx.summary;
+  s << "## e1-learning (Fig. 6, plus MSD and update schedule)\n\n";
+  e1_parameters(s, sc);
+  s << "- Step sizes μ1 = " << sc.config.mu_fast << ", μ2 = " << sc.config.mu_slow << " for every curve; "
+    << cx.opt.trials << " trials\n"
+    << "- Centralized: fusion centre, w ← w + (μ1/N) Σ_k e_k x_k (same for h); non-cooperative: combination = none;"
+    << " single-rate DLMS: M2 = 0, Metropolis diffusion; slow_rate: adapt and combine only at n = Δm + δ\n\n"
+    << "| curve | steady-state EMSE [dB] | steady-state MSD [dB] |\n|---|---|---|\n";
+  for (std::size_t v = 0; v < variants.size(); ++v)
+    s << "| " << variants[v].label << " (`" << variants[v].name << "`) | " << db2(ex::steady_state(r.emse.values[v]))
+      << " | " << db2(ex::steady_state(r.msd.values[v])) << " |\n";
+  s << "\nFigures: `fig6_e1_emse.png`, `fig6b_e1_msd.png`, `fig6c_e1_update.png`; data: `e1_learning.csv` (dB).\n\n";
+}
+
+std::string complex_str(std::complex<double> z) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.4f %c %.4fj (|z| = %.4f)", z.real(), z.imag() < 0 ? '-' : '+', std::abs(z.imag()),
+                std::abs(z));
+  return buf;
+}
+
+void e3_parameters(std::ostringstream& s, const ex::E3Scenario& sc) {
+  const AncScenarioOptions& o = sc.options.scenario;
+  s << "- Network: geometric, radius " << o.radius << ", " << graph_summary(sc.anc.graph)
+    << "; Metropolis combination\n"
+    << "- Controller: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", Δ = " << o.decimation << ", δ = "
+    << o.phase << ", default decimator (" << decimator_taps_for(sc.anc.config).size()
+    << " taps), plain filtered-x LMS, μ1 = μ2 = " << o.mu << ", ŝ = s\n"
+    << "- Paths (common to all nodes, drawn from the seed " << o.seed << "): P " << o.primary_taps << " taps, S "
+    << o.secondary_taps << " taps, Gaussian under exp(−3i/L), unit energy\n"
+    << "  - P = " << vec_str(sc.anc.primary) << "\n  - S = " << vec_str(sc.anc.secondary) << "\n"
+    << "- Zeros of S(z):";
+  for (auto z : sc.secondary_zeros) s << "\n  - " << complex_str(z);
+  s << "\n- **S is " << (sc.secondary_minimum_phase ? "minimum phase" : "NOT minimum phase")
+    << "** (largest |zero| = " << fmt("%.4f", sc.secondary_zeros.empty() ? 0.0 : std::abs(sc.secondary_zeros[0]))
+    << ")\n- Noise sources: white Gaussian, σ²_k ~ U[" << o.var_lo << ", " << o.var_hi
+    << "]; d_k = P ∗ x_k; trial t draws x_k from Rng(seed, t)\n"
+    << "- Wiener floor (two-rate M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << "): per node from a separate "
+    << sc.options.floor_record << "-sample record, **" << db2(sc.mean_floor() / sc.mean_d_power())
+    << " dB** relative to E[d²] (mean residual floor " << db2(sc.mean_floor()) << " dB); single-rate floor (M2 = 0): "
+    << db2(sc.mean_floor_single() / sc.mean_d_power()) << " dB\n"
+    << "- Iterations: " << sc.options.iterations << "; steady state = last 10 % ("
+    << (sc.options.iterations + 9) / 10 << " iterations)\n";
+}
+
+void run_e3_topology(Context& cx) {
+  const ex::E3Scenario sc = ex::make_e3_scenario(e3_options(cx));
+  write_file(cx.dir, "e3_nodes.csv", nodes_csv(sc.anc.graph, sc.anc.variance, nullptr, nullptr));
+  write_file(cx.dir, "e3_edges.csv", edges_csv(sc.anc.graph));
+  std::ostringstream paths;
+  paths << "tap,primary,secondary\n";
+  for (std::size_t i = 0; i < std::max(sc.anc.primary.size(), sc.anc.secondary.size()); ++i)
+    paths << i << ',' << (i < sc.anc.primary.size() ? g17(sc.anc.primary[i]) : "") << ','
+          << (i < sc.anc.secondary.size() ? g17(sc.anc.secondary[i]) : "") << "\n";
+  write_file(cx.dir, "e3_paths.csv", paths.str());
+  std::ostringstream zeros;
+  zeros << "re,im,abs\n";
+  for (auto z : sc.secondary_zeros) zeros << g17(z.real()) << ',' << g17(z.imag()) << ',' << g17(std::abs(z)) << "\n";
+  write_file(cx.dir, "e3_secondary_zeros.csv", zeros.str());
+  auto& s = cx.summary;
+  s << "## e3-topology (Fig. 7, Fig. 8)\n\n";
+  e3_parameters(s, sc);
+  s << "\nFigures: `fig7_e3_topology.png`, `fig8_e3_variance.png`, `fig_e3_paths.png` (P, S and the zeros of S);"
+    << " data: `e3_nodes.csv`, `e3_edges.csv`, `e3_paths.csv`, `e3_secondary_zeros.csv`.\n\n";
+}
+
+void run_e3_learning(Context& cx) {
+  const ex::E3Scenario sc = ex::make_e3_scenario(e3_options(cx));
+  std::vector<ex::Variant> variants = ex::e3_learning_variants(sc);
+  // f64 FxDMLMS is the first learning curve; add the other kernels.
+  for (auto& v : ex::e3_kernel_variants(sc))
+    if (v.kernel != ex::Kernel::f64) variants.push_back(v);
+  ex::RunOptions run = cx.run();
+  run.progress = progress_bar("e3-learning");
+  const ex::E3Result r = ex::run_e3(sc, variants, run);
+  const std::vector<double> floor(r.primary.size(), sc.mean_floor());
+  const std::vector<double> floor1(r.primary.size(), sc.mean_floor_single());
+  std::vector<std::pair<std::string, const std::vector<double>*>> cols;
+  cols.emplace_back("primary_db", &r.primary);
+  for (std::size_t v = 0; v < r.residual.names.size(); ++v)
+    cols.emplace_back("residual_db_" + r.residual.names[v], &r.residual.values[v]);
+  cols.emplace_back("wiener_floor_db", &floor);
+  cols.emplace_back("wiener_floor_single_rate_db", &floor1);
+  write_file(cx.dir, "e3_learning.csv", curves_csv(cols));
+
+  auto& s = cx.summary;
+  s << "## e3-learning (Fig. 9, plus baselines and kernels)\n\n";
+  e3_parameters(s, sc);
+  s << "- " << cx.opt.trials << " trials; ρ(n) = (1/N) Σ_k e_k(n)², trial-averaged\n\n"
+    << "| curve | steady-state ρ [dB] | attenuation A [dB] | above the two-rate floor [dB] |\n|---|---|---|---|\n";
+  const double prim = ex::steady_state(r.primary);
+  s << "| primary noise (no control) | " << db2(prim) << " | 0.00 | " << db2(prim / sc.mean_floor()) << " |\n";
+  for (std::size_t v = 0; v < r.residual.names.size(); ++v) {
+    const double rho = ex::steady_state(r.residual.values[v]);
+    std::string label = r.residual.names[v];
+    for (const auto& var : variants)
+      if (var.name == label) label = var.label + " (`" + var.name + "`)";
+    s << "| " << label << " | " << db2(rho) << " | " << db2(rho / prim) << " | " << db2(rho / sc.mean_floor())
+      << " |\n";
+  }
+  s << "| Wiener floor, two-rate | " << db2(sc.mean_floor()) << " | " << db2(sc.mean_floor() / sc.mean_d_power())
+    << " | 0.00 |\n| Wiener floor, single-rate | " << db2(sc.mean_floor_single()) << " | "
+    << db2(sc.mean_floor_single() / sc.mean_d_power()) << " | " << db2(sc.mean_floor_single() / sc.mean_floor())
+    << " |\n\n";
+  s << "The f64 FxDMLMS curve is `fxdmlms`. ";
+  if (r.skipped.empty()) {
+    s << "All kernels ran.\n\n";
+  } else {
+    s << "Not run (kernel not available in this build):";
+    for (const auto& n : r.skipped) s << " `" << n << "`";
+    s << ".\n\n";
+  }
+  s << "Figures: `fig9_e3_residual.png`, `fig9b_e3_kernels.png`; data: `e3_learning.csv` (dB).\n\n";
+}
+
+/// Runs `python script dir`; throws with the exit status on failure.
+void run_plot_script(const fs::path& dir) {
+  const char* py_env = std::getenv("ANC_PYTHON");
+  const char* script_env = std::getenv("ANC_PLOT_SCRIPT");
+  const std::string python = py_env ? py_env : "/usr/bin/python3";
+  const std::string script = script_env ? script_env : ANC_SOURCE_DIR "/tools/plot_experiment.py";
+  if (!fs::exists(script)) throw std::runtime_error("plot script not found: " + script + " (set ANC_PLOT_SCRIPT)");
+  std::string d = dir.string();
+  std::vector<char*> argv = {const_cast<char*>(python.c_str()), const_cast<char*>(script.c_str()), d.data(), nullptr};
+  pid_t pid = 0;
+  if (posix_spawn(&pid, python.c_str(), nullptr, nullptr, argv.data(), environ) != 0)
+    throw std::runtime_error("cannot run " + python + " (set ANC_PYTHON)");
+  int status = 0;
+  if (waitpid(pid, &status, 0) < 0 || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("plot script failed: " + python + " " + script + " " + d);
+}
+
+void run_experiment(const ExperimentOptions& o) {
+  Context cx;
+  cx.opt = o;
+  cx.dir = o.out;
+  fs::create_directories(cx.dir);
+  const std::vector<std::string> names = o.name == "all" ? kExperiments : std::vector<std::string>{o.name};
+  const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
+  cx.summary << "# anc experiment " << o.name << "\n\n"
+             << "Command options: trials = " << o.trials << ", seed = " << o.seed << ", iterations = "
+             << (o.iterations ? std::to_string(o.iterations) : std::string("experiment default")) << ", threads = "
+             << threads << " (results do not depend on the thread count)\n\n";
+  std::ostringstream timing;
+  const auto t_all = std::chrono::steady_clock::now();
+  for (const auto& name : names) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (name == "e1-topology") run_e1_topology(cx);
+    else if (name == "e1-stepsize") run_e1_stepsize(cx);
+    else if (name == "e1-learning") run_e1_learning(cx);
+    else if (name == "e3-topology") run_e3_topology(cx);
+    else if (name == "e3-learning") run_e3_learning(cx);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    timing << "- " << name << ": " << fmt("%.1f", secs) << " s\n";
+  }
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
+  cx.summary << "## Wall time (simulation, without plotting)\n\n" << timing.str() << "- total: " << fmt("%.1f", total)
+             << " s on " << threads << " threads\n";
+  write_file(cx.dir, "summary.md", cx.summary.str());
+  if (!o.no_plot) run_plot_script(cx.dir);
+  std::printf("anc experiment %s: %zu trials, %.1f s; results in %s\n", o.name.c_str(), o.trials, total,
+              (cx.dir / "summary.md").c_str());
+}
+
+}  // namespace
+
+void add_experiment(CLI::App& app) {
+  auto opt = std::make_shared<ExperimentOptions>();
+  CLI::App* sub = app.add_subcommand("experiment", "Reproduce the paper's experiments: CSV, PNG figures, summary.md");
+  std::vector<std::string> choices = kExperiments;
+  choices.push_back("all");
+  sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
+  sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--out", opt->out, "Output directory")->required();
+  sub->add_option("--threads", opt->threads, "Worker threads (0 = all cores)")->capture_default_str();
+  sub->add_option("--seed", opt->seed, "Scenario and trial seed")->capture_default_str();
+  sub->add_option("--iterations", opt->iterations, "Iterations per trial (0 = E1 2000, E3 20000)")
+      ->capture_default_str();
+  sub->add_flag("--no-plot", opt->no_plot, "Write CSV and summary.md only, no PNG");
+  sub->callback([opt] { run_experiment(*opt); });
+}
+
+}  // namespace anc::cli

@@ -1,0 +1,245 @@
+#!/usr/bin/python3
+"""Draws the figures of `anc experiment` from the CSVs it wrote.
+
+Usage: /usr/bin/python3 tools/plot_experiment.py DIR
+
+Draws every figure whose data file is present in DIR (Debian's
+python3-matplotlib, Agg backend, no display needed). Each PNG is written
+under a temporary name and renamed when complete.
+"""
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+LABELS = {
+    "dmlms": "DMLMS (diffusion)",
+    "centralized": "Centralized",
+    "noncooperative": "Non-cooperative",
+    "single_rate_dlms": "Single-rate DLMS (M2 = 0)",
+    "dmlms_slow_rate": "DMLMS, update = slow_rate",
+    "fxdmlms": "FxDMLMS (f64)",
+    "fxdlms_single_rate": "FxDLMS single-rate (M2 = 0)",
+    "fxlms_noncooperative": "Non-cooperative FxLMS",
+    "fxdmlms_f32": "FxDMLMS (f32)",
+    "fxdmlms_q15": "FxDMLMS (Q15)",
+}
+DPI = 110
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    cols = {k: [] for k in rows[0].keys()} if rows else {}
+    for r in rows:
+        for k, v in r.items():
+            cols[k].append(float(v) if v != "" else None)
+    return cols
+
+
+def save(fig, path):
+    tmp = path + ".tmp.png"
+    fig.savefig(tmp, dpi=DPI, bbox_inches="tight")
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
+def topology(d, prefix, fig_name, title):
+    nodes = read_csv(os.path.join(d, prefix + "_nodes.csv"))
+    edges = read_csv(os.path.join(d, prefix + "_edges.csv"))
+    fig, ax = plt.subplots(figsize=(5.2, 5.0))
+    xs, ys = nodes["x"], nodes["y"]
+    for a, b in zip(edges.get("a", []), edges.get("b", [])):
+        a, b = int(a), int(b)
+        ax.plot([xs[a], xs[b]], [ys[a], ys[b]], color="0.6", lw=1.0, zorder=1)
+    ax.scatter(xs, ys, s=260, c="tab:blue", edgecolors="k", zorder=2)
+    for k, (x, y) in enumerate(zip(xs, ys)):
+        ax.text(x, y, str(k + 1), color="w", ha="center", va="center", fontsize=8, zorder=3)
+    ax.set_xlim(-0.05, 1.05)
+    ax.set_ylim(-0.05, 1.05)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x position")
+    ax.set_ylabel("y position")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    save(fig, os.path.join(d, fig_name))
+
+
+def e1_variance_snr(d):
+    nodes = read_csv(os.path.join(d, "e1_nodes.csv"))
+    k = [int(v) + 1 for v in nodes["node"]]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    a1.bar(k, nodes["variance"], color="tab:blue")
+    a1.set_ylabel(r"input variance $\sigma^2_{x,k}$")
+    a1.set_title("E1: per-node input variance and SNR (Fig. 4)")
+    a1.grid(True, axis="y", alpha=0.3)
+    a2.bar(k, nodes["snr_db"], color="tab:orange")
+    a2.set_ylabel(r"SNR of $z_k$ over $v_k$ [dB]")
+    a2.set_xlabel("node k")
+    a2.set_xticks(k)
+    a2.grid(True, axis="y", alpha=0.3)
+    save(fig, os.path.join(d, "fig4_e1_variance_snr.png"))
+
+
+def e1_stepsize(d):
+    c = read_csv(os.path.join(d, "e1_stepsize.csv"))
+    mus = sorted(set(c["mu_fast"]))
+    n = len(mus)
+    for key, best_key, name, what in (
+        ("emse_db", "best", "fig5_e1_stepsize.png", "steady-state EMSE (last 10 %)"),
+        ("emse_all_db", "best_all", "fig5b_e1_stepsize_all.png", "EMSE averaged over all iterations"),
+    ):
+        grid = [[0.0] * n for _ in range(n)]
+        best = None
+        for m1, m2, v, b in zip(c["mu_fast"], c["mu_slow"], c[key], c[best_key]):
+            i, j = mus.index(m1), mus.index(m2)
+            grid[i][j] = v
+            if b == 1:
+                best = (i, j)
+        fig, ax = plt.subplots(figsize=(6.4, 5.2))
+        im = ax.imshow(grid, origin="lower", cmap="viridis_r", aspect="equal")
+        for i in range(n):
+            for j in range(n):
+                ax.text(j, i, "%.1f" % grid[i][j], ha="center", va="center", fontsize=7,
+                        color="w" if grid[i][j] > (min(map(min, grid)) + max(map(max, grid))) / 2 else "k")
+        if best:
+            ax.add_patch(plt.Rectangle((best[1] - 0.5, best[0] - 0.5), 1, 1, fill=False, ec="red", lw=2.5))
+            ax.plot([], [], "s", mfc="none", mec="red", mew=2, label="best: μ1 = %g, μ2 = %g"
+                    % (mus[best[0]], mus[best[1]]))
+        p = mus.index(0.4) if 0.4 in mus else None
+        if p is not None:
+            ax.plot(p, p, "x", color="magenta", ms=12, mew=2, label="paper's best (0.4, 0.4)")
+        ax.set_xticks(range(n), ["%g" % m for m in mus])
+        ax.set_yticks(range(n), ["%g" % m for m in mus])
+        ax.set_xlabel(r"slow step size $\mu_2$")
+        ax.set_ylabel(r"fast step size $\mu_1$")
+        ax.set_title("E1: DMLMS %s [dB]" % what, fontsize=10)
+        fig.colorbar(im, ax=ax, label="EMSE [dB]")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8)
+        save(fig, os.path.join(d, name))
+
+
+def curve_plot(d, c, cols, prefix, ylabel, title, name, extra=None, xlabel="iteration n"):
+    fig, ax = plt.subplots(figsize=(7, 4.3))
+    it = c["iteration"]
+    for col in cols:
+        key = col[len(prefix):]
+        ax.plot(it, c[col], lw=1.2, label=LABELS.get(key, key))
+    if extra:
+        extra(ax, it)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, os.path.join(d, name))
+
+
+def e1_learning(d):
+    c = read_csv(os.path.join(d, "e1_learning.csv"))
+    base = ["dmlms", "centralized", "noncooperative", "single_rate_dlms"]
+    curve_plot(d, c, ["emse_db_" + b for b in base if "emse_db_" + b in c], "emse_db_", "network EMSE ζ(n) [dB]",
+               "E1: learning curves, EMSE (Fig. 6)", "fig6_e1_emse.png")
+    curve_plot(d, c, ["msd_db_" + b for b in base if "msd_db_" + b in c], "msd_db_", "network MSD [dB]",
+               "E1: learning curves, MSD", "fig6b_e1_msd.png")
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    for key, ax, what in (("emse_db_", a1, "EMSE ζ(n)"), ("msd_db_", a2, "MSD")):
+        for b, lab in (("dmlms", "update = every_sample"), ("dmlms_slow_rate", "update = slow_rate")):
+            if key + b in c:
+                ax.plot(c["iteration"], c[key + b], lw=1.2, label=lab)
+        ax.set_xlabel("iteration n")
+        ax.set_ylabel("network %s [dB]" % what)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("E1: DMLMS adaptation schedule")
+    save(fig, os.path.join(d, "fig6c_e1_update.png"))
+
+
+def e3_variance(d):
+    nodes = read_csv(os.path.join(d, "e3_nodes.csv"))
+    k = [int(v) + 1 for v in nodes["node"]]
+    fig, ax = plt.subplots(figsize=(6, 3.2))
+    ax.bar(k, nodes["variance"], color="tab:blue")
+    ax.set_xlabel("node k")
+    ax.set_ylabel(r"noise-source variance $\sigma^2_k$")
+    ax.set_xticks(k)
+    ax.set_title("E3: per-node noise-source variance (Fig. 8)")
+    ax.grid(True, axis="y", alpha=0.3)
+    save(fig, os.path.join(d, "fig8_e3_variance.png"))
+
+
+def e3_paths(d):
+    p = read_csv(os.path.join(d, "e3_paths.csv"))
+    z = read_csv(os.path.join(d, "e3_secondary_zeros.csv"))
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
+    taps = p["tap"]
+    a1.stem([t - 0.1 for t, v in zip(taps, p["primary"]) if v is not None],
+            [v for v in p["primary"] if v is not None], linefmt="C0-", markerfmt="C0o", basefmt="k-", label="P")
+    a1.stem([t + 0.1 for t, v in zip(taps, p["secondary"]) if v is not None],
+            [v for v in p["secondary"] if v is not None], linefmt="C1-", markerfmt="C1s", basefmt="k-", label="S")
+    a1.set_xlabel("tap")
+    a1.set_ylabel("amplitude")
+    a1.set_title("E3: primary path P and secondary path S")
+    a1.grid(True, alpha=0.3)
+    a1.legend()
+    import math
+    t = [2 * math.pi * i / 256 for i in range(257)]
+    a2.plot([math.cos(v) for v in t], [math.sin(v) for v in t], "k-", lw=0.8)
+    mags = z.get("abs", [])
+    inside = all(m < 1 for m in mags)
+    a2.plot(z.get("re", []), z.get("im", []), "o", mfc="none", mec="C1", ms=8, mew=2, label="zeros of S")
+    a2.set_aspect("equal")
+    a2.set_xlabel("Re z")
+    a2.set_ylabel("Im z")
+    a2.set_title("zeros of S(z): %s" % ("minimum phase" if inside else "NOT minimum phase"))
+    a2.grid(True, alpha=0.3)
+    a2.legend(fontsize=8)
+    save(fig, os.path.join(d, "fig_e3_paths.png"))
+
+
+def e3_learning(d):
+    c = read_csv(os.path.join(d, "e3_learning.csv"))
+    floor = c["wiener_floor_db"][0]
+    floor1 = c["wiener_floor_single_rate_db"][0]
+
+    def floors(ax, it, single=True):
+        ax.plot(it, c["primary_db"], color="0.5", lw=0.8, label="primary noise (no control)")
+        ax.axhline(floor, color="k", ls="--", lw=1.2, label="Wiener floor, two-rate (%.1f dB)" % floor)
+        if single:
+            ax.axhline(floor1, color="k", ls=":", lw=1.2, label="Wiener floor, single-rate (%.1f dB)" % floor1)
+
+    cols = [k for k in ("residual_db_fxdmlms", "residual_db_fxdlms_single_rate", "residual_db_fxlms_noncooperative")
+            if k in c]
+    curve_plot(d, c, cols, "residual_db_", "network residual ρ(n) [dB]",
+               "E3: ANC residual with the Wiener floor (Fig. 9)", "fig9_e3_residual.png", floors)
+    kern = [k for k in ("residual_db_fxdmlms", "residual_db_fxdmlms_f32", "residual_db_fxdmlms_q15") if k in c]
+    curve_plot(d, c, kern, "residual_db_", "network residual ρ(n) [dB]", "E3: FxDMLMS on each kernel",
+               "fig9b_e3_kernels.png", lambda ax, it: floors(ax, it, False))
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: plot_experiment.py DIR")
+    d = sys.argv[1]
+    have = lambda f: os.path.exists(os.path.join(d, f))  # noqa: E731
+    if have("e1_nodes.csv"):
+        topology(d, "e1", "fig3_e1_topology.png", "E1: network topology (Fig. 3)")
+        e1_variance_snr(d)
+    if have("e1_stepsize.csv"):
+        e1_stepsize(d)
+    if have("e1_learning.csv"):
+        e1_learning(d)
+    if have("e3_nodes.csv"):
+        topology(d, "e3", "fig7_e3_topology.png", "E3: network topology (Fig. 7)")
+        e3_variance(d)
+        e3_paths(d)
+    if have("e3_learning.csv"):
+        e3_learning(d)
+
+
+if __name__ == "__main__":
+    main()
