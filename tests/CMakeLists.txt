@@ -12,3 +12,12 @@ function(anc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+
+# Paper experiments (issue 4): the science on few trials, and the CLI's
+# thread-count invariance.
+anc_add_test(experiment_test experiment_test.cpp LIBS anc::engine)
+if(TARGET anc)
+  anc_add_test(experiment_cli_test experiment_cli_test.cpp)
+  target_compile_definitions(experiment_cli_test PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
+  add_dependencies(experiment_cli_test anc)
+endif()
