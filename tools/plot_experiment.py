@@ -8,6 +8,7 @@ python3-matplotlib, Agg backend, no display needed). Each PNG is written
 under a temporary name and renamed when complete.
 """
 import csv
+import math
 import os
 import sys
 
@@ -112,7 +113,7 @@ def e1_stepsize(d):
                     % (mus[best[0]], mus[best[1]]))
         p = mus.index(0.4) if 0.4 in mus else None
         if p is not None:
-            ax.plot(p, p, "x", color="magenta", ms=12, mew=2, label="paper's best (0.4, 0.4)")
+            ax.plot(p + 0.32, p + 0.3, "*", color="magenta", ms=9, label="paper's best (0.4, 0.4)")
         ax.set_xticks(range(n), ["%g" % m for m in mus])
         ax.set_yticks(range(n), ["%g" % m for m in mus])
         ax.set_xlabel(r"slow step size $\mu_2$")
@@ -135,7 +136,7 @@ def curve_plot(d, c, cols, prefix, ylabel, title, name, extra=None, xlabel="iter
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2)
     save(fig, os.path.join(d, name))
 
 
@@ -178,15 +179,15 @@ def e3_paths(d):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
     taps = p["tap"]
     a1.stem([t - 0.1 for t, v in zip(taps, p["primary"]) if v is not None],
-            [v for v in p["primary"] if v is not None], linefmt="C0-", markerfmt="C0o", basefmt="k-", label="P")
+            [v for v in p["primary"] if v is not None], linefmt="C0-", markerfmt="C0o", basefmt=" ", label="P")
     a1.stem([t + 0.1 for t, v in zip(taps, p["secondary"]) if v is not None],
-            [v for v in p["secondary"] if v is not None], linefmt="C1-", markerfmt="C1s", basefmt="k-", label="S")
+            [v for v in p["secondary"] if v is not None], linefmt="C1-", markerfmt="C1s", basefmt=" ", label="S")
+    a1.axhline(0.0, color="k", lw=0.8)
     a1.set_xlabel("tap")
     a1.set_ylabel("amplitude")
     a1.set_title("E3: primary path P and secondary path S")
     a1.grid(True, alpha=0.3)
     a1.legend()
-    import math
     t = [2 * math.pi * i / 256 for i in range(257)]
     a2.plot([math.cos(v) for v in t], [math.sin(v) for v in t], "k-", lw=0.8)
     mags = z.get("abs", [])
@@ -197,28 +198,62 @@ def e3_paths(d):
     a2.set_ylabel("Im z")
     a2.set_title("zeros of S(z): %s" % ("minimum phase" if inside else "NOT minimum phase"))
     a2.grid(True, alpha=0.3)
-    a2.legend(fontsize=8)
+    a2.legend(fontsize=8, loc="lower right")
     save(fig, os.path.join(d, "fig_e3_paths.png"))
+
+
+def moving_average(v, w):
+    """Centred moving average over w samples (shorter at the ends)."""
+    out, acc, h = [], [0.0], w // 2
+    for x in v:
+        acc.append(acc[-1] + x)
+    for i in range(len(v)):
+        a, b = max(0, i - h), min(len(v), i + h + 1)
+        out.append((acc[b] - acc[a]) / (b - a))
+    return out
 
 
 def e3_learning(d):
     c = read_csv(os.path.join(d, "e3_learning.csv"))
     floor = c["wiener_floor_db"][0]
     floor1 = c["wiener_floor_single_rate_db"][0]
+    it = c["iteration"]
+    smooth = 200
 
-    def floors(ax, it, single=True):
-        ax.plot(it, c["primary_db"], color="0.5", lw=0.8, label="primary noise (no control)")
-        ax.axhline(floor, color="k", ls="--", lw=1.2, label="Wiener floor, two-rate (%.1f dB)" % floor)
+    def panel(ax, cols, zoom, single):
+        if not zoom:
+            ax.plot(it, c["primary_db"], color="0.6", lw=0.8, label="primary noise (no control)")
+        start = len(it) // 2 if zoom else 0
+        for col in cols:
+            key = col[len("residual_db_"):]
+            # Average in power, not in dB, then back to dB.
+            lin = [10 ** (v / 10) for v in c[col]]
+            y = [10 * math.log10(v) for v in moving_average(lin, smooth)] if zoom else c[col]
+            ax.plot(it[start:], y[start:], lw=1.2, label=LABELS.get(key, key))
+        ax.axhline(floor, color="k", ls="--", lw=1.2, label="Wiener floor, two-rate (%.2f dB)" % floor)
         if single:
-            ax.axhline(floor1, color="k", ls=":", lw=1.2, label="Wiener floor, single-rate (%.1f dB)" % floor1)
+            ax.axhline(floor1, color="k", ls=":", lw=1.2, label="Wiener floor, single-rate (%.2f dB)" % floor1)
+        if zoom:
+            ax.set_ylim(floor - 1.0, floor + 2.0)
+            ax.set_title("steady state (%d-sample moving average)" % smooth, fontsize=10)
+        else:
+            ax.set_title("trial-averaged learning curves", fontsize=10)
+        ax.set_xlabel("iteration n")
+        ax.set_ylabel("network residual ρ(n) [dB]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
 
-    cols = [k for k in ("residual_db_fxdmlms", "residual_db_fxdlms_single_rate", "residual_db_fxlms_noncooperative")
-            if k in c]
-    curve_plot(d, c, cols, "residual_db_", "network residual ρ(n) [dB]",
-               "E3: ANC residual with the Wiener floor (Fig. 9)", "fig9_e3_residual.png", floors)
-    kern = [k for k in ("residual_db_fxdmlms", "residual_db_fxdmlms_f32", "residual_db_fxdmlms_q15") if k in c]
-    curve_plot(d, c, kern, "residual_db_", "network residual ρ(n) [dB]", "E3: FxDMLMS on each kernel",
-               "fig9b_e3_kernels.png", lambda ax, it: floors(ax, it, False))
+    for cols, name, title, single in (
+        ([k for k in ("residual_db_fxdmlms", "residual_db_fxdlms_single_rate", "residual_db_fxlms_noncooperative")
+          if k in c], "fig9_e3_residual.png", "E3: ANC residual with the Wiener floor (Fig. 9)", True),
+        ([k for k in ("residual_db_fxdmlms", "residual_db_fxdmlms_f32", "residual_db_fxdmlms_q15") if k in c],
+         "fig9b_e3_kernels.png", "E3: FxDMLMS on each kernel", False),
+    ):
+        fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.3))
+        panel(a1, cols, False, single)
+        panel(a2, cols, True, single)
+        fig.suptitle(title)
+        save(fig, os.path.join(d, name))
 
 
 def main():

@@ -147,6 +147,7 @@ std::string vec_str(const std::vector<double>& v, const char* f = "%.4f") {
 
 struct Context {
   ExperimentOptions opt;
+  bool e1_listed = false, e3_listed = false;  // parameter blocks already in the summary
   fs::path dir;
   std::ostringstream summary;
   ex::RunOptions run() const {
@@ -171,8 +172,14 @@ ex::E3Options e3_options(const Context& cx) {
   return o;
 }
 
-void e1_parameters(std::ostringstream& s, const ex::E1Scenario& sc) {
+void e1_parameters(Context& cx, const ex::E1Scenario& sc) {
   const ex::E1Options& o = sc.options;
+  std::ostringstream& s = cx.summary;
+  if (cx.e1_listed) {
+    s << "- E1 scenario and parameters as listed above (same seed)\n";
+    return;
+  }
+  cx.e1_listed = true;
   s << "- Network: geometric, radius " << o.radius << ", " << graph_summary(sc.graph) << "; Metropolis combination\n"
     << "- Filter: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", decimation Δ = " << o.decimation
     << ", phase δ = " << o.phase << ", slow channel = default decimator of the node's own input ("
@@ -193,7 +200,7 @@ void run_e1_topology(Context& cx) {
   write_file(cx.dir, "e1_edges.csv", edges_csv(sc.graph));
   auto& s = cx.summary;
   s << "## e1-topology (Fig. 3, Fig. 4)\n\n";
-  e1_parameters(s, sc);
+  e1_parameters(cx, sc);
   s << "\nFigures: `fig3_e1_topology.png`, `fig4_e1_variance_snr.png`; data: `e1_nodes.csv`, `e1_edges.csv`.\n\n";
 }
 
@@ -216,7 +223,7 @@ void run_e1_stepsize(Context& cx) {
 
   auto& s = cx.summary;
   s << "## e1-stepsize (Fig. 5)\n\n";
-  e1_parameters(s, sc);
+  e1_parameters(cx, sc);
   s << "- Grid: μ1 × μ2 over " << vec_str(mu, "%.2f") << "; " << cx.opt.trials << " trials per cell\n\n"
     << "Steady-state EMSE [dB] (rows μ1, columns μ2):\n\n| μ1 \\ μ2 |";
   for (double m : mu) s << ' ' << m << " |";
@@ -258,7 +265,7 @@ void run_e1_learning(Context& cx) {
 
   auto& s = cx.summary;
   s << "## e1-learning (Fig. 6, plus MSD and update schedule)\n\n";
-  e1_parameters(s, sc);
+  e1_parameters(cx, sc);
   s << "- Step sizes μ1 = " << sc.config.mu_fast << ", μ2 = " << sc.config.mu_slow << " for every curve; "
     << cx.opt.trials << " trials\n"
     << "- Centralized: fusion centre, w ← w + (μ1/N) Σ_k e_k x_k (same for h); non-cooperative: combination = none;"
@@ -277,8 +284,16 @@ std::string complex_str(std::complex<double> z) {
   return buf;
 }
 
-void e3_parameters(std::ostringstream& s, const ex::E3Scenario& sc) {
+void e3_parameters(Context& cx, const ex::E3Scenario& sc) {
   const AncScenarioOptions& o = sc.options.scenario;
+  std::ostringstream& s = cx.summary;
+  if (cx.e3_listed) {
+    s << "- E3 scenario, paths, zeros of S and Wiener floor as listed above (same seed): floor **"
+      << db2(sc.mean_floor() / sc.mean_d_power()) << " dB**, S "
+      << (sc.secondary_minimum_phase ? "minimum phase" : "NOT minimum phase") << "\n";
+    return;
+  }
+  cx.e3_listed = true;
   s << "- Network: geometric, radius " << o.radius << ", " << graph_summary(sc.anc.graph)
     << "; Metropolis combination\n"
     << "- Controller: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", Δ = " << o.decimation << ", δ = "
@@ -317,7 +332,7 @@ void run_e3_topology(Context& cx) {
   write_file(cx.dir, "e3_secondary_zeros.csv", zeros.str());
   auto& s = cx.summary;
   s << "## e3-topology (Fig. 7, Fig. 8)\n\n";
-  e3_parameters(s, sc);
+  e3_parameters(cx, sc);
   s << "\nFigures: `fig7_e3_topology.png`, `fig8_e3_variance.png`, `fig_e3_paths.png` (P, S and the zeros of S);"
     << " data: `e3_nodes.csv`, `e3_edges.csv`, `e3_paths.csv`, `e3_secondary_zeros.csv`.\n\n";
 }
@@ -343,7 +358,7 @@ void run_e3_learning(Context& cx) {
 
   auto& s = cx.summary;
   s << "## e3-learning (Fig. 9, plus baselines and kernels)\n\n";
-  e3_parameters(s, sc);
+  e3_parameters(cx, sc);
   s << "- " << cx.opt.trials << " trials; ρ(n) = (1/N) Σ_k e_k(n)², trial-averaged\n\n"
     << "| curve | steady-state ρ [dB] | attenuation A [dB] | above the two-rate floor [dB] |\n|---|---|---|---|\n";
   const double prim = ex::steady_state(r.primary);
