@@ -29,7 +29,7 @@ LABELS = {
     "fxdmlms_f32": "FxDMLMS (f32)",
     "fxdmlms_q15": "FxDMLMS (Q15)",
 }
-DPI = 110
+DPI = 100
 
 
 def read_csv(path):
