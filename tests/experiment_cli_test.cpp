@@ -45,6 +45,25 @@ TEST(ExperimentCli, ThreadCountDoesNotChangeTheCsvs) {
   fs::remove_all(root);
 }
 
+TEST(ExperimentCli, PlotScriptDrawsEveryFigure) {
+  // Smoke test of tools/plot_experiment.py (python3-matplotlib): every
+  // figure of `all` is a PNG file.
+  const fs::path dir = fs::path(testing::TempDir()) / "anc_experiment_plot_test";
+  fs::remove_all(dir);
+  ASSERT_EQ(run("experiment all --trials 1 --iterations 200 --threads 2 --out " + dir.string()), 0);
+  for (const char* name : {"fig3_e1_topology.png", "fig4_e1_variance_snr.png", "fig5_e1_stepsize.png",
+                           "fig5b_e1_stepsize_all.png", "fig6_e1_emse.png", "fig6b_e1_msd.png", "fig6c_e1_update.png",
+                           "fig7_e3_topology.png", "fig8_e3_variance.png", "fig_e3_paths.png", "fig9_e3_residual.png",
+                           "fig9b_e3_kernels.png"}) {
+    const std::string png = slurp(dir / name);
+    ASSERT_GT(png.size(), 8u) << name;
+    EXPECT_EQ(png.substr(1, 3), "PNG") << name;
+  }
+  for (const auto& entry : fs::directory_iterator(dir))
+    EXPECT_EQ(entry.path().string().find(".tmp"), std::string::npos) << "left behind: " << entry.path();
+  fs::remove_all(dir);
+}
+
 TEST(ExperimentCli, BadNameFailsWithNonZeroExit) {
   EXPECT_NE(run("experiment e9-nothing --trials 1 --out " + (fs::path(testing::TempDir()) / "anc_bad").string()), 0);
 }
