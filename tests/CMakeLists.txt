@@ -26,3 +26,11 @@ anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::engine)
 add_executable(q15_crosscheck q15_crosscheck.cpp)
 target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
 add_test(NAME q15_crosscheck COMMAND q15_crosscheck)
+# Paper experiments (issue 4): the science on few trials, and the CLI's
+# thread-count invariance.
+anc_add_test(experiment_test experiment_test.cpp LIBS anc::engine)
+if(TARGET anc)
+  anc_add_test(experiment_cli_test experiment_cli_test.cpp)
+  target_compile_definitions(experiment_cli_test PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
+  add_dependencies(experiment_cli_test anc)
+endif()
