@@ -12,6 +12,7 @@
 
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/engine/random.hpp"
 #include "anc/engine/wiener.hpp"
 
@@ -114,11 +115,7 @@ const char* to_string(Kernel k) {
   return "?";
 }
 
-bool kernel_available(Kernel k) {
-  // Q15 hook: when the fixed-point engine lands, return true here and add its
-  // case to run_anc_trial() below.
-  return k != Kernel::q15;
-}
+bool kernel_available(Kernel) { return true; }
 
 // ---------------------------------------------------------------- E1 ------
 
@@ -450,11 +447,45 @@ void anc_residual(const EngineConfig& c, const AncSignals& s, double* rho) {
   }
 }
 
+/// The Q15 engine on the same record. The sources' variances (0.5–1.5) exceed
+/// full scale, so the signals enter at kQ15Gain (−20 dBFS) and μ is scaled by
+/// 1/kQ15Gain² so that μσ² — speed and misadjustment — equals the float runs';
+/// the residual is scaled back by 1/kQ15Gain² so every curve is in d's units.
+constexpr double kQ15Gain = 0.1;
+
+void anc_residual_q15(EngineConfig c, const AncSignals& s, double* rho) {
+  const std::size_t n = c.nodes, frames = s.frames;
+  c.mu_fast /= kQ15Gain * kQ15Gain;
+  c.mu_slow /= kQ15Gain * kQ15Gain;
+  std::vector<std::int16_t> x(n * frames), d(n * frames), e(n * frames);
+  bool in_range = true;  // at −20 dBFS a clipped sample is an 8σ event; saturating is fine
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x[i] = dsp::to_q15(kQ15Gain * s.x[i], in_range);
+    d[i] = dsp::to_q15(kQ15Gain * s.d[i], in_range);
+  }
+  EngineQ15 engine(c);
+  BlockIoQ15 io;
+  io.frames = frames;
+  io.x = {x.data(), frames};
+  io.d = {d.data(), frames};
+  io.e = {e.data(), frames};
+  engine.process(io);
+  const double inv = 1.0 / (static_cast<double>(n) * kQ15Gain * kQ15Gain);
+  for (std::size_t i = 0; i < frames; ++i) {
+    double acc = 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double v = dsp::from_q15(e[k * frames + i]);
+      acc += v * v;
+    }
+    rho[i] = acc * inv;
+  }
+}
+
 void run_anc_trial(const Variant& v, const AncSignals& s, double* rho) {
   switch (v.kernel) {
     case Kernel::f64: anc_residual<double>(v.config, s, rho); return;
     case Kernel::f32: anc_residual<float>(v.config, s, rho); return;
-    case Kernel::q15: break;  // hook: the Q15 engine's residual goes here
+    case Kernel::q15: anc_residual_q15(v.config, s, rho); return;
   }
   throw std::invalid_argument("e3: kernel " + std::string(to_string(v.kernel)) + " is not available");
 }

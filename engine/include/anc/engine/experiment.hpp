@@ -55,9 +55,9 @@ struct Curves {
 /// A run of the engine with a given configuration, under a curve name.
 enum class Kernel { f64, f32, q15 };
 const char* to_string(Kernel k);
-/// f64 and f32 run through anc::Engine<double|float>. q15 is the hook for
-/// the fixed-point engine: false until it exists (its variants are skipped
-/// and the summary says so).
+/// f64 and f32 run through anc::Engine<double|float>, q15 through EngineQ15
+/// (signals at −20 dBFS, μ scaled to keep μσ²). All are available; a kernel
+/// that is not is skipped and named in the summary.
 bool kernel_available(Kernel k);
 
 struct Variant {
