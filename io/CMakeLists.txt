@@ -1,6 +1,14 @@
-# anc::io — files: taps files (and, with the offline issue, sound files and
-# configuration). Adapts the outside world to the engine.
-add_library(anc_io src/taps_file.cpp)
+# anc::io — files: taps files, the TOML configuration, sound files
+# (libsndfile) and the offline streaming pipeline. Adapts the outside world to
+# the engine.
+find_package(tomlplusplus REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+find_package(Threads REQUIRED)
+add_library(anc_io
+  src/taps_file.cpp
+  src/config.cpp)
 add_library(anc::io ALIAS anc_io)
 target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(anc_io PUBLIC anc::engine PRIVATE anc::options)
+target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads PkgConfig::SNDFILE
+  PRIVATE anc::options tomlplusplus::tomlplusplus)

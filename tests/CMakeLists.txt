@@ -12,3 +12,6 @@ function(anc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+
+# Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
+anc_add_test(test_config test_config.cpp LIBS anc::io)

@@ -1,0 +1,64 @@
+// The TOML configuration of `anc process` (and of the built-in demo default).
+//
+// Maps the tables [audio], [rates], [network], [filter], [paths] onto
+// anc::EngineConfig plus the settings the engine does not own (kernel, block
+// size, expected sample rate, primary path, the graph). Every key, its
+// default and its range are documented in README.offline.md.
+//
+// Set-up time only: parsing allocates and throws ConfigError. Unknown keys,
+// wrong types and out-of-range values are errors whose message starts with
+// the file name and names the key, e.g.
+//   "config.toml: filter.mu_fast must be >= 0".
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "anc/engine/engine.hpp"
+#include "anc/engine/network.hpp"
+
+namespace anc::io {
+
+struct ConfigError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// Arithmetic of the controller, chosen at run time ([filter] kernel).
+enum class Kernel { f32, f64, q15 };
+Kernel parse_kernel(const std::string& name);  // throws std::invalid_argument
+const char* to_string(Kernel k);
+
+struct RunConfig {
+  /// The engine's configuration: mode anc_offline, nodes, filter, rates,
+  /// combination matrix (built from the graph) and paths.
+  EngineConfig engine;
+
+  Kernel kernel = Kernel::f32;
+  std::size_t block_size = 64;           // [audio] block_size, frames per Engine::process
+  std::optional<double> sample_rate;     // [audio] sample_rate: must match the input file
+  std::vector<std::vector<double>> primary;  // [paths] primary: d = P ∗ x (empty: d is read)
+  int post_shift = 0;                    // [filter] post_shift (Q15 headroom, 0..15)
+
+  Graph graph;
+  Topology topology = Topology::ring;
+  Combination combination = Combination::metropolis;
+
+  /// Number of input channels the configuration expects: 2N, or N with a
+  /// primary path.
+  std::size_t input_channels() const noexcept {
+    return primary.empty() ? 2 * engine.nodes : engine.nodes;
+  }
+};
+
+/// Parses TOML text; `name` (usually the file path) prefixes every message.
+RunConfig parse_config(std::string_view toml_text, const std::string& name);
+
+/// Reads and parses a file; a missing or unreadable file is a ConfigError.
+RunConfig load_config(const std::string& path);
+
+}  // namespace anc::io

@@ -1,0 +1,340 @@
+#include "anc/io/config.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "anc/io/taps_file.hpp"
+
+namespace anc::io {
+namespace {
+
+// Reads one table, remembering which keys were consumed so that whatever is
+// left over is reported as unknown.
+class Section {
+ public:
+  Section(const toml::table* t, std::string table, const std::string& file)
+      : t_(t), table_(std::move(table)), file_(file) {}
+
+  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
+    throw ConfigError(file_ + ": " + table_ + "." + key + " " + what);
+  }
+
+  const toml::node* get(const std::string& key) {
+    seen_.insert(key);
+    return t_ ? t_->get(key) : nullptr;
+  }
+  bool has(const std::string& key) const { return t_ && t_->contains(key); }
+
+  std::optional<std::int64_t> integer(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_integer()) fail(key, "must be an integer");
+    return n->as_integer()->get();
+  }
+  std::optional<double> number(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
+    if (!n->is_floating_point()) fail(key, "must be a number");
+    const double v = n->as_floating_point()->get();
+    if (!std::isfinite(v)) fail(key, "must be finite");
+    return v;
+  }
+  std::optional<std::string> string(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_string()) fail(key, "must be a string");
+    return n->as_string()->get();
+  }
+  std::optional<bool> boolean(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    if (!n->is_boolean()) fail(key, "must be true or false");
+    return n->as_boolean()->get();
+  }
+
+  /// An integer key with a lower bound (and optional upper bound).
+  std::size_t count(const std::string& key, std::size_t def, std::int64_t lo) {
+    const auto v = integer(key);
+    if (!v) return def;
+    if (*v < lo) fail(key, "must be >= " + std::to_string(lo));
+    return static_cast<std::size_t>(*v);
+  }
+
+  /// A list of numbers.
+  std::vector<double> row(const toml::node& n, const std::string& key) {
+    const toml::array* a = n.as_array();
+    if (!a) fail(key, "must be an array of numbers");
+    std::vector<double> out;
+    for (const toml::node& e : *a) {
+      if (e.is_integer()) {
+        out.push_back(static_cast<double>(e.as_integer()->get()));
+      } else if (e.is_floating_point()) {
+        const double v = e.as_floating_point()->get();
+        if (!std::isfinite(v)) fail(key, "must contain finite numbers");
+        out.push_back(v);
+      } else {
+        fail(key, "must be an array of numbers");
+      }
+    }
+    if (out.empty()) fail(key, "must not be empty");
+    return out;
+  }
+
+  /// [...] (one path) or [[...], ...] (one per node).
+  std::optional<std::vector<std::vector<double>>> rows(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) return std::nullopt;
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) fail(key, "must be a non-empty array of numbers or of arrays of numbers");
+    if (a->front().is_array()) {
+      std::vector<std::vector<double>> out;
+      for (const toml::node& e : *a) {
+        if (!e.is_array()) fail(key, "must be an array of numbers or of arrays of numbers, not a mix");
+        out.push_back(row(e, key));
+      }
+      return out;
+    }
+    return std::vector<std::vector<double>>{row(*n, key)};
+  }
+
+  void reject_unknown() const {
+    if (!t_) return;
+    for (const auto& [k, v] : *t_) {
+      const std::string key(k.str());
+      if (!seen_.count(key)) throw ConfigError(file_ + ": unknown key " + table_ + "." + key);
+    }
+  }
+
+ private:
+  const toml::table* t_;
+  std::string table_;
+  const std::string& file_;
+  std::set<std::string> seen_;
+};
+
+/// Inline taps or a taps file (relative to the configuration's folder).
+std::vector<std::vector<double>> paths_entry(Section& s, const std::string& key, const std::string& file_key,
+                                             const std::filesystem::path& base) {
+  auto inline_rows = s.rows(key);
+  const auto file = s.string(file_key);
+  if (inline_rows && file) s.fail(key, "and paths." + file_key + " are both given; use one");
+  if (file) {
+    std::filesystem::path p(*file);
+    if (p.is_relative()) p = base / p;
+    try {
+      return read_taps_file(p.string());
+    } catch (const std::exception& e) {
+      s.fail(file_key, std::string("= \"") + *file + "\": " + e.what());
+    }
+  }
+  return inline_rows ? std::move(*inline_rows) : std::vector<std::vector<double>>{};
+}
+
+void check_rows(Section& s, const std::string& key, const std::vector<std::vector<double>>& rows, std::size_t nodes) {
+  if (rows.empty()) return;
+  if (rows.size() != 1 && rows.size() != nodes)
+    s.fail(key, "must have 1 row or one per node (" + std::to_string(nodes) + "), got " +
+                    std::to_string(rows.size()));
+}
+
+}  // namespace
+
+Kernel parse_kernel(const std::string& name) {
+  if (name == "f32") return Kernel::f32;
+  if (name == "f64") return Kernel::f64;
+  if (name == "q15") return Kernel::q15;
+  throw std::invalid_argument("unknown kernel '" + name + "' (f32, f64, q15)");
+}
+
+const char* to_string(Kernel k) {
+  switch (k) {
+    case Kernel::f32: return "f32";
+    case Kernel::f64: return "f64";
+    case Kernel::q15: return "q15";
+  }
+  return "?";
+}
+
+RunConfig parse_config(std::string_view text, const std::string& name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, name);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << e.description();
+    throw ConfigError(msg.str());
+  }
+  static const std::set<std::string> tables = {"audio", "rates", "network", "filter", "paths"};
+  for (const auto& [k, v] : root) {
+    const std::string key(k.str());
+    if (!tables.count(key)) throw ConfigError(name + ": unknown key " + key);
+    if (!v.is_table()) throw ConfigError(name + ": " + key + " must be a table ([" + key + "])");
+  }
+  const auto table = [&](const char* t) { return root[t].as_table(); };
+  const std::filesystem::path base = std::filesystem::path(name).parent_path();
+
+  RunConfig rc;
+  EngineConfig& c = rc.engine;
+  c.mode = Mode::anc_offline;
+
+  // [audio]
+  Section audio(table("audio"), "audio", name);
+  if (const auto sr = audio.number("sample_rate")) {
+    if (!(*sr > 0.0)) audio.fail("sample_rate", "must be > 0");
+    rc.sample_rate = *sr;
+  }
+  rc.block_size = audio.count("block_size", 64, 1);
+  if (rc.block_size > (std::size_t{1} << 20)) audio.fail("block_size", "must be <= 1048576");
+  audio.reject_unknown();
+
+  // [rates]
+  Section rates(table("rates"), "rates", name);
+  c.decimation = rates.count("decimation", 2, 1);
+  c.phase = rates.count("phase", 0, 0);
+  if (c.phase >= c.decimation) rates.fail("phase", "must be < rates.decimation (" + std::to_string(c.decimation) + ")");
+  c.decimator_taps = rates.count("decimator_taps", 0, 1);
+  if (const auto coeffs = rates.rows("decimator_coeffs")) {
+    if (coeffs->size() != 1) rates.fail("decimator_coeffs", "must be one array of numbers");
+    c.decimator_coeffs = (*coeffs)[0];
+    if (rates.has("decimator_taps")) rates.fail("decimator_taps", "and rates.decimator_coeffs are both given; use one");
+  }
+  rates.reject_unknown();
+
+  // [network]
+  Section net(table("network"), "network", name);
+  {
+    const auto nodes = net.integer("nodes");
+    if (!nodes) throw ConfigError(name + ": network.nodes is required");
+    if (*nodes < 1) net.fail("nodes", "must be >= 1");
+    if (*nodes > 4096) net.fail("nodes", "must be <= 4096");
+    c.nodes = static_cast<std::size_t>(*nodes);
+  }
+  const std::size_t n = c.nodes;
+  try {
+    rc.topology = parse_topology(net.string("topology").value_or("ring"));
+  } catch (const std::invalid_argument&) {
+    net.fail("topology", "must be one of ring, line, star, full, geometric, explicit");
+  }
+  const double radius = net.number("radius").value_or(0.45);
+  if (!(radius > 0.0)) net.fail("radius", "must be > 0");
+  const auto seed = net.integer("seed").value_or(1);
+  if (seed < 0) net.fail("seed", "must be >= 0");
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  if (const toml::node* en = net.get("edges")) {
+    const toml::array* a = en->as_array();
+    if (!a) net.fail("edges", "must be an array of [a, b] pairs");
+    for (const toml::node& e : *a) {
+      const toml::array* p = e.as_array();
+      if (!p || p->size() != 2 || !(*p)[0].is_integer() || !(*p)[1].is_integer())
+        net.fail("edges", "must be an array of [a, b] pairs of node indices");
+      const std::int64_t i = (*p)[0].as_integer()->get(), j = (*p)[1].as_integer()->get();
+      if (i < 0 || j < 0 || i >= static_cast<std::int64_t>(n) || j >= static_cast<std::int64_t>(n))
+        net.fail("edges", "has an index outside 0.." + std::to_string(n - 1));
+      if (i == j) net.fail("edges", "has a self-loop [" + std::to_string(i) + ", " + std::to_string(j) + "]");
+      edges.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+    }
+    if (rc.topology != Topology::explicit_edges) net.fail("edges", "is only used with topology = \"explicit\"");
+  } else if (rc.topology == Topology::explicit_edges && n > 1) {
+    net.fail("edges", "is required with topology = \"explicit\"");
+  }
+  try {
+    rc.combination = parse_combination(net.string("combination").value_or("metropolis"));
+  } catch (const std::invalid_argument&) {
+    net.fail("combination", "must be one of metropolis, uniform, relative_degree, none");
+  }
+  c.combine_every = net.count("combine_every", 1, 1);
+  net.reject_unknown();
+  try {
+    switch (rc.topology) {
+      case Topology::ring: rc.graph = make_ring(n); break;
+      case Topology::line: rc.graph = make_line(n); break;
+      case Topology::star: rc.graph = make_star(n); break;
+      case Topology::full: rc.graph = make_full(n); break;
+      case Topology::geometric: rc.graph = make_geometric(n, radius, static_cast<std::uint64_t>(seed)); break;
+      case Topology::explicit_edges: rc.graph = make_explicit(n, edges); break;
+    }
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(name + ": network: " + e.what());
+  }
+  c.combination = combination_matrix(rc.graph, rc.combination);
+
+  // [filter]
+  Section filter(table("filter"), "filter", name);
+  try {
+    rc.kernel = parse_kernel(filter.string("kernel").value_or("f32"));
+  } catch (const std::invalid_argument&) {
+    filter.fail("kernel", "must be one of f32, f64, q15");
+  }
+  c.fast_taps = filter.count("fast_taps", 16, 1);
+  c.slow_taps = filter.count("slow_taps", 8, 0);
+  const auto mu = [&](const char* key) {
+    const double v = filter.number(key).value_or(0.005);
+    if (!(v >= 0.0)) filter.fail(key, "must be >= 0");
+    return v;
+  };
+  c.mu_fast = mu("mu_fast");
+  c.mu_slow = mu("mu_slow");
+  c.normalized = filter.boolean("normalized").value_or(false);
+  c.epsilon = filter.number("epsilon").value_or(1e-6);
+  if (!(c.epsilon > 0.0)) filter.fail("epsilon", "must be > 0");
+  c.leakage = filter.number("leakage").value_or(0.0);
+  if (!(c.leakage >= 0.0)) filter.fail("leakage", "must be >= 0");
+  if (c.leakage * std::max(c.mu_fast, c.mu_slow) >= 1.0)
+    filter.fail("leakage", "times the step size must be < 1 (the weights would be flipped each update)");
+  {
+    const std::string u = filter.string("update").value_or("every_sample");
+    if (u == "every_sample") {
+      c.update = Update::every_sample;
+    } else if (u == "slow_rate") {
+      c.update = Update::slow_rate;
+    } else {
+      filter.fail("update", "must be every_sample or slow_rate");
+    }
+  }
+  {
+    const auto ps = filter.integer("post_shift").value_or(0);
+    if (ps < 0 || ps > 15) filter.fail("post_shift", "must be in 0..15");
+    rc.post_shift = static_cast<int>(ps);
+  }
+  filter.reject_unknown();
+
+  // [paths]
+  Section paths(table("paths"), "paths", name);
+  c.secondary = paths_entry(paths, "secondary", "secondary_file", base);
+  c.secondary_model = paths_entry(paths, "secondary_model", "secondary_model_file", base);
+  rc.primary = paths_entry(paths, "primary", "primary_file", base);
+  paths.reject_unknown();
+  if (c.secondary.empty()) throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
+  check_rows(paths, "secondary", c.secondary, n);
+  check_rows(paths, "secondary_model", c.secondary_model, n);
+  check_rows(paths, "primary", rc.primary, n);
+
+  // The engine validates again (same key names); report its verdict here, at
+  // load time, rather than when the pipeline starts.
+  try {
+    if (rc.kernel == Kernel::f64) {
+      Engine<double> probe(c);
+    } else {
+      Engine<float> probe(c);
+    }
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(name + ": " + e.what());
+  }
+  return rc;
+}
+
+RunConfig load_config(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot open configuration file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw ConfigError(path + ": cannot read configuration file");
+  return parse_config(text.str(), path);
+}
+
+}  // namespace anc::io

@@ -1,0 +1,181 @@
+// The TOML configuration loader: every key reaches the right EngineConfig /
+// RunConfig field, defaults are the documented ones, and bad keys or values
+// are rejected with a message naming the key.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "anc/io/config.hpp"
+
+namespace {
+
+using anc::io::ConfigError;
+using anc::io::parse_config;
+
+const char* kMinimal = "[network]\nnodes = 3\n[paths]\nsecondary = [1.0, 0.5]\n";
+
+std::string error_of(const std::string& text) {
+  try {
+    (void)parse_config(text, "c.toml");
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Config, DefaultsAreTheDocumentedOnes) {
+  const auto rc = parse_config(kMinimal, "c.toml");
+  const auto& c = rc.engine;
+  EXPECT_EQ(rc.kernel, anc::io::Kernel::f32);
+  EXPECT_EQ(rc.block_size, 64u);
+  EXPECT_FALSE(rc.sample_rate.has_value());
+  EXPECT_TRUE(rc.primary.empty());
+  EXPECT_EQ(c.mode, anc::Mode::anc_offline);
+  EXPECT_EQ(c.nodes, 3u);
+  EXPECT_EQ(c.decimation, 2u);
+  EXPECT_EQ(c.phase, 0u);
+  EXPECT_EQ(c.decimator_taps, 0u);  // = 16Δ + 1 in the engine
+  EXPECT_EQ(anc::decimator_taps_for(c).size(), 33u);
+  EXPECT_EQ(c.fast_taps, 16u);
+  EXPECT_EQ(c.slow_taps, 8u);
+  EXPECT_DOUBLE_EQ(c.mu_fast, 0.005);
+  EXPECT_DOUBLE_EQ(c.mu_slow, 0.005);
+  EXPECT_FALSE(c.normalized);
+  EXPECT_DOUBLE_EQ(c.epsilon, 1e-6);
+  EXPECT_DOUBLE_EQ(c.leakage, 0.0);
+  EXPECT_EQ(c.update, anc::Update::every_sample);
+  EXPECT_EQ(c.combine_every, 1u);
+  EXPECT_EQ(rc.topology, anc::Topology::ring);
+  EXPECT_EQ(rc.combination, anc::Combination::metropolis);
+  // Ring of 3 with Metropolis: every n_k = 3, so c_lk = 1/3 everywhere.
+  for (std::size_t l = 0; l < 3; ++l)
+    for (std::size_t k = 0; k < 3; ++k) EXPECT_NEAR(c.combination(l, k), 1.0 / 3.0, 1e-15);
+  ASSERT_EQ(c.secondary.size(), 1u);
+  EXPECT_EQ(c.secondary[0], (std::vector<double>{1.0, 0.5}));
+  EXPECT_TRUE(c.secondary_model.empty());
+}
+
+TEST(Config, EveryKeyReachesItsField) {
+  const auto rc = parse_config(R"(
+[audio]
+sample_rate = 8000
+block_size = 7
+[rates]
+decimation = 3
+phase = 2
+decimator_coeffs = [0.25, 0.5, 0.25]
+[network]
+nodes = 4
+topology = "explicit"
+edges = [[0, 1], [1, 2], [2, 3]]
+combination = "uniform"
+combine_every = 2
+[filter]
+kernel = "f64"
+fast_taps = 5
+slow_taps = 0
+mu_fast = 0
+mu_slow = 0.25
+normalized = true
+epsilon = 0.5
+leakage = 0.125
+update = "slow_rate"
+post_shift = 3
+[paths]
+secondary = [[1.0], [0.5], [0.25], [2.0]]
+secondary_model = [1.0, 0.0]
+primary = [0.0, 1.0]
+)",
+                               "c.toml");
+  const auto& c = rc.engine;
+  EXPECT_EQ(rc.sample_rate.value_or(0), 8000.0);
+  EXPECT_EQ(rc.block_size, 7u);
+  EXPECT_EQ(c.decimation, 3u);
+  EXPECT_EQ(c.phase, 2u);
+  EXPECT_EQ(c.decimator_coeffs, (std::vector<double>{0.25, 0.5, 0.25}));
+  EXPECT_EQ(c.nodes, 4u);
+  EXPECT_EQ(rc.topology, anc::Topology::explicit_edges);
+  EXPECT_EQ(rc.graph.edges().size(), 3u);
+  EXPECT_EQ(rc.combination, anc::Combination::uniform);
+  // Uniform on a line: node 0 has n_0 = 2, so c_00 = c_10 = 1/2.
+  EXPECT_DOUBLE_EQ(c.combination(0, 0), 0.5);
+  EXPECT_DOUBLE_EQ(c.combination(1, 0), 0.5);
+  EXPECT_DOUBLE_EQ(c.combination(2, 0), 0.0);
+  EXPECT_EQ(c.combine_every, 2u);
+  EXPECT_EQ(rc.kernel, anc::io::Kernel::f64);
+  EXPECT_EQ(c.fast_taps, 5u);
+  EXPECT_EQ(c.slow_taps, 0u);
+  EXPECT_EQ(c.mu_fast, 0.0);
+  EXPECT_EQ(c.mu_slow, 0.25);
+  EXPECT_TRUE(c.normalized);
+  EXPECT_EQ(c.epsilon, 0.5);
+  EXPECT_EQ(c.leakage, 0.125);
+  EXPECT_EQ(c.update, anc::Update::slow_rate);
+  EXPECT_EQ(rc.post_shift, 3);
+  EXPECT_EQ(c.secondary.size(), 4u);
+  EXPECT_EQ(c.secondary[3], (std::vector<double>{2.0}));
+  EXPECT_EQ(c.secondary_model, (std::vector<std::vector<double>>{{1.0, 0.0}}));
+  EXPECT_EQ(rc.primary, (std::vector<std::vector<double>>{{0.0, 1.0}}));
+  EXPECT_EQ(rc.input_channels(), 4u);
+}
+
+TEST(Config, RejectsUnknownKeysNamingThem) {
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[filter]\nmu_fst = 0.1\n"), "c.toml: unknown key filter.mu_fst");
+  EXPECT_EQ(error_of(std::string(kMinimal) + "[extra]\na = 1\n"), "c.toml: unknown key extra");
+}
+
+struct BadValue {
+  const char* toml;
+  const char* message;
+};
+
+class ConfigBadValue : public ::testing::TestWithParam<BadValue> {};
+
+TEST_P(ConfigBadValue, IsRejectedNamingTheKey) {
+  const std::string msg = error_of(GetParam().toml);
+  EXPECT_NE(msg.find(GetParam().message), std::string::npos) << "got: " << msg;
+  EXPECT_EQ(msg.rfind("c.toml:", 0), 0u) << msg;
+}
+
+#define NET "[network]\nnodes = 3\n"
+#define SEC "[paths]\nsecondary = [1.0]\n"
+INSTANTIATE_TEST_SUITE_P(
+    All, ConfigBadValue,
+    ::testing::Values(BadValue{NET SEC "[audio]\nblock_size = 0\n", "audio.block_size must be >= 1"},
+                      BadValue{NET SEC "[audio]\nsample_rate = -1\n", "audio.sample_rate must be > 0"},
+                      BadValue{NET SEC "[rates]\ndecimation = 0\n", "rates.decimation must be >= 1"},
+                      BadValue{NET SEC "[rates]\ndecimation = 2\nphase = 2\n", "rates.phase must be < rates.decimation"},
+                      BadValue{NET SEC "[rates]\ndecimator_taps = 0\n", "rates.decimator_taps must be >= 1"},
+                      BadValue{"[network]\nnodes = 0\n" SEC, "network.nodes must be >= 1"},
+                      BadValue{SEC, "network.nodes is required"},
+                      BadValue{NET "topology = \"torus\"\n" SEC, "network.topology must be one of"},
+                      BadValue{NET "topology = \"geometric\"\nradius = 0\n" SEC, "network.radius must be > 0"},
+                      BadValue{NET "combination = \"max\"\n" SEC, "network.combination must be one of"},
+                      BadValue{NET "combine_every = 0\n" SEC, "network.combine_every must be >= 1"},
+                      BadValue{NET "topology = \"explicit\"\nedges = [[0, 1]]\n" SEC, "disconnected"},
+                      BadValue{NET "topology = \"explicit\"\nedges = [[0, 3]]\n" SEC, "network.edges has an index"},
+                      BadValue{NET SEC "[filter]\nkernel = \"f16\"\n", "filter.kernel must be one of"},
+                      BadValue{NET SEC "[filter]\nfast_taps = 0\n", "filter.fast_taps must be >= 1"},
+                      BadValue{NET SEC "[filter]\nslow_taps = -1\n", "filter.slow_taps must be >= 0"},
+                      BadValue{NET SEC "[filter]\nmu_fast = -0.1\n", "filter.mu_fast must be >= 0"},
+                      BadValue{NET SEC "[filter]\nmu_slow = -1e-9\n", "filter.mu_slow must be >= 0"},
+                      BadValue{NET SEC "[filter]\nmu_fast = \"big\"\n", "filter.mu_fast must be a number"},
+                      BadValue{NET SEC "[filter]\nepsilon = 0\n", "filter.epsilon must be > 0"},
+                      BadValue{NET SEC "[filter]\nleakage = -1\n", "filter.leakage must be >= 0"},
+                      BadValue{NET SEC "[filter]\nupdate = \"never\"\n", "filter.update must be"},
+                      BadValue{NET SEC "[filter]\npost_shift = 16\n", "filter.post_shift must be in 0..15"},
+                      BadValue{NET, "paths.secondary (or paths.secondary_file) is required"},
+                      BadValue{NET "[paths]\nsecondary = [[1.0], [2.0]]\n", "paths.secondary must have 1 row or one per node"},
+                      BadValue{NET "[paths]\nsecondary = []\n", "paths.secondary must be a non-empty array"},
+                      BadValue{NET SEC "secondary_file = \"s.txt\"\n", "paths.secondary and paths.secondary_file are both given"},
+                      BadValue{NET "[paths]\nsecondary_file = \"/nonexistent/s.txt\"\n", "paths.secondary_file"},
+                      BadValue{NET SEC "primary = [1.0, \"a\"]\n", "paths.primary must be an array of numbers"},
+                      BadValue{NET SEC "[filter\n", "c.toml:5:8: Error while parsing table header"}));
+
+TEST(Config, MuZeroIsAccepted) {
+  const auto rc = parse_config(std::string(kMinimal) + "[filter]\nmu_fast = 0.0\nmu_slow = 0\n", "c.toml");
+  EXPECT_EQ(rc.engine.mu_fast, 0.0);
+  EXPECT_EQ(rc.engine.mu_slow, 0.0);
+}
+
+}  // namespace
