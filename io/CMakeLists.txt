@@ -7,8 +7,10 @@ pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 find_package(Threads REQUIRED)
 add_library(anc_io
   src/taps_file.cpp
-  src/config.cpp)
+  src/config.cpp
+  src/sound_file.cpp
+  src/offline.cpp)
 add_library(anc::io ALIAS anc_io)
 target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads PkgConfig::SNDFILE
-  PRIVATE anc::options tomlplusplus::tomlplusplus)
+target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads
+  PRIVATE anc::options tomlplusplus::tomlplusplus PkgConfig::SNDFILE)

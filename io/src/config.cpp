@@ -179,6 +179,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   const std::filesystem::path base = std::filesystem::path(name).parent_path();
 
   RunConfig rc;
+  rc.source = name;
   EngineConfig& c = rc.engine;
   c.mode = Mode::anc_offline;
 

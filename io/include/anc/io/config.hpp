@@ -45,6 +45,7 @@ struct RunConfig {
   int post_shift = 0;                    // [filter] post_shift (Q15 headroom, 0..15)
 
   Graph graph;
+  std::string source;  // the file name messages start with
   Topology topology = Topology::ring;
   Combination combination = Combination::metropolis;
 

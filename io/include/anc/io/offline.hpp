@@ -1,0 +1,79 @@
+// Offline processing of a multichannel recording: the body of `anc process`
+// (and of `anc demo`).
+//
+// Input channels x_1..x_N, d_1..d_N (or x_1..x_N only when the configuration
+// has a primary path; d = P ∗ x is then synthesized). Output: the residual
+// e_1..e_N, and optionally the anti-noise y_1..y_N, with exactly as many
+// frames as the input. Streams through anc::StreamPipeline (reader thread ->
+// Engine::process thread -> writer thread), so memory does not grow with the
+// file length. Output files appear only when everything succeeded.
+//
+// The kernel (f32, f64, q15) is dispatched at run time to one instantiation
+// of a template on the sample type and engine type; a Q15 engine with int16
+// I/O plugs in as one more case of that switch.
+//
+// Set-up and file code: allocates and throws (std::runtime_error with a
+// message naming the file, key or channel).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "anc/io/config.hpp"
+#include "anc/io/sound_file.hpp"
+
+namespace anc::io {
+
+struct OfflineProgress {
+  std::uint64_t frames_done = 0;
+  std::uint64_t frames_total = 0;  // from the input's header
+  double sample_rate = 0.0;
+  double elapsed_s = 0.0;
+};
+
+struct OfflineJob {
+  std::string input;
+  std::string output;
+  std::string anti_noise;  // empty: not written
+  SampleFormat format = SampleFormat::same;
+  std::function<void(const OfflineProgress&)> progress;  // ~10 Hz on the calling thread
+  const std::atomic<bool>* cancel = nullptr;
+  std::size_t depth = 8;  // blocks in flight in each ring
+};
+
+struct NodeSummary {
+  double d_power = 0.0, e_power = 0.0;            // mean square over the whole file
+  double d_power_tail = 0.0, e_power_tail = 0.0;  // over the last 10 % of the frames
+  std::uint32_t watchdog_resets = 0;
+  std::uint64_t clipped_e = 0, clipped_y = 0;  // samples clipped in integer output
+  double attenuation_db() const;       // 10·log10(e_power / d_power)
+  double attenuation_tail_db() const;  // same over the last 10 %
+};
+
+struct OfflineSummary {
+  std::string input, output, anti_noise, kernel, output_format;
+  std::uint64_t frames = 0, tail_frames = 0;
+  double sample_rate = 0.0;
+  std::size_t nodes = 0, block_size = 0;
+  double elapsed_s = 0.0;
+  double realtime_factor = 0.0;  // audio seconds per wall-clock second
+  std::vector<NodeSummary> node;
+  /// Network attenuation 10·log10(Σ_k e_power / Σ_k d_power) (whole file / last 10 %).
+  double attenuation_db() const;
+  double attenuation_tail_db() const;
+  std::uint64_t watchdog_resets() const;
+  std::uint64_t clipped() const;
+};
+
+/// Runs the job; throws on any bad input, leaving no output file behind.
+OfflineSummary process_offline(const RunConfig& config, const OfflineJob& job);
+
+/// The per-node table printed on stdout.
+std::string summary_table(const OfflineSummary& s);
+/// The same as a JSON document.
+std::string summary_json(const OfflineSummary& s);
+
+}  // namespace anc::io

@@ -1,0 +1,320 @@
+#include "anc/io/offline.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <type_traits>
+
+#include "anc/dsp/fir.hpp"
+#include "anc/engine/engine.hpp"
+#include "anc/engine/stream_pipeline.hpp"
+
+namespace anc::io {
+namespace {
+
+double db(double ratio) { return 10.0 * std::log10(ratio); }
+
+std::vector<std::string> input_names(std::size_t n, bool with_d) {
+  std::vector<std::string> names;
+  for (std::size_t k = 0; k < n; ++k) names.push_back("x_" + std::to_string(k + 1));
+  if (with_d)
+    for (std::size_t k = 0; k < n; ++k) names.push_back("d_" + std::to_string(k + 1));
+  return names;
+}
+
+/// Checks the input against the configuration (channels, rate, length).
+void check_input(const RunConfig& rc, const SoundReader& in) {
+  const std::size_t n = rc.engine.nodes;
+  const std::size_t want = rc.input_channels();
+  if (in.channels() != want) {
+    const std::string layout = rc.primary.empty()
+                                   ? "x_1..x_" + std::to_string(n) + ", d_1..d_" + std::to_string(n)
+                                   : "x_1..x_" + std::to_string(n) + "; d is synthesized from paths.primary";
+    throw std::runtime_error(in.path() + ": has " + std::to_string(in.channels()) + " channel(s), but network.nodes = " +
+                             std::to_string(n) + " needs " + std::to_string(want) + " (" + layout + ")");
+  }
+  if (rc.sample_rate && std::abs(*rc.sample_rate - in.sample_rate()) > 1e-9)
+    throw std::runtime_error(in.path() + ": sample rate " + std::to_string(in.sample_rate()) +
+                             " Hz differs from audio.sample_rate = " + std::to_string(std::lround(*rc.sample_rate)) +
+                             " in " + rc.source);
+  if (in.frames() <= 0) throw std::runtime_error(in.path() + ": empty file (no audio frames)");
+}
+
+/// One kernel's run: S is the I/O sample type, EngineT the engine on it.
+/// A Q15 engine (int16 I/O) becomes run_kernel<std::int16_t, EngineQ15>.
+template <class S, class EngineT>
+OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::unique_ptr<EngineT> engine) {
+  const std::size_t n = rc.engine.nodes;
+  const bool synth_d = !rc.primary.empty();
+  const bool want_y = !job.anti_noise.empty();
+
+  SoundReader reader(job.input);
+  check_input(rc, reader);
+  reader.set_channel_names(input_names(n, !synth_d));
+  reader.reserve(rc.block_size);
+
+  const int out_format = output_format(reader.format(), job.format, job.output, n, reader.sample_rate());
+  SoundWriter out_e(job.output, n, reader.sample_rate(), out_format);
+  out_e.reserve(rc.block_size);
+  std::optional<SoundWriter> out_y;
+  if (want_y) {
+    const int yf = output_format(reader.format(), job.format, job.anti_noise, n, reader.sample_rate());
+    out_y.emplace(job.anti_noise, n, reader.sample_rate(), yf);
+    out_y->reserve(rc.block_size);
+  }
+
+  // Primary path d = P ∗ x per node (set-up allocates the taps and states).
+  std::vector<std::vector<S>> p_taps;
+  std::vector<std::vector<S>> p_state;
+  std::vector<dsp::Fir<S>> primary;
+  if (synth_d) {
+    if constexpr (std::is_floating_point_v<S>) {
+      for (std::size_t k = 0; k < n; ++k) {
+        const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
+        p_taps.emplace_back(row.begin(), row.end());
+        p_state.emplace_back(dsp::Fir<S>::state_size(row.size()), S{});
+      }
+      for (std::size_t k = 0; k < n; ++k) primary.emplace_back(p_taps[k], p_state[k]);
+    } else {
+      throw std::runtime_error(rc.source + ": paths.primary is not available with this kernel yet");
+    }
+  }
+
+  PipelineShape shape;
+  shape.in_channels = 2 * n;  // d rows are filled by the reader or synthesized
+  shape.out_channels = want_y ? 2 * n : n;
+  shape.block_frames = rc.block_size;
+  shape.depth = job.depth;
+  StreamPipeline<S> pipe(shape);
+
+  const auto total = static_cast<std::uint64_t>(reader.frames());
+  const std::uint64_t tail_len = std::max<std::uint64_t>(1, (total + 5) / 10);
+  const std::uint64_t tail_start = total - std::min(total, tail_len);
+  std::vector<double> sum_d(n, 0.0), sum_e(n, 0.0), tail_d(n, 0.0), tail_e(n, 0.0);
+  std::uint64_t position = 0, tail_count = 0;
+
+  const auto read = [&](PipelineBlock<S>& b) { return reader.read(b.in, b.stride, b.stride); };
+  const auto process = [&](PipelineBlock<S>& b) {
+    if (synth_d) {
+      if constexpr (std::is_floating_point_v<S>) {
+        for (std::size_t k = 0; k < n; ++k)
+          primary[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
+      }
+    }
+    BlockIo<S> io;
+    io.frames = b.frames;
+    io.x = {b.in, b.stride};
+    io.d = {b.in + n * b.stride, b.stride};
+    io.e = {b.out, b.stride};
+    if (want_y) io.y = {b.out + n * b.stride, b.stride};
+    engine->process(io);
+  };
+  const auto write = [&](const PipelineBlock<S>& b) {
+    const std::size_t tail_from =
+        position >= tail_start ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(b.frames, tail_start - position));
+    for (std::size_t k = 0; k < n; ++k) {
+      const S* d = b.in + (n + k) * b.stride;
+      const S* e = b.out + k * b.stride;
+      double sd = 0.0, se = 0.0, td = 0.0, te = 0.0;
+      for (std::size_t i = 0; i < b.frames; ++i) {
+        const auto dv = static_cast<double>(d[i]), ev = static_cast<double>(e[i]);
+        sd += dv * dv;
+        se += ev * ev;
+        if (i >= tail_from) {
+          td += dv * dv;
+          te += ev * ev;
+        }
+      }
+      sum_d[k] += sd;
+      sum_e[k] += se;
+      tail_d[k] += td;
+      tail_e[k] += te;
+    }
+    tail_count += b.frames - tail_from;
+    position += b.frames;
+    out_e.write(b.out, b.stride, b.frames);
+    if (want_y) out_y->write(b.out + n * b.stride, b.stride, b.frames);
+  };
+
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  const auto monitor = [&](std::uint64_t done) {
+    if (!job.progress) return;
+    OfflineProgress p;
+    p.frames_done = done;
+    p.frames_total = total;
+    p.sample_rate = reader.sample_rate();
+    p.elapsed_s = elapsed();
+    job.progress(p);
+  };
+  pipe.run(read, process, write, monitor, job.cancel);
+  const double wall = elapsed();
+
+  out_e.commit();
+  if (out_y) out_y->commit();
+
+  OfflineSummary s;
+  s.input = job.input;
+  s.output = job.output;
+  s.anti_noise = job.anti_noise;
+  s.kernel = to_string(rc.kernel);
+  s.output_format = to_string(job.format);
+  s.frames = position;
+  s.tail_frames = tail_count;
+  s.sample_rate = reader.sample_rate();
+  s.nodes = n;
+  s.block_size = rc.block_size;
+  s.elapsed_s = wall;
+  s.realtime_factor = wall > 0.0 ? (static_cast<double>(position) / s.sample_rate) / wall : 0.0;
+  const double inv = position ? 1.0 / static_cast<double>(position) : 0.0;
+  const double inv_tail = tail_count ? 1.0 / static_cast<double>(tail_count) : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    NodeSummary ns;
+    ns.d_power = sum_d[k] * inv;
+    ns.e_power = sum_e[k] * inv;
+    ns.d_power_tail = tail_d[k] * inv_tail;
+    ns.e_power_tail = tail_e[k] * inv_tail;
+    ns.watchdog_resets = engine->watchdog_resets(k);
+    ns.clipped_e = out_e.clipped(k);
+    ns.clipped_y = out_y ? out_y->clipped(k) : 0;
+    s.node.push_back(ns);
+  }
+  return s;
+}
+
+std::string json_string(const std::string& v) {
+  std::string out = "\"";
+  for (const char ch : v) {
+    const auto u = static_cast<unsigned char>(ch);
+    if (ch == '"' || ch == '\\') {
+      out += '\\';
+      out += ch;
+    } else if (u < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", u);
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out + "\"";
+}
+
+/// JSON has no Inf/NaN: an undefined value (e.g. 0 dB of silence) is null.
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
+std::string fmt_db(double v) {
+  char buf[32];
+  if (std::isnan(v)) return "n/a";
+  if (std::isinf(v)) return v < 0 ? "-inf" : "inf";
+  std::snprintf(buf, sizeof buf, "%.2f", v);
+  return buf;
+}
+
+}  // namespace
+
+double NodeSummary::attenuation_db() const { return db(e_power / d_power); }
+double NodeSummary::attenuation_tail_db() const { return db(e_power_tail / d_power_tail); }
+
+double OfflineSummary::attenuation_db() const {
+  double e = 0.0, d = 0.0;
+  for (const auto& k : node) e += k.e_power, d += k.d_power;
+  return db(e / d);
+}
+double OfflineSummary::attenuation_tail_db() const {
+  double e = 0.0, d = 0.0;
+  for (const auto& k : node) e += k.e_power_tail, d += k.d_power_tail;
+  return db(e / d);
+}
+std::uint64_t OfflineSummary::watchdog_resets() const {
+  std::uint64_t r = 0;
+  for (const auto& k : node) r += k.watchdog_resets;
+  return r;
+}
+std::uint64_t OfflineSummary::clipped() const {
+  std::uint64_t c = 0;
+  for (const auto& k : node) c += k.clipped_e + k.clipped_y;
+  return c;
+}
+
+OfflineSummary process_offline(const RunConfig& rc, const OfflineJob& job) {
+  switch (rc.kernel) {
+    case Kernel::f32: return run_kernel<float>(rc, job, std::make_unique<Engine<float>>(rc.engine));
+    case Kernel::f64: return run_kernel<double>(rc, job, std::make_unique<Engine<double>>(rc.engine));
+    case Kernel::q15:
+      // Plugs in as run_kernel<std::int16_t>(rc, job, std::make_unique<EngineQ15>(...)).
+      throw std::runtime_error(rc.source + ": filter.kernel = \"q15\" is not available yet (use \"f32\" or \"f64\")");
+  }
+  throw std::logic_error("unknown kernel");
+}
+
+std::string summary_table(const OfflineSummary& s) {
+  std::ostringstream o;
+  char line[256];
+  std::snprintf(line, sizeof line, "%s -> %s: %zu nodes, kernel %s, %llu frames at %.0f Hz (%.2f s), %.2f s wall, %.1fx real time\n",
+                s.input.c_str(), s.output.c_str(), s.nodes, s.kernel.c_str(), static_cast<unsigned long long>(s.frames),
+                s.sample_rate, static_cast<double>(s.frames) / s.sample_rate, s.elapsed_s, s.realtime_factor);
+  o << line;
+  std::snprintf(line, sizeof line, "%7s %12s %12s %12s %14s %9s %9s\n", "node", "d [dB]", "e [dB]", "atten [dB]",
+                "last 10% [dB]", "watchdog", "clipped");
+  o << line;
+  double sd = 0.0, se = 0.0;
+  for (std::size_t k = 0; k < s.node.size(); ++k) {
+    const auto& n = s.node[k];
+    sd += n.d_power;
+    se += n.e_power;
+    std::snprintf(line, sizeof line, "%7zu %12s %12s %12s %14s %9u %9llu\n", k + 1, fmt_db(db(n.d_power)).c_str(),
+                  fmt_db(db(n.e_power)).c_str(), fmt_db(n.attenuation_db()).c_str(), fmt_db(n.attenuation_tail_db()).c_str(),
+                  n.watchdog_resets, static_cast<unsigned long long>(n.clipped_e + n.clipped_y));
+    o << line;
+  }
+  const double nn = s.node.empty() ? 1.0 : static_cast<double>(s.node.size());
+  std::snprintf(line, sizeof line, "%7s %12s %12s %12s %14s %9llu %9llu\n", "network", fmt_db(db(sd / nn)).c_str(),
+                fmt_db(db(se / nn)).c_str(), fmt_db(s.attenuation_db()).c_str(), fmt_db(s.attenuation_tail_db()).c_str(),
+                static_cast<unsigned long long>(s.watchdog_resets()), static_cast<unsigned long long>(s.clipped()));
+  o << line;
+  return o.str();
+}
+
+std::string summary_json(const OfflineSummary& s) {
+  std::ostringstream o;
+  o << "{\n";
+  o << "  \"input\": " << json_string(s.input) << ",\n";
+  o << "  \"output\": " << json_string(s.output) << ",\n";
+  o << "  \"anti_noise\": " << (s.anti_noise.empty() ? "null" : json_string(s.anti_noise)) << ",\n";
+  o << "  \"kernel\": " << json_string(s.kernel) << ",\n";
+  o << "  \"output_format\": " << json_string(s.output_format) << ",\n";
+  o << "  \"nodes\": " << s.nodes << ",\n";
+  o << "  \"block_size\": " << s.block_size << ",\n";
+  o << "  \"sample_rate\": " << json_number(s.sample_rate) << ",\n";
+  o << "  \"frames\": " << s.frames << ",\n";
+  o << "  \"tail_frames\": " << s.tail_frames << ",\n";
+  o << "  \"elapsed_s\": " << json_number(s.elapsed_s) << ",\n";
+  o << "  \"realtime_factor\": " << json_number(s.realtime_factor) << ",\n";
+  o << "  \"attenuation_db\": " << json_number(s.attenuation_db()) << ",\n";
+  o << "  \"attenuation_tail_db\": " << json_number(s.attenuation_tail_db()) << ",\n";
+  o << "  \"watchdog_resets\": " << s.watchdog_resets() << ",\n";
+  o << "  \"clipped\": " << s.clipped() << ",\n";
+  o << "  \"node\": [\n";
+  for (std::size_t k = 0; k < s.node.size(); ++k) {
+    const auto& n = s.node[k];
+    o << "    {\"node\": " << k + 1 << ", \"d_power\": " << json_number(n.d_power)
+      << ", \"e_power\": " << json_number(n.e_power) << ", \"attenuation_db\": " << json_number(n.attenuation_db())
+      << ", \"d_power_tail\": " << json_number(n.d_power_tail) << ", \"e_power_tail\": " << json_number(n.e_power_tail)
+      << ", \"attenuation_tail_db\": " << json_number(n.attenuation_tail_db())
+      << ", \"watchdog_resets\": " << n.watchdog_resets << ", \"clipped_e\": " << n.clipped_e
+      << ", \"clipped_y\": " << n.clipped_y << "}" << (k + 1 < s.node.size() ? "," : "") << "\n";
+  }
+  o << "  ]\n}\n";
+  return o.str();
+}
+
+}  // namespace anc::io

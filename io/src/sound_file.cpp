@@ -1,0 +1,281 @@
+#include "anc/io/sound_file.hpp"
+
+#include <fcntl.h>
+#include <sndfile.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+#include <type_traits>
+
+namespace anc::io {
+namespace {
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& ch : ext) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+  return ext;
+}
+
+bool float_subtype(int format) {
+  const int sub = format & SF_FORMAT_SUBMASK;
+  return sub == SF_FORMAT_FLOAT || sub == SF_FORMAT_DOUBLE;
+}
+
+template <class T>
+sf_count_t readf(SNDFILE* sf, T* buf, sf_count_t frames) {
+  if constexpr (std::is_same_v<T, float>) return sf_readf_float(sf, buf, frames);
+  else if constexpr (std::is_same_v<T, double>) return sf_readf_double(sf, buf, frames);
+  else return sf_readf_short(sf, buf, frames);
+}
+
+template <class T>
+sf_count_t writef(SNDFILE* sf, const T* buf, sf_count_t frames) {
+  if constexpr (std::is_same_v<T, float>) return sf_writef_float(sf, buf, frames);
+  else if constexpr (std::is_same_v<T, double>) return sf_writef_double(sf, buf, frames);
+  else return sf_writef_short(sf, buf, frames);
+}
+
+std::atomic<unsigned> temp_counter{0};
+
+}  // namespace
+
+SampleFormat parse_sample_format(const std::string& name) {
+  if (name == "same") return SampleFormat::same;
+  if (name == "float") return SampleFormat::float32;
+  if (name == "pcm16") return SampleFormat::pcm16;
+  if (name == "pcm24") return SampleFormat::pcm24;
+  throw std::invalid_argument("unknown sample format '" + name + "' (same, float, pcm16, pcm24)");
+}
+
+const char* to_string(SampleFormat f) {
+  switch (f) {
+    case SampleFormat::same: return "same";
+    case SampleFormat::float32: return "float";
+    case SampleFormat::pcm16: return "pcm16";
+    case SampleFormat::pcm24: return "pcm24";
+  }
+  return "?";
+}
+
+// ---------------------------------------------------------------- reader
+
+SoundReader::SoundReader(const std::string& path) : path_(path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw SoundFileError(path + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) throw SoundFileError(path + ": is a directory, not a sound file");
+  if (::access(path.c_str(), R_OK) != 0)
+    throw SoundFileError(path + ": cannot read: " + std::strerror(errno));
+  SF_INFO info{};
+  sf_ = sf_open(path.c_str(), SFM_READ, &info);
+  if (!sf_) throw SoundFileError(path + ": not a readable sound file (" + sf_strerror(nullptr) + ")");
+  frames_ = info.frames;
+  channels_ = static_cast<std::size_t>(info.channels);
+  rate_ = info.samplerate;
+  format_ = info.format;
+}
+
+SoundReader::~SoundReader() {
+  if (sf_) sf_close(sf_);
+}
+
+bool SoundReader::is_float() const noexcept { return float_subtype(format_); }
+
+void SoundReader::reserve(std::size_t max_frames) {
+  const std::size_t n = max_frames * channels_;
+  scratch_f_.reserve(n);
+  scratch_d_.reserve(n);
+}
+
+std::string SoundReader::channel_label(std::size_t c) const {
+  std::string s = "channel " + std::to_string(c + 1);
+  if (c < names_.size() && !names_[c].empty()) s += " (" + names_[c] + ")";
+  return s;
+}
+
+template <class T>
+std::size_t SoundReader::read(T* out, std::size_t stride, std::size_t frames) {
+  std::vector<T>* scratch = nullptr;
+  if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
+  else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;
+  else scratch = &scratch_s_;
+  if (scratch->size() < frames * channels_) scratch->resize(frames * channels_);
+  const sf_count_t got = readf(sf_, scratch->data(), static_cast<sf_count_t>(frames));
+  if (got < 0 || sf_error(sf_) != SF_ERR_NO_ERROR)
+    throw SoundFileError(path_ + ": read error at frame " + std::to_string(position_) + ": " + sf_strerror(sf_));
+  const auto n = static_cast<std::size_t>(got);
+  const T* in = scratch->data();
+  for (std::size_t c = 0; c < channels_; ++c) {
+    T* dst = out + c * stride;
+    for (std::size_t i = 0; i < n; ++i) dst[i] = in[i * channels_ + c];
+  }
+  if constexpr (std::is_floating_point_v<T>) {
+    if (is_float()) {
+      for (std::size_t i = 0; i < n * channels_; ++i) {
+        if (!std::isfinite(in[i])) {
+          const std::size_t frame = static_cast<std::size_t>(position_) + i / channels_;
+          std::ostringstream msg;
+          msg << path_ << ": " << (std::isnan(in[i]) ? "NaN" : "Inf") << " sample in " << channel_label(i % channels_)
+              << " at frame " << frame << " (t = " << static_cast<double>(frame) / rate_ << " s)";
+          throw SoundFileError(msg.str());
+        }
+      }
+    }
+  }
+  position_ += got;
+  return n;
+}
+
+template std::size_t SoundReader::read<float>(float*, std::size_t, std::size_t);
+template std::size_t SoundReader::read<double>(double*, std::size_t, std::size_t);
+template std::size_t SoundReader::read<short>(short*, std::size_t, std::size_t);
+
+// ---------------------------------------------------------------- format
+
+int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels,
+                  int sample_rate) {
+  const std::string ext = lower_extension(out_path);
+  int major = input_format & SF_FORMAT_TYPEMASK;
+  if (ext == ".wav") major = channels > 2 ? SF_FORMAT_WAVEX : SF_FORMAT_WAV;
+  else if (ext == ".flac") major = SF_FORMAT_FLAC;
+  else if (ext == ".aif" || ext == ".aiff") major = SF_FORMAT_AIFF;
+  else if (ext == ".caf") major = SF_FORMAT_CAF;
+  else if (ext == ".w64") major = SF_FORMAT_W64;
+  else if (ext == ".rf64") major = SF_FORMAT_RF64;
+  int sub = input_format & SF_FORMAT_SUBMASK;
+  switch (f) {
+    case SampleFormat::same: break;
+    case SampleFormat::float32: sub = SF_FORMAT_FLOAT; break;
+    case SampleFormat::pcm16: sub = SF_FORMAT_PCM_16; break;
+    case SampleFormat::pcm24: sub = SF_FORMAT_PCM_24; break;
+  }
+  SF_INFO info{};
+  info.channels = static_cast<int>(channels);
+  info.samplerate = sample_rate;
+  info.format = major | sub;
+  if (!sf_format_check(&info)) {
+    // A WAV of more than 2 channels falls back to plain WAV if WAVEX refuses.
+    info.format = SF_FORMAT_WAV | sub;
+    if (major == SF_FORMAT_WAVEX && sf_format_check(&info)) return info.format;
+    throw SoundFileError(out_path + ": this container cannot hold " + std::to_string(channels) +
+                         " channels of the requested sample format (try --format pcm16, pcm24 or float, or a .wav name)");
+  }
+  return info.format;
+}
+
+// ---------------------------------------------------------------- writer
+
+SoundWriter::SoundWriter(const std::string& path, std::size_t channels, int sample_rate, int format)
+    : path_(path), channels_(channels), clipped_(channels, 0) {
+  const std::filesystem::path p(path);
+  const std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
+  std::error_code ec;
+  if (!std::filesystem::is_directory(dir, ec)) throw SoundFileError(path + ": folder " + dir.string() + " does not exist");
+  // A unique hidden name in the same folder, so the final rename is atomic.
+  int fd = -1;
+  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
+    // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on a chain of string operator+.
+    std::string name(".");
+    name.append(p.filename().string()).append(".tmp-").append(std::to_string(::getpid()));
+    name.append("-").append(std::to_string(temp_counter.fetch_add(1)));
+    temp_ = (dir / name).string();
+    fd = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) throw SoundFileError(path + ": cannot create file: " + std::strerror(errno));
+  }
+  if (fd < 0) throw SoundFileError(path + ": cannot create a temporary file");
+  SF_INFO info{};
+  info.channels = static_cast<int>(channels);
+  info.samplerate = sample_rate;
+  info.format = format;
+  sf_ = sf_open_fd(fd, SFM_WRITE, &info, SF_TRUE);
+  if (!sf_) {
+    const std::string why = sf_strerror(nullptr);
+    ::close(fd);
+    ::unlink(temp_.c_str());
+    throw SoundFileError(path + ": cannot write this format: " + why);
+  }
+  integer_ = !float_subtype(format);
+  if (integer_) sf_command(sf_, SFC_SET_CLIPPING, nullptr, SF_TRUE);
+}
+
+SoundWriter::~SoundWriter() {
+  if (!committed_) discard();
+}
+
+void SoundWriter::discard() noexcept {
+  if (sf_) sf_close(sf_);
+  sf_ = nullptr;
+  if (!temp_.empty()) ::unlink(temp_.c_str());
+  temp_.clear();
+}
+
+void SoundWriter::reserve(std::size_t max_frames) {
+  scratch_f_.reserve(max_frames * channels_);
+  scratch_d_.reserve(max_frames * channels_);
+}
+
+template <class T>
+void SoundWriter::write(const T* in, std::size_t stride, std::size_t frames) {
+  std::vector<T>* scratch = nullptr;
+  if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
+  else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;
+  else scratch = &scratch_s_;
+  if (scratch->size() < frames * channels_) scratch->resize(frames * channels_);
+  T* out = scratch->data();
+  for (std::size_t c = 0; c < channels_; ++c) {
+    const T* src = in + c * stride;
+    if constexpr (std::is_floating_point_v<T>) {
+      if (integer_) {
+        std::uint64_t clips = 0;
+        for (std::size_t i = 0; i < frames; ++i) {
+          T v = src[i];
+          if (v > T(1)) {
+            v = T(1);
+            ++clips;
+          } else if (v < T(-1)) {
+            v = T(-1);
+            ++clips;
+          }
+          out[i * channels_ + c] = v;
+        }
+        clipped_[c] += clips;
+        continue;
+      }
+    }
+    for (std::size_t i = 0; i < frames; ++i) out[i * channels_ + c] = src[i];
+  }
+  const sf_count_t put = writef(sf_, out, static_cast<sf_count_t>(frames));
+  if (put != static_cast<sf_count_t>(frames))
+    throw SoundFileError(path_ + ": write failed: " + sf_strerror(sf_));
+  written_ += frames;
+}
+
+template void SoundWriter::write<float>(const float*, std::size_t, std::size_t);
+template void SoundWriter::write<double>(const double*, std::size_t, std::size_t);
+template void SoundWriter::write<short>(const short*, std::size_t, std::size_t);
+
+void SoundWriter::commit() {
+  if (committed_) return;
+  sf_write_sync(sf_);
+  const int err = sf_close(sf_);
+  sf_ = nullptr;
+  if (err != 0) {
+    discard();
+    throw SoundFileError(path_ + ": cannot finish the file: " + sf_error_number(err));
+  }
+  if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    discard();
+    throw SoundFileError(path_ + ": cannot rename the temporary file into place: " + why);
+  }
+  committed_ = true;
+}
+
+}  // namespace anc::io
