@@ -1,79 +1,139 @@
-// `anc demo`: the E3 ANC scenario of the paper (10 nodes, FxDMLMS) on
-// simulated audio, with per-node attenuation and the Wiener floor.
+// `anc demo`: the README's main job on a built-in default, end to end through
+// the offline path. Synthesizes the E3 ANC scenario of the paper (10 nodes,
+// 16 kHz) as a multichannel recording, writes the matching configuration,
+// processes the recording with the same code as `anc process`, and reports
+// the per-node attenuation beside the Wiener floor.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <memory>
+#include <sstream>
+#include <stdexcept>
 #include <vector>
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/scenario.hpp"
 #include "anc/engine/wiener.hpp"
+#include "anc/io/config.hpp"
+#include "anc/io/offline.hpp"
+#include "anc/io/sound_file.hpp"
 #include "commands.hpp"
 
 namespace anc::cli {
 namespace {
 
 struct DemoOptions {
-  double seconds = 5.0;
+  double seconds = 10.0;
   double rate = 16000.0;
-  std::uint64_t seed = 1;
+  std::uint64_t seed = 7;
   std::size_t block = 64;
+  std::string out = "anc-demo";
 };
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
+
+std::string taps_text(const std::vector<double>& taps) {
+  std::ostringstream o;
+  o.precision(17);
+  o << "[";
+  for (std::size_t i = 0; i < taps.size(); ++i) o << (i ? ", " : "") << taps[i];
+  o << "]";
+  return o.str();
+}
+
+/// The built-in default: the E3 set-up as a configuration file.
+std::string default_config(const AncScenario& sc, const AncScenarioOptions& so, const DemoOptions& o) {
+  std::ostringstream t;
+  t << "# anc demo: the E3 ANC scenario (Lu, Yang, Zhang 2020), seed " << so.seed << "\n"
+    << "[audio]\nsample_rate = " << static_cast<long>(o.rate) << "\nblock_size = " << o.block << "\n\n"
+    << "[rates]\ndecimation = " << so.decimation << "\nphase = " << so.phase << "\n\n"
+    << "[network]\nnodes = " << so.nodes << "\ntopology = \"geometric\"\nradius = " << so.radius
+    << "\nseed = " << so.seed << "\ncombination = \"metropolis\"\n\n"
+    << "[filter]\nkernel = \"f32\"\nfast_taps = " << so.fast_taps << "\nslow_taps = " << so.slow_taps
+    << "\nmu_fast = " << so.mu << "\nmu_slow = " << so.mu << "\n\n"
+    << "[paths]\n# S, common to all nodes; the model is S itself\nsecondary = " << taps_text(sc.secondary) << "\n";
+  return t.str();
+}
+
+void write_text(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream f(p);
+  f << text;
+  if (!f.good()) throw std::runtime_error(p.string() + ": cannot write");
+}
 
 void run_demo(const DemoOptions& o) {
   AncScenarioOptions so;
   so.seed = o.seed;
   const AncScenario sc = make_anc_scenario(so);
   const auto frames = static_cast<std::size_t>(o.seconds * o.rate);
+  if (frames == 0) throw std::runtime_error("--seconds: too short for one frame");
   const AncSignals sig = make_anc_signals(sc, frames, o.seed, 0);
   const std::size_t n = sc.config.nodes;
 
-  std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = 0.45, seed %llu), M1 = %zu, M2 = %zu, "
+  const std::filesystem::path dir(o.out);
+  std::filesystem::create_directories(dir);
+  const std::string cfg_path = (dir / "config.toml").string();
+  const std::string rec_path = (dir / "recording.wav").string();
+  const std::string text = default_config(sc, so, o);
+  write_text(cfg_path, text);
+
+  // The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1).
+  {
+    std::vector<double> planar(sig.x);
+    planar.insert(planar.end(), sig.d.begin(), sig.d.end());
+    io::SoundWriter w(rec_path, 2 * n, static_cast<int>(o.rate),
+                      io::output_format(0, io::SampleFormat::float32, rec_path, 2 * n, static_cast<int>(o.rate)));
+    for (std::size_t t = 0; t < frames; t += 4096) w.write(planar.data() + t, frames, std::min<std::size_t>(4096, frames - t));
+    w.commit();
+  }
+
+  std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
               "delta = %zu, mu = %g, %.1f s at %.0f Hz\n",
-              n, static_cast<unsigned long long>(sc.graph.seed_used), sc.config.fast_taps, sc.config.slow_taps,
-              sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate);
+              n, so.radius, static_cast<unsigned long long>(sc.graph.seed_used), sc.config.fast_taps,
+              sc.config.slow_taps, sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate);
+  std::printf("wrote %s and %s; processing as: anc process --config %s %s %s --anti-noise %s\n\n", cfg_path.c_str(),
+              rec_path.c_str(), cfg_path.c_str(), rec_path.c_str(), (dir / "residual.wav").string().c_str(),
+              (dir / "anti_noise.wav").string().c_str());
 
-  Engine<double> engine(sc.config);
-  std::vector<double> e(n * frames);
-  for (std::size_t t = 0; t < frames; t += o.block) {
-    BlockIo<double> io;
-    io.frames = std::min(o.block, frames - t);
-    io.x = {sig.x.data() + t, frames};
-    io.d = {sig.d.data() + t, frames};
-    io.e = {e.data() + t, frames};
-    engine.process(io);
-  }
+  const io::RunConfig rc = io::parse_config(text, cfg_path);
+  io::OfflineJob job;
+  job.input = rec_path;
+  job.output = (dir / "residual.wav").string();
+  job.anti_noise = (dir / "anti_noise.wav").string();
+  const io::OfflineSummary s = io::process_offline(rc, job);
+  const std::string table = io::summary_table(s);
+  std::fputs(table.c_str(), stdout);
+  write_text(dir / "summary.txt", table);
+  write_text(dir / "summary.json", io::summary_json(s));
 
-  // Attenuation over the last second (steady state) and the Wiener floor.
-  const std::size_t tail = std::min(frames, static_cast<std::size_t>(o.rate));
-  const auto tail_len = static_cast<double>(tail);
-  double sum_e = 0.0, sum_d = 0.0, sum_floor = 0.0;
-  std::printf("%5s %12s %12s %12s %12s\n", "node", "d [dB]", "e [dB]", "atten [dB]", "floor [dB]");
+  // Steady state (last 10 %) against the Wiener floor of the same lengths.
+  std::printf("\n%7s %16s %12s\n", "node", "last 10% [dB]", "floor [dB]");
+  double sum_floor = 0.0, sum_d = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    double pe = 0.0, pd = 0.0;
-    for (std::size_t t = frames - tail; t < frames; ++t) {
-      pe += e[k * frames + t] * e[k * frames + t];
-      pd += sig.d[k * frames + t] * sig.d[k * frames + t];
-    }
     const WienerResult w = anc_wiener_floor({sig.x.data() + k * frames, frames}, {sig.d.data() + k * frames, frames},
-                                            sc.secondary, sc.config, 64);
-    sum_e += pe / tail_len;
-    sum_d += pd / tail_len;
+                                            sc.secondary, rc.engine, 64);
     sum_floor += w.floor_power;
-    std::printf("%5zu %12.2f %12.2f %12.2f %12.2f\n", k, db(pd / tail_len), db(pe / tail_len), db(pe / pd),
-                w.attenuation_db());
+    sum_d += w.d_power;
+    std::printf("%7zu %16.2f %12.2f\n", k + 1, s.node[k].attenuation_tail_db(), w.attenuation_db());
   }
-  std::printf("network attenuation: %.2f dB (Wiener floor %.2f dB)\n", db(sum_e / sum_d), db(sum_floor / sum_d));
+  std::printf("%7s %16.2f %12.2f\n", "network", s.attenuation_tail_db(), db(sum_floor / sum_d));
+  std::printf("\nnetwork attenuation: %.2f dB over the last 10 %% (%.2f dB over the whole file); Wiener floor %.2f dB\n",
+              s.attenuation_tail_db(), s.attenuation_db(), db(sum_floor / sum_d));
+  std::printf("outputs in %s: recording.wav, config.toml, residual.wav, anti_noise.wav, summary.txt, summary.json\n",
+              dir.string().c_str());
 }
 
 }  // namespace
 
 void add_demo(CLI::App& app) {
   auto opt = std::make_shared<DemoOptions>();
-  CLI::App* sub = app.add_subcommand("demo", "Run the E3 ANC scenario (10 nodes) and print the attenuation");
-  sub->add_option("--seconds", opt->seconds, "Simulated audio length")->check(CLI::PositiveNumber)->capture_default_str();
+  CLI::App* sub = app.add_subcommand(
+      "demo", "Synthesize the E3 ANC scenario (10 nodes, 16 kHz), process it offline, report the attenuation");
+  sub->add_option("--out", opt->out, "Output folder")->capture_default_str();
+  sub->add_option("--seconds", opt->seconds, "Length of the synthesized recording")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario seed")->capture_default_str();
   sub->add_option("--block", opt->block, "Block size in frames")->check(CLI::PositiveNumber)->capture_default_str();
   sub->callback([opt] { run_demo(*opt); });
