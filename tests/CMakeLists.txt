@@ -15,3 +15,11 @@ endfunction()
 
 # Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
 anc_add_test(test_config test_config.cpp LIBS anc::io)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ANC_TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+if(TARGET anc)
+  # Runs the anc binary on real files; the path comes from the build.
+  anc_add_test(test_process test_process.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
+  target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+  add_dependencies(test_process anc)
+endif()
