@@ -103,10 +103,12 @@ class StreamPipeline {
           std::uint32_t b = 0;
           if (!pop_wait(free_, b)) return;
           PipelineBlock<S>& blk = blocks_[b];
-          blk.frames = read(blk);
-          if (blk.frames > shape_.block_frames) throw std::logic_error("pipeline: reader overfilled a block");
+          const std::size_t frames = read(blk);
+          if (frames > shape_.block_frames) throw std::logic_error("pipeline: reader overfilled a block");
+          blk.frames = frames;
+          // After the push the block belongs to the next stage: use the local copy.
           (void)filled_.try_push(b);  // cannot fail: capacity >= number of blocks
-          if (blk.frames == 0) return;
+          if (frames == 0) return;
         }
       });
     });
@@ -116,9 +118,10 @@ class StreamPipeline {
           std::uint32_t b = 0;
           if (!pop_wait(filled_, b)) return;
           PipelineBlock<S>& blk = blocks_[b];
-          if (blk.frames) process(blk);
+          const std::size_t frames = blk.frames;
+          if (frames) process(blk);
           (void)done_.try_push(b);
-          if (blk.frames == 0) return;
+          if (frames == 0) return;
         }
       });
     });
@@ -134,7 +137,7 @@ class StreamPipeline {
           }
           write(blk);
           written_.fetch_add(blk.frames, std::memory_order_relaxed);
-          (void)free_.try_push(b);
+          (void)free_.try_push(b);  // last touch of blk
         }
       });
     });
@@ -172,12 +175,13 @@ class StreamPipeline {
   /// Pops with back-off; false when the pipeline is stopping.
   bool pop_wait(platform::SpscQueue<std::uint32_t>& q, std::uint32_t& b) {
     for (unsigned spins = 0;; ++spins) {
-      if (q.try_pop(b)) return true;
+      // Checked before every pop, so a stream that never waits still stops.
       if (stop_.load(std::memory_order_acquire)) return false;
       if (cancel_ && cancel_->load(std::memory_order_relaxed)) {
         stop_.store(true, std::memory_order_release);
         return false;
       }
+      if (q.try_pop(b)) return true;
       if (spins < 64) continue;
       if (spins < 128) {
         std::this_thread::yield();

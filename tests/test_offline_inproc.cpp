@@ -1,0 +1,72 @@
+// anc::io::process_offline called in-process (no CLI), so the whole offline
+// pipeline — libsndfile reader thread, Engine::process thread, writer thread —
+// also runs under ThreadSanitizer (tools/test builds this in build-tsan).
+// The output must equal the engine run directly on the same samples.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <unistd.h>
+
+#include "anc/engine/engine.hpp"
+#include "anc/io/config.hpp"
+#include "anc/io/offline.hpp"
+#include "anc/io/sound_file.hpp"
+
+namespace {
+
+TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("anc-inproc-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::size_t n = 3, frames = 30001;
+  const std::string text =
+      "[audio]\nblock_size = 50\n[network]\nnodes = 3\n[filter]\nkernel = \"f64\"\nfast_taps = 6\nslow_taps = 3\n"
+      "mu_fast = 0.02\nmu_slow = 0.02\n[paths]\nsecondary = [1.0, 0.4]\nprimary = [0.3, 0.8, -0.2]\n";
+  const anc::io::RunConfig rc = anc::io::parse_config(text, (dir / "c.toml").string());
+
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 0.25);
+  std::vector<double> x(n * frames);
+  for (double& v : x) v = g(rng);
+  const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
+  {
+    anc::io::SoundWriter w(in, n, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, n, 16000));
+    w.write(x.data(), frames, frames);
+    w.commit();
+  }
+  anc::io::OfflineJob job;
+  job.input = in;
+  job.output = out;
+  job.depth = 3;  // a short ring: the threads wait on each other often
+  const anc::io::OfflineSummary s = anc::io::process_offline(rc, job);
+  EXPECT_EQ(s.frames, frames);
+
+  // Reference: d = P ∗ x by a naive convolution, then the engine in one block.
+  const std::vector<double> p = {0.3, 0.8, -0.2};
+  std::vector<double> d(n * frames, 0.0), e(n * frames);
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t t = 0; t < frames; ++t)
+      for (std::size_t j = 0; j < p.size() && j <= t; ++j) d[k * frames + t] += p[j] * x[k * frames + t - j];
+  anc::Engine<double> engine(rc.engine);
+  anc::BlockIo<double> io;
+  io.frames = frames;
+  io.x = {x.data(), frames};
+  io.d = {d.data(), frames};
+  io.e = {e.data(), frames};
+  engine.process(io);
+
+  anc::io::SoundReader r(out);
+  ASSERT_EQ(r.channels(), n);
+  std::vector<double> got(n * frames);
+  ASSERT_EQ(r.read(got.data(), frames, frames), frames);
+  double max_err = 0.0;
+  for (std::size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::abs(got[i] - e[i]));
+  // The FIR of the primary path sums in another order than the naive loop.
+  EXPECT_LT(max_err, 1e-12);
+  fs::remove_all(dir);
+}
+
+}  // namespace
