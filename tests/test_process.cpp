@@ -286,9 +286,7 @@ TEST_F(BadInput, DisconnectedExplicitGraph) {
   write_text(dir / "g.toml",
              subst(config_text(4), "nodes = 4", "nodes = 4\ntopology = \"explicit\"\nedges = [[0, 1], [2, 3]]"));
   write_wav(dir / "in8.wav", 8, 16000, SF_FORMAT_FLOAT, make_signals(4, 100, 10));
-  expect_rejected(dir, args("in8.wav", "g.toml"), "g.toml: network: ");
-  const RunResult r = run_anc(args("in8.wav", "g.toml"), dir);
-  EXPECT_NE(r.err.find("disconnected"), std::string::npos) << r.err;
+  expect_rejected(dir, args("in8.wav", "g.toml"), "g.toml: network.edges: the explicit graph is disconnected");
 }
 
 TEST_F(BadInput, Q15NotAvailableYet) {

@@ -260,7 +260,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
       case Topology::explicit_edges: rc.graph = make_explicit(n, edges); break;
     }
   } catch (const std::invalid_argument& e) {
-    throw ConfigError(name + ": network: " + e.what());
+    throw ConfigError(name + ": " + e.what());  // the messages name their network.* key
   }
   c.combination = combination_matrix(rc.graph, rc.combination);
 
