@@ -203,6 +203,50 @@ TEST(Process, WatchdogEventsAreReported) {
   for (double v : e.samples) ASSERT_TRUE(std::isfinite(v));
 }
 
+TEST(Process, FlacAndAiffInAndOut) {
+  ScratchDir dir;
+  const std::size_t n = 2, frames = 4097;
+  write_text(dir / "c.toml", subst(config_text(n), "mu_fast = 0.01\nmu_slow = 0.01", "mu_fast = 0\nmu_slow = 0"));
+  // PCM16 FLAC input: with μ = 0 the residual is d, so a lossless round trip
+  // through pcm16 must give the input's d samples back exactly.
+  const auto sig = make_signals(n, frames, 12);
+  {
+    SF_INFO info{};
+    info.channels = 4;
+    info.samplerate = 16000;
+    info.format = SF_FORMAT_FLAC | SF_FORMAT_PCM_16;
+    SNDFILE* sf = sf_open((dir / "in.flac").c_str(), SFM_WRITE, &info);
+    ASSERT_NE(sf, nullptr);
+    std::vector<double> inter(4 * frames);
+    for (std::size_t t = 0; t < frames; ++t)
+      for (std::size_t c = 0; c < 4; ++c) inter[t * 4 + c] = sig[c * frames + t];
+    ASSERT_EQ(sf_writef_double(sf, inter.data(), static_cast<sf_count_t>(frames)), static_cast<sf_count_t>(frames));
+    sf_close(sf);
+  }
+  // libsndfile scales double -> int by 0x7FFF without clipping mode: compare
+  // with the samples as decoded from the input file.
+  const Audio in = read_audio(dir / "in.flac");
+  ASSERT_EQ(in.frames(), frames);
+  for (const char* name : {"out.flac", "out.aiff"}) {
+    const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.flac", dir / name, "--quiet"}, dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    const Audio e = read_audio(dir / name);
+    EXPECT_EQ(e.format & SF_FORMAT_TYPEMASK, std::string(name) == "out.flac" ? SF_FORMAT_FLAC : SF_FORMAT_AIFF);
+    EXPECT_EQ(e.format & SF_FORMAT_SUBMASK, SF_FORMAT_PCM_16);
+    ASSERT_EQ(e.frames(), frames);
+    std::size_t mismatches = 0;
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t t = 0; t < frames; ++t) mismatches += e.at(t, static_cast<int>(k)) != in.at(t, static_cast<int>(n + k));
+    EXPECT_EQ(mismatches, 0u) << name;
+  }
+  // FLAC cannot hold 32-bit float: a clear error, nothing written.
+  const RunResult r = run_anc(
+      {"process", "--config", dir / "c.toml", dir / "in.flac", dir / "f.flac", "--format", "float"}, dir);
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("f.flac: this container cannot hold"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "f.flac"));
+}
+
 // ------------------------------------------------------------ bad input
 
 /// Runs a command that must fail; checks the exit status, that stderr is one
@@ -292,6 +336,12 @@ TEST_F(BadInput, DisconnectedExplicitGraph) {
 TEST_F(BadInput, Q15NotAvailableYet) {
   write_text(dir / "q.toml", config_text(2, "kernel = \"q15\"\n"));
   expect_rejected(dir, args("in.wav", "q.toml"), "q.toml: filter.kernel = \"q15\" is not available yet");
+}
+
+TEST_F(BadInput, AntiNoiseSameAsOutput) {
+  expect_rejected(dir, {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
+                        dir / "out.wav"},
+                  "out.wav: the anti-noise file must differ from the residual output");
 }
 
 TEST_F(BadInput, OutputFolderMissing) {

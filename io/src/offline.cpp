@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -51,6 +52,11 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   const bool synth_d = !rc.primary.empty();
   const bool want_y = !job.anti_noise.empty();
 
+  if (want_y) {
+    std::error_code ec1, ec2;
+    if (std::filesystem::weakly_canonical(job.output, ec1) == std::filesystem::weakly_canonical(job.anti_noise, ec2))
+      throw std::runtime_error(job.anti_noise + ": the anti-noise file must differ from the residual output");
+  }
   SoundReader reader(job.input);
   check_input(rc, reader);
   reader.set_channel_names(input_names(n, !synth_d));

@@ -202,6 +202,9 @@ SoundWriter::SoundWriter(const std::string& path, std::size_t channels, int samp
     throw SoundFileError(path + ": cannot write this format: " + why);
   }
   integer_ = !float_subtype(format);
+  // Clipping mode also makes libsndfile scale float -> int by 2^15 (as when
+  // reading), not 0x7FFF, so an integer file passed through unchanged comes
+  // back bit for bit (test_process: FlacAndAiffInAndOut).
   if (integer_) sf_command(sf_, SFC_SET_CLIPPING, nullptr, SF_TRUE);
 }
 

@@ -49,7 +49,7 @@ class ProgressBar {
  public:
   explicit ProgressBar(bool tty) : tty_(tty) {}
   void update(const io::OfflineProgress& p) {
-    if (!tty_ && p.elapsed_s < next_line_s_ && p.frames_done < p.frames_total) return;
+    if (!tty_ && (p.frames_done == 0 || (p.elapsed_s < next_line_s_ && p.frames_done < p.frames_total))) return;
     next_line_s_ = p.elapsed_s + 1.0;
     const double frac = p.frames_total ? static_cast<double>(p.frames_done) / static_cast<double>(p.frames_total) : 0.0;
     const double audio_s = static_cast<double>(p.frames_done) / p.sample_rate;
