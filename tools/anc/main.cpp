@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   anc::cli::add_demo(app);
   anc::cli::add_experiment(app);
+  anc::cli::add_process(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
