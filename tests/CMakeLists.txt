@@ -33,6 +33,7 @@ if(TARGET anc)
   anc_add_test(experiment_cli_test experiment_cli_test.cpp)
   target_compile_definitions(experiment_cli_test PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
   add_dependencies(experiment_cli_test anc)
+endif()
 
 # Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
 anc_add_test(test_config test_config.cpp LIBS anc::io)
