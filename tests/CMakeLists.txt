@@ -12,3 +12,9 @@ function(anc_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
+
+# The optimized (SoA) engine path against the scalar reference path.
+anc_add_test(test_soa test_soa.cpp LIBS anc::engine)
+if(NOT ANC_NATIVE)
+  target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
+endif()

@@ -11,6 +11,7 @@
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/platform/denormals.hpp"
+#include "soa_build.hpp"
 
 namespace anc {
 namespace {
@@ -131,6 +132,13 @@ struct Engine<T>::State {
   platform::SpscQueue<ControlMessage> control;
   platform::SpscQueue<TelemetryRecord> telemetry;
 
+  // The optimized structure-of-arrays path (cfg.reference == false). The
+  // scalar members above (reg, plant, wbuf, hbuf) are then unused, except the
+  // schedules, control state, watchdog counters and telemetry sums.
+  bool soa = false;
+  detail::SoaStore<T> store;
+  mutable std::vector<T> mirror_w, mirror_h;  // AoS copies for fast_weights()/slow_weights()
+
   explicit State(const EngineConfig& c)
       : cfg(c), control(c.control_capacity), telemetry(c.telemetry_capacity ? c.telemetry_capacity : 1) {}
 
@@ -138,6 +146,10 @@ struct Engine<T>::State {
   T* hk(std::size_t k) const noexcept { return h + k * m2; }
 
   void reset_node(std::size_t k) noexcept {
+    if (soa) {
+      detail::soa_reset_lane(store.core, k);
+      return;
+    }
     std::fill_n(wk(k), m1, T{});
     std::fill_n(hk(k), m2, T{});
     std::fill_n(phi + k * m1, m1, T{});
@@ -250,6 +262,14 @@ struct Engine<T>::State {
     }
   }
 
+  /// ‖w_k‖² + ‖h_k‖² in T.
+  T weight_energy(std::size_t k) const noexcept {
+    if (soa) return detail::soa_weight_energy(store.core, k);
+    return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2);
+  }
+
+  static void trip_thunk(void* self, std::size_t k) noexcept { static_cast<State*>(self)->trip(k); }
+
   void process(const BlockIo<T>& io) noexcept {
     platform::ScopedNoDenormals no_denormals;
     std::chrono::steady_clock::time_point t0{};
@@ -257,8 +277,25 @@ struct Engine<T>::State {
     drain_control();
     std::fill(acc_e.begin(), acc_e.end(), 0.0);
     std::fill(acc_d.begin(), acc_d.end(), 0.0);
-    const T out_limit = static_cast<T>(cfg.watchdog_output_limit);
+    if (soa) {
+      detail::SoaSched<T> sched;
+      sched.until_slow = &until_slow;
+      sched.until_combine = &until_combine;
+      sched.mu1 = mu1;
+      sched.mu2 = mu2;
+      sched.frozen = frozen;
+      sched.bypass = bypass;
+      sched.trip = &State::trip_thunk;
+      sched.ctx = this;
+      store.fn(store.core, io, sched);
+    } else {
+      process_reference(io);
+    }
+    finish_block(io, t0);
+  }
 
+  void process_reference(const BlockIo<T>& io) noexcept {
+    const T out_limit = static_cast<T>(cfg.watchdog_output_limit);
     for (std::size_t i = 0; i < io.frames; ++i) {
       const bool slow_instant = (until_slow == 0);
       until_slow = slow_instant ? cfg.decimation - 1 : until_slow - 1;
@@ -300,11 +337,13 @@ struct Engine<T>::State {
         }
       }
     }
+  }
 
+  void finish_block(const BlockIo<T>& io, std::chrono::steady_clock::time_point t0) noexcept {
     // Block-rate watchdog on the weight norms, then telemetry.
     const double limit2 = cfg.watchdog_weight_limit * cfg.watchdog_weight_limit;
     for (std::size_t k = 0; k < n; ++k) {
-      const double norm2 = static_cast<double>(dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2));
+      const double norm2 = static_cast<double>(weight_energy(k));
       if (!(norm2 <= limit2)) trip(k);
     }
     samples += io.frames;
@@ -319,7 +358,7 @@ struct Engine<T>::State {
         r.block = blocks;
         r.error_power = static_cast<float>(acc_e[k] * inv);
         r.disturbance_power = static_cast<float>(acc_d[k] * inv);
-        r.weight_norm = static_cast<float>(std::sqrt(static_cast<double>(dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2))));
+        r.weight_norm = static_cast<float>(std::sqrt(static_cast<double>(weight_energy(k))));
         r.compute_us = us;
         r.resets = resets[k];
         (void)telemetry.try_push(r);
@@ -403,6 +442,34 @@ Engine<T>::Engine(const EngineConfig& config) {
     }
     st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
   }
+  if (!c.reference) {
+    detail::SoaShape sh;
+    sh.nodes = st.n;
+    sh.m1 = st.m1;
+    sh.m2 = st.m2;
+    sh.factor = c.decimation;
+    sh.ld = st.dec_taps.size();
+    sh.ls = st.ls_model;
+    sh.lp = st.ls_plant;
+    sh.mode = c.mode;
+    sh.normalized = c.normalized;
+    sh.separate_slow = c.separate_slow_input;
+    sh.centralized = c.strategy == Strategy::centralized;
+    sh.every_sample = c.update == Update::every_sample;
+    sh.telemetry = c.telemetry_capacity != 0;
+    sh.combine_every = c.combine_every;
+    sh.eps = c.epsilon;
+    sh.leakage = c.leakage;
+    sh.out_limit = c.watchdog_output_limit;
+    std::vector<double> comb(st.n * st.n, 0.0);
+    for (std::size_t k = 0; k < st.n; ++k)
+      for (std::size_t l = 0; l < st.n; ++l)
+        comb[l + k * st.n] = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+    st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd);
+    st.soa = true;
+    st.mirror_w.assign(st.n * st.m1, T{});
+    st.mirror_h.assign(st.n * st.m2, T{});
+  }
   s_ = std::move(s);
   reset();
 }
@@ -420,6 +487,7 @@ void Engine<T>::reset() noexcept {
   State& st = *s_;
   for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);
   for (auto& p : st.plant) p.reset();
+  if (st.soa) detail::soa_reset_all(st.store.core);
   st.until_slow = st.cfg.phase;
   st.until_combine = st.cfg.combine_every - 1;
   st.samples = 0;
@@ -433,9 +501,21 @@ platform::SpscQueue<TelemetryRecord>& Engine<T>::telemetry() noexcept { return s
 template <class T>
 const EngineConfig& Engine<T>::config() const noexcept { return s_->cfg; }
 template <class T>
-std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept { return {s_->wk(k), s_->m1}; }
+std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept {
+  const State& st = *s_;
+  if (!st.soa) return {st.wk(k), st.m1};
+  T* out = st.mirror_w.data() + k * st.m1;
+  for (std::size_t i = 0; i < st.m1; ++i) out[i] = st.store.core.w[i * st.store.core.lanes + k];
+  return {out, st.m1};
+}
 template <class T>
-std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept { return {s_->hk(k), s_->m2}; }
+std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept {
+  const State& st = *s_;
+  if (!st.soa) return {st.hk(k), st.m2};
+  T* out = st.mirror_h.data() + k * st.m2;
+  for (std::size_t i = 0; i < st.m2; ++i) out[i] = st.store.core.h[i * st.store.core.lanes + k];
+  return {out, st.m2};
+}
 template <class T>
 std::span<const T> Engine<T>::decimator_taps() const noexcept { return s_->dec_taps; }
 template <class T>
@@ -446,6 +526,8 @@ template <class T>
 std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
 template <class T>
 std::uint64_t Engine<T>::samples_processed() const noexcept { return s_->samples; }
+template <class T>
+const char* Engine<T>::kernel_name() const noexcept { return s_->soa ? s_->store.isa : "reference"; }
 
 template class Engine<float>;
 template class Engine<double>;

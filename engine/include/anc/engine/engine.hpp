@@ -78,6 +78,15 @@ struct EngineConfig {
   std::size_t control_capacity = 256;
   std::size_t telemetry_capacity = 0;  // 0 = no telemetry
   bool measure_time = false;           // block compute time in telemetry
+
+  // Implementation (internal; both paths give the same outputs, see README.perf.md).
+  /// true: the scalar reference path (one node after the other), kept as the
+  /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
+  bool reference = false;
+  /// Instruction set of the structure-of-arrays path; falls back to the best
+  /// one the CPU has.
+  enum class Simd : std::uint8_t { best, generic, avx2, avx512 };
+  Simd simd = Simd::best;
 };
 
 /// Planar channel view: channel k starts at data + k·stride.
@@ -143,6 +152,8 @@ class Engine {
   double decimator_group_delay() const noexcept;
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
+  /// "reference", "soa-generic", "soa-avx2" or "soa-avx512".
+  const char* kernel_name() const noexcept;
 
  private:
   struct State;

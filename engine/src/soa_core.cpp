@@ -1,0 +1,198 @@
+// Set-up and the non-hot helpers of the SoA engine path (portable code).
+#include <algorithm>
+
+#include "soa_build.hpp"
+
+namespace anc::detail {
+namespace {
+
+template <class T>
+constexpr std::size_t lanes_per_vector() {
+  return 64 / sizeof(T);
+}
+
+template <class T>
+void clear_lane(SoaLine<T>& L, std::size_t lanes, std::size_t k) noexcept {
+  if (!L.buf) return;
+  for (std::size_t j = 0; j < 2 * L.cap; ++j) L.buf[j * lanes + k] = T{};
+}
+template <class T>
+void clear_line(SoaLine<T>& L, std::size_t lanes) noexcept {
+  if (!L.buf) return;
+  std::fill_n(L.buf, 2 * L.cap * lanes, T{});
+  L.pos = 0;
+}
+
+}  // namespace
+
+template <class T>
+void soa_reset_lane(SoaCore<T>& c, std::size_t k) noexcept {
+  // The plant (simulated acoustics) is not part of the node: not cleared.
+  for (SoaLine<T>* L : {&c.x, &c.s, &c.u, &c.xf, &c.ub, &c.f}) clear_lane(*L, c.lanes, k);
+  for (std::size_t i = 0; i < c.m1; ++i) c.w[i * c.lanes + k] = T{};
+  for (std::size_t i = 0; i < c.m2; ++i) c.h[i * c.lanes + k] = T{};
+  c.err[k] = T{};
+  c.held[k] = T{};
+}
+
+template <class T>
+void soa_reset_all(SoaCore<T>& c) noexcept {
+  for (SoaLine<T>* L : {&c.x, &c.s, &c.u, &c.xf, &c.ub, &c.f, &c.pl}) clear_line(*L, c.lanes);
+  std::fill_n(c.w, c.m1 * c.lanes, T{});
+  std::fill_n(c.h, c.m2 * c.lanes, T{});
+  std::fill_n(c.err, c.lanes, T{});
+  std::fill_n(c.held, c.lanes, T{});
+}
+
+template <class T>
+T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept {
+  T a{}, b{};
+  for (std::size_t i = 0; i < c.m1; ++i) a += c.w[i * c.lanes + k] * c.w[i * c.lanes + k];
+  for (std::size_t i = 0; i < c.m2; ++i) b += c.h[i * c.lanes + k] * c.h[i * c.lanes + k];
+  return a + b;
+}
+
+template <class T>
+SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept {
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+  __builtin_cpu_init();
+  const bool has512 = __builtin_cpu_supports("avx512f");
+  const bool has2 = __builtin_cpu_supports("avx2");
+  if (want == EngineConfig::Simd::generic) {
+    *name = "soa-generic";
+    return &soa_block_generic<T>;
+  }
+  if (has512 && want != EngineConfig::Simd::avx2) {
+    *name = "soa-avx512";
+    return &soa_block_avx512<T>;
+  }
+  if (has2) {
+    *name = "soa-avx2";
+    return &soa_block_avx2<T>;
+  }
+#else
+  (void)want;
+#endif
+  *name = "soa-generic";
+  return &soa_block_generic<T>;
+}
+
+template <class T>
+void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
+                        const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
+                        EngineConfig::Simd simd) {
+  constexpr std::size_t W = lanes_per_vector<T>();
+  SoaCore<T>& c = core;
+  c = SoaCore<T>{};
+  c.n = sh.nodes;
+  c.lanes = (sh.nodes + W - 1) / W * W;
+  const std::size_t P = c.lanes;
+  c.m1 = sh.m1;
+  c.m2 = sh.m2;
+  c.factor = sh.factor;
+  c.ld = sh.m2 > 0 ? sh.ld : 0;
+  c.ls = sh.ls;
+  c.lp = sh.mode == Mode::anc_offline ? sh.lp : 0;
+  c.mode = static_cast<int>(sh.mode);
+  c.filtered = sh.mode != Mode::estimation;
+  c.normalized = sh.normalized;
+  c.separate_slow = sh.separate_slow;
+  c.centralized = sh.centralized;
+  c.every_sample = sh.every_sample;
+  c.telemetry = sh.telemetry;
+  c.combine_every = sh.combine_every;
+  c.eps = static_cast<T>(sh.eps);
+  c.leakage = static_cast<T>(sh.leakage);
+  c.out_limit = static_cast<T>(sh.out_limit);
+  c.acc_e = acc_e;
+  c.acc_d = acc_d;
+  const bool slow = c.m2 > 0;
+  const bool own_s = slow && c.separate_slow;
+
+  // Line lengths (window), then one spare slot each.
+  std::size_t xlen = std::max(c.m1, c.ls);
+  if (slow && !own_s) xlen = std::max(xlen, c.ld);
+  struct Want {
+    SoaLine<T>* line;
+    std::size_t len;
+    bool used;
+  };
+  const Want lines[] = {
+      {&c.x, xlen, true},
+      {&c.s, c.ld, own_s},
+      {&c.u, c.m2, true},
+      {&c.xf, c.m1, c.filtered},
+      {&c.ub, c.ls, c.filtered && slow},
+      {&c.f, slow ? (c.m2 - 1) * c.factor + 1 : 0, c.filtered && slow},
+      {&c.pl, c.lp, c.lp > 0},
+  };
+  std::size_t rows = 0;
+  for (const Want& l : lines)
+    if (l.used) rows += 2 * (l.len + 1);
+  const std::size_t io_rows = kSoaSubBlock * 5;
+  rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + 4 + 2 + io_rows;
+  const std::size_t scalars = c.ld;
+  storage_.assign(rows * P + scalars + 2 * W, T{});
+  // 64-byte alignment of every row (rows are whole vectors).
+  T* base = storage_.data();
+  while (reinterpret_cast<std::uintptr_t>(base) % 64 != 0) ++base;
+  auto take = [&](std::size_t count) {
+    T* p = base;
+    base += count;
+    return p;
+  };
+  for (const Want& l : lines) {
+    l.line->len = l.len;
+    l.line->cap = l.len + 1;
+    l.line->pos = 0;
+    l.line->buf = l.used ? take(2 * l.line->cap * P) : nullptr;
+  }
+  c.w = take(c.m1 * P);
+  c.h = take(c.m2 * P);
+  c.model = take(c.ls * P);
+  c.plant = take(c.lp * P);
+  c.comb = take(c.n * P);
+  c.err = take(P);
+  c.held = take(P);
+  c.tmp = take(4 * P);
+  c.steps = take(2 * P);
+  c.xin = take(kSoaSubBlock * P);
+  c.din = take(kSoaSubBlock * P);
+  c.sin = take(kSoaSubBlock * P);
+  c.eout = take(kSoaSubBlock * P);
+  c.yout = take(kSoaSubBlock * P);
+  c.dec = take(scalars);
+
+  for (std::size_t j = 0; j < c.ld; ++j) c.dec[j] = dec[j];
+  for (std::size_t k = 0; k < c.n; ++k) {
+    for (std::size_t j = 0; j < c.ls; ++j) c.model[j * P + k] = model[k * c.ls + j];
+    for (std::size_t j = 0; j < c.lp; ++j) c.plant[j * P + k] = plant[k * c.lp + j];
+    for (std::size_t l = 0; l < c.n; ++l) c.comb[l * P + k] = static_cast<T>(comb[l + k * c.n]);
+  }
+  // Block-sparse combine lists: neighbours with a non-zero weight in each chunk.
+  const std::size_t chunks = P / W;
+  chunk_row_.assign(chunks + 1, 0);
+  chunk_l_.clear();
+  for (std::size_t q = 0; q < chunks; ++q) {
+    for (std::size_t l = 0; l < c.n; ++l) {
+      bool any = false;
+      for (std::size_t k = q * W; k < std::min(c.n, (q + 1) * W); ++k) any |= c.comb[l * P + k] != T{};
+      if (any) chunk_l_.push_back(static_cast<std::uint32_t>(l));
+    }
+    chunk_row_[q + 1] = static_cast<std::uint32_t>(chunk_l_.size());
+  }
+  c.chunk_row = chunk_row_.data();
+  c.chunk_l = chunk_l_.data();
+  fn = soa_select<T>(simd, &isa);
+}
+
+template void soa_reset_lane<float>(SoaCore<float>&, std::size_t) noexcept;
+template void soa_reset_lane<double>(SoaCore<double>&, std::size_t) noexcept;
+template void soa_reset_all<float>(SoaCore<float>&) noexcept;
+template void soa_reset_all<double>(SoaCore<double>&) noexcept;
+template float soa_weight_energy<float>(const SoaCore<float>&, std::size_t) noexcept;
+template double soa_weight_energy<double>(const SoaCore<double>&, std::size_t) noexcept;
+template class SoaStore<float>;
+template class SoaStore<double>;
+
+}  // namespace anc::detail

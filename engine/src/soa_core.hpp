@@ -1,0 +1,113 @@
+// Internal: the structure-of-arrays state of the optimized engine path.
+//
+// Layout: every per-node quantity is stored with the nodes as the fastest
+// index ("lanes"), padded to a multiple of 64 bytes, so one vector operation
+// advances 16 (float) or 8 (double) nodes at once: the per-sample recurrence
+// of one node is short, but the nodes of one sample are independent. Element
+// (row j, node k) of a row-major array is at [j·lanes + k]. Padding lanes stay
+// zero, so they compute zeros.
+//
+// Histories are doubled delay lines shared by all lanes (one write position
+// per line) with one spare slot (cap = len + 1), so a push can be undone by
+// restoring the position (used when a centralized watchdog trip forces the
+// sample to be re-run in reference order).
+//
+// This header is included by the ISA-specific kernel translation units
+// (soa_kernel_*.cpp), which are compiled with different -m flags. To keep
+// them free of ODR hazards the struct is plain data: no member functions, no
+// standard-library types; every helper of the kernels has internal linkage.
+// Real-time: the kernels never allocate, lock, throw or make system calls.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "anc/engine/engine.hpp"
+
+namespace anc::detail {
+
+template <class T>
+struct SoaLine {
+  T* buf = nullptr;      // 2·cap·lanes elements
+  std::size_t len = 0;   // window length
+  std::size_t cap = 0;   // len + 1 (spare slot)
+  std::size_t pos = 0;   // newest slot
+};
+
+/// Frames per sub-block: inputs are transposed into SoA scratch rows of this
+/// many frames, processed, and transposed back.
+inline constexpr std::size_t kSoaSubBlock = 64;
+
+template <class T>
+struct SoaCore {
+  std::size_t n = 0, lanes = 0;        // nodes, padded lane count (multiple of 64 bytes)
+  std::size_t m1 = 0, m2 = 0;          // M1, M2
+  std::size_t factor = 1;              // Δ
+  std::size_t ld = 0, ls = 0, lp = 0;  // decimator, model ŝ, plant s lengths
+  int mode = 0;                        // Mode as int
+  bool filtered = false, normalized = false, separate_slow = false, centralized = false;
+  bool every_sample = true, telemetry = false;
+  std::size_t combine_every = 1;
+  T eps{}, leakage{}, out_limit{};
+
+  SoaLine<T> x, s, u, xf, ub, f, pl;  // s.buf == nullptr: the decimator reads x
+  T* w = nullptr;       // m1 rows
+  T* h = nullptr;       // m2 rows
+  T* dec = nullptr;     // ld scalars (shared)
+  T* model = nullptr;   // ls rows (per node)
+  T* plant = nullptr;   // lp rows (per node)
+  T* comb = nullptr;    // n rows: comb[l·lanes + k] = c_lk
+  T* err = nullptr;     // 1 row: e_k used for adaptation
+  T* held = nullptr;    // 1 row: ū_k(n)
+  T* tmp = nullptr;     // 4 rows: φ rows of the fused adapt-combine
+  T* steps = nullptr;   // 2 rows: μ1'·e, μ2'·e of the current adaptation
+  // Block-sparse combine: for output chunk q (lanes [q·W, (q+1)·W)), the
+  // neighbours l with a non-zero c_lk in that chunk are
+  // chunk_l[chunk_row[q] .. chunk_row[q+1]), ascending.
+  const std::uint32_t* chunk_row = nullptr;
+  const std::uint32_t* chunk_l = nullptr;
+  T* xin = nullptr;     // kSoaSubBlock rows each
+  T* din = nullptr;
+  T* sin = nullptr;
+  T* eout = nullptr;
+  T* yout = nullptr;
+  double* acc_e = nullptr;  // n values (telemetry)
+  double* acc_d = nullptr;
+};
+
+/// Per-block schedule and control state, owned by the engine.
+template <class T>
+struct SoaSched {
+  std::size_t* until_slow = nullptr;
+  std::size_t* until_combine = nullptr;
+  T mu1{}, mu2{};
+  bool frozen = false, bypass = false;
+  void (*trip)(void* ctx, std::size_t node) = nullptr;  // counts, reports, resets (via soa_reset_lane)
+  void* ctx = nullptr;
+};
+
+template <class T>
+using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+
+// ISA variants (soa_kernel_*.cpp).
+template <class T>
+void soa_block_generic(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void soa_block_avx2(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void soa_block_avx512(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+
+// Portable helpers (soa_core.cpp): not on the per-sample path except
+// soa_reset_lane, which a watchdog trip calls.
+template <class T>
+void soa_reset_lane(SoaCore<T>& c, std::size_t k) noexcept;
+template <class T>
+void soa_reset_all(SoaCore<T>& c) noexcept;
+/// ‖w_k‖² + ‖h_k‖² in T, summed in the reference order.
+template <class T>
+T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept;
+/// The fastest kernel this CPU runs, and its name ("avx512", "avx2", "generic").
+template <class T>
+SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept;
+
+}  // namespace anc::detail

@@ -1,0 +1,469 @@
+// The per-block kernel of the optimized engine path, included by one
+// translation unit per instruction set (soa_kernel_generic/avx2/avx512.cpp),
+// each compiled with its own -m flags. Everything here has internal linkage
+// (anonymous namespace) and uses no standard-library templates, so code built
+// for one instruction set can never be picked by the linker for another.
+//
+// Vectors are GCC/Clang vector extensions of 64 bytes; lanes run nodes. Every
+// per-node sum is accumulated in the same order as the scalar reference path
+// (State::process in engine.cpp), and the kernel TUs are compiled with
+// -ffp-contract=off, so on the same compiler flags the results are the
+// reference's bit for bit (the test states a tolerance for builds where the
+// reference itself is contracted, e.g. ANC_NATIVE).
+//
+// Real-time: no allocation, no locks, no exceptions, no system calls.
+#include "soa_core.hpp"
+
+#ifndef ANC_SOA_KERNEL_NAME
+#  error "define ANC_SOA_KERNEL_NAME before including soa_kernel.inc"
+#endif
+
+namespace anc::detail {
+namespace {
+
+template <class T>
+struct VecOf;
+template <>
+struct VecOf<float> {
+  typedef float type __attribute__((vector_size(64)));
+};
+template <>
+struct VecOf<double> {
+  typedef double type __attribute__((vector_size(64)));
+};
+template <class T>
+using V = typename VecOf<T>::type;
+template <class T>
+constexpr std::size_t kLanes = 64 / sizeof(T);
+
+template <class T>
+inline V<T> vload(const T* p) noexcept {
+  V<T> v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class T>
+inline void vstore(T* p, V<T> v) noexcept {
+  __builtin_memcpy(p, &v, sizeof v);
+}
+template <class T>
+inline V<T> splat(T s) noexcept {
+  return V<T>{} + s;
+}
+template <class T>
+inline bool finite(T v) noexcept {
+  return (v - v) == T{};  // false for ±Inf and NaN
+}
+
+template <class T>
+struct Kernel {
+  SoaCore<T>& c;
+  SoaSched<T>& sc;
+  const std::size_t P;       // lanes
+  const std::size_t chunks;  // P / kLanes
+
+  Kernel(SoaCore<T>& core, SoaSched<T>& sched) noexcept
+      : c(core), sc(sched), P(core.lanes), chunks(core.lanes / kLanes<T>) {}
+
+  static constexpr std::size_t W = kLanes<T>;
+
+  // --- delay lines (all lanes share the write position) ---------------------
+  T* slot(const SoaLine<T>& L, std::size_t j) const noexcept { return L.buf + (L.pos + j) * P; }
+  static void advance(SoaLine<T>& L) noexcept { L.pos = (L.pos == 0 ? L.cap : L.pos) - 1; }
+  void put(SoaLine<T>& L, std::size_t q, V<T> v) const noexcept {
+    T* p = L.buf + L.pos * P + q * W;
+    vstore(p, v);
+    vstore(p + L.cap * P, v);
+  }
+  void put_lane(SoaLine<T>& L, std::size_t k, T v) const noexcept {
+    T* p = L.buf + L.pos * P + k;
+    p[0] = v;
+    p[L.cap * P] = v;
+  }
+  /// Σ_j taps[j]·line(j) for chunk q; per-node taps (rows) or shared scalars.
+  V<T> dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
+    V<T> acc{};
+    const T* r = slot(L, 0) + q * W;
+    for (std::size_t j = 0; j < len; ++j) acc += vload(taps + j * P + q * W) * vload(r + j * P);
+    return acc;
+  }
+  V<T> dot_shared(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
+    V<T> acc{};
+    const T* r = slot(L, 0) + q * W;
+    for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(r + j * P);
+    return acc;
+  }
+  T lane_dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t k) const noexcept {
+    T acc{};
+    const T* r = slot(L, 0) + k;
+    for (std::size_t j = 0; j < len; ++j) acc += taps[j * P + k] * r[j * P];
+    return acc;
+  }
+
+  // --- one block ------------------------------------------------------------
+  void block(const BlockIo<T>& io) noexcept {
+    for (std::size_t t0 = 0; t0 < io.frames; t0 += kSoaSubBlock) {
+      const std::size_t nf = (io.frames - t0 < kSoaSubBlock) ? io.frames - t0 : kSoaSubBlock;
+      const bool careful = load_inputs(io, t0, nf);
+      for (std::size_t f = 0; f < nf; ++f) sample(f, careful);
+      store_outputs(io, t0, nf);
+    }
+  }
+
+  /// Transposes the inputs of frames [t0, t0 + nf) into SoA rows; returns true
+  /// when any of them is non-finite (then the sub-block runs in reference order).
+  bool load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+    for (std::size_t k = 0; k < c.n; ++k) {
+      const T* xp = io.x.data + k * io.x.stride + t0;
+      for (std::size_t f = 0; f < nf; ++f) c.xin[f * P + k] = xp[f];
+      if (io.d.data) {
+        const T* dp = io.d.data + k * io.d.stride + t0;
+        for (std::size_t f = 0; f < nf; ++f) c.din[f * P + k] = dp[f];
+      } else {
+        for (std::size_t f = 0; f < nf; ++f) c.din[f * P + k] = T{};
+      }
+      if (c.separate_slow) {
+        const T* sp = io.slow.data + k * io.slow.stride + t0;
+        for (std::size_t f = 0; f < nf; ++f) c.sin[f * P + k] = sp[f];
+      }
+    }
+    // Inf·0 and NaN·0 are NaN: one probe vector covers the whole sub-block.
+    V<T> probe{};
+    const V<T> zero{};
+    for (std::size_t i = 0; i < nf * chunks; ++i) {
+      probe += vload(c.xin + i * W) * zero;
+      probe += vload(c.din + i * W) * zero;
+      if (c.separate_slow) probe += vload(c.sin + i * W) * zero;
+    }
+    bool bad = false;
+    for (std::size_t i = 0; i < W; ++i) bad |= (probe[i] != T{});
+    return bad;
+  }
+
+  void store_outputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+    for (std::size_t k = 0; k < c.n; ++k) {
+      if (io.e.data) {
+        T* ep = io.e.data + k * io.e.stride + t0;
+        for (std::size_t f = 0; f < nf; ++f) ep[f] = c.eout[f * P + k];
+      }
+      if (io.y.data) {
+        T* yp = io.y.data + k * io.y.stride + t0;
+        for (std::size_t f = 0; f < nf; ++f) yp[f] = c.yout[f * P + k];
+      }
+      if (c.telemetry) {
+        double ae = 0.0, ad = 0.0;
+        for (std::size_t f = 0; f < nf; ++f) {
+          const double e = static_cast<double>(c.eout[f * P + k]);
+          const double d = static_cast<double>(c.din[f * P + k]);
+          ae += e * e;
+          ad += d * d;
+        }
+        c.acc_e[k] += ae;
+        c.acc_d[k] += ad;
+      }
+    }
+  }
+
+  void sample(std::size_t f, bool careful) noexcept {
+    std::size_t& until_slow = *sc.until_slow;
+    const bool tick = (until_slow == 0);
+    until_slow = tick ? c.factor - 1 : until_slow - 1;
+    const bool adapt = !sc.frozen && !sc.bypass && (c.every_sample || tick);
+    if (careful) {
+      careful_sample(f, tick);
+    } else {
+      fast_sample(f, tick);
+    }
+    if (adapt) {
+      if (c.centralized) {
+        adapt_centralized();
+      } else {
+        adapt_diffusion();
+      }
+    }
+  }
+
+  // --- the vector sample ------------------------------------------------------
+  void fast_sample(std::size_t f, bool tick) noexcept {
+    const std::size_t save_x = c.x.pos, save_s = c.s.pos, save_u = c.u.pos, save_xf = c.xf.pos,
+                      save_ub = c.ub.pos, save_f = c.f.pos;
+    const bool slow = c.m2 > 0;
+    if (c.centralized && slow)
+      for (std::size_t i = 0; i < P; ++i) c.tmp[i] = c.held[i];  // undo copy
+
+    const T* xr = c.xin + f * P;
+    advance(c.x);
+    for (std::size_t q = 0; q < chunks; ++q) put(c.x, q, vload(xr + q * W));
+    if (c.s.buf) {
+      advance(c.s);
+      for (std::size_t q = 0; q < chunks; ++q) put(c.s, q, vload(c.sin + f * P + q * W));
+    }
+    if (slow && tick) {
+      const SoaLine<T>& src = c.s.buf ? c.s : c.x;
+      advance(c.u);
+      for (std::size_t q = 0; q < chunks; ++q) {
+        const V<T> u = dot_shared(c.dec, src, c.ld, q);
+        put(c.u, q, u);
+        vstore(c.held + q * W, u);
+      }
+    }
+    if (c.filtered) {
+      advance(c.xf);
+      for (std::size_t q = 0; q < chunks; ++q) put(c.xf, q, dot_rows(c.model, c.x, c.ls, q));
+      if (slow) {
+        advance(c.ub);
+        for (std::size_t q = 0; q < chunks; ++q) put(c.ub, q, vload(c.held + q * W));
+        advance(c.f);
+        for (std::size_t q = 0; q < chunks; ++q) put(c.f, q, dot_rows(c.model, c.ub, c.ls, q));
+      }
+    }
+
+    T* yr = c.yout + f * P;
+    if (sc.bypass) {
+      for (std::size_t q = 0; q < chunks; ++q) vstore(yr + q * W, V<T>{});
+    } else {
+      for (std::size_t q = 0; q < chunks; ++q) {
+        V<T> a0{}, a1{};
+        const T* xw = slot(c.x, 0) + q * W;
+        for (std::size_t i = 0; i < c.m1; ++i) a0 += vload(c.w + i * P + q * W) * vload(xw + i * P);
+        const T* uw = slot(c.u, 0) + q * W;
+        for (std::size_t i = 0; i < c.m2; ++i) a1 += vload(c.h + i * P + q * W) * vload(uw + i * P);
+        vstore(yr + q * W, a0 + a1);
+      }
+      // Watchdog on the output (!(|y| <= limit) also catches NaN).
+      const T lim = c.out_limit;
+      bool bad = false;
+      for (std::size_t k = 0; k < c.n; ++k) bad |= !(yr[k] <= lim && yr[k] >= -lim);
+      if (bad) {
+        if (c.centralized) {
+          // A centralized trip resets every node in the middle of the sample:
+          // undo the pushes and replay the sample in reference order.
+          c.x.pos = save_x, c.s.pos = save_s, c.u.pos = save_u, c.xf.pos = save_xf;
+          c.ub.pos = save_ub, c.f.pos = save_f;
+          if (slow)
+            for (std::size_t i = 0; i < P; ++i) c.held[i] = c.tmp[i];
+          careful_sample(f, tick);
+          return;
+        }
+        for (std::size_t k = 0; k < c.n; ++k) {
+          if (!(yr[k] <= lim && yr[k] >= -lim)) {
+            sc.trip(sc.ctx, k);
+            yr[k] = T{};
+          }
+        }
+      }
+    }
+
+    const T* dr = c.din + f * P;
+    T* er = c.eout + f * P;
+    if (c.mode == static_cast<int>(Mode::anc_offline)) {
+      advance(c.pl);
+      for (std::size_t q = 0; q < chunks; ++q) put(c.pl, q, vload(yr + q * W));
+      for (std::size_t q = 0; q < chunks; ++q)
+        vstore(er + q * W, vload(dr + q * W) - dot_rows(c.plant, c.pl, c.lp, q));
+    } else if (c.mode == static_cast<int>(Mode::estimation)) {
+      for (std::size_t q = 0; q < chunks; ++q) vstore(er + q * W, vload(dr + q * W) - vload(yr + q * W));
+    } else {
+      for (std::size_t q = 0; q < chunks; ++q) vstore(er + q * W, vload(dr + q * W));
+    }
+    for (std::size_t q = 0; q < chunks; ++q) vstore(c.err + q * W, vload(er + q * W));
+  }
+
+  // --- the reference-order sample (non-finite input, centralized trips) ------
+  void careful_sample(std::size_t f, bool tick) noexcept {
+    const bool slow = c.m2 > 0;
+    const bool offline = c.mode == static_cast<int>(Mode::anc_offline);
+    advance(c.x);
+    if (c.s.buf) advance(c.s);
+    if (slow && tick) advance(c.u);
+    if (c.filtered) {
+      advance(c.xf);
+      if (slow) {
+        advance(c.ub);
+        advance(c.f);
+      }
+    }
+    if (offline) advance(c.pl);
+    const T lim = c.out_limit;
+    for (std::size_t k = 0; k < c.n; ++k) {
+      T x = c.xin[f * P + k];
+      T d = c.din[f * P + k];
+      T s = c.separate_slow ? c.sin[f * P + k] : x;
+      if (!finite(x) || !finite(d) || !finite(s)) {
+        sc.trip(sc.ctx, k);
+        if (!finite(x)) x = T{};
+        if (!finite(d)) d = T{};
+        if (!finite(s)) s = T{};
+        c.din[f * P + k] = d;  // the telemetry sums use the sanitized value
+      }
+      put_lane(c.x, k, x);
+      if (c.s.buf) put_lane(c.s, k, s);
+      if (slow && tick) {
+        const SoaLine<T>& src = c.s.buf ? c.s : c.x;
+        T u{};
+        const T* r = slot(src, 0) + k;
+        for (std::size_t j = 0; j < c.ld; ++j) u += c.dec[j] * r[j * P];
+        put_lane(c.u, k, u);
+        c.held[k] = u;
+      }
+      if (c.filtered) {
+        put_lane(c.xf, k, lane_dot_rows(c.model, c.x, c.ls, k));
+        if (slow) {
+          put_lane(c.ub, k, c.held[k]);
+          put_lane(c.f, k, lane_dot_rows(c.model, c.ub, c.ls, k));
+        }
+      }
+      T y{};
+      if (!sc.bypass) {
+        T a0{}, a1{};
+        const T* xw = slot(c.x, 0) + k;
+        for (std::size_t i = 0; i < c.m1; ++i) a0 += c.w[i * P + k] * xw[i * P];
+        const T* uw = slot(c.u, 0) + k;
+        for (std::size_t i = 0; i < c.m2; ++i) a1 += c.h[i * P + k] * uw[i * P];
+        y = a0 + a1;
+      }
+      if (!(y <= lim && y >= -lim)) {
+        sc.trip(sc.ctx, k);
+        y = T{};
+      }
+      T e;
+      if (offline) {
+        put_lane(c.pl, k, y);
+        e = d - lane_dot_rows(c.plant, c.pl, c.lp, k);
+      } else if (c.mode == static_cast<int>(Mode::estimation)) {
+        e = d - y;
+      } else {
+        e = d;
+      }
+      c.err[k] = e;
+      c.eout[f * P + k] = e;
+      c.yout[f * P + k] = y;
+    }
+  }
+
+  // --- adapt then combine -----------------------------------------------------
+  const T* fast_reg(std::size_t i) const noexcept { return slot(c.filtered ? c.xf : c.x, i); }
+  const T* slow_reg(std::size_t i) const noexcept {
+    return c.filtered ? slot(c.f, i * c.factor) : slot(c.u, i);
+  }
+
+  void adapt_diffusion() noexcept {
+    const T keep1 = T(1) - sc.mu1 * c.leakage;
+    const T keep2 = T(1) - sc.mu2 * c.leakage;
+    T* step1 = c.steps;
+    T* step2 = c.steps + P;
+    for (std::size_t q = 0; q < chunks; ++q) {
+      V<T> scale = vload(c.err + q * W);
+      if (c.normalized) {
+        V<T> p1{}, p2{};
+        for (std::size_t i = 0; i < c.m1; ++i) {
+          const V<T> r = vload(fast_reg(i) + q * W);
+          p1 += r * r;
+        }
+        for (std::size_t i = 0; i < c.m2; ++i) {
+          const V<T> r = vload(slow_reg(i) + q * W);
+          p2 += r * r;
+        }
+        scale = (splat(T(1)) / (splat(c.eps) + (p1 + p2))) * scale;
+      }
+      vstore(step1 + q * W, splat(sc.mu1) * scale);
+      vstore(step2 + q * W, splat(sc.mu2) * scale);
+    }
+    std::size_t& until_combine = *sc.until_combine;
+    bool combine = true;
+    if (until_combine != 0) {
+      --until_combine;
+      combine = false;
+    } else {
+      until_combine = c.combine_every - 1;
+    }
+    update_rows(c.w, c.m1, false, keep1, step1, combine);
+    update_rows(c.h, c.m2, true, keep2, step2, combine);
+  }
+
+  /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), 4 rows at a
+  /// time so the combination column is loaded once per 4 taps.
+  void update_rows(T* wt, std::size_t rows, bool slow, T keep, const T* step, bool combine) noexcept {
+    const bool leak = keep != T(1);
+    for (std::size_t i0 = 0; i0 < rows; i0 += 4) {
+      const std::size_t nr = (rows - i0 < 4) ? rows - i0 : 4;
+      for (std::size_t r = 0; r < nr; ++r) {
+        T* wr = wt + (i0 + r) * P;
+        const T* rr = slow ? slow_reg(i0 + r) : fast_reg(i0 + r);
+        T* out = combine ? c.tmp + r * P : wr;
+        for (std::size_t q = 0; q < chunks; ++q) {
+          const V<T> wv = vload(wr + q * W);
+          const V<T> kept = leak ? splat(keep) * wv : wv;
+          vstore(out + q * W, kept + vload(step + q * W) * vload(rr + q * W));
+        }
+      }
+      if (!combine) continue;
+      for (std::size_t q = 0; q < chunks; ++q) {
+        const std::uint32_t b = c.chunk_row[q], e = c.chunk_row[q + 1];
+        if (nr == 4) {
+          V<T> a0{}, a1{}, a2{}, a3{};
+          for (std::uint32_t j = b; j < e; ++j) {
+            const std::size_t l = c.chunk_l[j];
+            const V<T> cv = vload(c.comb + l * P + q * W);
+            a0 += splat(c.tmp[l]) * cv;
+            a1 += splat(c.tmp[P + l]) * cv;
+            a2 += splat(c.tmp[2 * P + l]) * cv;
+            a3 += splat(c.tmp[3 * P + l]) * cv;
+          }
+          vstore(wt + i0 * P + q * W, a0);
+          vstore(wt + (i0 + 1) * P + q * W, a1);
+          vstore(wt + (i0 + 2) * P + q * W, a2);
+          vstore(wt + (i0 + 3) * P + q * W, a3);
+        } else {
+          for (std::size_t r = 0; r < nr; ++r) {
+            V<T> a{};
+            for (std::uint32_t j = b; j < e; ++j) {
+              const std::size_t l = c.chunk_l[j];
+              a += splat(c.tmp[r * P + l]) * vload(c.comb + l * P + q * W);
+            }
+            vstore(wt + (i0 + r) * P + q * W, a);
+          }
+        }
+      }
+    }
+  }
+
+  /// Fusion centre (reference order): one shared (w, h) copied to every node.
+  void adapt_centralized() noexcept {
+    const T keep1 = T(1) - sc.mu1 * c.leakage;
+    const T keep2 = T(1) - sc.mu2 * c.leakage;
+    const T inv_n = T(1) / static_cast<T>(c.n);
+    // φ, ψ accumulate in lane 0 of w, h (the regressors do not depend on them).
+    for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P + 0] = keep1 * c.w[i * P] + T{} * c.w[i * P];
+    for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P + 0] = keep2 * c.h[i * P] + T{} * c.h[i * P];
+    for (std::size_t k = 0; k < c.n; ++k) {
+      T ns = T(1);
+      if (c.normalized) {
+        T p1{}, p2{};
+        for (std::size_t i = 0; i < c.m1; ++i) p1 += fast_reg(i)[k] * fast_reg(i)[k];
+        for (std::size_t i = 0; i < c.m2; ++i) p2 += slow_reg(i)[k] * slow_reg(i)[k];
+        ns = T(1) / (c.eps + (p1 + p2));
+      }
+      const T scale = ns * c.err[k] * inv_n;
+      const T s1 = sc.mu1 * scale, s2 = sc.mu2 * scale;
+      for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P] += s1 * fast_reg(i)[k];
+      for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P] += s2 * slow_reg(i)[k];
+    }
+    for (std::size_t i = 0; i < c.m1; ++i)
+      for (std::size_t k = 1; k < c.n; ++k) c.w[i * P + k] = c.w[i * P];
+    for (std::size_t i = 0; i < c.m2; ++i)
+      for (std::size_t k = 1; k < c.n; ++k) c.h[i * P + k] = c.h[i * P];
+  }
+};
+
+}  // namespace
+
+template <class T>
+void ANC_SOA_KERNEL_NAME(SoaCore<T>& core, const BlockIo<T>& io, SoaSched<T>& sched) noexcept {
+  Kernel<T>(core, sched).block(io);
+}
+
+template void ANC_SOA_KERNEL_NAME<float>(SoaCore<float>&, const BlockIo<float>&, SoaSched<float>&) noexcept;
+template void ANC_SOA_KERNEL_NAME<double>(SoaCore<double>&, const BlockIo<double>&, SoaSched<double>&) noexcept;
+
+}  // namespace anc::detail

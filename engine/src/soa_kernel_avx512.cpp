@@ -1,0 +1,3 @@
+// The SoA engine kernel built for the avx512 instruction set (see soa_kernel.inc).
+#define ANC_SOA_KERNEL_NAME soa_block_avx512
+#include "soa_kernel.inc"

@@ -1,0 +1,284 @@
+// The optimized structure-of-arrays engine path against the scalar reference
+// path (EngineConfig::reference = true), for every mode, strategy, update
+// schedule, combine_every, NLMS/leakage option, slow-channel source, block
+// split, node count (one and several vector chunks, with padding lanes) and
+// every instruction-set variant the CPU runs.
+//
+// Tolerance: the SoA kernels sum every per-node quantity in the reference's
+// order and are compiled without FP contraction, so on the portable build
+// (ANC_NATIVE=OFF, the reference then has no FMA either) the outputs must be
+// bit-identical. With ANC_NATIVE the reference may be contracted to FMAs by
+// the compiler; then we require a relative error ≤ 1e-4 (float) / 1e-10
+// (double) against max(1, |reference|).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "anc/engine/engine.hpp"
+#include "anc/engine/network.hpp"
+#include "anc/engine/random.hpp"
+
+using namespace anc;
+
+namespace {
+
+struct Case {
+  std::string name;
+  Mode mode = Mode::anc_offline;
+  Strategy strategy = Strategy::diffusion;
+  Update update = Update::every_sample;
+  std::size_t combine_every = 1;
+  bool normalized = false;
+  double leakage = 0.0;
+  bool separate_slow = false;
+  std::size_t nodes = 5;
+  std::size_t m1 = 6, m2 = 3, decimation = 2, phase = 0;
+  double mu = 0.02;
+  bool nan_inputs = false;  // non-finite samples at slow instants (watchdog, input side)
+};
+
+EngineConfig config_for(const Case& cs, Rng& rng) {
+  EngineConfig c;
+  c.mode = cs.mode;
+  c.nodes = cs.nodes;
+  c.fast_taps = cs.m1;
+  c.slow_taps = cs.m2;
+  c.decimation = cs.decimation;
+  c.phase = cs.phase;
+  c.decimator_taps = 9;
+  c.mu_fast = cs.normalized ? 0.3 : cs.mu;
+  c.mu_slow = cs.normalized ? 0.2 : 0.75 * cs.mu;
+  c.normalized = cs.normalized;
+  c.leakage = cs.leakage;
+  c.update = cs.update;
+  c.combine_every = cs.combine_every;
+  c.strategy = cs.strategy;
+  c.separate_slow_input = cs.separate_slow;
+  c.combination = combination_matrix(make_geometric(cs.nodes, 0.5, 7), Combination::metropolis);
+  c.telemetry_capacity = 4096;
+  if (cs.mode != Mode::estimation) {
+    for (std::size_t k = 0; k < c.nodes; ++k) {
+      std::vector<double> s(2 + k % 3);
+      for (double& v : s) v = 0.5 * rng.gaussian();
+      s[0] = 1.0;
+      c.secondary.push_back(s);
+    }
+    if (cs.mode == Mode::anc_live) c.secondary_model = c.secondary;
+  }
+  return c;
+}
+
+template <class T>
+struct RunOut {
+  std::vector<T> e, y, w, h;
+  std::vector<std::uint32_t> resets;
+  std::vector<TelemetryRecord> telemetry;  // per-block records (the 64-frame split only)
+  std::vector<std::uint32_t> divergences;  // nodes of the divergence records, in order
+};
+
+template <class T>
+RunOut<T> run(const EngineConfig& c, const std::vector<T>& x, const std::vector<T>& d, const std::vector<T>& s,
+           std::size_t frames, const std::vector<std::size_t>& blocks) {
+  Engine<T> engine(c);
+  RunOut<T> r;
+  const std::size_t n = c.nodes;
+  r.e.assign(n * frames, T{});
+  r.y.assign(n * frames, T{});
+  std::size_t t = 0, b = 0;
+  // The control messages act at an instant n with n mod Δ == 0 (see the
+  // decimator-phase note in README.perf.md).
+  const std::size_t mid = frames / 2 - (frames / 2) % c.decimation;
+  while (t < frames) {
+    if (t == mid) {  // control in the middle: a node reset and a new step size
+      (void)engine.control().try_push({ControlMessage::Kind::reset, 1, 0.0});
+      (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, 0.5 * c.mu_fast});
+    }
+    BlockIo<T> io;
+    io.frames = std::min(blocks[b++ % blocks.size()], frames - t);
+    if (t < mid && t + io.frames > mid) io.frames = mid - t;
+    io.x = {x.data() + t, frames};
+    io.d = {d.data() + t, frames};
+    if (c.separate_slow_input) io.slow = {s.data() + t, frames};
+    io.e = {r.e.data() + t, frames};
+    io.y = {r.y.data() + t, frames};
+    engine.process(io);
+    t += io.frames;
+  }
+  for (std::size_t k = 0; k < n; ++k) {
+    for (T v : engine.fast_weights(k)) r.w.push_back(v);
+    for (T v : engine.slow_weights(k)) r.h.push_back(v);
+    r.resets.push_back(engine.watchdog_resets(k));
+  }
+  TelemetryRecord rec;
+  while (engine.telemetry().try_pop(rec))
+    if (rec.kind == TelemetryRecord::Kind::divergence) {
+      r.divergences.push_back(rec.node);
+    } else if (blocks.size() == 1 && blocks[0] == 64) {
+      r.telemetry.push_back(rec);
+    }
+  return r;
+}
+
+template <class T>
+double max_rel_diff(const std::vector<T>& a, const std::vector<T>& b) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const double ref = static_cast<double>(a[i]);
+    const double diff = std::abs(static_cast<double>(b[i]) - ref) / std::max(1.0, std::abs(ref));
+    m = std::max(m, diff);
+  }
+  return m;
+}
+
+template <class T>
+void check_case(const Case& cs) {
+  Rng rng(11, 3);
+  EngineConfig c = config_for(cs, rng);
+  const std::size_t frames = 1500;
+  std::vector<T> x(c.nodes * frames), d(c.nodes * frames), s(c.nodes * frames);
+  for (auto& v : x) v = static_cast<T>(0.7 * rng.gaussian());
+  for (auto& v : d) v = static_cast<T>(0.7 * rng.gaussian());
+  for (auto& v : s) v = static_cast<T>(0.7 * rng.gaussian());
+  if (cs.nan_inputs) {
+    // At instants n with (n − δ) mod Δ == 0 (see README.perf.md on the decimator phase after a reset).
+    x[2 * frames + 400] = std::numeric_limits<T>::quiet_NaN();
+    d[0 * frames + 600] = std::numeric_limits<T>::infinity();
+    if (cs.separate_slow) s[(c.nodes - 1) * frames + 800] = -std::numeric_limits<T>::infinity();
+  }
+  // The weight-norm watchdog acts per block, so each split has its own reference run.
+  const std::vector<std::vector<std::size_t>> splits = {{1}, {7}, {64}, {300}, {13, 1, 64, 2}};
+  std::vector<RunOut<T>> refs;
+  c.reference = true;
+  for (const auto& blocks : splits) refs.push_back(run(c, x, d, s, frames, blocks));
+  [[maybe_unused]] const double tol = std::is_same_v<T, float> ? 1e-4 : 1e-10;
+  for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best}) {
+    c.reference = false;
+    c.simd = simd;
+    Engine<T> probe(c);
+    const std::string variant = probe.kernel_name();
+    for (std::size_t b = 0; b < splits.size(); ++b) {
+      const std::vector<std::size_t>& blocks = splits[b];
+      const RunOut<T>& ref = refs[b];
+      const RunOut<T> opt = run(c, x, d, s, frames, blocks);
+      SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
+      ASSERT_EQ(ref.resets, opt.resets);
+      ASSERT_EQ(ref.divergences, opt.divergences);
+      if (!opt.telemetry.empty()) ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
+#ifdef ANC_TEST_SOA_EXACT
+      for (std::size_t i = 0; i < ref.e.size(); ++i)
+        if (ref.e[i] != opt.e[i]) {
+          ADD_FAILURE() << "first difference at node " << i / frames << " frame " << i % frames << ": "
+                        << ref.e[i] << " vs " << opt.e[i] << " (max relative " << max_rel_diff(ref.e, opt.e) << ")";
+          break;
+        }
+      EXPECT_TRUE(ref.e == opt.e);
+      EXPECT_TRUE(ref.y == opt.y);
+      EXPECT_TRUE(ref.w == opt.w);
+      EXPECT_TRUE(ref.h == opt.h);
+      for (std::size_t i = 0; i < opt.telemetry.size(); ++i) {  // same split: the block sums agree
+          EXPECT_EQ(ref.telemetry[i].error_power, opt.telemetry[i].error_power);
+          EXPECT_EQ(ref.telemetry[i].weight_norm, opt.telemetry[i].weight_norm);
+        }
+#else
+      EXPECT_LE(max_rel_diff(ref.e, opt.e), tol);
+      EXPECT_LE(max_rel_diff(ref.y, opt.y), tol);
+      EXPECT_LE(max_rel_diff(ref.w, opt.w), tol);
+      EXPECT_LE(max_rel_diff(ref.h, opt.h), tol);
+#endif
+      for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
+      for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+    }
+  }
+}
+
+std::vector<Case> cases() {
+  std::vector<Case> v;
+  auto add = [&](Case c) { v.push_back(c); };
+  for (Mode m : {Mode::estimation, Mode::anc_offline, Mode::anc_live}) {
+    const std::string mn = m == Mode::estimation ? "est" : m == Mode::anc_offline ? "offline" : "live";
+    Case c;
+    c.mode = m;
+    c.name = mn;
+    add(c);
+    Case s = c;
+    s.update = Update::slow_rate, s.phase = 1, s.name = mn + "_slowrate_phase1";
+    add(s);
+    Case k = c;
+    k.combine_every = 3, k.name = mn + "_combine3";
+    add(k);
+    Case nl = c;
+    nl.normalized = true, nl.leakage = 0.01, nl.name = mn + "_nlms_leak";
+    add(nl);
+    Case cz = c;
+    cz.strategy = Strategy::centralized, cz.name = mn + "_central";
+    add(cz);
+    Case sep = c;
+    sep.separate_slow = true, sep.decimation = 3, sep.name = mn + "_separate_d3";
+    add(sep);
+    Case one = c;
+    one.nodes = 1, one.name = mn + "_one_node";
+    add(one);
+    Case many = c;
+    many.nodes = 21, many.name = mn + "_21_nodes";  // two float chunks, three double chunks
+    add(many);
+    Case sr = c;
+    sr.m2 = 0, sr.name = mn + "_single_rate";
+    add(sr);
+    Case nan = c;
+    nan.nan_inputs = true, nan.separate_slow = true, nan.name = mn + "_nan_inputs";
+    add(nan);
+    Case nanc = nan;
+    // Δ = 1: a centralized trip resets nodes already stepped in that sample,
+    // which shifts the reference's per-node decimator phase (README.perf.md).
+    nanc.strategy = Strategy::centralized, nanc.decimation = 1, nanc.name = mn + "_nan_inputs_central";
+    add(nanc);
+  }
+  // Output-side watchdog trips (unstable μ) at Δ = 1, where the per-node
+  // decimator of the reference stays aligned after a reset.
+  for (Strategy st : {Strategy::diffusion, Strategy::centralized}) {
+    Case u;
+    u.mode = Mode::anc_offline;
+    u.strategy = st;
+    u.decimation = 1;
+    u.mu = 3.0;
+    u.name = st == Strategy::diffusion ? "unstable_diffusion" : "unstable_central";
+    add(u);
+  }
+  return v;
+}
+
+}  // namespace
+
+class SoaVsReference : public ::testing::TestWithParam<Case> {};
+
+TEST_P(SoaVsReference, Float) { check_case<float>(GetParam()); }
+TEST_P(SoaVsReference, Double) { check_case<double>(GetParam()); }
+
+INSTANTIATE_TEST_SUITE_P(AllModes, SoaVsReference, ::testing::ValuesIn(cases()),
+                         [](const ::testing::TestParamInfo<Case>& p) { return p.param.name; });
+
+// The unstable cases must really exercise the output watchdog.
+TEST(SoaWatchdog, UnstableStepSizeTripsTheSameNodes) {
+  EngineConfig c;
+  c.mode = Mode::anc_offline;
+  c.nodes = 5;
+  c.fast_taps = 6;
+  c.slow_taps = 3;
+  c.decimation = 1;
+  c.mu_fast = c.mu_slow = 3.0;
+  c.combination = combination_matrix(make_ring(5), Combination::metropolis);
+  c.secondary = {{1.0, 0.4}};
+  Rng rng(5);
+  const std::size_t frames = 800;
+  std::vector<float> x(c.nodes * frames), d(c.nodes * frames);
+  for (auto& v : x) v = static_cast<float>(rng.gaussian());
+  for (auto& v : d) v = static_cast<float>(rng.gaussian());
+  const RunOut<float> opt = run(c, x, d, x, frames, {64});
+  std::uint32_t total = 0;
+  for (auto r : opt.resets) total += r;
+  EXPECT_GT(total, 0u);
+}
