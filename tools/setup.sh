@@ -6,7 +6,7 @@ ANC_PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev
-  python3-matplotlib
+  python3-matplotlib libliquid-dev
 )
 
 anc_install_packages() {

@@ -47,8 +47,28 @@ inline void vstore(T* p, V<T> v) noexcept {
   __builtin_memcpy(p, &v, sizeof v);
 }
 template <class T>
+struct MaskOf;
+template <>
+struct MaskOf<float> {
+  typedef std::int32_t type __attribute__((vector_size(64)));
+};
+template <>
+struct MaskOf<double> {
+  typedef std::int64_t type __attribute__((vector_size(64)));
+};
+/// Broadcast (not V{} + s, which is an FP add the compiler must keep).
+template <class T>
 inline V<T> splat(T s) noexcept {
-  return V<T>{} + s;
+  V<T> v{};
+  v[0] = s;
+#if defined(__clang__)
+  if constexpr (kLanes<T> == 16)
+    return __builtin_shufflevector(v, v, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
+  else
+    return __builtin_shufflevector(v, v, 0, 0, 0, 0, 0, 0, 0, 0);
+#else
+  return __builtin_shuffle(v, typename MaskOf<T>::type{});
+#endif
 }
 template <class T>
 inline bool finite(T v) noexcept {
