@@ -138,6 +138,8 @@ struct Engine<T>::State {
   bool soa = false;
   detail::SoaStore<T> store;
   mutable std::vector<T> mirror_w, mirror_h;  // AoS copies for fast_weights()/slow_weights()
+  std::vector<T> energy;                      // ‖w_k‖² + ‖h_k‖² at block end (SoA path)
+  bool energy_valid = false;
 
   explicit State(const EngineConfig& c)
       : cfg(c), control(c.control_capacity), telemetry(c.telemetry_capacity ? c.telemetry_capacity : 1) {}
@@ -160,6 +162,7 @@ struct Engine<T>::State {
 
   /// A watchdog reset: clears node k and reports it.
   void trip(std::size_t k) noexcept {
+    energy_valid = false;
     if (cfg.strategy == Strategy::centralized) {
       for (std::size_t j = 0; j < n; ++j) reset_node(j);
     } else {
@@ -264,7 +267,7 @@ struct Engine<T>::State {
 
   /// ‖w_k‖² + ‖h_k‖² in T.
   T weight_energy(std::size_t k) const noexcept {
-    if (soa) return detail::soa_weight_energy(store.core, k);
+    if (soa) return energy_valid ? energy[k] : detail::soa_weight_energy(store.core, k);
     return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2);
   }
 
@@ -274,6 +277,7 @@ struct Engine<T>::State {
     platform::ScopedNoDenormals no_denormals;
     std::chrono::steady_clock::time_point t0{};
     if (cfg.measure_time) t0 = std::chrono::steady_clock::now();
+    energy_valid = false;
     drain_control();
     std::fill(acc_e.begin(), acc_e.end(), 0.0);
     std::fill(acc_d.begin(), acc_d.end(), 0.0);
@@ -342,11 +346,19 @@ struct Engine<T>::State {
   void finish_block(const BlockIo<T>& io, std::chrono::steady_clock::time_point t0) noexcept {
     // Block-rate watchdog on the weight norms, then telemetry.
     const double limit2 = cfg.watchdog_weight_limit * cfg.watchdog_weight_limit;
+    if (soa) {
+      detail::soa_weight_energies(store.core, energy.data());
+      energy_valid = true;
+    }
     for (std::size_t k = 0; k < n; ++k) {
       const double norm2 = static_cast<double>(weight_energy(k));
       if (!(norm2 <= limit2)) trip(k);
     }
     samples += io.frames;
+    if (soa && !energy_valid && cfg.telemetry_capacity) {  // a trip above changed the weights
+      detail::soa_weight_energies(store.core, energy.data());
+      energy_valid = true;
+    }
     if (cfg.telemetry_capacity) {
       float us = 0.f;
       if (cfg.measure_time)
@@ -365,6 +377,7 @@ struct Engine<T>::State {
       }
     }
     ++blocks;
+    energy_valid = false;
   }
 };
 
@@ -469,6 +482,7 @@ Engine<T>::Engine(const EngineConfig& config) {
     st.soa = true;
     st.mirror_w.assign(st.n * st.m1, T{});
     st.mirror_h.assign(st.n * st.m2, T{});
+    st.energy.assign(st.n, T{});
   }
   s_ = std::move(s);
   reset();

@@ -53,6 +53,21 @@ T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept {
 }
 
 template <class T>
+void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
+  // Row by row over all lanes (vectorizes), each lane summed in the same order
+  // as soa_weight_energy.
+  const std::size_t P = c.lanes;
+  T* a = c.tmp;
+  T* b = c.tmp + P;
+  for (std::size_t k = 0; k < P; ++k) a[k] = b[k] = T{};
+  for (std::size_t i = 0; i < c.m1; ++i)
+    for (std::size_t k = 0; k < P; ++k) a[k] += c.w[i * P + k] * c.w[i * P + k];
+  for (std::size_t i = 0; i < c.m2; ++i)
+    for (std::size_t k = 0; k < P; ++k) b[k] += c.h[i * P + k] * c.h[i * P + k];
+  for (std::size_t k = 0; k < c.n; ++k) out[k] = a[k] + b[k];
+}
+
+template <class T>
 SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept {
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
@@ -129,7 +144,10 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   std::size_t rows = 0;
   for (const Want& l : lines)
     if (l.used) rows += 2 * (l.len + 1);
-  const std::size_t io_rows = kSoaSubBlock * 5;
+  // The five sub-block scratch arrays are staggered by 3 rows so that row f
+  // of one and of another never share an address modulo 4 KiB (4K aliasing
+  // stalls the loads of din/xin behind the stores to eout/yout).
+  const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
   rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + 4 + 2 + io_rows;
   const std::size_t scalars = c.ld;
   storage_.assign(rows * P + scalars + 2 * W, T{});
@@ -156,11 +174,11 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.held = take(P);
   c.tmp = take(4 * P);
   c.steps = take(2 * P);
-  c.xin = take(kSoaSubBlock * P);
-  c.din = take(kSoaSubBlock * P);
-  c.sin = take(kSoaSubBlock * P);
-  c.eout = take(kSoaSubBlock * P);
-  c.yout = take(kSoaSubBlock * P);
+  c.xin = take((kSoaSubBlock + 3) * P);
+  c.din = take((kSoaSubBlock + 3) * P);
+  c.sin = take((kSoaSubBlock + 3) * P);
+  c.eout = take((kSoaSubBlock + 3) * P);
+  c.yout = take((kSoaSubBlock + 3) * P);
   c.dec = take(scalars);
 
   for (std::size_t j = 0; j < c.ld; ++j) c.dec[j] = dec[j];
@@ -192,6 +210,8 @@ template void soa_reset_all<float>(SoaCore<float>&) noexcept;
 template void soa_reset_all<double>(SoaCore<double>&) noexcept;
 template float soa_weight_energy<float>(const SoaCore<float>&, std::size_t) noexcept;
 template double soa_weight_energy<double>(const SoaCore<double>&, std::size_t) noexcept;
+template void soa_weight_energies<float>(const SoaCore<float>&, float*) noexcept;
+template void soa_weight_energies<double>(const SoaCore<double>&, double*) noexcept;
 template class SoaStore<float>;
 template class SoaStore<double>;
 

@@ -106,6 +106,9 @@ void soa_reset_all(SoaCore<T>& c) noexcept;
 /// ‖w_k‖² + ‖h_k‖² in T, summed in the reference order.
 template <class T>
 T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept;
+/// The same for every node at once (out[k], k < n); uses the tmp rows.
+template <class T>
+void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
 /// The fastest kernel this CPU runs, and its name ("avx512", "avx2", "generic").
 template <class T>
 SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept;

@@ -21,20 +21,27 @@
 namespace anc::detail {
 namespace {
 
+// The native vector width of the TU (64 bytes AVX-512, 32 AVX2, 16 SSE2); the
+// layout's lane padding (64 bytes) is a multiple of every one of them.
+#ifndef ANC_SOA_VECTOR_BYTES
+#  define ANC_SOA_VECTOR_BYTES 64
+#endif
 template <class T>
 struct VecOf;
 template <>
 struct VecOf<float> {
-  typedef float type __attribute__((vector_size(64)));
+  typedef float type __attribute__((vector_size(ANC_SOA_VECTOR_BYTES)));
 };
 template <>
 struct VecOf<double> {
-  typedef double type __attribute__((vector_size(64)));
+  typedef double type __attribute__((vector_size(ANC_SOA_VECTOR_BYTES)));
 };
 template <class T>
 using V = typename VecOf<T>::type;
 template <class T>
-constexpr std::size_t kLanes = 64 / sizeof(T);
+constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
+template <class T>
+constexpr std::size_t kLayoutLanes = 64 / sizeof(T);  // lanes per combine-list chunk
 
 template <class T>
 inline V<T> vload(const T* p) noexcept {
@@ -46,29 +53,11 @@ template <class T>
 inline void vstore(T* p, V<T> v) noexcept {
   __builtin_memcpy(p, &v, sizeof v);
 }
-template <class T>
-struct MaskOf;
-template <>
-struct MaskOf<float> {
-  typedef std::int32_t type __attribute__((vector_size(64)));
-};
-template <>
-struct MaskOf<double> {
-  typedef std::int64_t type __attribute__((vector_size(64)));
-};
-/// Broadcast (not V{} + s, which is an FP add the compiler must keep).
+/// Broadcast. Not V{} + s: that is an FP add the compiler must keep (it
+/// turns −0 into +0); s·1 is exact and folds to a plain broadcast.
 template <class T>
 inline V<T> splat(T s) noexcept {
-  V<T> v{};
-  v[0] = s;
-#if defined(__clang__)
-  if constexpr (kLanes<T> == 16)
-    return __builtin_shufflevector(v, v, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
-  else
-    return __builtin_shufflevector(v, v, 0, 0, 0, 0, 0, 0, 0, 0);
-#else
-  return __builtin_shuffle(v, typename MaskOf<T>::type{});
-#endif
+  return (V<T>{} + T(1)) * s;
 }
 template <class T>
 inline bool finite(T v) noexcept {
@@ -419,7 +408,8 @@ struct Kernel {
       }
       if (!combine) continue;
       for (std::size_t q = 0; q < chunks; ++q) {
-        const std::uint32_t b = c.chunk_row[q], e = c.chunk_row[q + 1];
+        const std::size_t lq = q * W / kLayoutLanes<T>;
+        const std::uint32_t b = c.chunk_row[lq], e = c.chunk_row[lq + 1];
         if (nr == 4) {
           V<T> a0{}, a1{}, a2{}, a3{};
           for (std::uint32_t j = b; j < e; ++j) {

@@ -7,5 +7,6 @@
 namespace anc::cli {
 
 void add_demo(CLI::App& app);
+void add_bench(CLI::App& app);
 
 }  // namespace anc::cli

@@ -8,6 +8,7 @@ int main(int argc, char** argv) {
   CLI::App app{"anc: diffusion multi-rate LMS active noise control over acoustic sensor networks"};
   app.require_subcommand(1);
   anc::cli::add_demo(app);
+  anc::cli::add_bench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,103 @@
+// `anc bench`: the quick performance answer — the engine on the E3 network
+// (FxDMLMS, geometric radius 0.45, Metropolis, Δ = 2) at the given sizes,
+// timed for about --seconds, then the per-call latency distribution at the
+// same block size. Prints `ns_per_sample:`, `ns_per_node_sample:`,
+// `realtime_factor_48k:`, `latency_p99_us:` first, then more detail.
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+#include "bench_setup.hpp"
+#include "commands.hpp"
+#include "peak_fma.hpp"
+
+namespace anc::cli {
+namespace {
+
+struct BenchOptions {
+  std::string kernel = "f32";
+  std::size_t nodes = 10, block = 1, m1 = 16, m2 = 8, ls = 8;
+  double seconds = 2.0;
+  bool reference = false, peak = false;
+};
+
+template <class T>
+void run_bench(const BenchOptions& o) {
+  bench::Sizes sz{o.m1, o.m2, o.ls};
+  const EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
+  Engine<T> engine(c);
+  bench::Signals<T> sig = bench::make_signals<T>(o.nodes, 8192);
+  std::size_t t = 0;
+  auto next = [&] {
+    if (t + o.block > sig.frames) t = 0;
+    const BlockIo<T> io = bench::block_at(sig, t, o.block);
+    t += o.block;
+    return io;
+  };
+  using Clock = std::chrono::steady_clock;
+  // Throughput: 80 % of the time, in rounds, the best round counts (the
+  // machine may be shared); latency: the rest, at least 1e5 calls.
+  for (std::size_t i = 0; i < 8192 / o.block + 1; ++i) engine.process(next());
+  const double budget = 0.8 * o.seconds;
+  double best_ns = 1e300;
+  const auto start = Clock::now();
+  std::size_t calls = 1024;
+  do {
+    const auto t0 = Clock::now();
+    for (std::size_t i = 0; i < calls; ++i) engine.process(next());
+    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() /
+                      static_cast<double>(calls * o.block);
+    best_ns = std::min(best_ns, ns);
+  } while (std::chrono::duration<double>(Clock::now() - start).count() < budget);
+  const double per_call_s = best_ns * 1e-9 * static_cast<double>(o.block);
+  const auto lat_calls =
+      std::max<std::size_t>(100000, static_cast<std::size_t>(0.2 * o.seconds / std::max(per_call_s, 1e-9)));
+  const bench::Latency lat = bench::measure_latency(engine, sig, o.block, lat_calls, 10000);
+
+  const double flops = bench::flops_per_node_sample(c) * static_cast<double>(o.nodes);
+  const double gflops = flops / best_ns;
+  std::printf("ns_per_sample: %.2f\n", best_ns);
+  std::printf("ns_per_node_sample: %.2f\n", best_ns / static_cast<double>(o.nodes));
+  std::printf("realtime_factor_48k: %.1f\n", 1e9 / 48000.0 / best_ns);
+  std::printf("latency_p99_us: %.3f\n", lat.p99_us);
+  std::printf("realtime_factor_16k: %.1f\n", 1e9 / 16000.0 / best_ns);
+  std::printf("latency_p50_us: %.3f\nlatency_p999_us: %.3f\nlatency_max_us: %.3f\nlatency_calls: %zu\n", lat.p50_us,
+              lat.p999_us, lat.max_us, lat.calls);
+  std::printf("gflops: %.2f (analytic %.0f flops per node-sample)\n", gflops, flops / static_cast<double>(o.nodes));
+  if (o.peak) {
+    const bench::Peak p = sizeof(T) == 4 ? bench::peak_fma_f32() : bench::peak_fma_f64();
+    std::printf("peak_gflops: %.1f (%s)\nfraction_of_peak: %.3f\n", p.gflops, p.isa, gflops / p.gflops);
+  }
+  std::printf("kernel: %s %s, nodes %zu, block %zu, M1 %zu, M2 %zu, Ls %zu, delta %zu\n", o.kernel.c_str(),
+              engine.kernel_name(), o.nodes, o.block, o.m1, o.m2, o.ls, c.decimation);
+}
+
+}  // namespace
+
+void add_bench(CLI::App& app) {
+  auto o = std::make_shared<BenchOptions>();
+  CLI::App* sub = app.add_subcommand("bench", "Time the engine: ns per sample, real-time factor, per-call latency");
+  sub->add_option("--kernel", o->kernel, "Sample type: f32 or f64")->check(CLI::IsMember({"f32", "f64"}))
+      ->capture_default_str();
+  sub->add_option("--nodes", o->nodes, "Number of nodes N")->check(CLI::Range(1, 4096))->capture_default_str();
+  sub->add_option("--block", o->block, "Block size B in frames")->check(CLI::Range(1, 65536))->capture_default_str();
+  sub->add_option("--fast-taps", o->m1, "M1")->check(CLI::Range(1, 65536))->capture_default_str();
+  sub->add_option("--slow-taps", o->m2, "M2")->check(CLI::Range(1, 65536))->capture_default_str();
+  sub->add_option("--secondary-taps", o->ls, "Ls (secondary path and its model)")->check(CLI::Range(1, 65536))
+      ->capture_default_str();
+  sub->add_option("--seconds", o->seconds, "Approximate run time")->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  sub->add_flag("--reference", o->reference, "Time the scalar reference path instead of the optimized one");
+  sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
+  sub->callback([o] {
+    if (o->kernel == "f64") {
+      run_bench<double>(*o);
+    } else {
+      run_bench<float>(*o);
+    }
+  });
+}
+
+}  // namespace anc::cli
