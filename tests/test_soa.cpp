@@ -167,7 +167,9 @@ void check_case(const Case& cs) {
       SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
       ASSERT_EQ(ref.resets, opt.resets);
       ASSERT_EQ(ref.divergences, opt.divergences);
-      if (!opt.telemetry.empty()) ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
+      if (!opt.telemetry.empty()) {
+        ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
+      }
 #ifdef ANC_TEST_SOA_EXACT
       for (std::size_t i = 0; i < ref.e.size(); ++i)
         if (ref.e[i] != opt.e[i]) {
