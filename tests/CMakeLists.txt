@@ -52,3 +52,9 @@ if(TARGET anc)
   target_compile_definitions(test_memory PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
   add_dependencies(test_memory anc)
 endif()
+
+# The optimized (SoA) engine path against the scalar reference path.
+anc_add_test(test_soa test_soa.cpp LIBS anc::engine)
+if(NOT ANC_NATIVE)
+  target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
+endif()

@@ -9,5 +9,6 @@ namespace anc::cli {
 void add_demo(CLI::App& app);
 void add_experiment(CLI::App& app);
 void add_process(CLI::App& app);
+void add_bench(CLI::App& app);
 
 }  // namespace anc::cli

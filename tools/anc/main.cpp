@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
   anc::cli::add_demo(app);
   anc::cli::add_experiment(app);
   anc::cli::add_process(app);
+  anc::cli::add_bench(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -82,6 +82,14 @@ struct EngineConfig {
   // Q15 kernel (EngineQ15): weight headroom p, weights span [−2^p, 2^p)
   // (arm_lms_q15's postShift), 0 <= p <= 7.
   int q15_post_shift = 2;
+  // Implementation (internal; both paths give the same outputs, see README.perf.md).
+  /// true: the scalar reference path (one node after the other), kept as the
+  /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
+  bool reference = false;
+  /// Instruction set of the structure-of-arrays path; falls back to the best
+  /// one the CPU has.
+  enum class Simd : std::uint8_t { best, generic, avx2, avx512 };
+  Simd simd = Simd::best;
 };
 
 /// Planar channel view: channel k starts at data + k·stride.
@@ -147,6 +155,8 @@ class Engine {
   double decimator_group_delay() const noexcept;
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
+  /// "reference", "soa-generic", "soa-avx2" or "soa-avx512".
+  const char* kernel_name() const noexcept;
 
  private:
   struct State;
