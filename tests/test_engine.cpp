@@ -385,3 +385,52 @@ TEST(Config, InvalidSetupsAreRejectedNamingTheKey) {
   c.mode = Mode::anc_offline;
   expect_error(c, "paths.secondary");
 }
+
+// A node reset mid-stream clears weights and histories but keeps the slow
+// schedule on global time (n = Δm + δ). Independent check: resetting every
+// node at n0 must equal running, without reset, on inputs zeroed before n0
+// (zero input leaves zero weights and zero histories). n0 is chosen off the
+// slow grid, where restarting the decimator's schedule would shift it.
+TEST(Control, NodeResetKeepsTheSlowScheduleOnGlobalTime) {
+  for (bool reference : {true, false}) {
+    EngineConfig c;
+    c.mode = Mode::estimation;
+    c.nodes = 3;
+    c.fast_taps = 4;
+    c.slow_taps = 3;
+    c.decimation = 3;
+    c.phase = 1;
+    c.mu_fast = c.mu_slow = 0.02;
+    c.combine_every = 2;
+    c.reference = reference;
+    c.combination = combination_matrix(make_ring(3), Combination::metropolis);
+    const std::size_t frames = 600, n0 = 101;  // (101 − 1) mod 3 ≠ 0
+    Rng rng(77);
+    const auto x = gaussian_signal(rng, c.nodes * frames);
+    const auto d = gaussian_signal(rng, c.nodes * frames);
+    auto xz = x, dz = d;
+    for (std::size_t k = 0; k < c.nodes; ++k)
+      for (std::size_t t = 0; t < n0; ++t) xz[k * frames + t] = dz[k * frames + t] = 0.0;
+
+    Engine<double> with_reset(c);
+    std::vector<double> e_reset(c.nodes * frames);
+    for (std::size_t t = 0; t < frames; t = (t < n0 ? n0 : frames)) {
+      if (t == n0) {
+        ASSERT_TRUE(with_reset.control().try_push({ControlMessage::Kind::reset, -1, 0.0}));
+      }
+      BlockIo<double> io;
+      io.frames = (t < n0 ? n0 : frames) - t;
+      io.x = {x.data() + t, frames};
+      io.d = {d.data() + t, frames};
+      io.e = {e_reset.data() + t, frames};
+      with_reset.process(io);
+    }
+    Engine<double> zeroed(c);
+    const auto out = run_blocks(zeroed, xz, dz, frames, frames);
+    for (std::size_t k = 0; k < c.nodes; ++k) {
+      for (std::size_t t = n0; t < frames; ++t) {
+        ASSERT_EQ(e_reset[k * frames + t], out.e[k * frames + t]) << "reference=" << reference << " k=" << k << " t=" << t;
+      }
+    }
+  }
+}

@@ -156,7 +156,7 @@ struct Engine<T>::State {
     std::fill_n(hk(k), m2, T{});
     std::fill_n(phi + k * m1, m1, T{});
     std::fill_n(psi + k * m2, m2, T{});
-    reg[k].reset();
+    reg[k].clear();  // histories only: the slow schedule stays on global time
     err[k] = T{};
   }
 
@@ -500,6 +500,7 @@ template <class T>
 void Engine<T>::reset() noexcept {
   State& st = *s_;
   for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);
+  for (auto& r : st.reg) r.reset();
   for (auto& p : st.plant) p.reset();
   if (st.soa) detail::soa_reset_all(st.store.core);
   st.until_slow = st.cfg.phase;

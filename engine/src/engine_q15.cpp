@@ -148,7 +148,7 @@ struct EngineQ15::State {
     std::fill_n(hk(k), m2, q15_t{0});
     std::fill_n(phi + k * m1, m1, q15_t{0});
     std::fill_n(psi + k * m2, m2, q15_t{0});
-    reg[k].reset();
+    reg[k].clear();  // histories only: the slow schedule stays on global time
     err[k] = 0;
   }
 
@@ -412,6 +412,7 @@ void EngineQ15::process(const BlockIoQ15& io) noexcept { s_->process(io); }
 void EngineQ15::reset() noexcept {
   State& st = *s_;
   for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);
+  for (auto& r : st.reg) r.reset();
   for (auto& p : st.plant) p.reset();
   st.until_slow = st.cfg.phase;
   st.until_combine = st.cfg.combine_every - 1;

@@ -45,10 +45,14 @@ class PolyphaseDecimator {
     reset();
   }
 
+  /// Clears the history and restarts the schedule: the next push is fast time 0.
   void reset() noexcept {
-    line_.reset();
+    clear();
     until_ = phase_;
   }
+  /// Clears the history only: outputs stay at n = Δm + δ of the running time
+  /// (a node reset mid-stream must not shift its slow samples).
+  void clear() noexcept { line_.reset(); }
 
   /// Pushes x(n); returns true and writes u(m) when n is a kept instant.
   ANC_REALTIME bool push(T x, T& out) noexcept {

@@ -38,10 +38,13 @@ class DecimatorQ15 {
     reset();
   }
 
+  /// Clears the history and restarts the schedule: the next push is fast time 0.
   void reset() noexcept {
-    line_.reset();
+    clear();
     until_ = phase_;
   }
+  /// Clears the history only: outputs stay at n = Δm + δ of the running time.
+  void clear() noexcept { line_.reset(); }
 
   /// Pushes x(n); returns true and writes u(m) when n is a kept instant.
   ANC_REALTIME bool push(q15_t x, q15_t& out) noexcept {

@@ -80,10 +80,18 @@ class TwoRateRegressor {
   TwoRateRegressor(TwoRateRegressor&&) noexcept = default;
   TwoRateRegressor& operator=(TwoRateRegressor&&) noexcept = default;
 
+  /// Clears every history and restarts the decimation schedule (time 0).
   void reset() noexcept {
+    clear();
+    dec_.reset();
+  }
+
+  /// Clears every history but keeps the decimation schedule on the running
+  /// time, so slow samples stay at n = Δm + δ after a node reset.
+  void clear() noexcept {
     x_.reset();
     u_.reset();
-    dec_.reset();
+    dec_.clear();
     xf_.reset();
     ubar_.reset();
     f_.reset();
