@@ -8,6 +8,9 @@ add_library(anc_engine
   src/soa_kernel_generic.cpp
   src/soa_kernel_avx2.cpp
   src/soa_kernel_avx512.cpp
+  src/soa_kernel_fast_generic.cpp
+  src/soa_kernel_fast_avx2.cpp
+  src/soa_kernel_fast_avx512.cpp
   src/network.cpp
   src/scenario.cpp
   src/wiener.cpp)
@@ -15,12 +18,18 @@ add_library(anc::engine ALIAS anc_engine)
 target_include_directories(anc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE Eigen3::Eigen anc::options)
 
-# The SoA kernels: one translation unit per instruction set, dispatched at run
-# time (soa_select). No FP contraction, so they match the scalar reference path
-# bit for bit on the portable build.
+# The SoA kernels: one translation unit per instruction set and variant,
+# dispatched at run time (soa_select). The exact variants have no FP
+# contraction, so they match the scalar reference path bit for bit on the
+# portable build; the fast variants contract into FMAs.
 set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
-  set_property(SOURCE src/soa_kernel_avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
-  set_property(SOURCE src/soa_kernel_avx512.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
+  foreach(v "" "fast_")
+    set_property(SOURCE src/soa_kernel_${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
+    set_property(SOURCE src/soa_kernel_${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+      -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
+  endforeach()
 endif()

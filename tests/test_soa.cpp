@@ -1,17 +1,30 @@
 // The optimized structure-of-arrays engine path against the scalar reference
 // path (EngineConfig::reference = true), for every mode, strategy, update
 // schedule, combine_every, NLMS/leakage option, slow-channel source, block
-// split, node count (one and several vector chunks, with padding lanes) and
-// every instruction-set variant the CPU runs.
+// split, node count (one and several vector chunks, with padding lanes),
+// non-finite inputs, output-watchdog trips, and every instruction-set variant
+// the CPU runs, in both SoA variants:
 //
-// Tolerance: the SoA kernels sum every per-node quantity in the reference's
-// order and are compiled without FP contraction, so on the portable build
-// (ANC_NATIVE=OFF, the reference then has no FMA either) the outputs must be
-// bit-identical. With ANC_NATIVE the reference may be contracted to FMAs by
-// the compiler; then we require a relative error ≤ 1e-4 (float) / 1e-10
-// (double) against max(1, |reference|).
+// - bit_exact = true: the kernels sum every per-node quantity in the
+//   reference's order and are compiled without FP contraction, so on the
+//   portable build (ANC_NATIVE=OFF, the reference then has no FMA either) the
+//   outputs must be bit-identical. With ANC_NATIVE the reference may be
+//   contracted to FMAs by the compiler; then the tolerance below applies.
+// - bit_exact = false (the default, fast): partial sums and FMAs. Tolerance:
+//   max |opt − ref| over a stream of 1500 frames ≤ 1e-4 (float) / 1e-10
+//   (double) of the RMS of the reference stream, for e, y, w and h, i.e. an
+//   error-to-signal ratio below −80 dB (float) / −200 dB (double); the float
+//   bound is ~1000 ulps of accumulated rounding through the adaptive feedback.
+//   Watchdog resets and divergence records must be the same events. The fast
+//   path must also be bit-identical to itself across block splits wherever
+//   the reference is (the block-rate weight watchdog makes some splits differ).
+//   Exception: the unstable-μ cases (μ = 3) diverge exponentially, so any
+//   rounding difference grows until a watchdog trip and the two paths trip at
+//   different instants. There the fast variant must agree to the tolerance up
+//   to the reference's first trip, trip too, and keep its outputs finite.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -134,6 +147,52 @@ double max_rel_diff(const std::vector<T>& a, const std::vector<T>& b) {
   return m;
 }
 
+/// max |b − a| / RMS(a): the error-to-signal ratio in amplitude.
+template <class T>
+double max_diff_over_rms(const std::vector<T>& a, const std::vector<T>& b) {
+  double m = 0.0, p = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    m = std::max(m, std::abs(static_cast<double>(b[i]) - static_cast<double>(a[i])));
+    p += static_cast<double>(a[i]) * static_cast<double>(a[i]);
+  }
+  const double rms = a.empty() ? 0.0 : std::sqrt(p / static_cast<double>(a.size()));
+  return rms > 0.0 ? m / rms : m;
+}
+
+/// The first frame after which the reference has reset a node (block size 1).
+template <class T>
+std::size_t first_trip(EngineConfig c, const std::vector<T>& x, const std::vector<T>& d, std::size_t frames) {
+  c.reference = true;
+  Engine<T> engine(c);
+  std::vector<T> e(c.nodes);
+  for (std::size_t t = 0; t < frames; ++t) {
+    BlockIo<T> io;
+    io.frames = 1;
+    io.x = {x.data() + t, frames};
+    io.d = {d.data() + t, frames};
+    io.e = {e.data(), 1};
+    engine.process(io);
+    for (std::size_t k = 0; k < c.nodes; ++k)
+      if (engine.watchdog_resets(k) != 0) return t;
+  }
+  return frames;
+}
+
+/// max_diff_over_rms over frames [0, upto) of every node.
+template <class T>
+double prefix_diff(const std::vector<T>& a, const std::vector<T>& b, std::size_t nodes, std::size_t frames,
+                   std::size_t upto) {
+  std::vector<T> pa, pb;
+  for (std::size_t k = 0; k < nodes; ++k)
+    for (std::size_t t = 0; t < upto; ++t) pa.push_back(a[k * frames + t]), pb.push_back(b[k * frames + t]);
+  return max_diff_over_rms(pa, pb);
+}
+
+template <class T>
+bool same(const RunOut<T>& a, const RunOut<T>& b) {
+  return a.e == b.e && a.y == b.y && a.w == b.w && a.h == b.h && a.resets == b.resets;
+}
+
 template <class T>
 void check_case(const Case& cs) {
   Rng rng(11, 3);
@@ -154,47 +213,85 @@ void check_case(const Case& cs) {
   std::vector<RunOut<T>> refs;
   c.reference = true;
   for (const auto& blocks : splits) refs.push_back(run(c, x, d, s, frames, blocks));
-  [[maybe_unused]] const double tol = std::is_same_v<T, float> ? 1e-4 : 1e-10;
-  for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best}) {
-    c.reference = false;
-    c.simd = simd;
-    Engine<T> probe(c);
-    const std::string variant = probe.kernel_name();
-    for (std::size_t b = 0; b < splits.size(); ++b) {
-      const std::vector<std::size_t>& blocks = splits[b];
-      const RunOut<T>& ref = refs[b];
-      const RunOut<T> opt = run(c, x, d, s, frames, blocks);
-      SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
-      ASSERT_EQ(ref.resets, opt.resets);
-      ASSERT_EQ(ref.divergences, opt.divergences);
-      if (!opt.telemetry.empty()) {
-        ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
-      }
+  const double tol = std::is_same_v<T, float> ? 1e-4 : 1e-10;
+  const bool chaotic = cs.mu > 1.0;
+  const std::size_t trip0 = chaotic ? first_trip(c, x, d, frames) : frames;
+  double worst = 0.0;  // of the fast variants, reported below
+  std::size_t split_checks = 0;
+  for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
+    for (bool exact : {true, false}) {
+      c.reference = false;
+      c.simd = simd;
+      c.bit_exact = exact;
+      Engine<T> probe(c);
+      const std::string variant = probe.kernel_name();
+      std::vector<RunOut<T>> opts;
+      for (std::size_t b = 0; b < splits.size(); ++b) {
+        const std::vector<std::size_t>& blocks = splits[b];
+        const RunOut<T>& ref = refs[b];
+        opts.push_back(run(c, x, d, s, frames, blocks));
+        const RunOut<T>& opt = opts.back();
+        SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
+        if (chaotic && !exact) {
+          ASSERT_GT(trip0, 10u);
+          ASSERT_LT(trip0, frames);
+          EXPECT_LE(prefix_diff(ref.e, opt.e, c.nodes, frames, trip0), tol);
+          EXPECT_LE(prefix_diff(ref.y, opt.y, c.nodes, frames, trip0), tol);
+          std::uint32_t total = 0;
+          for (auto r : opt.resets) total += r;
+          EXPECT_GT(total, 0u);
+          for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
+          for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+          if (same(refs[0], ref)) {
+            EXPECT_TRUE(same(opts[0], opt)) << "block split changes the " << variant << " result";
+          }
+          continue;
+        }
+        ASSERT_EQ(ref.resets, opt.resets);
+        ASSERT_EQ(ref.divergences, opt.divergences);
+        if (!opt.telemetry.empty()) {
+          ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
+        }
 #ifdef ANC_TEST_SOA_EXACT
-      for (std::size_t i = 0; i < ref.e.size(); ++i)
-        if (ref.e[i] != opt.e[i]) {
-          ADD_FAILURE() << "first difference at node " << i / frames << " frame " << i % frames << ": "
-                        << ref.e[i] << " vs " << opt.e[i] << " (max relative " << max_rel_diff(ref.e, opt.e) << ")";
-          break;
+        if (exact) {
+          for (std::size_t i = 0; i < ref.e.size(); ++i)
+            if (ref.e[i] != opt.e[i]) {
+              ADD_FAILURE() << "first difference at node " << i / frames << " frame " << i % frames << ": "
+                            << ref.e[i] << " vs " << opt.e[i] << " (max relative " << max_rel_diff(ref.e, opt.e)
+                            << ")";
+              break;
+            }
+          EXPECT_TRUE(ref.e == opt.e);
+          EXPECT_TRUE(ref.y == opt.y);
+          EXPECT_TRUE(ref.w == opt.w);
+          EXPECT_TRUE(ref.h == opt.h);
+          for (std::size_t i = 0; i < opt.telemetry.size(); ++i) {  // same split: the block sums agree
+            EXPECT_EQ(ref.telemetry[i].error_power, opt.telemetry[i].error_power);
+            EXPECT_EQ(ref.telemetry[i].weight_norm, opt.telemetry[i].weight_norm);
+          }
         }
-      EXPECT_TRUE(ref.e == opt.e);
-      EXPECT_TRUE(ref.y == opt.y);
-      EXPECT_TRUE(ref.w == opt.w);
-      EXPECT_TRUE(ref.h == opt.h);
-      for (std::size_t i = 0; i < opt.telemetry.size(); ++i) {  // same split: the block sums agree
-          EXPECT_EQ(ref.telemetry[i].error_power, opt.telemetry[i].error_power);
-          EXPECT_EQ(ref.telemetry[i].weight_norm, opt.telemetry[i].weight_norm);
-        }
-#else
-      EXPECT_LE(max_rel_diff(ref.e, opt.e), tol);
-      EXPECT_LE(max_rel_diff(ref.y, opt.y), tol);
-      EXPECT_LE(max_rel_diff(ref.w, opt.w), tol);
-      EXPECT_LE(max_rel_diff(ref.h, opt.h), tol);
 #endif
-      for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
-      for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+        const double de = max_diff_over_rms(ref.e, opt.e), dy = max_diff_over_rms(ref.y, opt.y),
+                     dw = max_diff_over_rms(ref.w, opt.w), dh = max_diff_over_rms(ref.h, opt.h);
+        EXPECT_LE(de, tol);
+        EXPECT_LE(dy, tol);
+        EXPECT_LE(dw, tol);
+        EXPECT_LE(dh, tol);
+        if (!exact) worst = std::max({worst, de, dy, dw, dh});
+        for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
+        for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+        // Block-split invariance of the SoA path itself.
+        if (same(refs[0], ref)) {
+          EXPECT_TRUE(same(opts[0], opt)) << "block split changes the " << variant << " result";
+          ++split_checks;
+        }
+      }
     }
+  if (!chaotic) {
+    EXPECT_GT(split_checks, 0u);  // the invariance check must not be vacuous
   }
+  std::printf("%s: fast variants, max |opt - ref| / RMS(ref) = %.2e (tolerance %.0e)\n", cs.name.c_str(), worst,
+              tol);
 }
 
 std::vector<Case> cases() {

@@ -478,7 +478,7 @@ Engine<T>::Engine(const EngineConfig& config) {
     for (std::size_t k = 0; k < st.n; ++k)
       for (std::size_t l = 0; l < st.n; ++l)
         comb[l + k * st.n] = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
-    st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd);
+    st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd, c.bit_exact);
     st.soa = true;
     st.mirror_w.assign(st.n * st.m1, T{});
     st.mirror_h.assign(st.n * st.m2, T{});

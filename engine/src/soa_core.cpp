@@ -68,34 +68,32 @@ void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
 }
 
 template <class T>
-SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept {
+SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
   const bool has512 = __builtin_cpu_supports("avx512f");
   const bool has2 = __builtin_cpu_supports("avx2");
-  if (want == EngineConfig::Simd::generic) {
-    *name = "soa-generic";
-    return &soa_block_generic<T>;
-  }
-  if (has512 && want != EngineConfig::Simd::avx2) {
-    *name = "soa-avx512";
-    return &soa_block_avx512<T>;
-  }
-  if (has2) {
-    *name = "soa-avx2";
-    return &soa_block_avx2<T>;
+  if (want != EngineConfig::Simd::generic) {
+    if (has512 && want != EngineConfig::Simd::avx2) {
+      *name = exact ? "soa-avx512-exact" : "soa-avx512";
+      return exact ? &soa_block_avx512<T> : &soa_block_fast_avx512<T>;
+    }
+    if (has2) {
+      *name = exact ? "soa-avx2-exact" : "soa-avx2";
+      return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
+    }
   }
 #else
   (void)want;
 #endif
-  *name = "soa-generic";
-  return &soa_block_generic<T>;
+  *name = exact ? "soa-generic-exact" : "soa-generic";
+  return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
 }
 
 template <class T>
 void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
                         const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
-                        EngineConfig::Simd simd) {
+                        EngineConfig::Simd simd, bool exact) {
   constexpr std::size_t W = lanes_per_vector<T>();
   SoaCore<T>& c = core;
   c = SoaCore<T>{};
@@ -148,7 +146,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   // of one and of another never share an address modulo 4 KiB (4K aliasing
   // stalls the loads of din/xin behind the stores to eout/yout).
   const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
-  rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + 4 + 2 + io_rows;
+  rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + 8 + 2 + io_rows;
   const std::size_t scalars = c.ld;
   storage_.assign(rows * P + scalars + 2 * W, T{});
   // 64-byte alignment of every row (rows are whole vectors).
@@ -172,7 +170,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.comb = take(c.n * P);
   c.err = take(P);
   c.held = take(P);
-  c.tmp = take(4 * P);
+  c.tmp = take(8 * P);
   c.steps = take(2 * P);
   c.xin = take((kSoaSubBlock + 3) * P);
   c.din = take((kSoaSubBlock + 3) * P);
@@ -201,7 +199,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   }
   c.chunk_row = chunk_row_.data();
   c.chunk_l = chunk_l_.data();
-  fn = soa_select<T>(simd, &isa);
+  fn = soa_select<T>(simd, exact, &isa);
 }
 
 template void soa_reset_lane<float>(SoaCore<float>&, std::size_t) noexcept;

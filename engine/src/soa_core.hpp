@@ -59,7 +59,7 @@ struct SoaCore {
   T* comb = nullptr;    // n rows: comb[l·lanes + k] = c_lk
   T* err = nullptr;     // 1 row: e_k used for adaptation
   T* held = nullptr;    // 1 row: ū_k(n)
-  T* tmp = nullptr;     // 4 rows: φ rows of the fused adapt-combine
+  T* tmp = nullptr;     // 8 rows: φ rows of the fused adapt-combine
   T* steps = nullptr;   // 2 rows: μ1'·e, μ2'·e of the current adaptation
   // Block-sparse combine: for output chunk q (lanes [q·W, (q+1)·W)), the
   // neighbours l with a non-zero c_lk in that chunk are
@@ -89,13 +89,20 @@ struct SoaSched {
 template <class T>
 using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
 
-// ISA variants (soa_kernel_*.cpp).
+// ISA variants: exact (reference summation order, soa_kernel_<isa>.cpp) and
+// fast (partial sums and FMA, soa_kernel_fast_<isa>.cpp).
 template <class T>
 void soa_block_generic(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
 template <class T>
 void soa_block_avx2(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
 template <class T>
 void soa_block_avx512(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void soa_block_fast_generic(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void soa_block_fast_avx2(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void soa_block_fast_avx512(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
 
 // Portable helpers (soa_core.cpp): not on the per-sample path except
 // soa_reset_lane, which a watchdog trip calls.
@@ -109,8 +116,9 @@ T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept;
 /// The same for every node at once (out[k], k < n); uses the tmp rows.
 template <class T>
 void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
-/// The fastest kernel this CPU runs, and its name ("avx512", "avx2", "generic").
+/// The fastest kernel this CPU runs, and its name ("soa-avx512", "soa-avx2",
+/// "soa-generic"; "-exact" appended for the reference-order variant).
 template <class T>
-SoaBlockFn<T> soa_select(EngineConfig::Simd want, const char** name) noexcept;
+SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept;
 
 }  // namespace anc::detail

@@ -4,18 +4,29 @@
 // (anonymous namespace) and uses no standard-library templates, so code built
 // for one instruction set can never be picked by the linker for another.
 //
-// Vectors are GCC/Clang vector extensions of 64 bytes; lanes run nodes. Every
-// per-node sum is accumulated in the same order as the scalar reference path
-// (State::process in engine.cpp), and the kernel TUs are compiled with
-// -ffp-contract=off, so on the same compiler flags the results are the
-// reference's bit for bit (the test states a tolerance for builds where the
-// reference itself is contracted, e.g. ANC_NATIVE).
+// Vectors are GCC/Clang vector extensions; lanes run nodes. Two variants per
+// instruction set:
+// - exact (ANC_SOA_EXACT = 1, soa_kernel_<isa>.cpp, -ffp-contract=off): every
+//   per-node sum is accumulated in the same order as the scalar reference path
+//   (State::process in engine.cpp), so on the same compiler flags the results
+//   are the reference's bit for bit;
+// - fast (ANC_SOA_EXACT = 0, soa_kernel_fast_<isa>.cpp, -ffp-contract=fast):
+//   dot products over taps use 8 independent partial sums (a tree at the end)
+//   and FMAs, which cuts the per-sample dependency chain (y → e → update →
+//   combine → next y) several-fold; results equal the reference within
+//   rounding (test_soa states the tolerance). The fast variant is still
+//   deterministic and independent of how a stream is split into blocks: the
+//   choice of the scalar reference-order sample (non-finite input) is made
+//   per sample, not per sub-block.
 //
 // Real-time: no allocation, no locks, no exceptions, no system calls.
 #include "soa_core.hpp"
 
 #ifndef ANC_SOA_KERNEL_NAME
 #  error "define ANC_SOA_KERNEL_NAME before including soa_kernel.inc"
+#endif
+#ifndef ANC_SOA_EXACT
+#  error "define ANC_SOA_EXACT (1: reference summation order, 0: partial sums and FMA)"
 #endif
 
 namespace anc::detail {
@@ -42,6 +53,10 @@ template <class T>
 constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
 template <class T>
 constexpr std::size_t kLayoutLanes = 64 / sizeof(T);  // lanes per combine-list chunk
+constexpr bool kExact = ANC_SOA_EXACT != 0;
+/// Rows of the fused adapt-combine per pass (the combination column is loaded
+/// once per group; the per-element summation order does not depend on it).
+constexpr std::size_t kGroup = 8;
 
 template <class T>
 inline V<T> vload(const T* p) noexcept {
@@ -89,18 +104,59 @@ struct Kernel {
     p[0] = v;
     p[L.cap * P] = v;
   }
+  /// Σ_j a[j·P]·b[j·P] over vectors (a, b already offset to a chunk). Exact:
+  /// one accumulator, j ascending (the reference order). Fast: 8 partial sums.
+  V<T> dotv(const T* a, const T* b, std::size_t len) const noexcept {
+    if constexpr (kExact) {
+      V<T> acc{};
+      for (std::size_t j = 0; j < len; ++j) acc += vload(a + j * P) * vload(b + j * P);
+      return acc;
+    } else {
+      V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
+      std::size_t j = 0;
+      for (; j + 8 <= len; j += 8, a += 8 * P, b += 8 * P) {
+        a0 += vload(a) * vload(b);
+        a1 += vload(a + P) * vload(b + P);
+        a2 += vload(a + 2 * P) * vload(b + 2 * P);
+        a3 += vload(a + 3 * P) * vload(b + 3 * P);
+        a4 += vload(a + 4 * P) * vload(b + 4 * P);
+        a5 += vload(a + 5 * P) * vload(b + 5 * P);
+        a6 += vload(a + 6 * P) * vload(b + 6 * P);
+        a7 += vload(a + 7 * P) * vload(b + 7 * P);
+      }
+      for (; j + 2 <= len; j += 2, a += 2 * P, b += 2 * P) {
+        a0 += vload(a) * vload(b);
+        a1 += vload(a + P) * vload(b + P);
+      }
+      if (j < len) a2 += vload(a) * vload(b);
+      return ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7));
+    }
+  }
+  /// Σ_j taps[j]·b[j·P] with taps shared by all lanes (the decimator).
+  V<T> dots(const T* taps, const T* b, std::size_t len) const noexcept {
+    if constexpr (kExact) {
+      V<T> acc{};
+      for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(b + j * P);
+      return acc;
+    } else {
+      V<T> a0{}, a1{}, a2{}, a3{};
+      std::size_t j = 0;
+      for (; j + 4 <= len; j += 4, b += 4 * P) {
+        a0 += splat(taps[j]) * vload(b);
+        a1 += splat(taps[j + 1]) * vload(b + P);
+        a2 += splat(taps[j + 2]) * vload(b + 2 * P);
+        a3 += splat(taps[j + 3]) * vload(b + 3 * P);
+      }
+      for (; j < len; ++j, b += P) a0 += splat(taps[j]) * vload(b);
+      return (a0 + a1) + (a2 + a3);
+    }
+  }
   /// Σ_j taps[j]·line(j) for chunk q; per-node taps (rows) or shared scalars.
   V<T> dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
-    V<T> acc{};
-    const T* r = slot(L, 0) + q * W;
-    for (std::size_t j = 0; j < len; ++j) acc += vload(taps + j * P + q * W) * vload(r + j * P);
-    return acc;
+    return dotv(taps + q * W, slot(L, 0) + q * W, len);
   }
   V<T> dot_shared(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
-    V<T> acc{};
-    const T* r = slot(L, 0) + q * W;
-    for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(r + j * P);
-    return acc;
+    return dots(taps, slot(L, 0) + q * W, len);
   }
   T lane_dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t k) const noexcept {
     T acc{};
@@ -113,15 +169,16 @@ struct Kernel {
   void block(const BlockIo<T>& io) noexcept {
     for (std::size_t t0 = 0; t0 < io.frames; t0 += kSoaSubBlock) {
       const std::size_t nf = (io.frames - t0 < kSoaSubBlock) ? io.frames - t0 : kSoaSubBlock;
-      const bool careful = load_inputs(io, t0, nf);
-      for (std::size_t f = 0; f < nf; ++f) sample(f, careful);
+      const std::uint64_t careful = load_inputs(io, t0, nf);
+      for (std::size_t f = 0; f < nf; ++f) sample(f, ((careful >> f) & 1u) != 0);
       store_outputs(io, t0, nf);
     }
   }
 
-  /// Transposes the inputs of frames [t0, t0 + nf) into SoA rows; returns true
-  /// when any of them is non-finite (then the sub-block runs in reference order).
-  bool load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+  /// Transposes the inputs of frames [t0, t0 + nf) into SoA rows; returns a
+  /// mask of the frames with a non-finite input (those run in reference order;
+  /// per frame, so that the result does not depend on the block split).
+  std::uint64_t load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
     for (std::size_t k = 0; k < c.n; ++k) {
       const T* xp = io.x.data + k * io.x.stride + t0;
       for (std::size_t f = 0; f < nf; ++f) c.xin[f * P + k] = xp[f];
@@ -136,17 +193,32 @@ struct Kernel {
         for (std::size_t f = 0; f < nf; ++f) c.sin[f * P + k] = sp[f];
       }
     }
-    // Inf·0 and NaN·0 are NaN: one probe vector covers the whole sub-block.
-    V<T> probe{};
+    // Inf·0 and NaN·0 are NaN: one probe vector per frame, and a quick
+    // probe of the whole sub-block first (the common case: all finite).
     const V<T> zero{};
+    V<T> all{};
     for (std::size_t i = 0; i < nf * chunks; ++i) {
-      probe += vload(c.xin + i * W) * zero;
-      probe += vload(c.din + i * W) * zero;
-      if (c.separate_slow) probe += vload(c.sin + i * W) * zero;
+      all += vload(c.xin + i * W) * zero;
+      all += vload(c.din + i * W) * zero;
+      if (c.separate_slow) all += vload(c.sin + i * W) * zero;
     }
-    bool bad = false;
-    for (std::size_t i = 0; i < W; ++i) bad |= (probe[i] != T{});
-    return bad;
+    bool any = false;
+    for (std::size_t i = 0; i < W; ++i) any |= (all[i] != T{});
+    if (!any) return 0;
+    std::uint64_t mask = 0;
+    for (std::size_t f = 0; f < nf; ++f) {
+      V<T> probe{};
+      for (std::size_t q = 0; q < chunks; ++q) {
+        const std::size_t i = f * chunks + q;
+        probe += vload(c.xin + i * W) * zero;
+        probe += vload(c.din + i * W) * zero;
+        if (c.separate_slow) probe += vload(c.sin + i * W) * zero;
+      }
+      bool bad = false;
+      for (std::size_t i = 0; i < W; ++i) bad |= (probe[i] != T{});
+      if (bad) mask |= std::uint64_t{1} << f;
+    }
+    return mask;
   }
 
   void store_outputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
@@ -232,17 +304,19 @@ struct Kernel {
       for (std::size_t q = 0; q < chunks; ++q) vstore(yr + q * W, V<T>{});
     } else {
       for (std::size_t q = 0; q < chunks; ++q) {
-        V<T> a0{}, a1{};
-        const T* xw = slot(c.x, 0) + q * W;
-        for (std::size_t i = 0; i < c.m1; ++i) a0 += vload(c.w + i * P + q * W) * vload(xw + i * P);
-        const T* uw = slot(c.u, 0) + q * W;
-        for (std::size_t i = 0; i < c.m2; ++i) a1 += vload(c.h + i * P + q * W) * vload(uw + i * P);
+        const V<T> a0 = dotv(c.w + q * W, slot(c.x, 0) + q * W, c.m1);
+        const V<T> a1 = dotv(c.h + q * W, slot(c.u, 0) + q * W, c.m2);
         vstore(yr + q * W, a0 + a1);
       }
-      // Watchdog on the output (!(|y| <= limit) also catches NaN).
+      // Watchdog on the output (!(|y| <= limit) also catches NaN); padding
+      // lanes are zero.
       const T lim = c.out_limit;
       bool bad = false;
-      for (std::size_t k = 0; k < c.n; ++k) bad |= !(yr[k] <= lim && yr[k] >= -lim);
+      for (std::size_t q = 0; q < chunks; ++q) {
+        const V<T> yv = vload(yr + q * W);
+        const auto ok = (yv <= splat(lim)) & (yv >= splat(-lim));
+        for (std::size_t i = 0; i < W; ++i) bad |= (ok[i] == 0);
+      }
       if (bad) {
         if (c.centralized) {
           // A centralized trip resets every node in the middle of the sample:
@@ -356,6 +430,30 @@ struct Kernel {
     return c.filtered ? slot(c.f, i * c.factor) : slot(c.u, i);
   }
 
+  /// Σ_i ū'_i² for chunk q (the slow regressor is strided by Δ in the f line).
+  V<T> slow_power(std::size_t q) const noexcept {
+    if (c.filtered) {
+      const T* r = slot(c.f, 0) + q * W;
+      const std::size_t stride = c.factor * P;
+      if constexpr (kExact) {
+        V<T> acc{};
+        for (std::size_t i = 0; i < c.m2; ++i) acc += vload(r + i * stride) * vload(r + i * stride);
+        return acc;
+      } else {
+        V<T> a0{}, a1{};
+        std::size_t i = 0;
+        for (; i + 2 <= c.m2; i += 2) {
+          const V<T> r0 = vload(r + i * stride), r1 = vload(r + (i + 1) * stride);
+          a0 += r0 * r0;
+          a1 += r1 * r1;
+        }
+        if (i < c.m2) a0 += vload(r + i * stride) * vload(r + i * stride);
+        return a0 + a1;
+      }
+    }
+    return dotv(slot(c.u, 0) + q * W, slot(c.u, 0) + q * W, c.m2);
+  }
+
   void adapt_diffusion() noexcept {
     const T keep1 = T(1) - sc.mu1 * c.leakage;
     const T keep2 = T(1) - sc.mu2 * c.leakage;
@@ -364,15 +462,8 @@ struct Kernel {
     for (std::size_t q = 0; q < chunks; ++q) {
       V<T> scale = vload(c.err + q * W);
       if (c.normalized) {
-        V<T> p1{}, p2{};
-        for (std::size_t i = 0; i < c.m1; ++i) {
-          const V<T> r = vload(fast_reg(i) + q * W);
-          p1 += r * r;
-        }
-        for (std::size_t i = 0; i < c.m2; ++i) {
-          const V<T> r = vload(slow_reg(i) + q * W);
-          p2 += r * r;
-        }
+        const V<T> p1 = dotv(fast_reg(0) + q * W, fast_reg(0) + q * W, c.m1);
+        const V<T> p2 = slow_power(q);
         scale = (splat(T(1)) / (splat(c.eps) + (p1 + p2))) * scale;
       }
       vstore(step1 + q * W, splat(sc.mu1) * scale);
@@ -390,12 +481,15 @@ struct Kernel {
     update_rows(c.h, c.m2, true, keep2, step2, combine);
   }
 
-  /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), 4 rows at a
-  /// time so the combination column is loaded once per 4 taps.
+  /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), kGroup rows
+  /// at a time: each weight row is read and written once, and the combination
+  /// column of a neighbour is loaded once per group. Every output element sums
+  /// its neighbours l in ascending order (the reference's order), in both
+  /// variants; the fast one contracts the products into FMAs.
   void update_rows(T* wt, std::size_t rows, bool slow, T keep, const T* step, bool combine) noexcept {
     const bool leak = keep != T(1);
-    for (std::size_t i0 = 0; i0 < rows; i0 += 4) {
-      const std::size_t nr = (rows - i0 < 4) ? rows - i0 : 4;
+    for (std::size_t i0 = 0; i0 < rows; i0 += kGroup) {
+      const std::size_t nr = (rows - i0 < kGroup) ? rows - i0 : kGroup;
       for (std::size_t r = 0; r < nr; ++r) {
         T* wr = wt + (i0 + r) * P;
         const T* rr = slow ? slow_reg(i0 + r) : fast_reg(i0 + r);
@@ -410,20 +504,30 @@ struct Kernel {
       for (std::size_t q = 0; q < chunks; ++q) {
         const std::size_t lq = q * W / kLayoutLanes<T>;
         const std::uint32_t b = c.chunk_row[lq], e = c.chunk_row[lq + 1];
-        if (nr == 4) {
-          V<T> a0{}, a1{}, a2{}, a3{};
+        if (nr == kGroup) {
+          V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
           for (std::uint32_t j = b; j < e; ++j) {
             const std::size_t l = c.chunk_l[j];
             const V<T> cv = vload(c.comb + l * P + q * W);
-            a0 += splat(c.tmp[l]) * cv;
-            a1 += splat(c.tmp[P + l]) * cv;
-            a2 += splat(c.tmp[2 * P + l]) * cv;
-            a3 += splat(c.tmp[3 * P + l]) * cv;
+            const T* t = c.tmp + l;
+            a0 += splat(t[0]) * cv;
+            a1 += splat(t[P]) * cv;
+            a2 += splat(t[2 * P]) * cv;
+            a3 += splat(t[3 * P]) * cv;
+            a4 += splat(t[4 * P]) * cv;
+            a5 += splat(t[5 * P]) * cv;
+            a6 += splat(t[6 * P]) * cv;
+            a7 += splat(t[7 * P]) * cv;
           }
-          vstore(wt + i0 * P + q * W, a0);
-          vstore(wt + (i0 + 1) * P + q * W, a1);
-          vstore(wt + (i0 + 2) * P + q * W, a2);
-          vstore(wt + (i0 + 3) * P + q * W, a3);
+          T* o = wt + i0 * P + q * W;
+          vstore(o, a0);
+          vstore(o + P, a1);
+          vstore(o + 2 * P, a2);
+          vstore(o + 3 * P, a3);
+          vstore(o + 4 * P, a4);
+          vstore(o + 5 * P, a5);
+          vstore(o + 6 * P, a6);
+          vstore(o + 7 * P, a7);
         } else {
           for (std::size_t r = 0; r < nr; ++r) {
             V<T> a{};

@@ -82,7 +82,8 @@ struct EngineConfig {
   // Q15 kernel (EngineQ15): weight headroom p, weights span [−2^p, 2^p)
   // (arm_lms_q15's postShift), 0 <= p <= 7.
   int q15_post_shift = 2;
-  // Implementation (internal; both paths give the same outputs, see README.perf.md).
+  // Implementation (internal; the paths give the same outputs within rounding,
+  // see README.perf.md).
   /// true: the scalar reference path (one node after the other), kept as the
   /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
   bool reference = false;
@@ -90,6 +91,11 @@ struct EngineConfig {
   /// one the CPU has.
   enum class Simd : std::uint8_t { best, generic, avx2, avx512 };
   Simd simd = Simd::best;
+  /// Structure-of-arrays path only. false: dot products with partial sums and
+  /// FMAs (fast; equal to the reference path within rounding, see test_soa);
+  /// true: every sum in the reference path's order without FMA contraction, so
+  /// bit-identical to it on the portable build (slower).
+  bool bit_exact = false;
 };
 
 /// Planar channel view: channel k starts at data + k·stride.
@@ -155,7 +161,8 @@ class Engine {
   double decimator_group_delay() const noexcept;
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
-  /// "reference", "soa-generic", "soa-avx2" or "soa-avx512".
+  /// "reference", "soa-generic", "soa-avx2" or "soa-avx512" ("-exact" appended
+  /// when EngineConfig::bit_exact).
   const char* kernel_name() const noexcept;
 
  private:
