@@ -79,75 +79,90 @@ inline bool finite(T v) noexcept {
   return (v - v) == T{};  // false for ±Inf and NaN
 }
 
-template <class T>
+/// CH > 0: the lanes are exactly CH vectors (a compile-time row stride, no
+/// chunk loops: the common small networks); CH = 0: any lane count.
+template <class T, std::size_t CH>
 struct Kernel {
   SoaCore<T>& c;
   SoaSched<T>& sc;
-  const std::size_t P;       // lanes
-  const std::size_t chunks;  // P / kLanes
+  const std::size_t lanes_;  // lanes
 
-  Kernel(SoaCore<T>& core, SoaSched<T>& sched) noexcept
-      : c(core), sc(sched), P(core.lanes), chunks(core.lanes / kLanes<T>) {}
+  Kernel(SoaCore<T>& core, SoaSched<T>& sched) noexcept : c(core), sc(sched), lanes_(core.lanes) {}
 
   static constexpr std::size_t W = kLanes<T>;
+  /// Lanes (the row stride) and vectors per row.
+  std::size_t P() const noexcept {
+    if constexpr (CH != 0) {
+      return CH * W;
+    } else {
+      return lanes_;
+    }
+  }
+  std::size_t NC() const noexcept {
+    if constexpr (CH != 0) {
+      return CH;
+    } else {
+      return lanes_ / W;
+    }
+  }
 
   // --- delay lines (all lanes share the write position) ---------------------
-  T* slot(const SoaLine<T>& L, std::size_t j) const noexcept { return L.buf + (L.pos + j) * P; }
+  T* slot(const SoaLine<T>& L, std::size_t j) const noexcept { return L.buf + (L.pos + j) * P(); }
   static void advance(SoaLine<T>& L) noexcept { L.pos = (L.pos == 0 ? L.cap : L.pos) - 1; }
   void put(SoaLine<T>& L, std::size_t q, V<T> v) const noexcept {
-    T* p = L.buf + L.pos * P + q * W;
+    T* p = L.buf + L.pos * P() + q * W;
     vstore(p, v);
-    vstore(p + L.cap * P, v);
+    vstore(p + L.cap * P(), v);
   }
   void put_lane(SoaLine<T>& L, std::size_t k, T v) const noexcept {
-    T* p = L.buf + L.pos * P + k;
+    T* p = L.buf + L.pos * P() + k;
     p[0] = v;
-    p[L.cap * P] = v;
+    p[L.cap * P()] = v;
   }
-  /// Σ_j a[j·P]·b[j·P] over vectors (a, b already offset to a chunk). Exact:
+  /// Σ_j a[j·P()]·b[j·P()] over vectors (a, b already offset to a chunk). Exact:
   /// one accumulator, j ascending (the reference order). Fast: 8 partial sums.
   V<T> dotv(const T* a, const T* b, std::size_t len) const noexcept {
     if constexpr (kExact) {
       V<T> acc{};
-      for (std::size_t j = 0; j < len; ++j) acc += vload(a + j * P) * vload(b + j * P);
+      for (std::size_t j = 0; j < len; ++j) acc += vload(a + j * P()) * vload(b + j * P());
       return acc;
     } else {
       V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
       std::size_t j = 0;
-      for (; j + 8 <= len; j += 8, a += 8 * P, b += 8 * P) {
+      for (; j + 8 <= len; j += 8, a += 8 * P(), b += 8 * P()) {
         a0 += vload(a) * vload(b);
-        a1 += vload(a + P) * vload(b + P);
-        a2 += vload(a + 2 * P) * vload(b + 2 * P);
-        a3 += vload(a + 3 * P) * vload(b + 3 * P);
-        a4 += vload(a + 4 * P) * vload(b + 4 * P);
-        a5 += vload(a + 5 * P) * vload(b + 5 * P);
-        a6 += vload(a + 6 * P) * vload(b + 6 * P);
-        a7 += vload(a + 7 * P) * vload(b + 7 * P);
+        a1 += vload(a + P()) * vload(b + P());
+        a2 += vload(a + 2 * P()) * vload(b + 2 * P());
+        a3 += vload(a + 3 * P()) * vload(b + 3 * P());
+        a4 += vload(a + 4 * P()) * vload(b + 4 * P());
+        a5 += vload(a + 5 * P()) * vload(b + 5 * P());
+        a6 += vload(a + 6 * P()) * vload(b + 6 * P());
+        a7 += vload(a + 7 * P()) * vload(b + 7 * P());
       }
-      for (; j + 2 <= len; j += 2, a += 2 * P, b += 2 * P) {
+      for (; j + 2 <= len; j += 2, a += 2 * P(), b += 2 * P()) {
         a0 += vload(a) * vload(b);
-        a1 += vload(a + P) * vload(b + P);
+        a1 += vload(a + P()) * vload(b + P());
       }
       if (j < len) a2 += vload(a) * vload(b);
       return ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7));
     }
   }
-  /// Σ_j taps[j]·b[j·P] with taps shared by all lanes (the decimator).
+  /// Σ_j taps[j]·b[j·P()] with taps shared by all lanes (the decimator).
   V<T> dots(const T* taps, const T* b, std::size_t len) const noexcept {
     if constexpr (kExact) {
       V<T> acc{};
-      for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(b + j * P);
+      for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(b + j * P());
       return acc;
     } else {
       V<T> a0{}, a1{}, a2{}, a3{};
       std::size_t j = 0;
-      for (; j + 4 <= len; j += 4, b += 4 * P) {
+      for (; j + 4 <= len; j += 4, b += 4 * P()) {
         a0 += splat(taps[j]) * vload(b);
-        a1 += splat(taps[j + 1]) * vload(b + P);
-        a2 += splat(taps[j + 2]) * vload(b + 2 * P);
-        a3 += splat(taps[j + 3]) * vload(b + 3 * P);
+        a1 += splat(taps[j + 1]) * vload(b + P());
+        a2 += splat(taps[j + 2]) * vload(b + 2 * P());
+        a3 += splat(taps[j + 3]) * vload(b + 3 * P());
       }
-      for (; j < len; ++j, b += P) a0 += splat(taps[j]) * vload(b);
+      for (; j < len; ++j, b += P()) a0 += splat(taps[j]) * vload(b);
       return (a0 + a1) + (a2 + a3);
     }
   }
@@ -161,7 +176,7 @@ struct Kernel {
   T lane_dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t k) const noexcept {
     T acc{};
     const T* r = slot(L, 0) + k;
-    for (std::size_t j = 0; j < len; ++j) acc += taps[j * P + k] * r[j * P];
+    for (std::size_t j = 0; j < len; ++j) acc += taps[j * P() + k] * r[j * P()];
     return acc;
   }
 
@@ -181,23 +196,23 @@ struct Kernel {
   std::uint64_t load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
     for (std::size_t k = 0; k < c.n; ++k) {
       const T* xp = io.x.data + k * io.x.stride + t0;
-      for (std::size_t f = 0; f < nf; ++f) c.xin[f * P + k] = xp[f];
+      for (std::size_t f = 0; f < nf; ++f) c.xin[f * P() + k] = xp[f];
       if (io.d.data) {
         const T* dp = io.d.data + k * io.d.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) c.din[f * P + k] = dp[f];
+        for (std::size_t f = 0; f < nf; ++f) c.din[f * P() + k] = dp[f];
       } else {
-        for (std::size_t f = 0; f < nf; ++f) c.din[f * P + k] = T{};
+        for (std::size_t f = 0; f < nf; ++f) c.din[f * P() + k] = T{};
       }
       if (c.separate_slow) {
         const T* sp = io.slow.data + k * io.slow.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) c.sin[f * P + k] = sp[f];
+        for (std::size_t f = 0; f < nf; ++f) c.sin[f * P() + k] = sp[f];
       }
     }
     // Inf·0 and NaN·0 are NaN: one probe vector per frame, and a quick
     // probe of the whole sub-block first (the common case: all finite).
     const V<T> zero{};
     V<T> all{};
-    for (std::size_t i = 0; i < nf * chunks; ++i) {
+    for (std::size_t i = 0; i < nf * NC(); ++i) {
       all += vload(c.xin + i * W) * zero;
       all += vload(c.din + i * W) * zero;
       if (c.separate_slow) all += vload(c.sin + i * W) * zero;
@@ -208,8 +223,8 @@ struct Kernel {
     std::uint64_t mask = 0;
     for (std::size_t f = 0; f < nf; ++f) {
       V<T> probe{};
-      for (std::size_t q = 0; q < chunks; ++q) {
-        const std::size_t i = f * chunks + q;
+      for (std::size_t q = 0; q < NC(); ++q) {
+        const std::size_t i = f * NC() + q;
         probe += vload(c.xin + i * W) * zero;
         probe += vload(c.din + i * W) * zero;
         if (c.separate_slow) probe += vload(c.sin + i * W) * zero;
@@ -225,17 +240,17 @@ struct Kernel {
     for (std::size_t k = 0; k < c.n; ++k) {
       if (io.e.data) {
         T* ep = io.e.data + k * io.e.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) ep[f] = c.eout[f * P + k];
+        for (std::size_t f = 0; f < nf; ++f) ep[f] = c.eout[f * P() + k];
       }
       if (io.y.data) {
         T* yp = io.y.data + k * io.y.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) yp[f] = c.yout[f * P + k];
+        for (std::size_t f = 0; f < nf; ++f) yp[f] = c.yout[f * P() + k];
       }
       if (c.telemetry) {
         double ae = 0.0, ad = 0.0;
         for (std::size_t f = 0; f < nf; ++f) {
-          const double e = static_cast<double>(c.eout[f * P + k]);
-          const double d = static_cast<double>(c.din[f * P + k]);
+          const double e = static_cast<double>(c.eout[f * P() + k]);
+          const double d = static_cast<double>(c.din[f * P() + k]);
           ae += e * e;
           ad += d * d;
         }
@@ -270,19 +285,19 @@ struct Kernel {
                       save_ub = c.ub.pos, save_f = c.f.pos;
     const bool slow = c.m2 > 0;
     if (c.centralized && slow)
-      for (std::size_t i = 0; i < P; ++i) c.tmp[i] = c.held[i];  // undo copy
+      for (std::size_t i = 0; i < P(); ++i) c.tmp[i] = c.held[i];  // undo copy
 
-    const T* xr = c.xin + f * P;
+    const T* xr = c.xin + f * P();
     advance(c.x);
-    for (std::size_t q = 0; q < chunks; ++q) put(c.x, q, vload(xr + q * W));
+    for (std::size_t q = 0; q < NC(); ++q) put(c.x, q, vload(xr + q * W));
     if (c.s.buf) {
       advance(c.s);
-      for (std::size_t q = 0; q < chunks; ++q) put(c.s, q, vload(c.sin + f * P + q * W));
+      for (std::size_t q = 0; q < NC(); ++q) put(c.s, q, vload(c.sin + f * P() + q * W));
     }
     if (slow && tick) {
       const SoaLine<T>& src = c.s.buf ? c.s : c.x;
       advance(c.u);
-      for (std::size_t q = 0; q < chunks; ++q) {
+      for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> u = dot_shared(c.dec, src, c.ld, q);
         put(c.u, q, u);
         vstore(c.held + q * W, u);
@@ -290,20 +305,20 @@ struct Kernel {
     }
     if (c.filtered) {
       advance(c.xf);
-      for (std::size_t q = 0; q < chunks; ++q) put(c.xf, q, dot_rows(c.model, c.x, c.ls, q));
+      for (std::size_t q = 0; q < NC(); ++q) put(c.xf, q, dot_rows(c.model, c.x, c.ls, q));
       if (slow) {
         advance(c.ub);
-        for (std::size_t q = 0; q < chunks; ++q) put(c.ub, q, vload(c.held + q * W));
+        for (std::size_t q = 0; q < NC(); ++q) put(c.ub, q, vload(c.held + q * W));
         advance(c.f);
-        for (std::size_t q = 0; q < chunks; ++q) put(c.f, q, dot_rows(c.model, c.ub, c.ls, q));
+        for (std::size_t q = 0; q < NC(); ++q) put(c.f, q, dot_rows(c.model, c.ub, c.ls, q));
       }
     }
 
-    T* yr = c.yout + f * P;
+    T* yr = c.yout + f * P();
     if (sc.bypass) {
-      for (std::size_t q = 0; q < chunks; ++q) vstore(yr + q * W, V<T>{});
+      for (std::size_t q = 0; q < NC(); ++q) vstore(yr + q * W, V<T>{});
     } else {
-      for (std::size_t q = 0; q < chunks; ++q) {
+      for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> a0 = dotv(c.w + q * W, slot(c.x, 0) + q * W, c.m1);
         const V<T> a1 = dotv(c.h + q * W, slot(c.u, 0) + q * W, c.m2);
         vstore(yr + q * W, a0 + a1);
@@ -312,7 +327,7 @@ struct Kernel {
       // lanes are zero.
       const T lim = c.out_limit;
       bool bad = false;
-      for (std::size_t q = 0; q < chunks; ++q) {
+      for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> yv = vload(yr + q * W);
         const auto ok = (yv <= splat(lim)) & (yv >= splat(-lim));
         for (std::size_t i = 0; i < W; ++i) bad |= (ok[i] == 0);
@@ -324,7 +339,7 @@ struct Kernel {
           c.x.pos = save_x, c.s.pos = save_s, c.u.pos = save_u, c.xf.pos = save_xf;
           c.ub.pos = save_ub, c.f.pos = save_f;
           if (slow)
-            for (std::size_t i = 0; i < P; ++i) c.held[i] = c.tmp[i];
+            for (std::size_t i = 0; i < P(); ++i) c.held[i] = c.tmp[i];
           careful_sample(f, tick);
           return;
         }
@@ -337,19 +352,19 @@ struct Kernel {
       }
     }
 
-    const T* dr = c.din + f * P;
-    T* er = c.eout + f * P;
+    const T* dr = c.din + f * P();
+    T* er = c.eout + f * P();
     if (c.mode == static_cast<int>(Mode::anc_offline)) {
       advance(c.pl);
-      for (std::size_t q = 0; q < chunks; ++q) put(c.pl, q, vload(yr + q * W));
-      for (std::size_t q = 0; q < chunks; ++q)
+      for (std::size_t q = 0; q < NC(); ++q) put(c.pl, q, vload(yr + q * W));
+      for (std::size_t q = 0; q < NC(); ++q)
         vstore(er + q * W, vload(dr + q * W) - dot_rows(c.plant, c.pl, c.lp, q));
     } else if (c.mode == static_cast<int>(Mode::estimation)) {
-      for (std::size_t q = 0; q < chunks; ++q) vstore(er + q * W, vload(dr + q * W) - vload(yr + q * W));
+      for (std::size_t q = 0; q < NC(); ++q) vstore(er + q * W, vload(dr + q * W) - vload(yr + q * W));
     } else {
-      for (std::size_t q = 0; q < chunks; ++q) vstore(er + q * W, vload(dr + q * W));
+      for (std::size_t q = 0; q < NC(); ++q) vstore(er + q * W, vload(dr + q * W));
     }
-    for (std::size_t q = 0; q < chunks; ++q) vstore(c.err + q * W, vload(er + q * W));
+    for (std::size_t q = 0; q < NC(); ++q) vstore(c.err + q * W, vload(er + q * W));
   }
 
   // --- the reference-order sample (non-finite input, centralized trips) ------
@@ -369,15 +384,15 @@ struct Kernel {
     if (offline) advance(c.pl);
     const T lim = c.out_limit;
     for (std::size_t k = 0; k < c.n; ++k) {
-      T x = c.xin[f * P + k];
-      T d = c.din[f * P + k];
-      T s = c.separate_slow ? c.sin[f * P + k] : x;
+      T x = c.xin[f * P() + k];
+      T d = c.din[f * P() + k];
+      T s = c.separate_slow ? c.sin[f * P() + k] : x;
       if (!finite(x) || !finite(d) || !finite(s)) {
         sc.trip(sc.ctx, k);
         if (!finite(x)) x = T{};
         if (!finite(d)) d = T{};
         if (!finite(s)) s = T{};
-        c.din[f * P + k] = d;  // the telemetry sums use the sanitized value
+        c.din[f * P() + k] = d;  // the telemetry sums use the sanitized value
       }
       put_lane(c.x, k, x);
       if (c.s.buf) put_lane(c.s, k, s);
@@ -385,7 +400,7 @@ struct Kernel {
         const SoaLine<T>& src = c.s.buf ? c.s : c.x;
         T u{};
         const T* r = slot(src, 0) + k;
-        for (std::size_t j = 0; j < c.ld; ++j) u += c.dec[j] * r[j * P];
+        for (std::size_t j = 0; j < c.ld; ++j) u += c.dec[j] * r[j * P()];
         put_lane(c.u, k, u);
         c.held[k] = u;
       }
@@ -400,9 +415,9 @@ struct Kernel {
       if (!sc.bypass) {
         T a0{}, a1{};
         const T* xw = slot(c.x, 0) + k;
-        for (std::size_t i = 0; i < c.m1; ++i) a0 += c.w[i * P + k] * xw[i * P];
+        for (std::size_t i = 0; i < c.m1; ++i) a0 += c.w[i * P() + k] * xw[i * P()];
         const T* uw = slot(c.u, 0) + k;
-        for (std::size_t i = 0; i < c.m2; ++i) a1 += c.h[i * P + k] * uw[i * P];
+        for (std::size_t i = 0; i < c.m2; ++i) a1 += c.h[i * P() + k] * uw[i * P()];
         y = a0 + a1;
       }
       if (!(y <= lim && y >= -lim)) {
@@ -419,8 +434,8 @@ struct Kernel {
         e = d;
       }
       c.err[k] = e;
-      c.eout[f * P + k] = e;
-      c.yout[f * P + k] = y;
+      c.eout[f * P() + k] = e;
+      c.yout[f * P() + k] = y;
     }
   }
 
@@ -434,7 +449,7 @@ struct Kernel {
   V<T> slow_power(std::size_t q) const noexcept {
     if (c.filtered) {
       const T* r = slot(c.f, 0) + q * W;
-      const std::size_t stride = c.factor * P;
+      const std::size_t stride = c.factor * P();
       if constexpr (kExact) {
         V<T> acc{};
         for (std::size_t i = 0; i < c.m2; ++i) acc += vload(r + i * stride) * vload(r + i * stride);
@@ -458,8 +473,8 @@ struct Kernel {
     const T keep1 = T(1) - sc.mu1 * c.leakage;
     const T keep2 = T(1) - sc.mu2 * c.leakage;
     T* step1 = c.steps;
-    T* step2 = c.steps + P;
-    for (std::size_t q = 0; q < chunks; ++q) {
+    T* step2 = c.steps + P();
+    for (std::size_t q = 0; q < NC(); ++q) {
       V<T> scale = vload(c.err + q * W);
       if (c.normalized) {
         const V<T> p1 = dotv(fast_reg(0) + q * W, fast_reg(0) + q * W, c.m1);
@@ -477,8 +492,12 @@ struct Kernel {
     } else {
       until_combine = c.combine_every - 1;
     }
-    update_rows(c.w, c.m1, false, keep1, step1, combine);
-    update_rows(c.h, c.m2, true, keep2, step2, combine);
+    // Regressor rows: fast x' (or x), stride one slot; slow ū' rows are Δ
+    // slots apart in the f line (or consecutive u slots without filtering).
+    const T* r1 = slot(c.filtered ? c.xf : c.x, 0);
+    const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
+    update_rows(c.w, c.m1, r1, P(), keep1, step1, combine);
+    update_rows(c.h, c.m2, r2, c.filtered ? c.factor * P() : P(), keep2, step2, combine);
   }
 
   /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), kGroup rows
@@ -486,56 +505,54 @@ struct Kernel {
   /// column of a neighbour is loaded once per group. Every output element sums
   /// its neighbours l in ascending order (the reference's order), in both
   /// variants; the fast one contracts the products into FMAs.
-  void update_rows(T* wt, std::size_t rows, bool slow, T keep, const T* step, bool combine) noexcept {
-    const bool leak = keep != T(1);
+  /// (keep = 1 needs no branch: 1·w is exact.)
+  void update_rows(T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, const T* step,
+                   bool combine) noexcept {
+    const V<T> kv = splat(keep);
     for (std::size_t i0 = 0; i0 < rows; i0 += kGroup) {
       const std::size_t nr = (rows - i0 < kGroup) ? rows - i0 : kGroup;
-      for (std::size_t r = 0; r < nr; ++r) {
-        T* wr = wt + (i0 + r) * P;
-        const T* rr = slow ? slow_reg(i0 + r) : fast_reg(i0 + r);
-        T* out = combine ? c.tmp + r * P : wr;
-        for (std::size_t q = 0; q < chunks; ++q) {
-          const V<T> wv = vload(wr + q * W);
-          const V<T> kept = leak ? splat(keep) * wv : wv;
-          vstore(out + q * W, kept + vload(step + q * W) * vload(rr + q * W));
-        }
-      }
+      const T* wr = wt + i0 * P();
+      const T* rr = rb + i0 * rs;
+      T* out = combine ? c.tmp : wt + i0 * P();
+      for (std::size_t r = 0; r < nr; ++r, wr += P(), rr += rs, out += P())
+        for (std::size_t q = 0; q < NC(); ++q)
+          vstore(out + q * W, kv * vload(wr + q * W) + vload(step + q * W) * vload(rr + q * W));
       if (!combine) continue;
-      for (std::size_t q = 0; q < chunks; ++q) {
+      for (std::size_t q = 0; q < NC(); ++q) {
         const std::size_t lq = q * W / kLayoutLanes<T>;
         const std::uint32_t b = c.chunk_row[lq], e = c.chunk_row[lq + 1];
         if (nr == kGroup) {
           V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
           for (std::uint32_t j = b; j < e; ++j) {
             const std::size_t l = c.chunk_l[j];
-            const V<T> cv = vload(c.comb + l * P + q * W);
+            const V<T> cv = vload(c.comb + l * P() + q * W);
             const T* t = c.tmp + l;
             a0 += splat(t[0]) * cv;
-            a1 += splat(t[P]) * cv;
-            a2 += splat(t[2 * P]) * cv;
-            a3 += splat(t[3 * P]) * cv;
-            a4 += splat(t[4 * P]) * cv;
-            a5 += splat(t[5 * P]) * cv;
-            a6 += splat(t[6 * P]) * cv;
-            a7 += splat(t[7 * P]) * cv;
+            a1 += splat(t[P()]) * cv;
+            a2 += splat(t[2 * P()]) * cv;
+            a3 += splat(t[3 * P()]) * cv;
+            a4 += splat(t[4 * P()]) * cv;
+            a5 += splat(t[5 * P()]) * cv;
+            a6 += splat(t[6 * P()]) * cv;
+            a7 += splat(t[7 * P()]) * cv;
           }
-          T* o = wt + i0 * P + q * W;
+          T* o = wt + i0 * P() + q * W;
           vstore(o, a0);
-          vstore(o + P, a1);
-          vstore(o + 2 * P, a2);
-          vstore(o + 3 * P, a3);
-          vstore(o + 4 * P, a4);
-          vstore(o + 5 * P, a5);
-          vstore(o + 6 * P, a6);
-          vstore(o + 7 * P, a7);
+          vstore(o + P(), a1);
+          vstore(o + 2 * P(), a2);
+          vstore(o + 3 * P(), a3);
+          vstore(o + 4 * P(), a4);
+          vstore(o + 5 * P(), a5);
+          vstore(o + 6 * P(), a6);
+          vstore(o + 7 * P(), a7);
         } else {
           for (std::size_t r = 0; r < nr; ++r) {
             V<T> a{};
             for (std::uint32_t j = b; j < e; ++j) {
               const std::size_t l = c.chunk_l[j];
-              a += splat(c.tmp[r * P + l]) * vload(c.comb + l * P + q * W);
+              a += splat(c.tmp[r * P() + l]) * vload(c.comb + l * P() + q * W);
             }
-            vstore(wt + (i0 + r) * P + q * W, a);
+            vstore(wt + (i0 + r) * P() + q * W, a);
           }
         }
       }
@@ -548,8 +565,8 @@ struct Kernel {
     const T keep2 = T(1) - sc.mu2 * c.leakage;
     const T inv_n = T(1) / static_cast<T>(c.n);
     // φ, ψ accumulate in lane 0 of w, h (the regressors do not depend on them).
-    for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P + 0] = keep1 * c.w[i * P] + T{} * c.w[i * P];
-    for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P + 0] = keep2 * c.h[i * P] + T{} * c.h[i * P];
+    for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P() + 0] = keep1 * c.w[i * P()] + T{} * c.w[i * P()];
+    for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P() + 0] = keep2 * c.h[i * P()] + T{} * c.h[i * P()];
     for (std::size_t k = 0; k < c.n; ++k) {
       T ns = T(1);
       if (c.normalized) {
@@ -560,13 +577,13 @@ struct Kernel {
       }
       const T scale = ns * c.err[k] * inv_n;
       const T s1 = sc.mu1 * scale, s2 = sc.mu2 * scale;
-      for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P] += s1 * fast_reg(i)[k];
-      for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P] += s2 * slow_reg(i)[k];
+      for (std::size_t i = 0; i < c.m1; ++i) c.w[i * P()] += s1 * fast_reg(i)[k];
+      for (std::size_t i = 0; i < c.m2; ++i) c.h[i * P()] += s2 * slow_reg(i)[k];
     }
     for (std::size_t i = 0; i < c.m1; ++i)
-      for (std::size_t k = 1; k < c.n; ++k) c.w[i * P + k] = c.w[i * P];
+      for (std::size_t k = 1; k < c.n; ++k) c.w[i * P() + k] = c.w[i * P()];
     for (std::size_t i = 0; i < c.m2; ++i)
-      for (std::size_t k = 1; k < c.n; ++k) c.h[i * P + k] = c.h[i * P];
+      for (std::size_t k = 1; k < c.n; ++k) c.h[i * P() + k] = c.h[i * P()];
   }
 };
 
@@ -574,7 +591,13 @@ struct Kernel {
 
 template <class T>
 void ANC_SOA_KERNEL_NAME(SoaCore<T>& core, const BlockIo<T>& io, SoaSched<T>& sched) noexcept {
-  Kernel<T>(core, sched).block(io);
+  if (core.lanes == kLanes<T>) {
+    Kernel<T, 1>(core, sched).block(io);
+  } else if (core.lanes == 2 * kLanes<T>) {
+    Kernel<T, 2>(core, sched).block(io);
+  } else {
+    Kernel<T, 0>(core, sched).block(io);
+  }
 }
 
 template void ANC_SOA_KERNEL_NAME<float>(SoaCore<float>&, const BlockIo<float>&, SoaSched<float>&) noexcept;
