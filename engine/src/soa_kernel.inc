@@ -49,6 +49,31 @@ struct VecOf<double> {
 };
 template <class T>
 using V = typename VecOf<T>::type;
+/// Integer vectors of the same shape (lane indices for __builtin_shuffle).
+template <class T>
+struct IVecOf;
+template <>
+struct IVecOf<float> {
+  typedef std::int32_t elem;
+  typedef std::int32_t type __attribute__((vector_size(ANC_SOA_VECTOR_BYTES)));
+};
+template <>
+struct IVecOf<double> {
+  typedef std::int64_t elem;
+  typedef std::int64_t type __attribute__((vector_size(ANC_SOA_VECTOR_BYTES)));
+};
+template <class T>
+using IV = typename IVecOf<T>::type;
+/// Combine by broadcasting lane l of φ in a register (one permute) instead of
+/// a store and 4-byte reloads: a wide store does not forward to a narrow
+/// load, so the reloads wait until the store retires, which serializes the
+/// row groups of the combine. Needs a one-instruction variable permute (AVX2
+/// vpermps/vpermpd over a whole vector, AVX-512); GCC's __builtin_shuffle.
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+constexpr bool kPermuteCombine = true;
+#else
+constexpr bool kPermuteCombine = false;
+#endif
 template <class T>
 constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
 template <class T>
@@ -509,6 +534,12 @@ struct Kernel {
   void update_rows(T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, const T* step,
                    bool combine) noexcept {
     const V<T> kv = splat(keep);
+    if constexpr (kPermuteCombine && CH == 1) {
+      if (combine) {
+        update_rows_permute(wt, rows, rb, rs, kv, vload(step));
+        return;
+      }
+    }
     for (std::size_t i0 = 0; i0 < rows; i0 += kGroup) {
       const std::size_t nr = (rows - i0 < kGroup) ? rows - i0 : kGroup;
       const T* wr = wt + i0 * P();
@@ -557,6 +588,60 @@ struct Kernel {
         }
       }
     }
+  }
+
+  /// update_rows with combine for one vector of lanes (CH = 1): φ rows stay in
+  /// registers; lane l is broadcast by a permute. Same per-element order.
+  void update_rows_permute(T* wt, std::size_t rows, const T* rb, std::size_t rs, V<T> kv, V<T> sv) noexcept {
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    using E = typename IVecOf<T>::elem;
+    const std::uint32_t* lb = c.chunk_l + c.chunk_row[0];
+    const std::uint32_t* le = c.chunk_l + c.chunk_row[1];
+    std::size_t i0 = 0;
+    for (; i0 + kGroup <= rows; i0 += kGroup) {
+      const T* wr = wt + i0 * W;
+      const T* rr = rb + i0 * rs;
+      const V<T> p0 = kv * vload(wr) + sv * vload(rr);
+      const V<T> p1 = kv * vload(wr + W) + sv * vload(rr + rs);
+      const V<T> p2 = kv * vload(wr + 2 * W) + sv * vload(rr + 2 * rs);
+      const V<T> p3 = kv * vload(wr + 3 * W) + sv * vload(rr + 3 * rs);
+      const V<T> p4 = kv * vload(wr + 4 * W) + sv * vload(rr + 4 * rs);
+      const V<T> p5 = kv * vload(wr + 5 * W) + sv * vload(rr + 5 * rs);
+      const V<T> p6 = kv * vload(wr + 6 * W) + sv * vload(rr + 6 * rs);
+      const V<T> p7 = kv * vload(wr + 7 * W) + sv * vload(rr + 7 * rs);
+      V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
+      for (const std::uint32_t* j = lb; j != le; ++j) {
+        const V<T> cv = vload(c.comb + *j * W);
+        const IV<T> ix = IV<T>{} + static_cast<E>(*j);
+        a0 += __builtin_shuffle(p0, ix) * cv;
+        a1 += __builtin_shuffle(p1, ix) * cv;
+        a2 += __builtin_shuffle(p2, ix) * cv;
+        a3 += __builtin_shuffle(p3, ix) * cv;
+        a4 += __builtin_shuffle(p4, ix) * cv;
+        a5 += __builtin_shuffle(p5, ix) * cv;
+        a6 += __builtin_shuffle(p6, ix) * cv;
+        a7 += __builtin_shuffle(p7, ix) * cv;
+      }
+      T* o = wt + i0 * W;
+      vstore(o, a0);
+      vstore(o + W, a1);
+      vstore(o + 2 * W, a2);
+      vstore(o + 3 * W, a3);
+      vstore(o + 4 * W, a4);
+      vstore(o + 5 * W, a5);
+      vstore(o + 6 * W, a6);
+      vstore(o + 7 * W, a7);
+    }
+    for (; i0 < rows; ++i0) {
+      const V<T> p = kv * vload(wt + i0 * W) + sv * vload(rb + i0 * rs);
+      V<T> a{};
+      for (const std::uint32_t* j = lb; j != le; ++j)
+        a += __builtin_shuffle(p, IV<T>{} + static_cast<E>(*j)) * vload(c.comb + *j * W);
+      vstore(wt + i0 * W, a);
+    }
+#else
+    (void)wt, (void)rows, (void)rb, (void)rs, (void)kv, (void)sv;
+#endif
   }
 
   /// Fusion centre (reference order): one shared (w, h) copied to every node.
