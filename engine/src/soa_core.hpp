@@ -59,7 +59,7 @@ struct SoaCore {
   T* comb = nullptr;    // n rows: comb[l·lanes + k] = c_lk
   T* err = nullptr;     // 1 row: e_k used for adaptation
   T* held = nullptr;    // 1 row: ū_k(n)
-  T* tmp = nullptr;     // 8 rows: φ rows of the fused adapt-combine
+  T* tmp = nullptr;     // max(8, m1 + m2) rows: φ rows of the adapt-combine
   T* steps = nullptr;   // 2 rows: μ1'·e, μ2'·e of the current adaptation
   // Block-sparse combine: for output chunk q (lanes [q·W, (q+1)·W)), the
   // neighbours l with a non-zero c_lk in that chunk are

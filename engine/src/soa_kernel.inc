@@ -74,6 +74,11 @@ constexpr bool kPermuteCombine = true;
 #else
 constexpr bool kPermuteCombine = false;
 #endif
+/// Otherwise (and for many taps, where the permutes' port pressure costs more
+/// than it saves: measured on Zen 5), the fused adapt-combine runs in two
+/// phases: all φ rows to scratch, then the combine broadcasts φ lanes from
+/// scratch, whose stores have retired by then.
+constexpr std::size_t kPermuteMaxRows = 64;
 template <class T>
 constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
 template <class T>
@@ -521,8 +526,19 @@ struct Kernel {
     // slots apart in the f line (or consecutive u slots without filtering).
     const T* r1 = slot(c.filtered ? c.xf : c.x, 0);
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
+    const std::size_t rs2 = c.filtered ? c.factor * P() : P();
+    const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
+    if (combine && !permute) {
+      // All φ rows first, then the combine reads them: the narrow reloads of
+      // a row then find its store long retired (see kPermuteMaxRows).
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
+      combine_rows(c.w, c.tmp, c.m1);
+      combine_rows(c.h, c.tmp + c.m1 * P(), c.m2);
+      return;
+    }
     update_rows(c.w, c.m1, r1, P(), keep1, step1, combine);
-    update_rows(c.h, c.m2, r2, c.filtered ? c.factor * P() : P(), keep2, step2, combine);
+    update_rows(c.h, c.m2, r2, rs2, keep2, step2, combine);
   }
 
   /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), kGroup rows
@@ -535,7 +551,7 @@ struct Kernel {
                    bool combine) noexcept {
     const V<T> kv = splat(keep);
     if constexpr (kPermuteCombine && CH == 1) {
-      if (combine) {
+      if (combine && c.m1 + c.m2 <= kPermuteMaxRows) {
         update_rows_permute(wt, rows, rb, rs, kv, vload(step));
         return;
       }
@@ -586,6 +602,55 @@ struct Kernel {
             vstore(wt + (i0 + r) * P() + q * W, a);
           }
         }
+      }
+    }
+  }
+
+  /// φ rows out[i] = keep·w[i] + step·r[i] (no combine, or its first phase).
+  void phi_rows(T* out, const T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep,
+                const T* step) noexcept {
+    const V<T> kv = splat(keep);
+    for (std::size_t i = 0; i < rows; ++i, out += P(), wt += P(), rb += rs)
+      for (std::size_t q = 0; q < NC(); ++q)
+        vstore(out + q * W, kv * vload(wt + q * W) + vload(step + q * W) * vload(rb + q * W));
+  }
+  /// w[i] = Σ_l c_lk φ[i]_l, kGroup rows at a time (l ascending per element).
+  void combine_rows(T* wt, const T* phi, std::size_t rows) noexcept {
+    for (std::size_t q = 0; q < NC(); ++q) {
+      const std::size_t lq = q * W / kLayoutLanes<T>;
+      const std::uint32_t* lb = c.chunk_l + c.chunk_row[lq];
+      const std::uint32_t* le = c.chunk_l + c.chunk_row[lq + 1];
+      const T* cb = c.comb + q * W;
+      std::size_t i0 = 0;
+      for (; i0 + kGroup <= rows; i0 += kGroup) {
+        const T* t = phi + i0 * P();
+        V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
+        for (const std::uint32_t* j = lb; j != le; ++j) {
+          const std::size_t l = *j;
+          const V<T> cv = vload(cb + l * P());
+          a0 += splat(t[l]) * cv;
+          a1 += splat(t[P() + l]) * cv;
+          a2 += splat(t[2 * P() + l]) * cv;
+          a3 += splat(t[3 * P() + l]) * cv;
+          a4 += splat(t[4 * P() + l]) * cv;
+          a5 += splat(t[5 * P() + l]) * cv;
+          a6 += splat(t[6 * P() + l]) * cv;
+          a7 += splat(t[7 * P() + l]) * cv;
+        }
+        T* o = wt + i0 * P() + q * W;
+        vstore(o, a0);
+        vstore(o + P(), a1);
+        vstore(o + 2 * P(), a2);
+        vstore(o + 3 * P(), a3);
+        vstore(o + 4 * P(), a4);
+        vstore(o + 5 * P(), a5);
+        vstore(o + 6 * P(), a6);
+        vstore(o + 7 * P(), a7);
+      }
+      for (; i0 < rows; ++i0) {
+        V<T> a{};
+        for (const std::uint32_t* j = lb; j != le; ++j) a += splat(phi[i0 * P() + *j]) * vload(cb + *j * P());
+        vstore(wt + i0 * P() + q * W, a);
       }
     }
   }
