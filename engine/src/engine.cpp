@@ -346,8 +346,8 @@ struct Engine<T>::State {
   void finish_block(const BlockIo<T>& io, std::chrono::steady_clock::time_point t0) noexcept {
     // Block-rate watchdog on the weight norms, then telemetry.
     const double limit2 = cfg.watchdog_weight_limit * cfg.watchdog_weight_limit;
-    if (soa) {
-      detail::soa_weight_energies(store.core, energy.data());
+    if (soa) {  // computed by the kernel at the end of the block
+      std::copy_n(store.core.wenergy, n, energy.data());
       energy_valid = true;
     }
     for (std::size_t k = 0; k < n; ++k) {

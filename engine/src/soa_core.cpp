@@ -146,7 +146,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   // of one and of another never share an address modulo 4 KiB (4K aliasing
   // stalls the loads of din/xin behind the stores to eout/yout).
   const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
-  rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + std::max<std::size_t>(8, c.m1 + c.m2) + 2 + io_rows;
+  rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + std::max<std::size_t>(8, c.m1 + c.m2) + 2 + 1 + io_rows;
   const std::size_t scalars = c.ld;
   storage_.assign(rows * P + scalars + 2 * W, T{});
   // 64-byte alignment of every row (rows are whole vectors).
@@ -172,6 +172,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.held = take(P);
   c.tmp = take(std::max<std::size_t>(8, c.m1 + c.m2) * P);
   c.steps = take(2 * P);
+  c.wenergy = take(P);
   c.xin = take((kSoaSubBlock + 3) * P);
   c.din = take((kSoaSubBlock + 3) * P);
   c.sin = take((kSoaSubBlock + 3) * P);

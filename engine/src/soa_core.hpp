@@ -61,6 +61,7 @@ struct SoaCore {
   T* held = nullptr;    // 1 row: ū_k(n)
   T* tmp = nullptr;     // max(8, m1 + m2) rows: φ rows of the adapt-combine
   T* steps = nullptr;   // 2 rows: μ1'·e, μ2'·e of the current adaptation
+  T* wenergy = nullptr; // 1 row: ‖w_k‖² + ‖h_k‖² at the end of the last block
   // Block-sparse combine: for output chunk q (lanes [q·W, (q+1)·W)), the
   // neighbours l with a non-zero c_lk in that chunk are
   // chunk_l[chunk_row[q] .. chunk_row[q+1]), ascending.

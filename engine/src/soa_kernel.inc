@@ -218,6 +218,13 @@ struct Kernel {
       for (std::size_t f = 0; f < nf; ++f) sample(f, ((careful >> f) & 1u) != 0);
       store_outputs(io, t0, nf);
     }
+    // Weight energies for the block-rate watchdog and telemetry, vectorized
+    // here rather than in portable code (exact variant: reference order).
+    for (std::size_t q = 0; q < NC(); ++q) {
+      const V<T> a = dotv(c.w + q * W, c.w + q * W, c.m1);
+      const V<T> b = dotv(c.h + q * W, c.h + q * W, c.m2);
+      vstore(c.wenergy + q * W, a + b);
+    }
   }
 
   /// Transposes the inputs of frames [t0, t0 + nf) into SoA rows; returns a
