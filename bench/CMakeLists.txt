@@ -1,8 +1,5 @@
 # Google Benchmark suite (performance issue). Run it with tools/bench.
 find_package(benchmark REQUIRED)
-# Q15 engine beside f32 (issue 5).
-add_executable(q15_bench q15_bench.cpp)
-target_link_libraries(q15_bench PRIVATE anc::options anc::engine benchmark::benchmark)
 find_path(LIQUID_INCLUDE_DIR liquid/liquid.h)
 find_library(LIQUID_LIBRARY liquid)
 

@@ -8,8 +8,11 @@
 //   BM_Latency<T>/<size>/N/B          per-call latency distribution (p50/p99/p99.9/max)
 // Counters: ns_per_sample, ns_per_node_sample, rtf_16k, rtf_48k, GFLOPs (analytic
 // count, bench_setup.hpp), frac_peak (GFLOP/s over the measured FMA peak).
-// Q15 rows: an Engine with the same process(BlockIo) interface plugs into
-// engine_rows<Engine, T>() below (hook for EngineQ15).
+//   BM_EngineQ15/<size>/N/B           the Q15 fixed-point engine (EngineQ15), same network;
+//                                     GFLOPs there counts the same analytic operations
+//                                     (integer multiply-adds), no fraction of peak
+//   BM_LatencyQ15/<size>/N/B          its per-call latency
+// (This replaces the separate q15_bench of the Q15 issue.)
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -20,6 +23,7 @@
 #include "anc/dsp/decimator.hpp"
 #include "anc/dsp/fir.hpp"
 #include "anc/dsp/kernels.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "bench_setup.hpp"
 #include "peak_fma.hpp"
 #ifdef ANC_BENCH_LIQUID
@@ -145,6 +149,32 @@ void BM_Engine(benchmark::State& st) {
   st.SetLabel(std::string(engine.kernel_name()) + " " + size_name(size));
 }
 
+void BM_EngineQ15(benchmark::State& st) {
+  const int size = static_cast<int>(st.range(0));
+  const auto n = static_cast<std::size_t>(st.range(1));
+  const auto block = static_cast<std::size_t>(st.range(2));
+  const EngineConfig c = bench_config(n, size_of(size));
+  EngineQ15 engine(c);
+  run_engine<EngineQ15, std::int16_t>(st, engine, c, block, 0.0);
+  st.SetLabel(std::string("q15 ") + size_name(size));
+}
+
+void BM_LatencyQ15(benchmark::State& st) {
+  const auto n = static_cast<std::size_t>(st.range(1));
+  const auto block = static_cast<std::size_t>(st.range(2));
+  const EngineConfig c = bench_config(n, size_of(static_cast<int>(st.range(0))));
+  EngineQ15 engine(c);
+  Signals<std::int16_t> sig = make_signals<std::int16_t>(n, 4096);
+  Latency l;
+  for (auto _ : st) l = measure_latency(engine, sig, block, 100000, 10000);
+  st.counters["p50_us"] = l.p50_us;
+  st.counters["p99_us"] = l.p99_us;
+  st.counters["p999_us"] = l.p999_us;
+  st.counters["max_us"] = l.max_us;
+  st.counters["calls"] = static_cast<double>(l.calls);
+  st.SetLabel("q15");
+}
+
 #ifdef ANC_BENCH_LIQUID
 void BM_Liquid(benchmark::State& st) {
   const int size = static_cast<int>(st.range(0));
@@ -211,7 +241,14 @@ int main(int argc, char** argv) {
     }
   engine_rows<float>("BM_Engine<f32>");
   engine_rows<double>("BM_Engine<f64>");
-  // engine_rows for EngineQ15 goes here once it exists (same process(BlockIo) shape).
+  {
+    auto* q = benchmark::RegisterBenchmark("BM_EngineQ15", BM_EngineQ15);
+    q->ArgNames({"size", "N", "B"});
+    for (long size : {0L, 1L})
+      for (long n : {1L, 10L, 20L, 100L})
+        for (long block : {1L, 16L, 64L, 256L}) q->Args({size, n, block});
+    q->MinTime(0.05)->UseRealTime();
+  }
 #ifdef ANC_BENCH_LIQUID
   auto* lq = benchmark::RegisterBenchmark("BM_Liquid<f32>", BM_Liquid);
   lq->ArgNames({"size", "N", "B"});
@@ -224,6 +261,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark("BM_Latency<f32>", BM_Latency<float>)
         ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
     benchmark::RegisterBenchmark("BM_Latency<f64>", BM_Latency<double>)
+        ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
+    benchmark::RegisterBenchmark("BM_LatencyQ15", BM_LatencyQ15)
         ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
   }
   benchmark::RunSpecifiedBenchmarks();

@@ -19,8 +19,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "anc/engine/engine.hpp"
@@ -90,8 +92,18 @@ Signals<T> make_signals(std::size_t nodes, std::size_t frames, std::uint64_t see
   s.d.resize(nodes * frames);
   s.e.assign(nodes * frames, T{});
   s.y.assign(nodes * frames, T{});
-  for (auto& v : s.x) v = static_cast<T>(0.5 * rng.gaussian());
-  for (auto& v : s.d) v = static_cast<T>(0.5 * rng.gaussian());
+  if constexpr (std::is_integral_v<T>) {
+    // Q15 samples: the same noise at 0.25 of full scale, clipped.
+    auto q = [&] {
+      const double v = std::round(0.25 * rng.gaussian() * 32768.0);
+      return static_cast<T>(std::clamp(v, -32768.0, 32767.0));
+    };
+    for (auto& v : s.x) v = q();
+    for (auto& v : s.d) v = q();
+  } else {
+    for (auto& v : s.x) v = static_cast<T>(0.5 * rng.gaussian());
+    for (auto& v : s.d) v = static_cast<T>(0.5 * rng.gaussian());
+  }
   return s;
 }
 

@@ -1,14 +1,17 @@
 // `anc bench`: the quick performance answer — the engine on the E3 network
 // (FxDMLMS, geometric radius 0.45, Metropolis, Δ = 2) at the given sizes,
 // timed for about --seconds, then the per-call latency distribution at the
-// same block size. Prints `ns_per_sample:`, `ns_per_node_sample:`,
+// same block size; --kernel f32 | f64 (Engine, SoA path) or q15 (EngineQ15).
+// Prints `ns_per_sample:`, `ns_per_node_sample:`,
 // `realtime_factor_48k:`, `latency_p99_us:` first, then more detail.
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
+#include "anc/engine/engine_q15.hpp"
 #include "bench_setup.hpp"
 #include "commands.hpp"
 #include "peak_fma.hpp"
@@ -20,14 +23,15 @@ struct BenchOptions {
   std::string kernel = "f32";
   std::size_t nodes = 10, block = 1, m1 = 16, m2 = 8, ls = 8;
   double seconds = 2.0;
-  bool reference = false, peak = false;
+  bool reference = false, exact = false, peak = false;
 };
 
-template <class T>
+template <class Eng, class T>
 void run_bench(const BenchOptions& o) {
   bench::Sizes sz{o.m1, o.m2, o.ls};
-  const EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
-  Engine<T> engine(c);
+  EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
+  c.bit_exact = o.exact;
+  Eng engine(c);
   bench::Signals<T> sig = bench::make_signals<T>(o.nodes, 8192);
   std::size_t t = 0;
   auto next = [&] {
@@ -65,13 +69,17 @@ void run_bench(const BenchOptions& o) {
   std::printf("realtime_factor_16k: %.1f\n", 1e9 / 16000.0 / best_ns);
   std::printf("latency_p50_us: %.3f\nlatency_p999_us: %.3f\nlatency_max_us: %.3f\nlatency_calls: %zu\n", lat.p50_us,
               lat.p999_us, lat.max_us, lat.calls);
-  std::printf("gflops: %.2f (analytic %.0f flops per node-sample)\n", gflops, flops / static_cast<double>(o.nodes));
-  if (o.peak) {
+  constexpr bool q15 = std::is_integral_v<T>;
+  std::printf("%s: %.2f (analytic %.0f %s per node-sample)\n", q15 ? "gops" : "gflops", gflops,
+              flops / static_cast<double>(o.nodes), q15 ? "integer operations" : "flops");
+  if (o.peak && !q15) {
     const bench::Peak p = sizeof(T) == 4 ? bench::peak_fma_f32() : bench::peak_fma_f64();
     std::printf("peak_gflops: %.1f (%s)\nfraction_of_peak: %.3f\n", p.gflops, p.isa, gflops / p.gflops);
   }
-  std::printf("kernel: %s %s, nodes %zu, block %zu, M1 %zu, M2 %zu, Ls %zu, delta %zu\n", o.kernel.c_str(),
-              engine.kernel_name(), o.nodes, o.block, o.m1, o.m2, o.ls, c.decimation);
+  const char* impl = "q15";
+  if constexpr (!q15) impl = engine.kernel_name();
+  std::printf("kernel: %s %s, nodes %zu, block %zu, M1 %zu, M2 %zu, Ls %zu, delta %zu\n", o.kernel.c_str(), impl,
+              o.nodes, o.block, o.m1, o.m2, o.ls, c.decimation);
 }
 
 }  // namespace
@@ -79,7 +87,8 @@ void run_bench(const BenchOptions& o) {
 void add_bench(CLI::App& app) {
   auto o = std::make_shared<BenchOptions>();
   CLI::App* sub = app.add_subcommand("bench", "Time the engine: ns per sample, real-time factor, per-call latency");
-  sub->add_option("--kernel", o->kernel, "Sample type: f32 or f64")->check(CLI::IsMember({"f32", "f64"}))
+  sub->add_option("--kernel", o->kernel, "Sample type: f32, f64 or q15 (the fixed-point EngineQ15)")
+      ->check(CLI::IsMember({"f32", "f64", "q15"}))
       ->capture_default_str();
   sub->add_option("--nodes", o->nodes, "Number of nodes N")->check(CLI::Range(1, 4096))->capture_default_str();
   sub->add_option("--block", o->block, "Block size B in frames")->check(CLI::Range(1, 65536))->capture_default_str();
@@ -89,13 +98,19 @@ void add_bench(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--seconds", o->seconds, "Approximate run time")->check(CLI::Range(0.1, 3600.0))
       ->capture_default_str();
-  sub->add_flag("--reference", o->reference, "Time the scalar reference path instead of the optimized one");
+  sub->add_flag("--reference", o->reference,
+                "Time the scalar reference path instead of the optimized one (f32, f64)");
+  sub->add_flag("--exact", o->exact,
+                "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
   sub->callback([o] {
-    if (o->kernel == "f64") {
-      run_bench<double>(*o);
+    if (o->kernel == "q15") {
+      if (o->reference || o->exact) throw CLI::ValidationError("--reference/--exact", "apply to f32 and f64 only");
+      run_bench<EngineQ15, std::int16_t>(*o);
+    } else if (o->kernel == "f64") {
+      run_bench<Engine<double>, double>(*o);
     } else {
-      run_bench<float>(*o);
+      run_bench<Engine<float>, float>(*o);
     }
   });
 }
