@@ -262,8 +262,9 @@ int main(int argc, char** argv) {
         ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
     benchmark::RegisterBenchmark("BM_Latency<f64>", BM_Latency<double>)
         ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
-    benchmark::RegisterBenchmark("BM_LatencyQ15", BM_LatencyQ15)
-        ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
+    if (block == 1)  // (B = 64: 10⁵ calls of the Q15 engine take ~15 s)
+      benchmark::RegisterBenchmark("BM_LatencyQ15", BM_LatencyQ15)
+          ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
