@@ -33,3 +33,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
       -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
   endforeach()
 endif()
+# GCC 12 reports false -Wmaybe-uninitialized inside its AVX-512 intrinsic
+# headers when Eigen is built with -march=native (ANC_NATIVE) on AVX-512 hosts.
+if(ANC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_property(SOURCE src/wiener.cpp src/experiment.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()

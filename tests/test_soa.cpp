@@ -232,7 +232,12 @@ void check_case(const Case& cs) {
         opts.push_back(run(c, x, d, s, frames, blocks));
         const RunOut<T>& opt = opts.back();
         SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
-        if (chaotic && !exact) {
+#ifdef ANC_TEST_SOA_EXACT
+        const bool identical = exact;  // portable build: the exact variant is the reference bit for bit
+#else
+        const bool identical = false;  // ANC_NATIVE: the reference itself may be contracted
+#endif
+        if (chaotic && !identical) {
           ASSERT_GT(trip0, 10u);
           ASSERT_LT(trip0, frames);
           EXPECT_LE(prefix_diff(ref.e, opt.e, c.nodes, frames, trip0), tol);
