@@ -27,7 +27,8 @@ inline const char* decimator_config_error(std::size_t factor, std::size_t phase,
   return nullptr;
 }
 
-template <class T>
+/// Arith: the arithmetic policy (FloatArith<T>, or Q15Arith for DecimatorQ15).
+template <class T, class Arith = FloatArith<T>>
 class PolyphaseDecimator {
  public:
   static constexpr std::size_t state_size(std::size_t taps) noexcept {
@@ -62,7 +63,7 @@ class PolyphaseDecimator {
       return false;
     }
     until_ = factor_ - 1;
-    out = dot(taps_.data(), line_.window(), taps_.size());
+    out = Arith::dot(taps_.data(), line_.window(), taps_.size());
     return true;
   }
 

@@ -15,7 +15,8 @@
 
 namespace anc::dsp {
 
-template <class T>
+/// Arith: the arithmetic policy (FloatArith<T>, or Q15Arith for FirQ15).
+template <class T, class Arith = FloatArith<T>>
 class Fir {
  public:
   static constexpr std::size_t state_size(std::size_t taps) noexcept {
@@ -30,7 +31,7 @@ class Fir {
 
   ANC_REALTIME T step(T x) noexcept {
     line_.push(x);
-    return dot(taps_.data(), line_.window(), taps_.size());
+    return Arith::dot(taps_.data(), line_.window(), taps_.size());
   }
 
   /// out[i] = y(n + i); `in` and `out` have the same length and may alias.

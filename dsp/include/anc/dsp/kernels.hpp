@@ -54,4 +54,13 @@ ANC_REALTIME inline void axpy(T* out, const T* in, T c, std::size_t n) noexcept 
   for (std::size_t i = 0; i < n; ++i) out[i] += c * in[i];
 }
 
+/// Arithmetic policy of the filter units (Fir, PolyphaseDecimator,
+/// TwoRateRegressor): how a tap window reduces to one output sample. For
+/// float and double it is the plain dot product; Q15Arith (q15.hpp) is the
+/// fixed-point one. The units are otherwise the same code for every format.
+template <class T>
+struct FloatArith {
+  ANC_REALTIME static T dot(const T* a, const T* b, std::size_t n) noexcept { return dsp::dot(a, b, n); }
+};
+
 }  // namespace anc::dsp

@@ -108,4 +108,11 @@ constexpr q15_t to_q15(double v, bool& ok) noexcept {
 /// Q15 to double (tests, telemetry, set-up).
 constexpr double from_q15(std::int32_t v) noexcept { return static_cast<double>(v) / 32768.0; }
 
+/// Arithmetic policy of the Q15 filter units (FirQ15, DecimatorQ15,
+/// TwoRateRegressorQ15): dot_q15, i.e. the exact int64 sum of Q30 products,
+/// >> 15 (truncation towards −∞) and saturation to int16 (arm_fir_q15).
+struct Q15Arith {
+  ANC_REALTIME static q15_t dot(const q15_t* a, const q15_t* b, std::size_t n) noexcept { return dot_q15(a, b, n); }
+};
+
 }  // namespace anc::dsp

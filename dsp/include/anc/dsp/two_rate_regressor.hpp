@@ -41,13 +41,17 @@ struct TwoRateShape {
   bool filtered() const noexcept { return model_taps > 0; }
 };
 
-template <class T>
+/// Arith: the arithmetic policy (FloatArith<T>, or Q15Arith for
+/// TwoRateRegressorQ15), used by the decimator and both filtered histories.
+template <class T, class Arith = FloatArith<T>>
 class TwoRateRegressor {
+  using Decimator = PolyphaseDecimator<T, Arith>;
+
  public:
   static constexpr std::size_t storage_size(const TwoRateShape& s) noexcept {
     using Line = DelayLine<T>;
     std::size_t n = Line::storage_size(s.fast_history()) + Line::storage_size(s.slow_taps);
-    if (s.slow_taps > 0) n += PolyphaseDecimator<T>::state_size(s.decimator_taps);
+    if (s.slow_taps > 0) n += Decimator::state_size(s.decimator_taps);
     if (s.filtered()) {
       n += Line::storage_size(s.fast_taps);  // x'
       if (s.slow_taps > 0) n += Line::storage_size(s.model_taps) + Line::storage_size(s.f_history()) + s.slow_taps;
@@ -63,8 +67,8 @@ class TwoRateRegressor {
     x_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.fast_history())), shape.fast_history());
     u_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.slow_taps)), shape.slow_taps);
     if (shape.slow_taps > 0)
-      dec_ = PolyphaseDecimator<T>(decimator_taps, shape.factor, shape.phase,
-                                   arena.take(PolyphaseDecimator<T>::state_size(shape.decimator_taps)));
+      dec_ = Decimator(decimator_taps, shape.factor, shape.phase,
+                                   arena.take(Decimator::state_size(shape.decimator_taps)));
     if (shape.filtered()) {
       xf_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.fast_taps)), shape.fast_taps);
       if (shape.slow_taps > 0) {
@@ -113,10 +117,10 @@ class TwoRateRegressor {
       }
     }
     if (!shape_.filtered()) return;
-    xf_.push(dot(model_.data(), x_.window(), shape_.model_taps));
+    xf_.push(Arith::dot(model_.data(), x_.window(), shape_.model_taps));
     if (shape_.slow_taps == 0) return;
     ubar_.push(held_);
-    f_.push(dot(model_.data(), ubar_.window(), shape_.model_taps));
+    f_.push(Arith::dot(model_.data(), ubar_.window(), shape_.model_taps));
     const T* f = f_.window();
     for (std::size_t i = 0; i < shape_.slow_taps; ++i) uf_[i] = f[i * shape_.factor];
   }
@@ -132,13 +136,13 @@ class TwoRateRegressor {
   const T* filtered_slow() const noexcept { return uf_; }          // M2 values (filtered shapes)
 
   const TwoRateShape& shape() const noexcept { return shape_; }
-  const PolyphaseDecimator<T>& decimator() const noexcept { return dec_; }
+  const Decimator& decimator() const noexcept { return dec_; }
 
  private:
   TwoRateShape shape_{};
   std::span<const T> model_{};
   DelayLine<T> x_{}, u_{}, xf_{}, ubar_{}, f_{};
-  PolyphaseDecimator<T> dec_{};
+  Decimator dec_{};
   T* uf_ = nullptr;
   T held_{};
   bool tick_ = false;
