@@ -6,3 +6,11 @@ target_include_directories(anc_platform INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/in
 target_link_libraries(anc_platform INTERFACE anc::dsp)
 find_package(Threads REQUIRED)
 target_link_libraries(anc_platform INTERFACE Threads::Threads)
+
+# anc::platform_audio — PortAudio duplex stream running the engine in its
+# callback (a real library; anc::platform above stays header-only).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
+add_library(anc_platform_audio src/audio_stream.cpp)
+add_library(anc::platform_audio ALIAS anc_platform_audio)
+target_link_libraries(anc_platform_audio PUBLIC anc::platform anc::engine PRIVATE PkgConfig::PORTAUDIO anc::options)

@@ -7,6 +7,7 @@ ANC_PACKAGES=(
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
   libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev
   python3-matplotlib
+  jackd2 libjack-jackd2-dev
 )
 
 anc_install_packages() {

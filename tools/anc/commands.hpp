@@ -7,5 +7,9 @@
 namespace anc::cli {
 
 void add_demo(CLI::App& app);
+void add_devices(CLI::App& app);
+void add_live(CLI::App& app);
+void add_identify(CLI::App& app);
+void add_plant(CLI::App& app);
 
 }  // namespace anc::cli

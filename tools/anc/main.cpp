@@ -8,6 +8,10 @@ int main(int argc, char** argv) {
   CLI::App app{"anc: diffusion multi-rate LMS active noise control over acoustic sensor networks"};
   app.require_subcommand(1);
   anc::cli::add_demo(app);
+  anc::cli::add_devices(app);
+  anc::cli::add_live(app);
+  anc::cli::add_identify(app);
+  anc::cli::add_plant(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
