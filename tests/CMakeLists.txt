@@ -17,3 +17,6 @@ anc_add_test(test_network test_network.cpp LIBS anc::engine)
 anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::engine)
 # Replaces global operator new/malloc: its own executable, nothing else linked in.
 anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine)
+
+# Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
+anc_add_test(test_config test_config.cpp LIBS anc::io)

@@ -11,5 +11,6 @@ void add_devices(CLI::App& app);
 void add_live(CLI::App& app);
 void add_identify(CLI::App& app);
 void add_plant(CLI::App& app);
+void add_process(CLI::App& app);
 
 }  // namespace anc::cli

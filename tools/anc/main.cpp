@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   anc::cli::add_live(app);
   anc::cli::add_identify(app);
   anc::cli::add_plant(app);
+  anc::cli::add_process(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
