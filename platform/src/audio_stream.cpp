@@ -6,7 +6,11 @@
 #  define ANC_HAVE_PA_JACK 1
 #endif
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <cstdlib>
 #include <stdexcept>
@@ -38,7 +42,19 @@ AudioSystem::AudioSystem(const std::string& client_name) {
 #else
   (void)client_name;
 #endif
-  check(Pa_Initialize(), "PortAudio initialisation");
+  // PortAudio probes every ALSA device and ALSA prints each failure on
+  // stderr; keep that noise out of the tools' one-line error convention.
+  std::fflush(stderr);
+  const int saved = dup(STDERR_FILENO);
+  const int null = open("/dev/null", O_WRONLY);
+  if (saved >= 0 && null >= 0) dup2(null, STDERR_FILENO);
+  const PaError err = Pa_Initialize();
+  if (saved >= 0) {
+    dup2(saved, STDERR_FILENO);
+    close(saved);
+  }
+  if (null >= 0) close(null);
+  check(err, "PortAudio initialisation");
 }
 
 AudioSystem::~AudioSystem() { Pa_Terminate(); }

@@ -1,0 +1,357 @@
+// `anc live`: FxDMLMS with measured error on a PortAudio duplex stream.
+//
+// Inputs x_1…x_N, e_1…e_N; outputs y_1…y_N. The audio callback runs
+// Engine<float>::process (anc_live); this thread is the only producer of
+// control messages (keyboard, warm-up) and the only consumer of telemetry
+// (engine records and callback records). It shows a status line, writes the
+// CSV, and on SIGINT / the end of --duration stops the stream and prints a
+// summary.
+#include <poll.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "anc/platform/audio_stream.hpp"
+#include "commands.hpp"
+#include "live_common.hpp"
+#include "live_config.hpp"
+
+namespace anc::cli {
+namespace {
+
+struct LiveOptions {
+  std::string config, device, telemetry, model, summary;
+  double duration = 0.0;  // 0 = until Ctrl-C
+};
+
+/// Raw (non-canonical, no echo) terminal input for single-key control,
+/// restored on destruction.
+class RawTerminal {
+ public:
+  RawTerminal() {
+    if (!isatty(STDIN_FILENO) || tcgetattr(STDIN_FILENO, &saved_) != 0) return;
+    termios raw = saved_;
+    raw.c_lflag &= ~static_cast<tcflag_t>(ICANON | ECHO);
+    raw.c_cc[VMIN] = 0;
+    raw.c_cc[VTIME] = 0;
+    active_ = tcsetattr(STDIN_FILENO, TCSANOW, &raw) == 0;
+  }
+  ~RawTerminal() {
+    if (active_) tcsetattr(STDIN_FILENO, TCSANOW, &saved_);
+  }
+  RawTerminal(const RawTerminal&) = delete;
+  RawTerminal& operator=(const RawTerminal&) = delete;
+  bool active() const { return active_; }
+  int key() const {
+    if (!active_) return -1;
+    pollfd p{STDIN_FILENO, POLLIN, 0};
+    if (poll(&p, 1, 0) <= 0) return -1;
+    unsigned char c = 0;
+    return read(STDIN_FILENO, &c, 1) == 1 ? c : -1;
+  }
+
+ private:
+  termios saved_{};
+  bool active_ = false;
+};
+
+struct NodeAccum {
+  double e2 = 0.0;
+  std::size_t blocks = 0;
+  void add(double p) {
+    e2 += p;
+    ++blocks;
+  }
+  double mean() const { return blocks ? e2 / static_cast<double>(blocks) : 0.0; }
+};
+
+void run_live(const LiveOptions& o) {
+  LiveConfig lc = load_live_config(o.config, o.model);
+  if (!o.device.empty()) lc.live.device = o.device;
+  EngineConfig& c = lc.run.engine;
+  if (c.secondary_model.empty())
+    throw std::runtime_error(o.config +
+                             ": no secondary-path model: give --secondary-model FILE or [live] secondary_model_file "
+                             "(measure one with `anc identify`)");
+  c.telemetry_capacity = 1 << 15;
+  c.measure_time = true;
+  const std::size_t n = c.nodes;
+  Engine<float> engine(c);
+
+  platform::AudioSystem audio(lc.live.client_name);
+  const int inputs = static_cast<int>(2 * n), outputs = static_cast<int>(n);
+  const int device = audio.find_device(lc.live.device, inputs, outputs);
+  double rate = lc.sample_rate;
+  std::string device_name;
+  for (const auto& d : audio.devices())
+    if (d.index == device) {
+      device_name = d.name + " (" + d.host_api + ")";
+      if (rate <= 0.0) rate = d.default_rate;
+    }
+  platform::EngineProcessor processor(engine);
+  platform::StreamOptions so;
+  so.device = device;
+  so.sample_rate = rate;
+  so.inputs = inputs;
+  so.outputs = outputs;
+  so.frames_per_block = lc.live.frames_per_block;
+  so.record_capacity = 1 << 14;
+  platform::DuplexStream stream(audio, so, processor);
+
+  std::ostringstream csv;
+  csv << "time_s,node,residual_db,attenuation_db,weight_norm,watchdog_resets,callback_us_max,xruns\n";
+
+  const bool warmup = lc.live.warmup_seconds > 0.0;
+  if (warmup) (void)engine.control().try_push({ControlMessage::Kind::bypass_on, -1, 0.0});
+  install_stop_signals();
+  RawTerminal term;
+  const bool tty_status = isatty(STDERR_FILENO);
+  std::fprintf(stderr, "anc live: %zu nodes on device %d %s at %.0f Hz, %s%s\n", n, device, device_name.c_str(), rate,
+               warmup ? "ANC off for the warm-up, then on" : "ANC on",
+               term.active() ? "; keys: f freeze/resume, r reset, +/- mu, b bypass, q quit" : "");
+
+  stream.start();
+  const auto wall0 = std::chrono::steady_clock::now();
+
+  std::vector<float> callback_us;
+  callback_us.reserve(1 << 16);
+  std::uint64_t frames = 0, period = 0, divergences = 0, silent_events = 0;
+  std::vector<NodeAccum> ref(n), status_acc(n), csv_acc(n);
+  std::vector<std::vector<double>> history;  // per csv row: node means (for the final summary)
+  std::vector<double> history_t;
+  std::vector<float> weight_norm(n, 0.f);
+  std::vector<std::uint32_t> resets(n, 0);
+  float cb_max_interval = 0.f;
+  bool warm_done = !warmup, frozen = false, bypass = false, silent = false, ever_sound = false;
+  double silent_since = 0.0, next_status = lc.live.status_interval, next_csv = lc.live.telemetry_interval;
+  double mu1 = c.mu_fast, mu2 = c.mu_slow, on_at = warmup ? lc.live.warmup_seconds : 0.0;
+  std::string stop_reason = "end of --duration";
+  int exit_code = 0;
+
+  const auto now_s = [&] { return rate > 0 ? static_cast<double>(frames) / rate : 0.0; };
+  const auto push = [&](ControlMessage m) {
+    if (!engine.control().try_push(m)) std::fprintf(stderr, "\nanc live: control queue full, key ignored\n");
+  };
+
+  for (;;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    platform::CallbackRecord r;
+    while (stream.records().try_pop(r)) {
+      frames += r.frames;
+      period = r.frames;
+      callback_us.push_back(r.us);
+      cb_max_interval = std::max(cb_max_interval, r.us);
+    }
+    const double t = now_s();
+    TelemetryRecord tr;
+    bool all_zero = true, any = false;
+    while (engine.telemetry().try_pop(tr)) {
+      if (tr.kind == TelemetryRecord::Kind::divergence) {
+        ++divergences;
+        if (divergences <= 10)
+          std::fprintf(stderr, "%sanc live: watchdog reset node %u at %.2f s (non-finite input or divergence)%s\n",
+                       tty_status ? "\n" : "", tr.node + 1, t, divergences == 10 ? "; further resets not shown" : "");
+        continue;
+      }
+      if (tr.node >= n) continue;
+      any = true;
+      const double p = tr.error_power;
+      if (p != 0.0) all_zero = false;
+      weight_norm[tr.node] = tr.weight_norm;
+      resets[tr.node] = tr.resets;
+      if (!warm_done && t >= lc.live.warmup_seconds * 0.5) ref[tr.node].add(p);  // settled part of the warm-up
+      if (warm_done) {
+        status_acc[tr.node].add(p);
+        csv_acc[tr.node].add(p);
+      }
+    }
+    if (any) {
+      if (!all_zero) ever_sound = true;
+      if (all_zero && ever_sound && !silent) {
+        if (silent_since == 0.0) silent_since = t;
+        if (t - silent_since > 0.5) {
+          silent = true;
+          ++silent_events;
+          std::fprintf(stderr, "%sanc live: inputs silent since %.2f s (plant stopped or disconnected?)\n",
+                       tty_status ? "\n" : "", silent_since);
+        }
+      } else if (!all_zero) {
+        if (silent) std::fprintf(stderr, "%sanc live: inputs back at %.2f s\n", tty_status ? "\n" : "", t);
+        silent = false;
+        silent_since = 0.0;
+      }
+    }
+    if (!warm_done && t >= lc.live.warmup_seconds) {
+      warm_done = true;
+      push({ControlMessage::Kind::bypass_off, -1, 0.0});
+      std::fprintf(stderr, "%sanc live: warm-up done at %.2f s, ANC on\n", tty_status ? "\n" : "", t);
+    }
+    const auto ref_mean = [&](std::size_t k) { return ref[k].mean() > 0 ? ref[k].mean() : 1.0; };
+
+    if (warm_done && t >= on_at + next_csv) {
+      std::vector<double> row(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        row[k] = csv_acc[k].mean();
+        char line[256];
+        std::snprintf(line, sizeof line, "%.3f,%zu,%.2f,%.2f,%.5g,%u,%.1f,%llu\n", t, k + 1, power_db(row[k]),
+                      power_db(row[k]) - power_db(ref_mean(k)), static_cast<double>(weight_norm[k]), resets[k],
+                      static_cast<double>(cb_max_interval), static_cast<unsigned long long>(stream.xruns()));
+        csv << line;
+        csv_acc[k] = {};
+      }
+      history.push_back(std::move(row));
+      history_t.push_back(t);
+      cb_max_interval = 0.f;
+      next_csv += lc.live.telemetry_interval;
+    }
+    if (warm_done && t >= on_at + next_status) {
+      std::string s;
+      char buf[96];
+      double num = 0, den = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        std::snprintf(buf, sizeof buf, " %.1f", power_db(status_acc[k].mean()) - power_db(ref_mean(k)));
+        s += buf;
+        num += status_acc[k].mean();
+        den += ref_mean(k);
+        status_acc[k] = {};
+      }
+      const double last_us = callback_us.empty() ? 0.0 : static_cast<double>(callback_us.back());
+      std::snprintf(buf, sizeof buf, " | total %.1f dB | cb %.0f us | xruns %llu%s%s", power_db(num) - power_db(den),
+                    last_us, static_cast<unsigned long long>(stream.xruns()), frozen ? " | frozen" : "",
+                    bypass ? " | bypass" : "");
+      if (tty_status) {
+        std::fprintf(stderr, "\r%6.1f s att dB:%s%s   ", t, s.c_str(), buf);
+      } else if (static_cast<long>(t) % 5 == 0 && t - std::floor(t) < lc.live.status_interval) {
+        std::fprintf(stderr, "%6.1f s att dB:%s%s\n", t, s.c_str(), buf);
+      }
+      next_status += lc.live.status_interval;
+    }
+
+    const int last_key = term.key();
+    switch (last_key) {
+      case 'f':
+        frozen = !frozen;
+        push({frozen ? ControlMessage::Kind::freeze : ControlMessage::Kind::resume, -1, 0.0});
+        break;
+      case 'r': push({ControlMessage::Kind::reset, -1, 0.0}); break;
+      case '+':
+      case '=':
+      case '-': {
+        const double f = last_key == '-' ? 1.0 / lc.live.mu_step : lc.live.mu_step;
+        mu1 *= f;
+        mu2 *= f;
+        push({ControlMessage::Kind::set_mu_fast, -1, mu1});
+        push({ControlMessage::Kind::set_mu_slow, -1, mu2});
+        std::fprintf(stderr, "%sanc live: mu_fast %.4g, mu_slow %.4g\n", tty_status ? "\n" : "", mu1, mu2);
+        break;
+      }
+      case 'b':
+        bypass = !bypass;
+        push({bypass ? ControlMessage::Kind::bypass_on : ControlMessage::Kind::bypass_off, -1, 0.0});
+        break;
+      case 'q': g_stop_requested.store(true); break;
+      default: break;
+    }
+
+    if (g_stop_requested.load()) {
+      stop_reason = "stopped by the user";
+      break;
+    }
+    if (o.duration > 0.0 && t >= o.duration) break;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+    if (!stream.active()) {
+      stop_reason = "the audio stream stopped by itself (server gone?)";
+      exit_code = 1;
+      break;
+    }
+    if (wall > 2.0 && wall > t + 3.0) {
+      stop_reason = "the audio stream stalled (no callbacks for 3 s)";
+      exit_code = 1;
+      break;
+    }
+  }
+  stream.stop();
+  if (tty_status) std::fprintf(stderr, "\n");
+  platform::CallbackRecord r;
+  while (stream.records().try_pop(r)) callback_us.push_back(r.us);
+
+  // Summary over the last third of the ANC-on time.
+  const double t_end = now_s();
+  const double tail_from = on_at + (t_end - on_at) * 2.0 / 3.0;
+  std::vector<double> tail(n, 0.0), att(n, 0.0);
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < history.size(); ++i) {
+    if (history_t[i] < tail_from) continue;
+    for (std::size_t k = 0; k < n; ++k) tail[k] += history[i][k];
+    ++rows;
+  }
+  double num = 0.0, den = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    tail[k] = rows ? tail[k] / static_cast<double>(rows) : 0.0;
+    const double rm = ref[k].mean() > 0 ? ref[k].mean() : 1.0;
+    att[k] = power_db(tail[k]) - power_db(rm);
+    num += tail[k];
+    den += rm;
+  }
+  const double total = power_db(num) - power_db(den);
+  const double period_us = rate > 0 && period ? 1e6 * static_cast<double>(period) / rate : 0.0;
+  const double p50 = percentile(callback_us, 0.5), p99 = percentile(callback_us, 0.99);
+  double mx = 0.0;
+  for (float v : callback_us) mx = std::max(mx, static_cast<double>(v));
+  std::uint32_t total_resets = 0;
+  for (std::size_t k = 0; k < n; ++k) total_resets += engine.watchdog_resets(k);
+
+  std::printf("anc live: %s after %.2f s (%s), %zu nodes at %.0f Hz, period %llu frames (%.0f us)\n",
+              exit_code ? "FAILED" : "done", t_end, stop_reason.c_str(), n, rate,
+              static_cast<unsigned long long>(period), period_us);
+  std::printf("  attenuation vs ANC off (last third, from %.1f s):", tail_from);
+  for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, att[k]);
+  std::printf(" | total %.1f dB\n", total);
+  std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
+              p50, p99, mx, period_us > 0 ? p50 / period_us : 0.0, period_us > 0 ? p99 / period_us : 0.0,
+              period_us > 0 ? mx / period_us : 0.0, callback_us.size());
+  std::printf("  xruns %llu, watchdog resets %u, non-finite outputs %llu, silent-input events %llu, dropped records %llu\n",
+              static_cast<unsigned long long>(stream.xruns()), total_resets,
+              static_cast<unsigned long long>(processor.nonfinite_outputs()),
+              static_cast<unsigned long long>(silent_events), static_cast<unsigned long long>(stream.dropped_records()));
+
+  if (!o.telemetry.empty()) write_file_atomically(o.telemetry, csv.str());
+  if (!o.summary.empty()) {
+    std::ostringstream js;
+    js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"seconds\": " << t_end
+       << ",\n  \"sample_rate\": " << rate << ",\n  \"nodes\": " << n << ",\n  \"period\": " << period
+       << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(att)
+       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"callback_us\": {\"p50\": " << p50
+       << ", \"p99\": " << p99 << ", \"max\": " << mx << ", \"count\": " << callback_us.size()
+       << "},\n  \"xruns\": " << stream.xruns() << ",\n  \"watchdog_resets\": " << total_resets
+       << ",\n  \"nonfinite_outputs\": " << processor.nonfinite_outputs() << ",\n  \"silent_events\": "
+       << silent_events << ",\n  \"divergence_records\": " << divergences << "\n}\n";
+    write_file_atomically(o.summary, js.str());
+  }
+  if (exit_code) throw std::runtime_error("anc live: " + stop_reason);
+}
+
+}  // namespace
+
+void add_live(CLI::App& app) {
+  auto o = std::make_shared<LiveOptions>();
+  CLI::App* cmd = app.add_subcommand("live", "Run FxDMLMS live on an audio device (PortAudio duplex stream)");
+  cmd->add_option("--config", o->config, "TOML configuration (see README.live.md)")->required();
+  cmd->add_option("--device", o->device, "device name, name substring or index (see `anc devices`)");
+  cmd->add_option("--duration", o->duration, "seconds of audio to run (default: until Ctrl-C)")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--telemetry", o->telemetry, "CSV of per-node residual and attenuation over time");
+  cmd->add_option("--secondary-model", o->model, "taps file of the secondary-path model (from `anc identify`)");
+  cmd->add_option("--summary", o->summary, "JSON summary (attenuation, callback times, xruns)");
+  cmd->callback([o] { run_live(*o); });
+}
+
+}  // namespace anc::cli

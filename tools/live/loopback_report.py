@@ -1,0 +1,75 @@
+"""Figures of one tools/loopback run, from the files it leaves in DIR.
+
+Reads plant.json (the room's truth and its timeline), secondary.txt (from
+anc identify) and live.json (anc live's summary); prints the identified
+delay against the known one, the secondary-path model error, the attenuation
+per node and in total after convergence (the plant's own e and d powers over
+the last third of the anc_live period, energy ratio 10 log10(sum e^2 / sum d^2)),
+the loop latency and the callback times; writes DIR/loopback.json.
+"""
+import json
+import math
+import sys
+
+
+def bulk(h):
+    peak = max(abs(v) for v in h)
+    return next(i for i, v in enumerate(h) if abs(v) >= 0.5 * peak)
+
+
+def main(out):
+    plant = json.load(open(f"{out}/plant.json"))
+    live = json.load(open(f"{out}/live.json"))
+    rows = [[float(v) for v in line.replace(",", " ").split()]
+            for line in open(f"{out}/secondary.txt") if line.strip() and not line.startswith("#")]
+    n, period = plant["nodes"], plant["period"]
+    expected = plant["secondary_bulk_delay"] + period
+    delays, errors = [], []
+    for k, s_hat in enumerate(rows):
+        true = plant["secondary"][k if len(plant["secondary"]) > 1 else 0]
+        true = [0.0] * period + true  # the JACK loop: one period
+        true = (true + [0.0] * len(s_hat))[:len(s_hat)]
+        num = sum((a - b) ** 2 for a, b in zip(s_hat, true))
+        den = sum(b * b for b in true)
+        delays.append(bulk(s_hat))
+        errors.append(10 * math.log10(max(num, 1e-30) / den))
+    iv = [e for e in plant["timeline"] if e["client"] == "anc_live"][1:-1]  # drop partial intervals
+    tail = iv[len(iv) * 2 // 3:]
+    att, sd, se = [], 0.0, 0.0
+    for k in range(n):
+        d = sum(10 ** (e["d_db"][k] / 10) for e in tail)
+        e2 = sum(10 ** (e["e_db"][k] / 10) for e in tail)
+        att.append(10 * math.log10(max(e2, 1e-30) / d))
+        sd, se = sd + d, se + e2
+    total = 10 * math.log10(max(se, 1e-30) / sd)
+    median = sorted(e["total_db"] for e in tail)[len(tail) // 2] if tail else 0.0
+    cb = live["callback_us"]
+    res = {
+        "source": plant["source"], "sample_rate": plant["sample_rate"], "period": period, "nodes": n,
+        "identified_delay": delays, "expected_delay": expected, "model_error_db": errors,
+        "latency_samples": [d - plant["secondary_bulk_delay"] for d in delays],
+        "attenuation_db": att, "total_attenuation_db": total, "median_interval_total_db": median,
+        "tail_seconds": len(tail) * 0.5 if tail else 0.0,
+        "callback_us": cb, "period_us": live["period_us"], "live_xruns": live["xruns"],
+        "plant_xruns": plant["xruns"], "watchdog_resets": live["watchdog_resets"],
+        "nonfinite_outputs": live["nonfinite_outputs"], "live_ok": live["ok"], "plant_ok": plant["ok"],
+    }
+    json.dump(res, open(f"{out}/loopback.json", "w"), indent=2)
+    p = live["period_us"] or 1.0
+    print(f"loopback: {plant['source']} noise, {n} nodes, {plant['sample_rate']:.0f} Hz, period {period}")
+    print(f"  identified bulk delay: {delays} samples (expected {expected} = plant secondary "
+          f"{plant['secondary_bulk_delay']} + JACK period {period}); model error "
+          + ", ".join(f"{e:.1f}" for e in errors) + " dB")
+    print(f"  loop latency (engine output -> plant -> engine input): {res['latency_samples']} samples; "
+          "the engine computes y(n) from x(n), adding none")
+    print("  attenuation after convergence (last %.1f s): " % res["tail_seconds"]
+          + " ".join(f"node {k + 1} {a:.1f} dB" for k, a in enumerate(att))
+          + f" | total {total:.1f} dB (median interval {median:.1f} dB)")
+    print(f"  callback: p50 {cb['p50']:.1f} us, p99 {cb['p99']:.1f} us, max {cb['max']:.1f} us = "
+          f"{cb['p50'] / p:.3f} / {cb['p99'] / p:.3f} / {cb['max'] / p:.3f} of the {p:.0f} us period")
+    print(f"  xruns: live {live['xruns']}, plant {plant['xruns']}; watchdog resets {live['watchdog_resets']}, "
+          f"non-finite outputs {live['nonfinite_outputs']}")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1] if len(sys.argv) > 1 else ".")
