@@ -20,3 +20,10 @@ anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine)
 
 # Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
 anc_add_test(test_config test_config.cpp LIBS anc::io)
+
+# Live (issue 6): the JACK dummy-server loopback, identify, rt-check, robustness.
+if(ANC_BUILD_TOOLS)
+  add_test(NAME live_loopback
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
+  set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+endif()

@@ -402,7 +402,7 @@ struct Interval {
   double t = 0.0;
   std::string client;
   std::vector<double> d2, e2, y2;
-  std::size_t blocks = 0;
+  std::uint64_t xruns = 0;  // JACK xruns during the interval
 };
 
 struct PlantOptions {
@@ -469,6 +469,7 @@ void run_plant(const PlantOptions& o) {
   std::uint64_t off_samples = 0, samples = 0, interval_samples = 0, nonfinite_y = 0, nan_blocks = 0;
   const auto interval_len = static_cast<std::uint64_t>(c.report_interval * rate);
   std::string connected, problem_shown;
+  std::uint64_t xruns_seen = 0;
   auto last_scan = std::chrono::steady_clock::now() - std::chrono::seconds(1);
   int exit_code = 0;
   std::string stop_reason = "end of --duration";
@@ -494,6 +495,9 @@ void run_plant(const PlantOptions& o) {
       if (interval_samples >= interval_len) {
         cur.t = static_cast<double>(samples) / rate;
         cur.client = connected;
+        const std::uint64_t xr = jp.xruns.load();
+        cur.xruns = xr - xruns_seen;
+        xruns_seen = xr;
         for (std::size_t k = 0; k < n; ++k) {
           cur.d2[k] /= static_cast<double>(interval_samples);
           cur.e2[k] /= static_cast<double>(interval_samples);
@@ -577,7 +581,7 @@ void run_plant(const PlantOptions& o) {
       se += iv.e2[k];
     }
     js << (i ? ",\n    " : "\n    ") << "{\"t\": " << iv.t << ", \"client\": \"" << iv.client
-       << "\", \"attenuation_db\": " << json_array(att, "%.2f") << ", \"total_db\": " << power_db(se) - power_db(sd)
+       << "\", \"xruns\": " << iv.xruns << ", \"attenuation_db\": " << json_array(att, "%.2f") << ", \"total_db\": " << power_db(se) - power_db(sd)
        << ", \"d_db\": " << json_array(d_db, "%.2f") << ", \"e_db\": " << json_array(e_db, "%.2f")
        << ", \"y_db\": " << json_array(y_db, "%.2f") << "}";
   }

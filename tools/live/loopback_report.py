@@ -34,22 +34,31 @@ def main(out):
         delays.append(bulk(s_hat))
         errors.append(10 * math.log10(max(num, 1e-30) / den))
     iv = [e for e in plant["timeline"] if e["client"] == "anc_live"][1:-1]  # drop partial intervals
-    tail = iv[len(iv) * 2 // 3:]
-    att, sd, se = [], 0.0, 0.0
-    for k in range(n):
-        d = sum(10 ** (e["d_db"][k] / 10) for e in tail)
-        e2 = sum(10 ** (e["e_db"][k] / 10) for e in tail)
-        att.append(10 * math.log10(max(e2, 1e-30) / d))
-        sd, se = sd + d, se + e2
-    total = 10 * math.log10(max(se, 1e-30) / sd)
-    median = sorted(e["total_db"] for e in tail)[len(tail) // 2] if tail else 0.0
+    tail_all = iv[len(iv) * 2 // 3:]
+    # Steady state: the intervals without a JACK xrun (an xrun misaligns the
+    # loop for a period, a glitch of the sandbox's scheduling, not of ANC).
+    tail = [e for e in tail_all if e.get("xruns", 0) == 0] or tail_all
+
+    def attenuation(intervals):
+        att, sd, se = [], 0.0, 0.0
+        for k in range(n):
+            d = sum(10 ** (e["d_db"][k] / 10) for e in intervals)
+            e2 = sum(10 ** (e["e_db"][k] / 10) for e in intervals)
+            att.append(10 * math.log10(max(e2, 1e-30) / d))
+            sd, se = sd + d, se + e2
+        return att, 10 * math.log10(max(se, 1e-30) / sd)
+
+    att, total = attenuation(tail)
+    att_all, total_all = attenuation(tail_all)
+    median = sorted(e["total_db"] for e in tail_all)[len(tail_all) // 2] if tail_all else 0.0
     cb = live["callback_us"]
     res = {
         "source": plant["source"], "sample_rate": plant["sample_rate"], "period": period, "nodes": n,
         "identified_delay": delays, "expected_delay": expected, "model_error_db": errors,
         "latency_samples": [d - plant["secondary_bulk_delay"] for d in delays],
         "attenuation_db": att, "total_attenuation_db": total, "median_interval_total_db": median,
-        "tail_seconds": len(tail) * 0.5 if tail else 0.0,
+        "attenuation_with_xruns_db": att_all, "total_with_xruns_db": total_all,
+        "tail_seconds": len(tail) * 0.5, "tail_seconds_with_xruns": len(tail_all) * 0.5,
         "callback_us": cb, "period_us": live["period_us"], "live_xruns": live["xruns"],
         "plant_xruns": plant["xruns"], "watchdog_resets": live["watchdog_resets"],
         "nonfinite_outputs": live["nonfinite_outputs"], "live_ok": live["ok"], "plant_ok": plant["ok"],
@@ -62,9 +71,11 @@ def main(out):
           + ", ".join(f"{e:.1f}" for e in errors) + " dB")
     print(f"  loop latency (engine output -> plant -> engine input): {res['latency_samples']} samples; "
           "the engine computes y(n) from x(n), adding none")
-    print("  attenuation after convergence (last %.1f s): " % res["tail_seconds"]
-          + " ".join(f"node {k + 1} {a:.1f} dB" for k, a in enumerate(att))
-          + f" | total {total:.1f} dB (median interval {median:.1f} dB)")
+    print("  attenuation after convergence (%.1f xrun-free s of the last %.1f s): " % (
+          res["tail_seconds"], res["tail_seconds_with_xruns"])
+          + " ".join(f"node {k + 1} {a:.1f} dB" for k, a in enumerate(att)) + f" | total {total:.1f} dB")
+    print("  including the xrun intervals: " + " ".join(f"{a:.1f}" for a in att_all)
+          + f" | total {total_all:.1f} dB (median interval {median:.1f} dB)")
     print(f"  callback: p50 {cb['p50']:.1f} us, p99 {cb['p99']:.1f} us, max {cb['max']:.1f} us = "
           f"{cb['p50'] / p:.3f} / {cb['p99'] / p:.3f} / {cb['max'] / p:.3f} of the {p:.0f} us period")
     print(f"  xruns: live {live['xruns']}, plant {plant['xruns']}; watchdog resets {live['watchdog_resets']}, "

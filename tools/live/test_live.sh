@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The live tests of issue 6 against a JACK dummy server (4 nodes, 16 kHz,
+# period 64). Usage: test_live.sh ANC ANC_RTCHECK. Each part starts its own
+# jackd under a unique server name and stops it. Fails (non-zero) on:
+#  1. tonal attenuation < 20 dB, white (with primary delay) < 10 dB;
+#  2. identified bulk delay off by > 1 sample from plant + JACK period, or a
+#     model error >= -20 dB;
+#  3. any allocation or lock in the callback (the tonal run uses the rt-check
+#     build; a self-test proves the check fails on a violation);
+#  4. a NaN from the plant or the plant stopping mid-run ending anc live
+#     badly (exit status, non-finite output, no watchdog report);
+#  5. latency not measured (it is printed for the README).
+set -uo pipefail
+anc=$1 rtcheck=$2
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+work=$(mktemp -d /tmp/anc_live_test.XXXXXX)
+fail=0
+check() {  # check "what" python-expression-on-r (r = loopback.json)
+  if /usr/bin/python3 -c "import json,sys; r=json.load(open('$3')); sys.exit(0 if ($2) else 1)"; then
+    echo "PASS: $1"
+  else
+    echo "FAIL: $1"; fail=1
+  fi
+}
+
+echo "== 1-3, 5: tonal loopback, rt-check build"
+if timeout 150 "$here/tools/loopback" --duration 12 --noise tonal --anc "$rtcheck" --out "$work/tonal" \
+    --server "anc_test_tonal_$$" 2>"$work/tonal.err"; then
+  grep 'rt-check' "$work/tonal.err" "$work/tonal/live.err"
+  check "tonal attenuation >= 20 dB" "r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$work/tonal/loopback.json"
+  check "identified delay within 1 sample" "all(abs(d - r['expected_delay']) <= 1 for d in r['identified_delay'])" "$work/tonal/loopback.json"
+  check "model error < -20 dB" "max(r['model_error_db']) < -20" "$work/tonal/loopback.json"
+  check "latency measured" "len(r['latency_samples']) == r['nodes']" "$work/tonal/loopback.json"
+  if grep -q 'rt-check: [1-9][0-9]* callbacks checked: 0 allocations, 0 frees, 0 lock operations' "$work/tonal/live.err"; then
+    echo "PASS: no allocation or lock in the live callback"; else echo "FAIL: rt-check"; fail=1; fi
+else
+  echo "FAIL: tonal loopback run"; cat "$work/tonal.err"; fail=1
+fi
+
+echo "== 1: white loopback (primary delay 96 samples)"
+if timeout 150 "$here/tools/loopback" --duration 15 --noise white --out "$work/white" \
+    --server "anc_test_white_$$" 2>"$work/white.err"; then
+  check "white attenuation >= 10 dB" "r['total_attenuation_db'] <= -10 and max(r['attenuation_db']) <= -10" "$work/white/loopback.json"
+else
+  echo "FAIL: white loopback run"; cat "$work/white.err"; fail=1
+fi
+
+echo "== 3: the rt-check fails on a violation (self-test)"
+export JACK_NO_AUDIO_RESERVATION=1 JACK_DEFAULT_SERVER="anc_test_rob_$$"
+timeout 60 jackd -n "$JACK_DEFAULT_SERVER" -S --no-realtime -d dummy -r 16000 -p 64 -C 8 -P 4 >"$work/jackd.log" 2>&1 &
+jack=$!
+for _ in $(seq 50); do timeout 2 jack_lsp >/dev/null 2>&1 && break; sleep 0.1; done
+ANC_RTCHECK_SELFTEST=1 timeout 20 "$rtcheck" live --config "$here/tools/live/live.toml" \
+  --secondary-model "$work/tonal/secondary.txt" --duration 1 >/dev/null 2>"$work/selftest.err"
+st=$?
+if [ "$st" -eq 70 ] && grep -q 'rt-check: FAILED' "$work/selftest.err"; then echo "PASS: rt-check self-test detects an allocation"
+else echo "FAIL: rt-check self-test (status $st)"; cat "$work/selftest.err"; fail=1; fi
+
+echo "== 4: robustness: NaN from the plant at 3 s, plant killed at 6 s"
+sed 's/anc_off_seconds = 1.0/anc_off_seconds = 1.0\nnan_at_seconds = 3.0/' "$here/tools/live/plant_tonal.toml" >"$work/plant_nan.toml"
+"$anc" plant --config "$work/plant_nan.toml" --report "$work/plant_nan.json" >"$work/plant_nan.out" 2>&1 &
+plant=$!
+timeout 40 "$anc" live --config "$here/tools/live/live.toml" --secondary-model "$work/tonal/secondary.txt" \
+  --duration 9 --summary "$work/rob.json" >"$work/rob.out" 2>"$work/rob.err" &
+live=$!
+sleep 6.5
+kill -KILL "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
+wait "$live"; st=$?
+cat "$work/rob.err" | grep -v ' s att dB' ; cat "$work/rob.out"
+[ "$st" -eq 0 ] && echo "PASS: anc live exits cleanly (0)" || { echo "FAIL: anc live exit status $st"; fail=1; }
+check "outputs stayed finite" "r['nonfinite_outputs'] == 0" "$work/rob.json"
+check "the watchdog reported the NaN" "r['watchdog_resets'] >= 1 and r['divergence_records'] >= 1" "$work/rob.json"
+check "the lost plant was reported" "r['silent_events'] >= 1" "$work/rob.json"
+kill -TERM "$jack" 2>/dev/null; wait "$jack" 2>/dev/null
+
+for f in tonal white; do [ -f "$work/$f/loopback.json" ] && /usr/bin/python3 "$here/tools/live/loopback_report.py" "$work/$f"; done
+[ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
+exit "$fail"
