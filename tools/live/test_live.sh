@@ -47,7 +47,7 @@ fi
 
 echo "== 3: the rt-check fails on a violation (self-test)"
 export JACK_NO_AUDIO_RESERVATION=1 JACK_DEFAULT_SERVER="anc_test_rob_$$"
-timeout 60 jackd -n "$JACK_DEFAULT_SERVER" -S --no-realtime -d dummy -r 16000 -p 64 -C 8 -P 4 >"$work/jackd.log" 2>&1 &
+timeout 60 jackd -n "$JACK_DEFAULT_SERVER" --no-realtime -d dummy -r 16000 -p 64 -C 8 -P 4 >"$work/jackd.log" 2>&1 &
 jack=$!
 for _ in $(seq 50); do timeout 2 jack_lsp >/dev/null 2>&1 && break; sleep 0.1; done
 ANC_RTCHECK_SELFTEST=1 timeout 20 "$rtcheck" live --config "$here/tools/live/live.toml" \
@@ -56,6 +56,9 @@ st=$?
 if [ "$st" -eq 70 ] && grep -q 'rt-check: FAILED' "$work/selftest.err"; then echo "PASS: rt-check self-test detects an allocation"
 else echo "FAIL: rt-check self-test (status $st)"; cat "$work/selftest.err"; fail=1; fi
 
+# Asynchronous server here: a killed client does not stall the graph, so
+# anc live sees its inputs go silent and must carry on (in synchronous mode
+# the stall ends it with "the audio stream stalled" and status 1).
 echo "== 4: robustness: NaN from the plant at 3 s, plant killed at 6 s"
 sed 's/anc_off_seconds = 1.0/anc_off_seconds = 1.0\nnan_at_seconds = 3.0/' "$here/tools/live/plant_tonal.toml" >"$work/plant_nan.toml"
 "$anc" plant --config "$work/plant_nan.toml" --report "$work/plant_nan.json" >"$work/plant_nan.out" 2>&1 &
