@@ -58,3 +58,10 @@ anc_add_test(test_soa test_soa.cpp LIBS anc::engine)
 if(NOT ANC_NATIVE)
   target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
 endif()
+
+# Live (issue 6): the JACK dummy-server loopback, identify, rt-check, robustness.
+if(ANC_BUILD_TOOLS)
+  add_test(NAME live_loopback
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
+  set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+endif()

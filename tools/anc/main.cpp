@@ -9,6 +9,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   anc::cli::add_demo(app);
   anc::cli::add_experiment(app);
+  anc::cli::add_devices(app);
+  anc::cli::add_live(app);
+  anc::cli::add_identify(app);
+  anc::cli::add_plant(app);
   anc::cli::add_process(app);
   anc::cli::add_bench(app);
   try {
