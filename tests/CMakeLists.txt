@@ -58,3 +58,10 @@ anc_add_test(test_soa test_soa.cpp LIBS anc::engine)
 if(NOT ANC_NATIVE)
   target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
 endif()
+
+# `anc process` with kernel = "q15" on PCM16 files (q15cli).
+if(TARGET anc)
+  anc_add_test(test_process_q15 test_process_q15.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
+  target_compile_definitions(test_process_q15 PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+  add_dependencies(test_process_q15 anc)
+endif()

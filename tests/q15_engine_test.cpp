@@ -133,7 +133,7 @@ TEST(EngineQ15, RejectsValuesThatDoNotFitQ15NamingTheKey) {
   expect_key(c, "paths.secondary");
   c = sc.config;
   c.q15_post_shift = 9;
-  expect_key(c, "filter.q15_post_shift");
+  expect_key(c, "filter.post_shift");
   c = sc.config;
   c.decimator_coeffs = {0.5, -1.5};
   expect_key(c, "rates.decimator_coeffs");
@@ -287,6 +287,65 @@ TEST(EngineQ15, ResidualKeepsFallingAsLongAsDoubleDoes) {
   EXPECT_LT(last64 - first64, -20.0) << "the f64 curve must fall a long way";
   EXPECT_NEAR(last15, last64, 0.5) << "the Q15 curve must reach the f64 floor, not stall above it";
   EXPECT_LT(worst_rise, 0.3) << "the Q15 curve must keep falling on the way down";
+}
+
+}  // namespace
+
+namespace {
+
+// Q15 analogue of Control.NodeResetKeepsTheSlowScheduleOnGlobalTime
+// (test_engine.cpp): resetting every node at an n0 off the slow grid must
+// give, from n0 on, exactly the run on inputs zeroed before n0 — the slow
+// (decimated) schedule and the combine counter stay on global time.
+TEST(EngineQ15, NodeResetKeepsTheSlowScheduleOnGlobalTime) {
+  // Estimation mode, as the float test: in anc_offline the simulated plant
+  // (the room) keeps the anti-noise emitted before n0, which a controller
+  // reset rightly does not erase. Both update schedules.
+  for (const bool slow_rate : {false, true}) {
+    anc::EngineConfig c;
+    c.mode = anc::Mode::estimation;
+    c.update = slow_rate ? anc::Update::slow_rate : anc::Update::every_sample;
+    c.nodes = 3;
+    c.fast_taps = 4;
+    c.slow_taps = 3;
+    c.decimation = 3;
+    c.phase = 1;
+    c.mu_fast = c.mu_slow = 0.05;
+    c.combine_every = 2;
+    c.combination = anc::combination_matrix(anc::make_ring(3), anc::Combination::metropolis);
+    const std::size_t frames = 600, n0 = 101;  // (101 − 1) mod 3 ≠ 0
+    anc::Rng rng(77);
+    Vec x(c.nodes * frames), d(c.nodes * frames);
+    for (auto& v : x) v = quantize(0.2 * rng.gaussian());
+    for (auto& v : d) v = quantize(0.2 * rng.gaussian());
+    Vec xz = x, dz = d;
+    for (std::size_t k = 0; k < c.nodes; ++k)
+      for (std::size_t t = 0; t < n0; ++t) xz[k * frames + t] = dz[k * frames + t] = 0;
+
+    anc::EngineQ15 with_reset(c);
+    Vec e_reset(c.nodes * frames);
+    for (std::size_t t = 0; t < frames; t = (t < n0 ? n0 : frames)) {
+      if (t == n0) {
+        ASSERT_TRUE(with_reset.control().try_push({anc::ControlMessage::Kind::reset, -1, 0.0}));
+      }
+      anc::BlockIoQ15 io;
+      io.frames = (t < n0 ? n0 : frames) - t;
+      io.x = {x.data() + t, frames};
+      io.d = {d.data() + t, frames};
+      io.e = {e_reset.data() + t, frames};
+      with_reset.process(io);
+    }
+    anc::EngineQ15 zeroed(c);
+    const Vec e_zero = run_q15(zeroed, xz, dz, frames, c.nodes, frames);
+    std::size_t nonzero = 0;
+    for (std::size_t k = 0; k < c.nodes; ++k) {
+      for (std::size_t t = n0; t < frames; ++t) {
+        ASSERT_EQ(e_reset[k * frames + t], e_zero[k * frames + t]) << "slow_rate=" << slow_rate << " k=" << k << " t=" << t;
+        nonzero += e_zero[k * frames + t] != 0;
+      }
+    }
+    EXPECT_GT(nonzero, frames);  // the comparison is not between silent outputs
+  }
 }
 
 }  // namespace

@@ -163,7 +163,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadValue{NET SEC "[filter]\nepsilon = 0\n", "filter.epsilon must be > 0"},
                       BadValue{NET SEC "[filter]\nleakage = -1\n", "filter.leakage must be >= 0"},
                       BadValue{NET SEC "[filter]\nupdate = \"never\"\n", "filter.update must be"},
-                      BadValue{NET SEC "[filter]\npost_shift = 16\n", "filter.post_shift must be in 0..15"},
+                      BadValue{NET SEC "[filter]\npost_shift = 8\n", "filter.post_shift must be in 0..7"},
                       BadValue{NET, "paths.secondary (or paths.secondary_file) is required"},
                       BadValue{NET "[paths]\nsecondary = [[1.0], [2.0]]\n", "paths.secondary must have 1 row or one per node"},
                       BadValue{NET "[paths]\nsecondary = []\n", "paths.secondary must be a non-empty array"},

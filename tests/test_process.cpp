@@ -333,11 +333,6 @@ TEST_F(BadInput, DisconnectedExplicitGraph) {
   expect_rejected(dir, args("in8.wav", "g.toml"), "g.toml: network.edges: the explicit graph is disconnected");
 }
 
-TEST_F(BadInput, Q15NotAvailableYet) {
-  write_text(dir / "q.toml", config_text(2, "kernel = \"q15\"\n"));
-  expect_rejected(dir, args("in.wav", "q.toml"), "q.toml: filter.kernel = \"q15\" is not available yet");
-}
-
 TEST_F(BadInput, AntiNoiseSameAsOutput) {
   expect_rejected(dir, {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
                         dir / "out.wav"},
@@ -393,8 +388,8 @@ INSTANTIATE_TEST_SUITE_P(
         OutOfRange{"combine_every_0", "nodes = 2", "nodes = 2\ncombine_every = 0", "network.combine_every must be >= 1"},
         OutOfRange{"epsilon_0", "mu_fast = 0.01", "mu_fast = 0.01\nepsilon = 0", "filter.epsilon must be > 0"},
         OutOfRange{"leakage_negative", "mu_fast = 0.01", "mu_fast = 0.01\nleakage = -0.1", "filter.leakage must be >= 0"},
-        OutOfRange{"post_shift_16", "mu_fast = 0.01", "mu_fast = 0.01\npost_shift = 16",
-                   "filter.post_shift must be in 0..15"},
+        OutOfRange{"post_shift_8", "mu_fast = 0.01", "mu_fast = 0.01\npost_shift = 8",
+                   "filter.post_shift must be in 0..7"},
         OutOfRange{"edge_index", "nodes = 2", "nodes = 2\ntopology = \"explicit\"\nedges = [[0, 2]]",
                    "network.edges has an index outside 0..1"},
         OutOfRange{"secondary_rows", "secondary = [0.9, 0.3, -0.1]", "secondary = [[1.0], [1.0], [1.0]]",

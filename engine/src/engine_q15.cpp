@@ -40,7 +40,7 @@ void validate_q15(const EngineConfig& c) {
   if (c.decimation < 1) bad("rates.decimation must be >= 1");
   if (c.phase >= c.decimation) bad("rates.phase must be < rates.decimation");
   if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
-    bad("filter.q15_post_shift must be in [0, " + std::to_string(dsp::kQ15MaxPostShift) + "]");
+    bad("filter.post_shift must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
   if (c.strategy != Strategy::diffusion) bad("network.strategy: only diffusion is supported by kernel q15");
   if (c.combination.nodes != 0 && c.combination.nodes != c.nodes)
     bad("network: combination matrix size differs from network.nodes");

@@ -7,6 +7,9 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "anc/dsp/q15.hpp"
+#include "anc/dsp/q15_lms.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/io/taps_file.hpp"
 
 namespace anc::io {
@@ -298,9 +301,12 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
     }
   }
   {
+    // One range, the Q15 engine's (the same message as EngineQ15's check).
     const auto ps = filter.integer("post_shift").value_or(0);
-    if (ps < 0 || ps > 15) filter.fail("post_shift", "must be in 0..15");
+    if (ps < 0 || ps > dsp::kQ15MaxPostShift)
+      filter.fail("post_shift", "must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
     rc.post_shift = static_cast<int>(ps);
+    c.q15_post_shift = rc.post_shift;
   }
   filter.reject_unknown();
 
@@ -320,11 +326,26 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   try {
     if (rc.kernel == Kernel::f64) {
       Engine<double> probe(c);
+    } else if (rc.kernel == Kernel::q15) {
+      // Also rejects what Q15 cannot represent or does not support (μ ≥ 1,
+      // taps outside [−1, 1), ...), naming the key.
+      EngineQ15 probe(c);
     } else {
       Engine<float> probe(c);
     }
   } catch (const std::invalid_argument& e) {
     throw ConfigError(name + ": " + e.what());
+  }
+  if (rc.kernel == Kernel::q15) {
+    for (std::size_t r = 0; r < rc.primary.size(); ++r)
+      for (std::size_t i = 0; i < rc.primary[r].size(); ++i) {
+        bool ok = true;
+        (void)dsp::to_q15(rc.primary[r][i], ok);
+        if (!ok)
+          paths.fail("primary", std::string(rc.primary.size() > 1 ? "(node " + std::to_string(r) + ") " : "") +
+                                    "tap " + std::to_string(i) + " (" + std::to_string(rc.primary[r][i]) +
+                                    ") does not fit Q15 [-1, 1) for filter.kernel = \"q15\"; scale the path");
+      }
   }
   return rc;
 }

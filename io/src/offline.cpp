@@ -10,7 +10,9 @@
 #include <type_traits>
 
 #include "anc/dsp/fir.hpp"
+#include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/engine.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/engine/stream_pipeline.hpp"
 
 namespace anc::io {
@@ -44,8 +46,28 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
   if (in.frames() <= 0) throw std::runtime_error(in.path() + ": empty file (no audio frames)");
 }
 
-/// One kernel's run: S is the I/O sample type, EngineT the engine on it.
-/// A Q15 engine (int16 I/O) becomes run_kernel<std::int16_t, EngineQ15>.
+/// paths.primary row of node k in Q15; a tap outside [−1, 1) is an error
+/// naming the key (the loader reports it first, at load time).
+std::vector<std::int16_t> primary_taps_q15(const RunConfig& rc, std::size_t k) {
+  const bool shared = rc.primary.size() == 1;
+  const auto& row = shared ? rc.primary[0] : rc.primary[k];
+  std::vector<std::int16_t> q(row.size());
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    bool ok = std::isfinite(row[i]);
+    q[i] = dsp::to_q15(row[i], ok);
+    if (!ok)
+      throw std::runtime_error(rc.source + ": paths.primary" + (shared ? "" : " (node " + std::to_string(k) + ")") +
+                               ": tap " + std::to_string(i) + " (" + std::to_string(row[i]) +
+                               ") does not fit Q15 [-1, 1) for filter.kernel = \"q15\"; scale the path");
+  }
+  return q;
+}
+
+/// One kernel's run: S is the I/O sample type, EngineT the engine on it:
+/// <float, Engine<float>>, <double, Engine<double>>, <int16_t, EngineQ15>.
+/// With int16 nothing on the per-sample path is floating point: the reader
+/// yields int16, the Q15 FIR synthesizes d, EngineQ15 runs, the writer takes
+/// int16 (the statistics are exact integer sums per block).
 template <class S, class EngineT>
 OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::unique_ptr<EngineT> engine) {
   const std::size_t n = rc.engine.nodes;
@@ -73,20 +95,22 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   }
 
   // Primary path d = P ∗ x per node (set-up allocates the taps and states).
+  // Float kernels: dsp::Fir<S>; Q15: the Q15 FIR (taps checked to fit Q15).
+  using PrimaryFir = std::conditional_t<std::is_floating_point_v<S>, dsp::Fir<S>, dsp::FirQ15>;
   std::vector<std::vector<S>> p_taps;
   std::vector<std::vector<S>> p_state;
-  std::vector<dsp::Fir<S>> primary;
+  std::vector<PrimaryFir> primary;
   if (synth_d) {
-    if constexpr (std::is_floating_point_v<S>) {
-      for (std::size_t k = 0; k < n; ++k) {
-        const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
+      if constexpr (std::is_floating_point_v<S>) {
         p_taps.emplace_back(row.begin(), row.end());
-        p_state.emplace_back(dsp::Fir<S>::state_size(row.size()), S{});
+      } else {
+        p_taps.push_back(primary_taps_q15(rc, k));
       }
-      for (std::size_t k = 0; k < n; ++k) primary.emplace_back(p_taps[k], p_state[k]);
-    } else {
-      throw std::runtime_error(rc.source + ": paths.primary is not available with this kernel yet");
+      p_state.emplace_back(PrimaryFir::state_size(row.size()), S{});
     }
+    for (std::size_t k = 0; k < n; ++k) primary.emplace_back(p_taps[k], p_state[k]);
   }
 
   PipelineShape shape;
@@ -105,10 +129,8 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   const auto read = [&](PipelineBlock<S>& b) { return reader.read(b.in, b.stride, b.stride); };
   const auto process = [&](PipelineBlock<S>& b) {
     if (synth_d) {
-      if constexpr (std::is_floating_point_v<S>) {
-        for (std::size_t k = 0; k < n; ++k)
-          primary[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
-      }
+      for (std::size_t k = 0; k < n; ++k)
+        primary[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
     }
     BlockIo<S> io;
     io.frames = b.frames;
@@ -124,20 +146,39 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
     for (std::size_t k = 0; k < n; ++k) {
       const S* d = b.in + (n + k) * b.stride;
       const S* e = b.out + k * b.stride;
-      double sd = 0.0, se = 0.0, td = 0.0, te = 0.0;
-      for (std::size_t i = 0; i < b.frames; ++i) {
-        const auto dv = static_cast<double>(d[i]), ev = static_cast<double>(e[i]);
-        sd += dv * dv;
-        se += ev * ev;
-        if (i >= tail_from) {
-          td += dv * dv;
-          te += ev * ev;
+      if constexpr (std::is_floating_point_v<S>) {
+        double sd = 0.0, se = 0.0, td = 0.0, te = 0.0;
+        for (std::size_t i = 0; i < b.frames; ++i) {
+          const auto dv = static_cast<double>(d[i]), ev = static_cast<double>(e[i]);
+          sd += dv * dv;
+          se += ev * ev;
+          if (i >= tail_from) {
+            td += dv * dv;
+            te += ev * ev;
+          }
         }
+        sum_d[k] += sd;
+        sum_e[k] += se;
+        tail_d[k] += td;
+        tail_e[k] += te;
+      } else {
+        // int16: exact integer sums per block, scaled to full scale = 1 once.
+        std::int64_t sd = 0, se = 0, td = 0, te = 0;
+        for (std::size_t i = 0; i < b.frames; ++i) {
+          const std::int64_t dv = d[i] * d[i], ev = e[i] * e[i];
+          sd += dv;
+          se += ev;
+          if (i >= tail_from) {
+            td += dv;
+            te += ev;
+          }
+        }
+        constexpr double q30 = 1.0 / 1073741824.0;
+        sum_d[k] += static_cast<double>(sd) * q30;
+        sum_e[k] += static_cast<double>(se) * q30;
+        tail_d[k] += static_cast<double>(td) * q30;
+        tail_e[k] += static_cast<double>(te) * q30;
       }
-      sum_d[k] += sd;
-      sum_e[k] += se;
-      tail_d[k] += td;
-      tail_e[k] += te;
     }
     tail_count += b.frames - tail_from;
     position += b.frames;
@@ -186,6 +227,10 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
     ns.watchdog_resets = engine->watchdog_resets(k);
     ns.clipped_e = out_e.clipped(k);
     ns.clipped_y = out_y ? out_y->clipped(k) : 0;
+    if constexpr (std::is_same_v<EngineT, EngineQ15>) {
+      ns.clipped_in = reader.clipped(k) + (synth_d ? 0 : reader.clipped(n + k));
+      ns.saturated = engine->saturations(k);
+    }
     s.node.push_back(ns);
   }
   return s;
@@ -245,6 +290,16 @@ std::uint64_t OfflineSummary::watchdog_resets() const {
   for (const auto& k : node) r += k.watchdog_resets;
   return r;
 }
+std::uint64_t OfflineSummary::clipped_input() const {
+  std::uint64_t c = 0;
+  for (const auto& k : node) c += k.clipped_in;
+  return c;
+}
+std::uint64_t OfflineSummary::saturated() const {
+  std::uint64_t c = 0;
+  for (const auto& k : node) c += k.saturated;
+  return c;
+}
 std::uint64_t OfflineSummary::clipped() const {
   std::uint64_t c = 0;
   for (const auto& k : node) c += k.clipped_e + k.clipped_y;
@@ -255,9 +310,17 @@ OfflineSummary process_offline(const RunConfig& rc, const OfflineJob& job) {
   switch (rc.kernel) {
     case Kernel::f32: return run_kernel<float>(rc, job, std::make_unique<Engine<float>>(rc.engine));
     case Kernel::f64: return run_kernel<double>(rc, job, std::make_unique<Engine<double>>(rc.engine));
-    case Kernel::q15:
-      // Plugs in as run_kernel<std::int16_t>(rc, job, std::make_unique<EngineQ15>(...)).
-      throw std::runtime_error(rc.source + ": filter.kernel = \"q15\" is not available yet (use \"f32\" or \"f64\")");
+    case Kernel::q15: {
+      EngineConfig c = rc.engine;
+      c.q15_post_shift = rc.post_shift;  // [filter] post_shift
+      std::unique_ptr<EngineQ15> engine;
+      try {
+        engine = std::make_unique<EngineQ15>(c);
+      } catch (const std::invalid_argument& e) {
+        throw std::runtime_error(rc.source + ": " + e.what());  // the message names the key
+      }
+      return run_kernel<std::int16_t>(rc, job, std::move(engine));
+    }
   }
   throw std::logic_error("unknown kernel");
 }
@@ -287,6 +350,11 @@ std::string summary_table(const OfflineSummary& s) {
                 fmt_db(db(se / nn)).c_str(), fmt_db(s.attenuation_db()).c_str(), fmt_db(s.attenuation_tail_db()).c_str(),
                 static_cast<unsigned long long>(s.watchdog_resets()), static_cast<unsigned long long>(s.clipped()));
   o << line;
+  if (s.kernel == to_string(Kernel::q15)) {
+    std::snprintf(line, sizeof line, "q15: %llu input sample(s) clipped converting to int16, %llu sample(s) with y or e saturated\n",
+                  static_cast<unsigned long long>(s.clipped_input()), static_cast<unsigned long long>(s.saturated()));
+    o << line;
+  }
   return o.str();
 }
 
@@ -309,6 +377,8 @@ std::string summary_json(const OfflineSummary& s) {
   o << "  \"attenuation_tail_db\": " << json_number(s.attenuation_tail_db()) << ",\n";
   o << "  \"watchdog_resets\": " << s.watchdog_resets() << ",\n";
   o << "  \"clipped\": " << s.clipped() << ",\n";
+  o << "  \"clipped_input\": " << s.clipped_input() << ",\n";
+  o << "  \"saturated\": " << s.saturated() << ",\n";
   o << "  \"node\": [\n";
   for (std::size_t k = 0; k < s.node.size(); ++k) {
     const auto& n = s.node[k];
@@ -317,7 +387,8 @@ std::string summary_json(const OfflineSummary& s) {
       << ", \"d_power_tail\": " << json_number(n.d_power_tail) << ", \"e_power_tail\": " << json_number(n.e_power_tail)
       << ", \"attenuation_tail_db\": " << json_number(n.attenuation_tail_db())
       << ", \"watchdog_resets\": " << n.watchdog_resets << ", \"clipped_e\": " << n.clipped_e
-      << ", \"clipped_y\": " << n.clipped_y << "}" << (k + 1 < s.node.size() ? "," : "") << "\n";
+      << ", \"clipped_y\": " << n.clipped_y << ", \"clipped_in\": " << n.clipped_in
+      << ", \"saturated\": " << n.saturated << "}" << (k + 1 < s.node.size() ? "," : "") << "\n";
   }
   o << "  ]\n}\n";
   return o.str();

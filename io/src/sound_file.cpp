@@ -80,6 +80,7 @@ SoundReader::SoundReader(const std::string& path) : path_(path) {
   channels_ = static_cast<std::size_t>(info.channels);
   rate_ = info.samplerate;
   format_ = info.format;
+  clipped_.assign(channels_, 0);
 }
 
 SoundReader::~SoundReader() {
@@ -92,6 +93,7 @@ void SoundReader::reserve(std::size_t max_frames) {
   const std::size_t n = max_frames * channels_;
   scratch_f_.reserve(n);
   scratch_d_.reserve(n);
+  scratch_s_.reserve(n);
 }
 
 std::string SoundReader::channel_label(std::size_t c) const {
@@ -101,7 +103,25 @@ std::string SoundReader::channel_label(std::size_t c) const {
 }
 
 template <class T>
+void SoundReader::check_finite(const T* in, std::size_t n) const {
+  for (std::size_t i = 0; i < n * channels_; ++i) {
+    if (!std::isfinite(in[i])) {
+      const std::size_t frame = static_cast<std::size_t>(position_) + i / channels_;
+      std::ostringstream msg;
+      msg << path_ << ": " << (std::isnan(in[i]) ? "NaN" : "Inf") << " sample in " << channel_label(i % channels_)
+          << " at frame " << frame << " (t = " << static_cast<double>(frame) / rate_ << " s)";
+      throw SoundFileError(msg.str());
+    }
+  }
+}
+
+template <class T>
 std::size_t SoundReader::read(T* out, std::size_t stride, std::size_t frames) {
+  if constexpr (std::is_same_v<T, short>) {
+    // int16 for the Q15 kernel: a PCM16 file is decoded natively (exact);
+    // any other format once here, from libsndfile's normalised doubles.
+    if ((format_ & SF_FORMAT_SUBMASK) != SF_FORMAT_PCM_16) return read_converted(out, stride, frames);
+  }
   std::vector<T>* scratch = nullptr;
   if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
   else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;
@@ -117,17 +137,33 @@ std::size_t SoundReader::read(T* out, std::size_t stride, std::size_t frames) {
     for (std::size_t i = 0; i < n; ++i) dst[i] = in[i * channels_ + c];
   }
   if constexpr (std::is_floating_point_v<T>) {
-    if (is_float()) {
-      for (std::size_t i = 0; i < n * channels_; ++i) {
-        if (!std::isfinite(in[i])) {
-          const std::size_t frame = static_cast<std::size_t>(position_) + i / channels_;
-          std::ostringstream msg;
-          msg << path_ << ": " << (std::isnan(in[i]) ? "NaN" : "Inf") << " sample in " << channel_label(i % channels_)
-              << " at frame " << frame << " (t = " << static_cast<double>(frame) / rate_ << " s)";
-          throw SoundFileError(msg.str());
-        }
-      }
+    if (is_float()) check_finite(in, n);
+  }
+  position_ += got;
+  return n;
+}
+
+std::size_t SoundReader::read_converted(short* out, std::size_t stride, std::size_t frames) {
+  if (scratch_d_.size() < frames * channels_) scratch_d_.resize(frames * channels_);
+  const sf_count_t got = readf(sf_, scratch_d_.data(), static_cast<sf_count_t>(frames));
+  if (got < 0 || sf_error(sf_) != SF_ERR_NO_ERROR)
+    throw SoundFileError(path_ + ": read error at frame " + std::to_string(position_) + ": " + sf_strerror(sf_));
+  const auto n = static_cast<std::size_t>(got);
+  const double* in = scratch_d_.data();
+  if (is_float()) check_finite(in, n);
+  // Q15: v·2^15 rounded to nearest, saturated to [−32768, 32767]. Values
+  // beyond full scale (|v| > 1) are counted as clipped; the last half LSB
+  // below +1 (e.g. the largest PCM24 value) saturates silently.
+  for (std::size_t c = 0; c < channels_; ++c) {
+    short* dst = out + c * stride;
+    std::uint64_t clips = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double v = in[i * channels_ + c];
+      clips += (v > 1.0 || v < -1.0) ? 1u : 0u;
+      const double s = std::clamp(v * 32768.0, -32768.0, 32767.0);
+      dst[i] = static_cast<short>(std::lround(s));
     }
+    clipped_[c] += clips;
   }
   position_ += got;
   return n;
@@ -202,6 +238,7 @@ SoundWriter::SoundWriter(const std::string& path, std::size_t channels, int samp
     throw SoundFileError(path + ": cannot write this format: " + why);
   }
   integer_ = !float_subtype(format);
+  pcm16_ = (format & SF_FORMAT_SUBMASK) == SF_FORMAT_PCM_16;
   // Clipping mode also makes libsndfile scale float -> int by 2^15 (as when
   // reading), not 0x7FFF, so an integer file passed through unchanged comes
   // back bit for bit (test_process: FlacAndAiffInAndOut).
@@ -222,10 +259,27 @@ void SoundWriter::discard() noexcept {
 void SoundWriter::reserve(std::size_t max_frames) {
   scratch_f_.reserve(max_frames * channels_);
   scratch_d_.reserve(max_frames * channels_);
+  scratch_s_.reserve(max_frames * channels_);
 }
 
 template <class T>
 void SoundWriter::write(const T* in, std::size_t stride, std::size_t frames) {
+  if constexpr (std::is_same_v<T, short>) {
+    // int16 from the Q15 kernel: native into a PCM16 file; otherwise as
+    // v / 2^15 (exact in float, double and PCM24; nothing can clip).
+    if (!pcm16_) {
+      if (scratch_d_.size() < frames * channels_) scratch_d_.resize(frames * channels_);
+      double* out = scratch_d_.data();
+      for (std::size_t c = 0; c < channels_; ++c) {
+        const short* src = in + c * stride;
+        for (std::size_t i = 0; i < frames; ++i) out[i * channels_ + c] = static_cast<double>(src[i]) * (1.0 / 32768.0);
+      }
+      if (writef(sf_, out, static_cast<sf_count_t>(frames)) != static_cast<sf_count_t>(frames))
+        throw SoundFileError(path_ + ": write failed: " + sf_strerror(sf_));
+      written_ += frames;
+      return;
+    }
+  }
   std::vector<T>* scratch = nullptr;
   if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
   else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;

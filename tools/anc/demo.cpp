@@ -3,7 +3,15 @@
 // 16 kHz) as a multichannel recording, writes the matching configuration,
 // processes the recording with the same code as `anc process`, and reports
 // the per-node attenuation beside the Wiener floor.
+//
+// --kernel f32|f64|q15 picks the arithmetic. For q15 the recording is PCM16
+// at −20 dBFS (x and d scaled by kQ15Gain = 0.1: Q15 signals must lie in
+// [−1, 1) and E3's unit-variance noise would clip) and μ is scaled by
+// 1/kQ15Gain² so that μσ², hence convergence speed and misadjustment, is E3's;
+// ANC is linear, so the attenuation is directly comparable with f32/f64.
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -29,7 +37,11 @@ struct DemoOptions {
   std::uint64_t seed = 7;
   std::size_t block = 64;
   std::string out = "anc-demo";
+  std::string kernel = "f32";
+  int post_shift = 0;
 };
+
+constexpr double kQ15Gain = 0.1;  // −20 dBFS for q15 (see the file comment)
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
 
@@ -44,14 +56,20 @@ std::string taps_text(const std::vector<double>& taps) {
 
 /// The built-in default: the E3 set-up as a configuration file.
 std::string default_config(const AncScenario& sc, const AncScenarioOptions& so, const DemoOptions& o) {
+  const bool q15 = o.kernel == "q15";
+  const double mu = q15 ? so.mu / (kQ15Gain * kQ15Gain) : so.mu;
   std::ostringstream t;
   t << "# anc demo: the E3 ANC scenario (Lu, Yang, Zhang 2020), seed " << so.seed << "\n"
     << "[audio]\nsample_rate = " << static_cast<long>(o.rate) << "\nblock_size = " << o.block << "\n\n"
     << "[rates]\ndecimation = " << so.decimation << "\nphase = " << so.phase << "\n\n"
     << "[network]\nnodes = " << so.nodes << "\ntopology = \"geometric\"\nradius = " << so.radius
     << "\nseed = " << so.seed << "\ncombination = \"metropolis\"\n\n"
-    << "[filter]\nkernel = \"f32\"\nfast_taps = " << so.fast_taps << "\nslow_taps = " << so.slow_taps
-    << "\nmu_fast = " << so.mu << "\nmu_slow = " << so.mu << "\n\n"
+    << "[filter]\nkernel = \"" << o.kernel << "\"\nfast_taps = " << so.fast_taps << "\nslow_taps = " << so.slow_taps
+    << "\nmu_fast = " << mu << "\nmu_slow = " << mu << "\n";
+  if (q15)
+    t << "# recording at -20 dBFS (x, d scaled by " << kQ15Gain << "): mu = " << so.mu << " / " << kQ15Gain
+      << "^2 keeps E3's mu*sigma^2\npost_shift = " << o.post_shift << "\n";
+  t << "\n"
     << "[paths]\n# S, common to all nodes; the model is S itself\nsecondary = " << taps_text(sc.secondary) << "\n";
   return t.str();
 }
@@ -78,8 +96,26 @@ void run_demo(const DemoOptions& o) {
   const std::string text = default_config(sc, so, o);
   write_text(cfg_path, text);
 
-  // The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1).
-  {
+  // The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1), or
+  // for q15 a PCM16 WAV at −20 dBFS.
+  if (o.kernel == "q15") {
+    std::vector<std::int16_t> planar(2 * n * frames);
+    std::size_t saturated = 0;
+    const auto quantize = [&](double v) {
+      const double s = std::round(v * kQ15Gain * 32768.0);
+      saturated += s > 32767.0 || s < -32768.0;
+      return static_cast<std::int16_t>(std::clamp(s, -32768.0, 32767.0));
+    };
+    for (std::size_t i = 0; i < n * frames; ++i) {
+      planar[i] = quantize(sig.x[i]);
+      planar[n * frames + i] = quantize(sig.d[i]);
+    }
+    if (saturated) std::fprintf(stderr, "anc demo: warning: %zu sample(s) saturated in the PCM16 recording\n", saturated);
+    io::SoundWriter w(rec_path, 2 * n, static_cast<int>(o.rate),
+                      io::output_format(0, io::SampleFormat::pcm16, rec_path, 2 * n, static_cast<int>(o.rate)));
+    for (std::size_t t = 0; t < frames; t += 4096) w.write(planar.data() + t, frames, std::min<std::size_t>(4096, frames - t));
+    w.commit();
+  } else {
     std::vector<double> planar(sig.x);
     planar.insert(planar.end(), sig.d.begin(), sig.d.end());
     io::SoundWriter w(rec_path, 2 * n, static_cast<int>(o.rate),
@@ -89,9 +125,10 @@ void run_demo(const DemoOptions& o) {
   }
 
   std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
-              "delta = %zu, mu = %g, %.1f s at %.0f Hz\n",
+              "delta = %zu, mu = %g, %.1f s at %.0f Hz, kernel %s%s\n",
               n, so.radius, static_cast<unsigned long long>(sc.graph.seed_used), sc.config.fast_taps,
-              sc.config.slow_taps, sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate);
+              sc.config.slow_taps, sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate, o.kernel.c_str(),
+              o.kernel == "q15" ? " (PCM16 recording at -20 dBFS, mu scaled by 100)" : "");
   std::printf("wrote %s and %s; processing as: anc process --config %s %s %s --anti-noise %s\n\n", cfg_path.c_str(),
               rec_path.c_str(), cfg_path.c_str(), rec_path.c_str(), (dir / "residual.wav").string().c_str(),
               (dir / "anti_noise.wav").string().c_str());
@@ -136,6 +173,12 @@ void add_demo(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario seed")->capture_default_str();
   sub->add_option("--block", opt->block, "Block size in frames")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--kernel", opt->kernel, "Arithmetic of the controller (filter.kernel)")
+      ->check(CLI::IsMember({"f32", "f64", "q15"}))
+      ->capture_default_str();
+  sub->add_option("--post-shift", opt->post_shift, "Q15 weight headroom (filter.post_shift), with --kernel q15")
+      ->check(CLI::Range(0, 7))
+      ->capture_default_str();
   sub->callback([opt] { run_demo(*opt); });
 }
 

@@ -131,6 +131,10 @@ int run_process(const ProcessOptions& o) {
     std::fprintf(stderr, "anc: warning: %llu sample(s) beyond full scale were clipped in the integer output "
                          "(use --format float to keep them)\n",
                  static_cast<unsigned long long>(s.clipped()));
+  if (s.clipped_input())
+    std::fprintf(stderr, "anc: warning: %llu input sample(s) beyond full scale were clipped converting to int16 for "
+                         "filter.kernel = \"q15\" (scale the recording below 0 dBFS)\n",
+                 static_cast<unsigned long long>(s.clipped_input()));
   if (s.watchdog_resets()) {
     std::string nodes;
     for (std::size_t k = 0; k < s.node.size(); ++k)

@@ -9,8 +9,11 @@
 // file length. Output files appear only when everything succeeded.
 //
 // The kernel (f32, f64, q15) is dispatched at run time to one instantiation
-// of a template on the sample type and engine type; a Q15 engine with int16
-// I/O plugs in as one more case of that switch.
+// of a template on the sample type and engine type. q15 runs EngineQ15 on
+// int16 end to end (filter.post_shift -> EngineConfig::q15_post_shift): a
+// PCM16 input is read natively, any other is converted to int16 once at the
+// reader (clip count in NodeSummary::clipped_in); d = P ∗ x, if synthesized,
+// uses the Q15 FIR.
 //
 // Set-up and file code: allocates and throws (std::runtime_error with a
 // message naming the file, key or channel).
@@ -49,6 +52,8 @@ struct NodeSummary {
   double d_power_tail = 0.0, e_power_tail = 0.0;  // over the last 10 % of the frames
   std::uint32_t watchdog_resets = 0;
   std::uint64_t clipped_e = 0, clipped_y = 0;  // samples clipped in integer output
+  std::uint64_t clipped_in = 0;  // q15: input samples (x_k, d_k) beyond full scale clipped to int16
+  std::uint64_t saturated = 0;   // q15: samples whose y or e saturated at the int16 rails
   double attenuation_db() const;       // 10·log10(e_power / d_power)
   double attenuation_tail_db() const;  // same over the last 10 %
 };
@@ -65,7 +70,9 @@ struct OfflineSummary {
   double attenuation_db() const;
   double attenuation_tail_db() const;
   std::uint64_t watchdog_resets() const;
-  std::uint64_t clipped() const;
+  std::uint64_t clipped() const;        // output clipping (e and y)
+  std::uint64_t clipped_input() const;  // q15: input conversion clipping
+  std::uint64_t saturated() const;      // q15: engine saturations
 };
 
 /// Runs the job; throws on any bad input, leaving no output file behind.

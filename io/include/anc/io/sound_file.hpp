@@ -3,9 +3,15 @@
 //
 // Any format libsndfile reads (WAV, FLAC, AIFF, ...) is accepted. Samples are
 // float/double in [-1, 1) full scale (libsndfile's normalisation), or int16
-// for a Q15 path. Reading a float or double file checks every sample and
-// rejects NaN/Inf naming the channel and the frame. Writing to an integer
-// format clips values beyond full scale and counts them.
+// (Q15, v / 2^15) for the Q15 kernel. Reading a float or double file checks
+// every sample and rejects NaN/Inf naming the channel and the frame. Writing
+// to an integer format clips values beyond full scale and counts them.
+//
+// int16 (short) I/O: a PCM16 file is read and written natively
+// (sf_readf_short / sf_writef_short, bit exact). Any other input format is
+// converted once, in read(): round(v·2^15) saturated to int16, samples with
+// |v| > 1 counted per channel (clipped()). Any other output format receives
+// v / 2^15, which float, double and PCM24 hold exactly.
 //
 // Output is written to a temporary file in the destination's folder and only
 // renamed to the destination by commit(); a writer destroyed without commit()
@@ -63,7 +69,14 @@ class SoundReader {
   template <class T>
   std::size_t read(T* out, std::size_t stride, std::size_t frames);
 
+  /// Samples of channel c beyond full scale that read<short> had to clip
+  /// when converting a non-PCM16 file to int16.
+  std::uint64_t clipped(std::size_t c) const { return clipped_[c]; }
+
  private:
+  template <class T>
+  void check_finite(const T* interleaved, std::size_t frames) const;
+  std::size_t read_converted(short* out, std::size_t stride, std::size_t frames);
   std::string channel_label(std::size_t c) const;
   std::string path_;
   SNDFILE* sf_ = nullptr;
@@ -71,6 +84,7 @@ class SoundReader {
   std::size_t channels_ = 0;
   int rate_ = 0, format_ = 0;
   std::vector<std::string> names_;
+  std::vector<std::uint64_t> clipped_;
   std::vector<float> scratch_f_;
   std::vector<double> scratch_d_;
   std::vector<short> scratch_s_;
@@ -113,7 +127,7 @@ class SoundWriter {
   std::string path_, temp_;
   SNDFILE* sf_ = nullptr;
   std::size_t channels_ = 0;
-  bool integer_ = false, committed_ = false;
+  bool integer_ = false, pcm16_ = false, committed_ = false;
   std::uint64_t written_ = 0;
   std::vector<std::uint64_t> clipped_;
   std::vector<float> scratch_f_;
