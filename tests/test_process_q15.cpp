@@ -380,3 +380,28 @@ TEST(ProcessQ15Bad, TapThatDoesNotFitQ15NamesTheKey) {
 }
 
 }  // namespace
+
+namespace {
+
+// `anc demo --kernel q15`: the built-in default in Q15 reaches the Wiener
+// floor of the same filter lengths (within 1 dB) on its PCM16 recording.
+TEST(DemoQ15, ReachesTheWienerFloor) {
+  ScratchDir dir;
+  const RunResult r = run_anc({"demo", "--kernel", "q15", "--seconds", "2", "--out", dir / "demo"}, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("kernel q15"), std::string::npos) << r.out;
+  const Audio16 rec = read_wav16(dir / "demo/recording.wav");
+  EXPECT_EQ(rec.format & SF_FORMAT_SUBMASK, SF_FORMAT_PCM_16);
+  EXPECT_EQ(rec.frames, 32000u);
+  EXPECT_NE(read_text(dir / "demo/config.toml").find("kernel = \"q15\""), std::string::npos);
+  const auto at = r.out.find("network attenuation: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  const double tail = std::stod(r.out.substr(at + 21));
+  const auto fl = r.out.find("Wiener floor ", at);
+  ASSERT_NE(fl, std::string::npos);
+  const double floor_db = std::stod(r.out.substr(fl + 13));
+  EXPECT_LT(floor_db, -10.0);
+  EXPECT_NEAR(tail, floor_db, 1.0);
+}
+
+}  // namespace
