@@ -65,3 +65,10 @@ if(ANC_BUILD_TOOLS)
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
   set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 endif()
+
+# `anc process` with kernel = "q15" on PCM16 files (q15cli).
+if(TARGET anc)
+  anc_add_test(test_process_q15 test_process_q15.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
+  target_compile_definitions(test_process_q15 PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+  add_dependencies(test_process_q15 anc)
+endif()
