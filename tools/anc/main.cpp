@@ -17,8 +17,16 @@ int main(int argc, char** argv) {
   anc::cli::add_bench(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit status
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // A usage error: one line, like every other error of the tool.
+    std::fprintf(stderr, "anc: error: %s (see 'anc --help')\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "anc: error: %s\n", e.what());
     return 1;
