@@ -8,9 +8,11 @@ find_package(Threads REQUIRED)
 add_library(anc_io
   src/taps_file.cpp
   src/config.cpp
+  src/toml_section.cpp
   src/sound_file.cpp
   src/offline.cpp)
 add_library(anc::io ALIAS anc_io)
 target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads
-  PRIVATE anc::options tomlplusplus::tomlplusplus PkgConfig::SNDFILE)
+# toml++ is public: anc/io/toml_section.hpp hands out toml::table.
+target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads tomlplusplus::tomlplusplus
+  PRIVATE anc::options PkgConfig::SNDFILE)

@@ -10,135 +10,12 @@
 #include "anc/dsp/q15.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/engine/engine_q15.hpp"
-#include "anc/io/taps_file.hpp"
+#include "anc/io/toml_section.hpp"
 
 namespace anc::io {
 namespace {
 
-// Reads one table, remembering which keys were consumed so that whatever is
-// left over is reported as unknown.
-class Section {
- public:
-  Section(const toml::table* t, std::string table, const std::string& file)
-      : t_(t), table_(std::move(table)), file_(file) {}
-
-  [[noreturn]] void fail(const std::string& key, const std::string& what) const {
-    throw ConfigError(file_ + ": " + table_ + "." + key + " " + what);
-  }
-
-  const toml::node* get(const std::string& key) {
-    seen_.insert(key);
-    return t_ ? t_->get(key) : nullptr;
-  }
-  bool has(const std::string& key) const { return t_ && t_->contains(key); }
-
-  std::optional<std::int64_t> integer(const std::string& key) {
-    const toml::node* n = get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_integer()) fail(key, "must be an integer");
-    return n->as_integer()->get();
-  }
-  std::optional<double> number(const std::string& key) {
-    const toml::node* n = get(key);
-    if (!n) return std::nullopt;
-    if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
-    if (!n->is_floating_point()) fail(key, "must be a number");
-    const double v = n->as_floating_point()->get();
-    if (!std::isfinite(v)) fail(key, "must be finite");
-    return v;
-  }
-  std::optional<std::string> string(const std::string& key) {
-    const toml::node* n = get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_string()) fail(key, "must be a string");
-    return n->as_string()->get();
-  }
-  std::optional<bool> boolean(const std::string& key) {
-    const toml::node* n = get(key);
-    if (!n) return std::nullopt;
-    if (!n->is_boolean()) fail(key, "must be true or false");
-    return n->as_boolean()->get();
-  }
-
-  /// An integer key with a lower bound (and optional upper bound).
-  std::size_t count(const std::string& key, std::size_t def, std::int64_t lo) {
-    const auto v = integer(key);
-    if (!v) return def;
-    if (*v < lo) fail(key, "must be >= " + std::to_string(lo));
-    return static_cast<std::size_t>(*v);
-  }
-
-  /// A list of numbers.
-  std::vector<double> row(const toml::node& n, const std::string& key) {
-    const toml::array* a = n.as_array();
-    if (!a) fail(key, "must be an array of numbers");
-    std::vector<double> out;
-    for (const toml::node& e : *a) {
-      if (e.is_integer()) {
-        out.push_back(static_cast<double>(e.as_integer()->get()));
-      } else if (e.is_floating_point()) {
-        const double v = e.as_floating_point()->get();
-        if (!std::isfinite(v)) fail(key, "must contain finite numbers");
-        out.push_back(v);
-      } else {
-        fail(key, "must be an array of numbers");
-      }
-    }
-    if (out.empty()) fail(key, "must not be empty");
-    return out;
-  }
-
-  /// [...] (one path) or [[...], ...] (one per node).
-  std::optional<std::vector<std::vector<double>>> rows(const std::string& key) {
-    const toml::node* n = get(key);
-    if (!n) return std::nullopt;
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) fail(key, "must be a non-empty array of numbers or of arrays of numbers");
-    if (a->front().is_array()) {
-      std::vector<std::vector<double>> out;
-      for (const toml::node& e : *a) {
-        if (!e.is_array()) fail(key, "must be an array of numbers or of arrays of numbers, not a mix");
-        out.push_back(row(e, key));
-      }
-      return out;
-    }
-    return std::vector<std::vector<double>>{row(*n, key)};
-  }
-
-  void reject_unknown() const {
-    if (!t_) return;
-    for (const auto& [k, v] : *t_) {
-      const std::string key(k.str());
-      if (!seen_.count(key)) throw ConfigError(file_ + ": unknown key " + table_ + "." + key);
-    }
-  }
-
- private:
-  const toml::table* t_;
-  std::string table_;
-  const std::string& file_;
-  std::set<std::string> seen_;
-};
-
-/// Inline taps or a taps file (relative to the configuration's folder).
-std::vector<std::vector<double>> paths_entry(Section& s, const std::string& key, const std::string& file_key,
-                                             const std::filesystem::path& base) {
-  auto inline_rows = s.rows(key);
-  const auto file = s.string(file_key);
-  if (inline_rows && file) s.fail(key, "and paths." + file_key + " are both given; use one");
-  if (file) {
-    std::filesystem::path p(*file);
-    if (p.is_relative()) p = base / p;
-    try {
-      return read_taps_file(p.string());
-    } catch (const std::exception& e) {
-      s.fail(file_key, std::string("= \"") + *file + "\": " + e.what());
-    }
-  }
-  return inline_rows ? std::move(*inline_rows) : std::vector<std::vector<double>>{};
-}
-
-void check_rows(Section& s, const std::string& key, const std::vector<std::vector<double>>& rows, std::size_t nodes) {
+void check_rows(TomlSection& s, const std::string& key, const std::vector<std::vector<double>>& rows, std::size_t nodes) {
   if (rows.empty()) return;
   if (rows.size() != 1 && rows.size() != nodes)
     s.fail(key, "must have 1 row or one per node (" + std::to_string(nodes) + "), got " +
@@ -187,7 +64,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   c.mode = Mode::anc_offline;
 
   // [audio]
-  Section audio(table("audio"), "audio", name);
+  TomlSection audio(table("audio"), "audio", name);
   if (const auto sr = audio.number("sample_rate")) {
     if (!(*sr > 0.0)) audio.fail("sample_rate", "must be > 0");
     rc.sample_rate = *sr;
@@ -197,7 +74,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   audio.reject_unknown();
 
   // [rates]
-  Section rates(table("rates"), "rates", name);
+  TomlSection rates(table("rates"), "rates", name);
   c.decimation = rates.count("decimation", 2, 1);
   c.phase = rates.count("phase", 0, 0);
   if (c.phase >= c.decimation) rates.fail("phase", "must be < rates.decimation (" + std::to_string(c.decimation) + ")");
@@ -210,7 +87,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   rates.reject_unknown();
 
   // [network]
-  Section net(table("network"), "network", name);
+  TomlSection net(table("network"), "network", name);
   {
     const auto nodes = net.integer("nodes");
     if (!nodes) throw ConfigError(name + ": network.nodes is required");
@@ -268,7 +145,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   c.combination = combination_matrix(rc.graph, rc.combination);
 
   // [filter]
-  Section filter(table("filter"), "filter", name);
+  TomlSection filter(table("filter"), "filter", name);
   try {
     rc.kernel = parse_kernel(filter.string("kernel").value_or("f32"));
   } catch (const std::invalid_argument&) {
@@ -311,10 +188,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   filter.reject_unknown();
 
   // [paths]
-  Section paths(table("paths"), "paths", name);
-  c.secondary = paths_entry(paths, "secondary", "secondary_file", base);
-  c.secondary_model = paths_entry(paths, "secondary_model", "secondary_model_file", base);
-  rc.primary = paths_entry(paths, "primary", "primary_file", base);
+  TomlSection paths(table("paths"), "paths", name);
+  c.secondary = taps_entry(paths, "secondary", "secondary_file", base);
+  c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base);
+  rc.primary = taps_entry(paths, "primary", "primary_file", base);
   paths.reject_unknown();
   if (c.secondary.empty()) throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
   check_rows(paths, "secondary", c.secondary, n);

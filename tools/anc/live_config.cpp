@@ -4,7 +4,7 @@
 #include <sstream>
 
 #include "anc/io/taps_file.hpp"
-#include "toml_table.hpp"
+#include "anc/io/toml_section.hpp"
 
 namespace anc::cli {
 namespace {
@@ -18,15 +18,15 @@ std::string resolve(const std::string& file, const std::filesystem::path& base) 
 }  // namespace
 
 LiveConfig load_live_config(const std::string& path, const std::string& model_override) {
-  toml::table root = parse_toml_file(path);
+  toml::table root = io::parse_toml_file(path);
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   for (const char* t : {"live", "identify"})
     if (root.contains(t) && !root[t].is_table())
-      throw TomlError(path + ": " + t + " must be a table ([" + t + "])");
+      throw io::ConfigError(path + ": " + t + " must be a table ([" + t + "])");
 
   LiveConfig lc;
   {
-    TomlTable t(root["live"].as_table(), "live", path);
+    io::TomlSection t(root["live"].as_table(), "live", path);
     LiveSettings& s = lc.live;
     s.device = t.string("device", s.device);
     s.client_name = t.string("client_name", s.client_name);
@@ -40,7 +40,7 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     t.reject_unknown();
   }
   {
-    TomlTable t(root["identify"].as_table(), "identify", path);
+    io::TomlSection t(root["identify"].as_table(), "identify", path);
     IdentifySettings& s = lc.identify;
     s.client_name = t.string("client_name", s.client_name);
     if (s.client_name.empty()) t.fail("client_name", "must not be empty");
@@ -70,8 +70,8 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   lc.run = io::parse_config(text.str(), path);
   EngineConfig& c = lc.run.engine;
   if (lc.run.kernel != io::Kernel::f32)
-    throw TomlError(path + ": filter.kernel = \"" + to_string(lc.run.kernel) + "\": anc live runs the f32 kernel only");
-  if (!lc.run.primary.empty()) throw TomlError(path + ": paths.primary is not used live (the room is the primary path)");
+    throw io::ConfigError(path + ": filter.kernel = \"" + to_string(lc.run.kernel) + "\": anc live runs the f32 kernel only");
+  if (!lc.run.primary.empty()) throw io::ConfigError(path + ": paths.primary is not used live (the room is the primary path)");
   if (lc.run.sample_rate) lc.sample_rate = *lc.run.sample_rate;
 
   c.mode = Mode::anc_live;
@@ -82,7 +82,7 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     model_file = resolve(lc.live.secondary_model_file, base);
   if (!model_file.empty()) c.secondary_model = io::read_taps_file(model_file);
   if (!c.secondary_model.empty() && c.secondary_model.size() != 1 && c.secondary_model.size() != c.nodes)
-    throw TomlError((model_file.empty() ? path : model_file) + ": the secondary-path model has " +
+    throw io::ConfigError((model_file.empty() ? path : model_file) + ": the secondary-path model has " +
                     std::to_string(c.secondary_model.size()) + " rows; expected 1 or network.nodes = " +
                     std::to_string(c.nodes));
   return lc;

@@ -37,11 +37,10 @@
 #include "anc/engine/random.hpp"
 #include "anc/engine/scenario.hpp"
 #include "anc/io/sound_file.hpp"
-#include "anc/io/taps_file.hpp"
+#include "anc/io/toml_section.hpp"
 #include "anc/platform/spsc_queue.hpp"
 #include "commands.hpp"
 #include "live_common.hpp"
-#include "toml_table.hpp"
 
 namespace anc::cli {
 namespace {
@@ -71,33 +70,16 @@ struct PlantConfig {
   std::size_t primary_delay = 96, secondary_delay = 4;
 };
 
-std::vector<std::vector<double>> path_rows(TomlTable& t, const std::string& key, const std::string& file_key,
-                                           const std::filesystem::path& base) {
-  auto rows = t.rows(key);
-  const std::string file = t.string(file_key, "");
-  if (rows && !file.empty()) t.fail(key, "and paths." + file_key + " are both given; use one");
-  if (!file.empty()) {
-    std::filesystem::path p(file);
-    if (p.is_relative()) p = base / p;
-    try {
-      return io::read_taps_file(p.string());
-    } catch (const std::exception& e) {
-      t.fail(file_key, std::string("= \"") + file + "\": " + e.what());
-    }
-  }
-  return rows ? *rows : std::vector<std::vector<double>>{};
-}
-
 PlantConfig load_plant_config(const std::string& path) {
-  toml::table root = parse_toml_file(path);
+  toml::table root = io::parse_toml_file(path);
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (key != "plant" && key != "source" && key != "paths") throw TomlError(path + ": unknown key " + key);
-    if (!v.is_table()) throw TomlError(path + ": " + key + " must be a table ([" + key + "])");
+    if (key != "plant" && key != "source" && key != "paths") throw io::ConfigError(path + ": unknown key " + key);
+    if (!v.is_table()) throw io::ConfigError(path + ": " + key + " must be a table ([" + key + "])");
   }
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   PlantConfig c;
-  TomlTable p(root["plant"].as_table(), "plant", path);
+  io::TomlSection p(root["plant"].as_table(), "plant", path);
   c.nodes = static_cast<std::size_t>(p.integer("nodes", 4, 1, kMaxNodes));
   c.sample_rate = p.number("sample_rate", 0.0, 0.0, false, 1e6);
   c.client_name = p.string("client_name", c.client_name);
@@ -109,7 +91,7 @@ PlantConfig load_plant_config(const std::string& path) {
   c.seed = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
   p.reject_unknown();
 
-  TomlTable s(root["source"].as_table(), "source", path);
+  io::TomlSection s(root["source"].as_table(), "source", path);
   c.source_name = s.string("type", "tonal");
   if (c.source_name == "white") {
     c.source = SourceType::white;
@@ -131,15 +113,15 @@ PlantConfig load_plant_config(const std::string& path) {
   if (!c.file.empty() && std::filesystem::path(c.file).is_relative()) c.file = (base / c.file).string();
   s.reject_unknown();
 
-  TomlTable t(root["paths"].as_table(), "paths", path);
-  c.primary = path_rows(t, "primary", "primary_file", base);
-  c.secondary = path_rows(t, "secondary", "secondary_file", base);
+  io::TomlSection t(root["paths"].as_table(), "paths", path);
+  c.primary = io::taps_entry(t, "primary", "primary_file", base);
+  c.secondary = io::taps_entry(t, "secondary", "secondary_file", base);
   c.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
   c.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
   t.reject_unknown();
   for (const auto* rows : {&c.primary, &c.secondary})
     if (!rows->empty() && rows->size() != 1 && rows->size() != c.nodes)
-      throw TomlError(path + ": paths." + (rows == &c.primary ? "primary" : "secondary") + " must have 1 row or one per node (" +
+      throw io::ConfigError(path + ": paths." + (rows == &c.primary ? "primary" : "secondary") + " must have 1 row or one per node (" +
                       std::to_string(c.nodes) + "), got " + std::to_string(rows->size()));
   // Defaults: the E3 paths of the paper (random, exponential envelope, unit energy).
   if (c.primary.empty()) {

@@ -21,12 +21,9 @@
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
+#include "anc/io/config_error.hpp"
 
 namespace anc::io {
-
-struct ConfigError : std::runtime_error {
-  using std::runtime_error::runtime_error;
-};
 
 /// Arithmetic of the controller, chosen at run time ([filter] kernel).
 enum class Kernel { f32, f64, q15 };
