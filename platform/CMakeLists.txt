@@ -11,6 +11,8 @@ target_link_libraries(anc_platform INTERFACE Threads::Threads)
 # callback (a real library; anc::platform above stays header-only).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PORTAUDIO REQUIRED IMPORTED_TARGET portaudio-2.0)
-add_library(anc_platform_audio src/audio_stream.cpp)
+# ... and the JACK client that `anc plant` runs the virtual room in (libjack).
+pkg_check_modules(JACK REQUIRED IMPORTED_TARGET jack)
+add_library(anc_platform_audio src/audio_stream.cpp src/jack_client.cpp)
 add_library(anc::platform_audio ALIAS anc_platform_audio)
-target_link_libraries(anc_platform_audio PUBLIC anc::platform anc::engine PRIVATE PkgConfig::PORTAUDIO anc::options)
+target_link_libraries(anc_platform_audio PUBLIC anc::platform anc::engine PRIVATE PkgConfig::PORTAUDIO PkgConfig::JACK anc::options)

@@ -72,3 +72,6 @@ if(TARGET anc)
   target_compile_definitions(test_process_q15 PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
   add_dependencies(test_process_q15 anc)
 endif()
+
+# The virtual room of `anc plant` (engine/room.hpp) against a naive model.
+anc_add_test(test_room test_room.cpp LIBS anc::engine)

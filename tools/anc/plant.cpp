@@ -1,11 +1,6 @@
-// `anc plant`: a virtual acoustic room as a JACK client.
-//
-// Per node k: a noise source s_k (white, pink, tonal hum with harmonics, or a
-// looped sound file), a reference microphone x_k = s_k + sensor noise, the
-// primary noise d_k = P_k ∗ s_k (P_k preceded by a bulk delay, which keeps
-// broadband control causal despite the audio loop's latency), and an error
-// microphone e_k = d_k − S_k ∗ y_k, where y_k arrives from the engine. Ports:
-// x_1…x_N, e_1…e_N (outputs), y_1…y_N (inputs).
+// `anc plant`: the virtual acoustic room (anc::Room, engine/room.hpp) as a
+// JACK client (platform::JackClient). Ports: x_1…x_N, e_1…e_N (outputs),
+// y_1…y_N (inputs).
 //
 // The plant first runs alone for [plant] anc_off_seconds (ANC off: e = d, the
 // reference levels), then connects itself to every engine client it finds
@@ -14,11 +9,9 @@
 // last, so it is the one JACK treats as the feedback edge of the loop: the
 // plant hears y one period late, a fixed, known delay.
 //
-// The JACK process callback allocates nothing and takes no lock; it pushes
-// per-block powers to this thread over an SPSC queue. The report (JSON) has
-// the attenuation per node and in total over time.
-#include <jack/jack.h>
-
+// The JACK process callback runs Room::process, allocates nothing and takes
+// no lock; it pushes per-block powers to this thread over an SPSC queue. The
+// report (JSON) has the attenuation per node and in total over time.
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -33,11 +26,12 @@
 #include <thread>
 #include <vector>
 
-#include "anc/dsp/fir.hpp"
 #include "anc/engine/random.hpp"
+#include "anc/engine/room.hpp"
 #include "anc/engine/scenario.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/toml_section.hpp"
+#include "anc/platform/jack_client.hpp"
 #include "anc/platform/spsc_queue.hpp"
 #include "commands.hpp"
 #include "live_common.hpp"
@@ -45,29 +39,16 @@
 namespace anc::cli {
 namespace {
 
-constexpr std::size_t kMaxNodes = 32;
-constexpr double kPi = 3.14159265358979323846;
-
-enum class SourceType { white, pink, tonal, file };
-
 struct PlantConfig {
-  std::size_t nodes = 4;
+  RoomConfig room;           // nodes, source, sensor noise, paths, delays, seed
   double sample_rate = 0.0;  // 0 = whatever the server runs at
   std::string client_name = "anc_plant";
   std::vector<std::string> engines = {"anc_live", "anc_identify"};
   double anc_off_seconds = 1.0;
   double report_interval = 0.5;
-  double sensor_noise = 0.0;
   double nan_at_seconds = 0.0;
-  std::uint64_t seed = 1;
-  SourceType source = SourceType::tonal;
   std::string source_name = "tonal";
-  double level = 0.1;
-  double frequency = 150.0;
-  std::size_t harmonics = 4;
   std::string file;
-  std::vector<std::vector<double>> primary, secondary;  // without the bulk delays
-  std::size_t primary_delay = 96, secondary_delay = 4;
 };
 
 PlantConfig load_plant_config(const std::string& path) {
@@ -79,313 +60,115 @@ PlantConfig load_plant_config(const std::string& path) {
   }
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
   PlantConfig c;
+  RoomConfig& r = c.room;
   io::TomlSection p(root["plant"].as_table(), "plant", path);
-  c.nodes = static_cast<std::size_t>(p.integer("nodes", 4, 1, kMaxNodes));
+  r.nodes = static_cast<std::size_t>(p.integer("nodes", 4, 1, kRoomMaxNodes));
   c.sample_rate = p.number("sample_rate", 0.0, 0.0, false, 1e6);
   c.client_name = p.string("client_name", c.client_name);
   c.engines = p.strings("engines", c.engines);
   c.anc_off_seconds = p.number("anc_off_seconds", c.anc_off_seconds, 0.0, false, 3600.0);
   c.report_interval = p.number("report_interval", c.report_interval, 0.01, false, 60.0);
-  c.sensor_noise = p.number("sensor_noise", c.sensor_noise, 0.0, false, 10.0);
+  r.sensor_noise = p.number("sensor_noise", 0.0, 0.0, false, 10.0);
   c.nan_at_seconds = p.number("nan_at_seconds", 0.0, 0.0, false, 1e6);
-  c.seed = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
+  r.seed = static_cast<std::uint64_t>(p.integer("seed", 1, 0));
   p.reject_unknown();
 
   io::TomlSection s(root["source"].as_table(), "source", path);
   c.source_name = s.string("type", "tonal");
   if (c.source_name == "white") {
-    c.source = SourceType::white;
+    r.source = RoomSource::white;
   } else if (c.source_name == "pink") {
-    c.source = SourceType::pink;
+    r.source = RoomSource::pink;
   } else if (c.source_name == "tonal") {
-    c.source = SourceType::tonal;
+    r.source = RoomSource::tonal;
   } else if (c.source_name == "file") {
-    c.source = SourceType::file;
+    r.source = RoomSource::file;
   } else {
     s.fail("type", "must be one of white, pink, tonal, file");
   }
-  c.level = s.number("level", c.level, 0.0, true, 1.0);
-  c.frequency = s.number("frequency", c.frequency, 0.0, true, 1e5);
-  c.harmonics = static_cast<std::size_t>(s.integer("harmonics", 4, 1, 64));
+  r.level = s.number("level", 0.1, 0.0, true, 1.0);
+  r.frequency = s.number("frequency", 150.0, 0.0, true, 1e5);
+  r.harmonics = static_cast<std::size_t>(s.integer("harmonics", 4, 1, 64));
   c.file = s.string("file", "");
-  if (c.source == SourceType::file && c.file.empty()) s.fail("file", "is required with type = \"file\"");
-  if (c.source != SourceType::file && !c.file.empty()) s.fail("file", "is only used with type = \"file\"");
+  if (r.source == RoomSource::file && c.file.empty()) s.fail("file", "is required with type = \"file\"");
+  if (r.source != RoomSource::file && !c.file.empty()) s.fail("file", "is only used with type = \"file\"");
   if (!c.file.empty() && std::filesystem::path(c.file).is_relative()) c.file = (base / c.file).string();
   s.reject_unknown();
 
   io::TomlSection t(root["paths"].as_table(), "paths", path);
-  c.primary = io::taps_entry(t, "primary", "primary_file", base);
-  c.secondary = io::taps_entry(t, "secondary", "secondary_file", base);
-  c.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
-  c.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
+  r.primary = io::taps_entry(t, "primary", "primary_file", base);
+  r.secondary = io::taps_entry(t, "secondary", "secondary_file", base);
+  r.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
+  r.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
   t.reject_unknown();
-  for (const auto* rows : {&c.primary, &c.secondary})
-    if (!rows->empty() && rows->size() != 1 && rows->size() != c.nodes)
-      throw io::ConfigError(path + ": paths." + (rows == &c.primary ? "primary" : "secondary") + " must have 1 row or one per node (" +
-                      std::to_string(c.nodes) + "), got " + std::to_string(rows->size()));
+  for (const auto* rows : {&r.primary, &r.secondary})
+    if (!rows->empty() && rows->size() != 1 && rows->size() != r.nodes)
+      throw io::ConfigError(path + ": paths." + (rows == &r.primary ? "primary" : "secondary") +
+                            " must have 1 row or one per node (" + std::to_string(r.nodes) + "), got " +
+                            std::to_string(rows->size()));
   // Defaults: the E3 paths of the paper (random, exponential envelope, unit energy).
-  if (c.primary.empty()) {
-    Rng rng(c.seed, 1000);
-    c.primary = {random_path(rng, 16)};
+  if (r.primary.empty()) {
+    Rng rng(r.seed, 1000);
+    r.primary = {random_path(rng, 16)};
   }
-  if (c.secondary.empty()) {
-    Rng rng(c.seed, 1001);
-    c.secondary = {random_path(rng, 8)};
+  if (r.secondary.empty()) {
+    Rng rng(r.seed, 1001);
+    r.secondary = {random_path(rng, 8)};
   }
   return c;
 }
 
-/// One node's noise source, unit-free; scaled to the configured RMS.
-class Source {
+/// The JACK callback's work: outputs x_1, e_1, x_2, e_2, … (registration
+/// order), inputs y_1…y_N; one RoomBlock per period to the report thread.
+class RoomProcessor final : public platform::JackProcessor {
  public:
-  Source(const PlantConfig& c, std::size_t k, double rate, const std::vector<float>* file)
-      : type_(c.source), rng_(c.seed, 2000 + k), file_(file) {
-    if (type_ == SourceType::tonal) {
-      for (std::size_t h = 1; h <= c.harmonics; ++h) {
-        const double f = c.frequency * static_cast<double>(h);
-        if (f >= 0.45 * rate) break;
-        step_.push_back(2.0 * kPi * f / rate);
-        amp_.push_back(1.0 / static_cast<double>(h));
-        phase_.push_back(2.0 * kPi * rng_.uniform());
-      }
-      if (step_.empty()) throw std::runtime_error("source.frequency is above the Nyquist band");
+  explicit RoomProcessor(Room& room) : room_(room), blocks_(1 << 14) {}
+  ANC_REALTIME void process(std::span<const float* const> in, std::span<float* const> out,
+                            std::size_t frames) noexcept override {
+    const std::size_t n = room_.nodes();
+    for (std::size_t k = 0; k < n; ++k) {
+      x_[k] = out[2 * k];
+      e_[k] = out[2 * k + 1];
     }
-    if (file_) pos_ = file_->size() * k / std::max<std::size_t>(c.nodes, 1);  // each node at another point
-    // Scale to the configured RMS, measured on a copy of the generator.
-    Source probe = *this;
-    double acc = 0.0;
-    const std::size_t count = 1 << 16;
-    for (std::size_t i = 0; i < count; ++i) {
-      const double v = probe.raw();
-      acc += v * v;
-    }
-    const double rms = std::sqrt(acc / count);
-    gain_ = rms > 0 ? c.level / rms : 0.0;
-  }
-  double next() noexcept { return gain_ * raw(); }
-
- private:
-  double raw() noexcept {
-    switch (type_) {
-      case SourceType::white: return rng_.gaussian();
-      case SourceType::pink: {  // Paul Kellet's refined pink filter
-        const double w = rng_.gaussian();
-        b_[0] = 0.99886 * b_[0] + w * 0.0555179;
-        b_[1] = 0.99332 * b_[1] + w * 0.0750759;
-        b_[2] = 0.96900 * b_[2] + w * 0.1538520;
-        b_[3] = 0.86650 * b_[3] + w * 0.3104856;
-        b_[4] = 0.55000 * b_[4] + w * 0.5329522;
-        b_[5] = -0.7616 * b_[5] - w * 0.0168980;
-        const double out = b_[0] + b_[1] + b_[2] + b_[3] + b_[4] + b_[5] + b_[6] + w * 0.5362;
-        b_[6] = w * 0.115926;
-        return out;
-      }
-      case SourceType::tonal: {
-        double v = 0.0;
-        for (std::size_t h = 0; h < step_.size(); ++h) {
-          v += amp_[h] * std::sin(phase_[h]);
-          phase_[h] += step_[h];
-          if (phase_[h] > 2.0 * kPi) phase_[h] -= 2.0 * kPi;
-        }
-        return v;
-      }
-      case SourceType::file: {
-        const double v = (*file_)[pos_];
-        if (++pos_ == file_->size()) pos_ = 0;
-        return v;
-      }
-    }
-    return 0.0;
-  }
-
-  SourceType type_;
-  Rng rng_;
-  const std::vector<float>* file_;
-  std::size_t pos_ = 0;
-  std::vector<double> step_, amp_, phase_;
-  std::array<double, 7> b_{};
-  double gain_ = 1.0;
-};
-
-struct BlockPowers {
-  std::uint64_t block = 0;
-  std::uint32_t frames = 0;
-  std::uint32_t nonfinite_y = 0;
-  bool nan_injected = false;
-  std::array<double, kMaxNodes> d2{}, e2{}, y2{};
-};
-
-/// The room: everything the JACK process callback touches.
-class Room {
- public:
-  Room(const PlantConfig& c, double rate, std::size_t period, const std::vector<float>* file)
-      : c_(c), n_(c.nodes), blocks_(1 << 14), noise_(c.seed, 3000) {
-    for (std::size_t k = 0; k < n_; ++k) {
-      sources_.emplace_back(c, k, rate, file);
-      p_taps_.push_back(with_delay(c.primary.size() == 1 ? c.primary[0] : c.primary[k], c.primary_delay));
-      s_taps_.push_back(with_delay(c.secondary.size() == 1 ? c.secondary[0] : c.secondary[k], c.secondary_delay));
-    }
-    for (std::size_t k = 0; k < n_; ++k) {
-      p_state_.emplace_back(dsp::Fir<double>::state_size(p_taps_[k].size()), 0.0);
-      s_state_.emplace_back(dsp::Fir<double>::state_size(s_taps_[k].size()), 0.0);
-    }
-    for (std::size_t k = 0; k < n_; ++k) {
-      p_fir_.emplace_back(std::span<const double>(p_taps_[k]), std::span<double>(p_state_[k]));
-      s_fir_.emplace_back(std::span<const double>(s_taps_[k]), std::span<double>(s_state_[k]));
-    }
-    nan_block_ = c.nan_at_seconds > 0 ? static_cast<std::uint64_t>(c.nan_at_seconds * rate / static_cast<double>(period))
-                                      : UINT64_MAX;
-  }
-
-  static std::vector<double> with_delay(const std::vector<double>& h, std::size_t delay) {
-    std::vector<double> out(delay, 0.0);
-    out.insert(out.end(), h.begin(), h.end());
-    return out;
-  }
-
-  ANC_REALTIME void process(jack_nframes_t frames, float* const* x, float* const* e, const float* const* y) noexcept {
-    BlockPowers b;
-    b.block = block_;
-    b.frames = frames;
-    const bool inject = block_ == nan_block_;
-    b.nan_injected = inject;
-    for (std::size_t k = 0; k < n_; ++k) {
-      double d2 = 0, e2 = 0, y2 = 0;
-      for (jack_nframes_t i = 0; i < frames; ++i) {
-        const double s = sources_[k].next();
-        const double xv = s + (c_.sensor_noise > 0 ? c_.sensor_noise * noise_.gaussian() : 0.0);
-        const double d = p_fir_[k].step(s);
-        double yv = y[k][i];
-        if (!std::isfinite(yv)) {
-          yv = 0.0;
-          ++b.nonfinite_y;
-        }
-        const double ev = d - s_fir_[k].step(yv);
-        x[k][i] = inject ? NAN : static_cast<float>(xv);
-        e[k][i] = inject ? NAN : static_cast<float>(ev);
-        d2 += d * d;
-        e2 += ev * ev;
-        y2 += yv * yv;
-      }
-      b.d2[k] = d2;
-      b.e2[k] = e2;
-      b.y2[k] = y2;
-    }
-    ++block_;
+    RoomBlock b;
+    room_.process(in.first(n), std::span<float* const>(x_.data(), n), std::span<float* const>(e_.data(), n), frames, b);
     (void)blocks_.try_push(b);
   }
-
-  platform::SpscQueue<BlockPowers>& blocks() noexcept { return blocks_; }
-  const std::vector<double>& secondary_taps(std::size_t k) const { return s_taps_[k]; }
-  const std::vector<double>& primary_taps(std::size_t k) const { return p_taps_[k]; }
+  platform::SpscQueue<RoomBlock>& blocks() noexcept { return blocks_; }
 
  private:
-  const PlantConfig& c_;
-  std::size_t n_;
-  platform::SpscQueue<BlockPowers> blocks_;
-  Rng noise_;
-  std::vector<Source> sources_;
-  std::vector<std::vector<double>> p_taps_, s_taps_, p_state_, s_state_;
-  std::vector<dsp::Fir<double>> p_fir_, s_fir_;
-  std::uint64_t block_ = 0, nan_block_ = UINT64_MAX;
+  Room& room_;
+  platform::SpscQueue<RoomBlock> blocks_;
+  std::array<float*, kRoomMaxNodes> x_{}, e_{};
 };
-
-struct JackPlant {
-  jack_client_t* client = nullptr;
-  std::vector<jack_port_t*> x, e, y;
-  std::array<float*, kMaxNodes> xb{}, eb{};
-  std::array<const float*, kMaxNodes> yb{};
-  Room* room = nullptr;
-  std::atomic<std::uint64_t> xruns{0};
-  std::atomic<bool> shutdown{false};
-  ~JackPlant() {
-    if (client) {
-      jack_deactivate(client);
-      jack_client_close(client);
-    }
-  }
-};
-
-int jack_process(jack_nframes_t frames, void* arg) {
-  auto* p = static_cast<JackPlant*>(arg);
-  const std::size_t n = p->x.size();
-  for (std::size_t k = 0; k < n; ++k) {
-    p->xb[k] = static_cast<float*>(jack_port_get_buffer(p->x[k], frames));
-    p->eb[k] = static_cast<float*>(jack_port_get_buffer(p->e[k], frames));
-    p->yb[k] = static_cast<const float*>(jack_port_get_buffer(p->y[k], frames));
-  }
-  p->room->process(frames, p->xb.data(), p->eb.data(), p->yb.data());
-  return 0;
-}
-int jack_xrun(void* arg) {
-  static_cast<JackPlant*>(arg)->xruns.fetch_add(1, std::memory_order_relaxed);
-  return 0;
-}
-void jack_shutdown(void* arg) { static_cast<JackPlant*>(arg)->shutdown.store(true); }
-
-std::vector<std::string> jack_port_list(jack_client_t* c, const std::string& pattern, unsigned long flags) {
-  std::vector<std::string> out;
-  if (const char** ports = jack_get_ports(c, pattern.c_str(), nullptr, flags)) {
-    for (const char** p = ports; *p; ++p) out.emplace_back(*p);
-    jack_free(ports);
-  }
-  return out;
-}
 
 /// Connects the plant to the engine client `engine` (idempotent); returns
 /// false if the engine lacks ports.
-bool wire_engine(JackPlant& jp, const std::string& engine, std::size_t n, std::string& problem) {
-  jack_client_t* c = jp.client;
+bool wire_engine(platform::JackClient& jc, const std::string& engine, std::size_t n, std::string& problem) {
   // PortAudio's JACK ports are numbered from 0.
   const auto in_name = [&](std::size_t j) { return engine + ":in_" + std::to_string(j); };
   const auto out_name = [&](std::size_t j) { return engine + ":out_" + std::to_string(j); };
   for (std::size_t j = 0; j < 2 * n; ++j)
-    if (!jack_port_by_name(c, in_name(j).c_str())) {
+    if (!jc.port_exists(in_name(j))) {
       problem = "client " + engine + " has no port in_" + std::to_string(j) + " (" + std::to_string(2 * n) +
                 " inputs are needed)";
       return false;
     }
   for (std::size_t k = 0; k < n; ++k)
-    if (!jack_port_by_name(c, out_name(k).c_str())) {
+    if (!jc.port_exists(out_name(k))) {
       problem = "client " + engine + " has no port out_" + std::to_string(k);
       return false;
     }
   // Plant → engine first; anything else feeding the engine's inputs (PortAudio
   // connects them to the system capture ports) is removed, since JACK sums.
-  for (std::size_t j = 0; j < 2 * n; ++j) {
-    const std::string dst = in_name(j);
-    const std::string src = jack_port_name(j < n ? jp.x[j] : jp.e[j - n]);
-    jack_port_t* dp = jack_port_by_name(c, dst.c_str());
-    if (!dp) return false;  // the engine is leaving
-    if (const char** conns = jack_port_get_all_connections(c, dp)) {
-      for (const char** q = conns; *q; ++q)
-        if (src != *q) jack_disconnect(c, *q, dst.c_str());
-      jack_free(conns);
-    }
-    if (!jack_port_connected_to(jack_port_by_name(c, src.c_str()), dst.c_str())) jack_connect(c, src.c_str(), dst.c_str());
-  }
+  for (std::size_t j = 0; j < 2 * n; ++j)
+    if (!jc.connect_only_source(jc.output_name(j < n ? 2 * j : 2 * (j - n) + 1), in_name(j)))
+      return false;  // the engine is leaving
   // Engine → plant last: the feedback edge (one period of delay).
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::string src = out_name(k);
-    const std::string dst = jack_port_name(jp.y[k]);
-    jack_port_t* sp = jack_port_by_name(c, src.c_str());
-    if (!sp) return false;
-    if (const char** conns = jack_port_get_all_connections(c, sp)) {
-      for (const char** q = conns; *q; ++q)
-        if (dst != *q) jack_disconnect(c, src.c_str(), *q);
-      jack_free(conns);
-    }
-    if (!jack_port_connected_to(sp, dst.c_str())) jack_connect(c, src.c_str(), dst.c_str());
-  }
+  for (std::size_t k = 0; k < n; ++k)
+    if (!jc.connect_only_destination(out_name(k), jc.input_name(k))) return false;
   return true;
 }
-
-struct Interval {
-  double t = 0.0;
-  std::string client;
-  std::vector<double> d2, e2, y2;
-  std::uint64_t xruns = 0;  // JACK xruns during the interval
-};
 
 struct PlantOptions {
   std::string config, report;
@@ -393,11 +176,10 @@ struct PlantOptions {
 };
 
 void run_plant(const PlantOptions& o) {
-  const PlantConfig c = load_plant_config(o.config);
-  const std::size_t n = c.nodes;
-  std::vector<float> file_samples;
+  PlantConfig c = load_plant_config(o.config);
+  const std::size_t n = c.room.nodes;
   int file_rate = 0;
-  if (c.source == SourceType::file) {
+  if (c.room.source == RoomSource::file) {
     io::SoundReader r(c.file);
     file_rate = r.sample_rate();
     const std::size_t ch = r.channels();
@@ -405,51 +187,50 @@ void run_plant(const PlantOptions& o) {
     for (;;) {
       const std::size_t got = r.read(block.data(), 4096, 4096);
       if (!got) break;
-      for (std::size_t i = 0; i < got; ++i) file_samples.push_back(block[i]);  // first channel
+      for (std::size_t i = 0; i < got; ++i) c.room.file_samples.push_back(block[i]);  // first channel
     }
-    if (file_samples.empty()) throw std::runtime_error(c.file + ": empty sound file");
+    if (c.room.file_samples.empty()) throw std::runtime_error(c.file + ": empty sound file");
   }
 
-  JackPlant jp;
-  jack_status_t status{};
-  jp.client = jack_client_open(c.client_name.c_str(), JackNoStartServer, &status);
-  if (!jp.client)
-    throw std::runtime_error("anc plant: cannot connect to the JACK server (is jackd running? JACK_DEFAULT_SERVER=" +
-                             std::string(std::getenv("JACK_DEFAULT_SERVER") ? std::getenv("JACK_DEFAULT_SERVER") : "default") + ")");
-  const double rate = jack_get_sample_rate(jp.client);
-  const std::size_t period = jack_get_buffer_size(jp.client);
+  std::unique_ptr<platform::JackClient> jc;
+  try {
+    jc = std::make_unique<platform::JackClient>(c.client_name);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("anc plant: ") + e.what());
+  }
+  const double rate = jc->sample_rate();
+  const std::size_t period = jc->period();
   if (c.sample_rate > 0 && std::abs(c.sample_rate - rate) > 0.5)
     throw std::runtime_error(o.config + ": plant.sample_rate = " + std::to_string(c.sample_rate) +
                              " but the JACK server runs at " + std::to_string(rate) + " Hz");
   if (file_rate && std::abs(file_rate - rate) > 0.5)
     throw std::runtime_error(c.file + ": sample rate " + std::to_string(file_rate) + " Hz differs from the JACK server's " +
                              std::to_string(rate) + " Hz");
-  Room room(c, rate, period, c.source == SourceType::file ? &file_samples : nullptr);
-  jp.room = &room;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::string i = std::to_string(k + 1);
-    jp.x.push_back(jack_port_register(jp.client, ("x_" + i).c_str(), JACK_DEFAULT_AUDIO_TYPE, JackPortIsOutput, 0));
-    jp.e.push_back(jack_port_register(jp.client, ("e_" + i).c_str(), JACK_DEFAULT_AUDIO_TYPE, JackPortIsOutput, 0));
-    jp.y.push_back(jack_port_register(jp.client, ("y_" + i).c_str(), JACK_DEFAULT_AUDIO_TYPE, JackPortIsInput, 0));
-    if (!jp.x.back() || !jp.e.back() || !jp.y.back()) throw std::runtime_error("anc plant: cannot register JACK ports");
+  c.room.sample_rate = rate;
+  c.room.nan_block = c.nan_at_seconds > 0
+                         ? static_cast<std::uint64_t>(c.nan_at_seconds * rate / static_cast<double>(period))
+                         : UINT64_MAX;
+  Room room(c.room);
+  RoomProcessor proc(room);
+  try {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::string i = std::to_string(k + 1);
+      jc->add_output("x_" + i);
+      jc->add_output("e_" + i);
+      jc->add_input("y_" + i);
+    }
+    jc->activate(proc);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(std::string("anc plant: ") + e.what());
   }
-  jack_set_process_callback(jp.client, &jack_process, &jp);
-  jack_set_xrun_callback(jp.client, &jack_xrun, &jp);
-  jack_on_shutdown(jp.client, &jack_shutdown, &jp);
-  if (jack_activate(jp.client)) throw std::runtime_error("anc plant: cannot activate the JACK client");
   install_stop_signals();
-  const std::string self = jack_get_client_name(jp.client);
+  const std::string self = jc->name();
   std::fprintf(stderr, "anc plant: %s, %zu nodes, %s source (RMS %.3g), %.0f Hz, period %zu; ANC off for %.1f s\n",
-               self.c_str(), n, c.source_name.c_str(), c.level, rate, period, c.anc_off_seconds);
+               self.c_str(), n, c.source_name.c_str(), c.room.level, rate, period, c.anc_off_seconds);
 
-  std::vector<Interval> timeline;
-  Interval cur;
-  cur.d2.assign(n, 0.0);
-  cur.e2.assign(n, 0.0);
-  cur.y2.assign(n, 0.0);
-  std::vector<double> off_d2(n, 0.0);
-  std::uint64_t off_samples = 0, samples = 0, interval_samples = 0, nonfinite_y = 0, nan_blocks = 0;
-  const auto interval_len = static_cast<std::uint64_t>(c.report_interval * rate);
+  RoomStatistics stats(n, rate, c.report_interval, c.anc_off_seconds);
+  std::vector<std::string> interval_client;      // per timeline entry
+  std::vector<std::uint64_t> interval_xruns;     // JACK xruns during the interval
   std::string connected, problem_shown;
   std::uint64_t xruns_seen = 0;
   auto last_scan = std::chrono::steady_clock::now() - std::chrono::seconds(1);
@@ -459,50 +240,27 @@ void run_plant(const PlantOptions& o) {
 
   for (;;) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    BlockPowers b;
-    while (room.blocks().try_pop(b)) {
-      nonfinite_y += b.nonfinite_y;
-      nan_blocks += b.nan_injected;
-      if (b.nan_injected) std::fprintf(stderr, "anc plant: injected NaN into x and e at %.2f s\n", static_cast<double>(samples) / rate);
-      const double t = static_cast<double>(samples) / rate;
-      for (std::size_t k = 0; k < n; ++k) {
-        if (t < c.anc_off_seconds) off_d2[k] += b.d2[k];
-        cur.d2[k] += b.d2[k];
-        cur.e2[k] += b.e2[k];
-        cur.y2[k] += b.y2[k];
-      }
-      if (t < c.anc_off_seconds) off_samples += b.frames;
-      samples += b.frames;
-      interval_samples += b.frames;
-      if (interval_samples >= interval_len) {
-        cur.t = static_cast<double>(samples) / rate;
-        cur.client = connected;
-        const std::uint64_t xr = jp.xruns.load();
-        cur.xruns = xr - xruns_seen;
+    RoomBlock b;
+    while (proc.blocks().try_pop(b)) {
+      if (b.nan_injected) std::fprintf(stderr, "anc plant: injected NaN into x and e at %.2f s\n", stats.seconds());
+      if (stats.add(b)) {
+        const std::uint64_t xr = jc->xruns();
+        interval_client.push_back(connected);
+        interval_xruns.push_back(xr - xruns_seen);
         xruns_seen = xr;
-        for (std::size_t k = 0; k < n; ++k) {
-          cur.d2[k] /= static_cast<double>(interval_samples);
-          cur.e2[k] /= static_cast<double>(interval_samples);
-          cur.y2[k] /= static_cast<double>(interval_samples);
-        }
-        timeline.push_back(cur);
-        std::fill(cur.d2.begin(), cur.d2.end(), 0.0);
-        std::fill(cur.e2.begin(), cur.e2.end(), 0.0);
-        std::fill(cur.y2.begin(), cur.y2.end(), 0.0);
-        interval_samples = 0;
       }
     }
-    const double t = static_cast<double>(samples) / rate;
+    const double t = stats.seconds();
     const auto now = std::chrono::steady_clock::now();
     if (t >= c.anc_off_seconds && now - last_scan > std::chrono::milliseconds(50)) {
       last_scan = now;
       std::string found;
       for (const auto& prefix : c.engines) {
-        for (const auto& port : jack_port_list(jp.client, "^" + prefix + "[^:]*:in_0$", JackPortIsInput)) {
+        for (const auto& port : jc->find_ports("^" + prefix + "[^:]*:in_0$", true)) {
           const std::string client = port.substr(0, port.find(':'));
           if (client == self) continue;
           std::string problem;
-          if (wire_engine(jp, client, n, problem)) {
+          if (wire_engine(*jc, client, n, problem)) {
             found = client;
           } else if (problem != problem_shown) {
             std::fprintf(stderr, "anc plant: %s\n", problem.c_str());
@@ -521,7 +279,7 @@ void run_plant(const PlantOptions& o) {
       stop_reason = "stopped by a signal";
       break;
     }
-    if (jp.shutdown.load()) {
+    if (jc->server_shut_down()) {
       stop_reason = "the JACK server shut down";
       exit_code = 1;
       break;
@@ -534,24 +292,24 @@ void run_plant(const PlantOptions& o) {
       break;
     }
   }
-  jack_deactivate(jp.client);
+  jc->deactivate();
 
   // Report.
   std::vector<double> off_db(n);
-  for (std::size_t k = 0; k < n; ++k)
-    off_db[k] = off_samples ? power_db(off_d2[k] / static_cast<double>(off_samples)) : 0.0;
+  const std::vector<double> off_d2 = stats.anc_off_d2();
+  for (std::size_t k = 0; k < n; ++k) off_db[k] = stats.anc_off_samples() ? power_db(off_d2[k]) : 0.0;
   std::ostringstream js;
   js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"stop_reason\": \"" << stop_reason
      << "\",\n  \"sample_rate\": " << rate << ",\n  \"period\": " << period << ",\n  \"nodes\": " << n
-     << ",\n  \"source\": \"" << c.source_name << "\",\n  \"level\": " << c.level
-     << ",\n  \"primary_delay\": " << c.primary_delay << ",\n  \"secondary_delay\": " << c.secondary_delay
-     << ",\n  \"secondary_bulk_delay\": " << bulk_delay(room.secondary_taps(0)) << ",\n  \"secondary\": [";
-  for (std::size_t k = 0; k < n; ++k) js << (k ? ", " : "") << json_array(room.secondary_taps(k), "%.17g");
+     << ",\n  \"source\": \"" << c.source_name << "\",\n  \"level\": " << c.room.level
+     << ",\n  \"primary_delay\": " << c.room.primary_delay << ",\n  \"secondary_delay\": " << c.room.secondary_delay
+     << ",\n  \"secondary_bulk_delay\": " << bulk_delay(room.secondary_response(0)) << ",\n  \"secondary\": [";
+  for (std::size_t k = 0; k < n; ++k) js << (k ? ", " : "") << json_array(room.secondary_response(k), "%.17g");
   js << "],\n  \"anc_off\": {\"seconds\": " << c.anc_off_seconds << ", \"d_power_db\": " << json_array(off_db, "%.2f")
-     << "},\n  \"xruns\": " << jp.xruns.load() << ",\n  \"nan_blocks\": " << nan_blocks
-     << ",\n  \"nonfinite_y\": " << nonfinite_y << ",\n  \"timeline\": [";
-  for (std::size_t i = 0; i < timeline.size(); ++i) {
-    const Interval& iv = timeline[i];
+     << "},\n  \"xruns\": " << jc->xruns() << ",\n  \"nan_blocks\": " << stats.nan_blocks()
+     << ",\n  \"nonfinite_y\": " << stats.nonfinite_y() << ",\n  \"timeline\": [";
+  for (std::size_t i = 0; i < stats.timeline().size(); ++i) {
+    const RoomInterval& iv = stats.timeline()[i];
     std::vector<double> att(n), d_db(n), e_db(n), y_db(n);
     double sd = 0, se = 0;
     for (std::size_t k = 0; k < n; ++k) {
@@ -562,17 +320,17 @@ void run_plant(const PlantOptions& o) {
       sd += iv.d2[k];
       se += iv.e2[k];
     }
-    js << (i ? ",\n    " : "\n    ") << "{\"t\": " << iv.t << ", \"client\": \"" << iv.client
-       << "\", \"xruns\": " << iv.xruns << ", \"attenuation_db\": " << json_array(att, "%.2f") << ", \"total_db\": " << power_db(se) - power_db(sd)
-       << ", \"d_db\": " << json_array(d_db, "%.2f") << ", \"e_db\": " << json_array(e_db, "%.2f")
-       << ", \"y_db\": " << json_array(y_db, "%.2f") << "}";
+    js << (i ? ",\n    " : "\n    ") << "{\"t\": " << iv.t << ", \"client\": \"" << interval_client[i]
+       << "\", \"xruns\": " << interval_xruns[i] << ", \"attenuation_db\": " << json_array(att, "%.2f")
+       << ", \"total_db\": " << power_db(se) - power_db(sd) << ", \"d_db\": " << json_array(d_db, "%.2f")
+       << ", \"e_db\": " << json_array(e_db, "%.2f") << ", \"y_db\": " << json_array(y_db, "%.2f") << "}";
   }
   js << "\n  ]\n}\n";
   if (!o.report.empty()) write_file_atomically(o.report, js.str());
   std::printf("anc plant: %s after %.2f s (%s); xruns %llu, NaN blocks injected %llu, non-finite y %llu\n",
-              exit_code ? "FAILED" : "done", static_cast<double>(samples) / rate, stop_reason.c_str(),
-              static_cast<unsigned long long>(jp.xruns.load()), static_cast<unsigned long long>(nan_blocks),
-              static_cast<unsigned long long>(nonfinite_y));
+              exit_code ? "FAILED" : "done", stats.seconds(), stop_reason.c_str(),
+              static_cast<unsigned long long>(jc->xruns()), static_cast<unsigned long long>(stats.nan_blocks()),
+              static_cast<unsigned long long>(stats.nonfinite_y()));
   if (exit_code) throw std::runtime_error("anc plant: " + stop_reason);
 }
 
