@@ -9,6 +9,7 @@ add_library(anc_engine
   src/soa_kernel_avx2.cpp
   src/soa_kernel_avx512.cpp
   src/network.cpp
+  src/path_identifier.cpp
   src/room.cpp
   src/scenario.cpp
   src/wiener.cpp)

@@ -239,3 +239,47 @@ TEST(Room, InvalidSetupsAreRejected) {
 }
 
 }  // namespace
+
+// anc::PathIdentifier (`anc identify`'s NLMS) against a known plant: the
+// error input answers the probe one block late, e = −(s ∗ y) delayed by B,
+// so the model must converge to s shifted by B samples.
+#include "anc/engine/path_identifier.hpp"
+
+namespace {
+
+TEST(PathIdentifier, ConvergesToTheDelayedSecondaryPath) {
+  const std::vector<double> s = {0.0, 0.6, -0.4, 0.25, 0.1, -0.05};
+  const std::size_t B = 16, L = 48, blocks = 3000;
+  anc::PathIdentifier id({1, L, 0.05, 0.05, 0.005, 3, blocks * B / 2});
+  std::vector<float> y_all, e(B, 0.f), y(B);
+  // Nothing to identify until the error input carries signal.
+  const float* ep[1] = {e.data()};
+  float* yp[1] = {y.data()};
+  for (std::size_t b = 0; b < blocks && !id.finished(); ++b) {
+    for (std::size_t i = 0; i < B; ++i) {  // e for this block: response to what was played up to one block ago
+      const std::size_t n = b * B + i;
+      double v = 0.0;
+      for (std::size_t j = 0; j < s.size(); ++j)
+        if (n >= B + j) v += s[j] * y_all[n - B - j];
+      e[i] = static_cast<float>(-v);
+    }
+    if (b == 0) e[0] = 1e-3f;  // a first sign of life
+    id.process(std::span<const float* const>(ep, 1), std::span<float* const>(yp, 1), B);
+    y_all.insert(y_all.end(), y.begin(), y.end());
+  }
+  ASSERT_TRUE(id.finished());
+  const std::vector<double> w = id.model(0);
+  double err2 = 0.0, ref2 = 0.0;
+  for (std::size_t j = 0; j < L; ++j) {
+    const double ref = j >= B && j - B < s.size() ? s[j - B] : 0.0;
+    err2 += (w[j] - ref) * (w[j] - ref);
+    ref2 += ref * ref;
+  }
+  EXPECT_LT(10.0 * std::log10(err2 / ref2), -30.0);  // misalignment
+  EXPECT_LT(id.residual_db(0), -10.0);  // averaged over the whole run, convergence included
+  // Finished: the probe stops.
+  id.process(std::span<const float* const>(ep, 1), std::span<float* const>(yp, 1), B);
+  for (float v : y) EXPECT_EQ(v, 0.f);
+}
+
+}  // namespace

@@ -1,14 +1,9 @@
 // `anc identify`: measures each secondary path ŝ_k through the audio system.
 //
-// Plays independent low-level white noise u_k on every output y_k, records
-// the error microphones e_k and runs NLMS per node in the audio callback on
-// t_k = −e_k (the plant is e = d − s ∗ y, so t = s ∗ u − d and the optimum is
-// ŝ = s). The model therefore includes the audio path's bulk delay. The
-// clock starts when the error microphones first carry signal (the plant may
-// connect after the stream starts); the first half runs with [identify] mu,
-// the second with mu_final for low misadjustment. Writes a taps file (one
+// Runs anc::PathIdentifier (engine/path_identifier.hpp: white-noise probe on
+// every output y_k, NLMS per node on −e_k) in the PortAudio callback, so the
+// model includes the audio path's bulk delay, then writes a taps file (one
 // row per node) that `anc live --secondary-model` reads.
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,7 +13,7 @@
 #include <thread>
 #include <vector>
 
-#include "anc/engine/random.hpp"
+#include "anc/engine/path_identifier.hpp"
 #include "anc/io/taps_file.hpp"
 #include "anc/platform/audio_stream.hpp"
 #include "commands.hpp"
@@ -33,75 +28,27 @@ struct IdentifyOptions {
   double seconds = 0.0;  // 0 = [identify] seconds
 };
 
+/// Runs the identifier in the PortAudio callback: inputs x_1…x_N (unused)
+/// then e_1…e_N, outputs y_1…y_N.
 class IdentifyProcessor final : public platform::BlockProcessor {
  public:
   IdentifyProcessor(std::size_t nodes, const IdentifySettings& s, std::uint64_t samples)
-      : n_(nodes), taps_(s.taps), level_(s.level), mu_(s.mu), mu_final_(s.mu_final), total_(samples),
-        w_(nodes * s.taps, 0.0), hist_(nodes * 2 * s.taps, 0.0), energy_(nodes, 0.0), pos_(nodes, 0),
-        err2_(nodes, 0.0), tgt2_(nodes, 0.0) {
-    for (std::size_t k = 0; k < nodes; ++k) rng_.emplace_back(s.seed, 7000 + k);
-  }
+      : id_({nodes, s.taps, s.level, s.mu, s.mu_final, s.seed, samples}), n_(nodes), e_(nodes), y_(nodes) {}
 
   ANC_REALTIME void process(platform::PlanarIn in, platform::PlanarOut out, std::size_t frames) noexcept override {
-    const std::uint64_t done = active_.load(std::memory_order_relaxed);
-    if (done >= total_) {  // finished: silence, the model stays as it is
-      for (std::size_t k = 0; k < n_; ++k)
-        for (std::size_t i = 0; i < frames; ++i) out.data[k * out.stride + i] = 0.f;
-      return;
-    }
-    bool signal = started_;
-    for (std::size_t k = 0; k < n_ && !signal; ++k)
-      for (std::size_t i = 0; i < frames; ++i)
-        if (in.data[(n_ + k) * in.stride + i] != 0.f) signal = true;
-    started_ = signal;
-    const double mu = done < total_ / 2 ? mu_ : mu_final_;
-    const std::size_t L = taps_;
     for (std::size_t k = 0; k < n_; ++k) {
-      double* w = w_.data() + k * L;
-      double* h = hist_.data() + k * 2 * L;
-      const float* e = in.data + (n_ + k) * in.stride;
-      float* y = out.data + k * out.stride;
-      for (std::size_t i = 0; i < frames; ++i) {
-        // The sample u(n) is output now; the plant answers with s ∗ u in e.
-        const double u = level_ * rng_[k].gaussian();
-        const std::size_t p = pos_[k] == 0 ? L - 1 : pos_[k] - 1;
-        energy_[k] += u * u - h[p + L] * h[p + L];  // h[p + L] is the sample leaving the window
-        h[p] = u;
-        h[p + L] = u;
-        pos_[k] = p;
-        y[i] = static_cast<float>(u);
-        const double target = std::isfinite(e[i]) ? -static_cast<double>(e[i]) : 0.0;
-        if (!started_) continue;
-        const double* win = h + p;
-        double yh = 0.0;
-        for (std::size_t j = 0; j < L; ++j) yh += w[j] * win[j];
-        const double err = target - yh;
-        const double g = mu * err / (1e-9 + std::max(energy_[k], 0.0));
-        for (std::size_t j = 0; j < L; ++j) w[j] += g * win[j];
-        err2_[k] += err * err;
-        tgt2_[k] += target * target;
-      }
+      e_[k] = in.data + (n_ + k) * in.stride;
+      y_[k] = out.data + k * out.stride;
     }
-    if (started_) active_.store(done + frames, std::memory_order_relaxed);
+    id_.process(e_, y_, frames);
   }
-
-  std::uint64_t active_samples() const noexcept { return active_.load(std::memory_order_relaxed); }
-  bool finished() const noexcept { return active_samples() >= total_; }
-  std::vector<double> model(std::size_t k) const {
-    return {w_.begin() + static_cast<std::ptrdiff_t>(k * taps_), w_.begin() + static_cast<std::ptrdiff_t>((k + 1) * taps_)};
-  }
-  double explained_db(std::size_t k) const { return power_db(err2_[k]) - power_db(tgt2_[k]); }
+  const PathIdentifier& identifier() const noexcept { return id_; }
 
  private:
-  std::size_t n_, taps_;
-  double level_, mu_, mu_final_;
-  std::uint64_t total_;
-  std::vector<double> w_, hist_, energy_;
-  std::vector<std::size_t> pos_;
-  std::vector<double> err2_, tgt2_;
-  std::vector<Rng> rng_;
-  bool started_ = false;
-  std::atomic<std::uint64_t> active_{0};
+  PathIdentifier id_;
+  std::size_t n_;
+  std::vector<const float*> e_;  // channel pointers, sized once
+  std::vector<float*> y_;
 };
 
 void run_identify(const IdentifyOptions& o) {
@@ -130,32 +77,32 @@ void run_identify(const IdentifyOptions& o) {
   stream.start();
   const auto t0 = std::chrono::steady_clock::now();
   bool announced = false;
-  while (!proc.finished()) {
+  while (!proc.identifier().finished()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     platform::CallbackRecord r;
     while (stream.records().try_pop(r)) {
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!announced && proc.active_samples() > 0) {
+    if (!announced && proc.identifier().active_samples() > 0) {
       std::fprintf(stderr, "anc identify: error inputs live after %.2f s, measuring\n", wall);
       announced = true;
     }
     if (g_stop_requested.load()) throw std::runtime_error("anc identify: interrupted; no model written");
     if (!stream.active()) throw std::runtime_error("anc identify: the audio stream stopped (server gone?); no model written");
     if (wall > seconds + 30.0)
-      throw std::runtime_error(proc.active_samples() == 0
+      throw std::runtime_error(proc.identifier().active_samples() == 0
                                    ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
                                    : "anc identify: the audio stream stalled");
   }
   stream.stop();
   std::vector<std::vector<double>> rows;
   for (std::size_t k = 0; k < n; ++k) {
-    rows.push_back(proc.model(k));
+    rows.push_back(proc.identifier().model(k));
     const std::size_t dly = bulk_delay(rows.back());
     double energy = 0.0;
     for (double v : rows.back()) energy += v * v;
     std::printf("anc identify: node %zu: bulk delay %zu samples (%.2f ms), energy %.3f, residual %.1f dB of e\n", k + 1,
-                dly, 1e3 * static_cast<double>(dly) / rate, energy, proc.explained_db(k));
+                dly, 1e3 * static_cast<double>(dly) / rate, energy, proc.identifier().residual_db(k));
   }
   const std::string tmp = o.out + ".tmp";
   io::write_taps_file(tmp, rows);
