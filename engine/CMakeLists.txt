@@ -12,6 +12,8 @@ add_library(anc_engine
   src/soa_kernel_fast_avx2.cpp
   src/soa_kernel_fast_avx512.cpp
   src/network.cpp
+  src/path_identifier.cpp
+  src/room.cpp
   src/scenario.cpp
   src/wiener.cpp)
 add_library(anc::engine ALIAS anc_engine)

@@ -8,6 +8,7 @@ ANC_PACKAGES=(
   libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev
   python3-matplotlib libliquid-dev
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
+  jackd2 libjack-jackd2-dev
 )
 
 anc_install_packages() {

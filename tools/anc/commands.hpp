@@ -8,6 +8,10 @@ namespace anc::cli {
 
 void add_demo(CLI::App& app);
 void add_experiment(CLI::App& app);
+void add_devices(CLI::App& app);
+void add_live(CLI::App& app);
+void add_identify(CLI::App& app);
+void add_plant(CLI::App& app);
 void add_process(CLI::App& app);
 void add_bench(CLI::App& app);
 

@@ -9,12 +9,24 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   anc::cli::add_demo(app);
   anc::cli::add_experiment(app);
+  anc::cli::add_devices(app);
+  anc::cli::add_live(app);
+  anc::cli::add_identify(app);
+  anc::cli::add_plant(app);
   anc::cli::add_process(app);
   anc::cli::add_bench(app);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit status
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // A usage error: one line, like every other error of the tool.
+    std::fprintf(stderr, "anc: error: %s (see 'anc --help')\n", e.what());
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "anc: error: %s\n", e.what());
     return 1;

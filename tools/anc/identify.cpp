@@ -1,0 +1,128 @@
+// `anc identify`: measures each secondary path ŝ_k through the audio system.
+//
+// Runs anc::PathIdentifier (engine/path_identifier.hpp: white-noise probe on
+// every output y_k, NLMS per node on −e_k) in the PortAudio callback, so the
+// model includes the audio path's bulk delay, then writes a taps file (one
+// row per node) that `anc live --secondary-model` reads.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "anc/engine/path_identifier.hpp"
+#include "anc/io/taps_file.hpp"
+#include "anc/platform/audio_stream.hpp"
+#include "commands.hpp"
+#include "live_common.hpp"
+#include "live_config.hpp"
+
+namespace anc::cli {
+namespace {
+
+struct IdentifyOptions {
+  std::string config, out, device;
+  double seconds = 0.0;  // 0 = [identify] seconds
+};
+
+/// Runs the identifier in the PortAudio callback: inputs x_1…x_N (unused)
+/// then e_1…e_N, outputs y_1…y_N.
+class IdentifyProcessor final : public platform::BlockProcessor {
+ public:
+  IdentifyProcessor(std::size_t nodes, const IdentifySettings& s, std::uint64_t samples)
+      : id_({nodes, s.taps, s.level, s.mu, s.mu_final, s.seed, samples}), n_(nodes), e_(nodes), y_(nodes) {}
+
+  ANC_REALTIME void process(platform::PlanarIn in, platform::PlanarOut out, std::size_t frames) noexcept override {
+    for (std::size_t k = 0; k < n_; ++k) {
+      e_[k] = in.data + (n_ + k) * in.stride;
+      y_[k] = out.data + k * out.stride;
+    }
+    id_.process(e_, y_, frames);
+  }
+  const PathIdentifier& identifier() const noexcept { return id_; }
+
+ private:
+  PathIdentifier id_;
+  std::size_t n_;
+  std::vector<const float*> e_;  // channel pointers, sized once
+  std::vector<float*> y_;
+};
+
+void run_identify(const IdentifyOptions& o) {
+  LiveConfig lc = load_live_config(o.config);
+  const IdentifySettings& s = lc.identify;
+  const std::size_t n = lc.run.engine.nodes;
+  const double seconds = o.seconds > 0 ? o.seconds : s.seconds;
+  platform::AudioSystem audio(s.client_name);
+  const std::string dev_spec = o.device.empty() ? lc.live.device : o.device;
+  const int device = audio.find_device(dev_spec, static_cast<int>(2 * n), static_cast<int>(n));
+  double rate = lc.sample_rate;
+  for (const auto& d : audio.devices())
+    if (d.index == device && rate <= 0.0) rate = d.default_rate;
+  const auto total = static_cast<std::uint64_t>(seconds * rate);
+  IdentifyProcessor proc(n, s, total);
+  platform::StreamOptions so;
+  so.device = device;
+  so.sample_rate = rate;
+  so.inputs = static_cast<int>(2 * n);
+  so.outputs = static_cast<int>(n);
+  so.frames_per_block = lc.live.frames_per_block;
+  platform::DuplexStream stream(audio, so, proc);
+  install_stop_signals();
+  std::fprintf(stderr, "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz; waiting for signal on the error inputs\n",
+               n, s.level, s.taps, seconds, rate);
+  stream.start();
+  const auto t0 = std::chrono::steady_clock::now();
+  bool announced = false;
+  while (!proc.identifier().finished()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    platform::CallbackRecord r;
+    while (stream.records().try_pop(r)) {
+    }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!announced && proc.identifier().active_samples() > 0) {
+      std::fprintf(stderr, "anc identify: error inputs live after %.2f s, measuring\n", wall);
+      announced = true;
+    }
+    if (g_stop_requested.load()) throw std::runtime_error("anc identify: interrupted; no model written");
+    if (!stream.active()) throw std::runtime_error("anc identify: the audio stream stopped (server gone?); no model written");
+    if (wall > seconds + 30.0)
+      throw std::runtime_error(proc.identifier().active_samples() == 0
+                                   ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
+                                   : "anc identify: the audio stream stalled");
+  }
+  stream.stop();
+  std::vector<std::vector<double>> rows;
+  for (std::size_t k = 0; k < n; ++k) {
+    rows.push_back(proc.identifier().model(k));
+    const std::size_t dly = bulk_delay(rows.back());
+    double energy = 0.0;
+    for (double v : rows.back()) energy += v * v;
+    std::printf("anc identify: node %zu: bulk delay %zu samples (%.2f ms), energy %.3f, residual %.1f dB of e\n", k + 1,
+                dly, 1e3 * static_cast<double>(dly) / rate, energy, proc.identifier().residual_db(k));
+  }
+  const std::string tmp = o.out + ".tmp";
+  io::write_taps_file(tmp, rows);
+  std::error_code ec;
+  std::filesystem::rename(tmp, o.out, ec);
+  if (ec) throw std::runtime_error(o.out + ": cannot rename the temporary file into place");
+  std::printf("anc identify: wrote %s (%zu rows of %zu taps)\n", o.out.c_str(), n, s.taps);
+}
+
+}  // namespace
+
+void add_identify(CLI::App& app) {
+  auto o = std::make_shared<IdentifyOptions>();
+  CLI::App* cmd = app.add_subcommand("identify", "Measure the secondary paths (incl. audio I/O delay) with white noise");
+  cmd->add_option("--config", o->config, "TOML configuration (see README.live.md)")->required();
+  cmd->add_option("--out", o->out, "taps file to write (one row per node)")->required();
+  cmd->add_option("--seconds", o->seconds, "length of the measurement (default [identify] seconds)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--device", o->device, "device name, name substring or index (see `anc devices`)");
+  cmd->callback([o] { run_identify(*o); });
+}
+
+}  // namespace anc::cli
