@@ -11,6 +11,7 @@
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/platform/denormals.hpp"
+#include "engine_control.hpp"
 #include "soa_build.hpp"
 
 namespace anc {
@@ -169,40 +170,15 @@ struct Engine<T>::State {
       reset_node(k);
     }
     ++resets[k];
-    if (cfg.telemetry_capacity) {
-      TelemetryRecord r;
-      r.kind = TelemetryRecord::Kind::divergence;
-      r.node = static_cast<std::uint32_t>(k);
-      r.block = blocks;
-      r.resets = resets[k];
-      (void)telemetry.try_push(r);
-    }
+    if (cfg.telemetry_capacity) detail::report_divergence(telemetry, k, blocks, resets[k]);
   }
 
-  void drain_control() noexcept {
-    ControlMessage m;
-    while (control.try_pop(m)) {
-      switch (m.kind) {
-        case ControlMessage::Kind::set_mu_fast:
-          if (m.value >= 0.0 && std::isfinite(m.value)) mu1 = static_cast<T>(m.value);
-          break;
-        case ControlMessage::Kind::set_mu_slow:
-          if (m.value >= 0.0 && std::isfinite(m.value)) mu2 = static_cast<T>(m.value);
-          break;
-        case ControlMessage::Kind::freeze: frozen = true; break;
-        case ControlMessage::Kind::resume: frozen = false; break;
-        case ControlMessage::Kind::bypass_on: bypass = true; break;
-        case ControlMessage::Kind::bypass_off: bypass = false; break;
-        case ControlMessage::Kind::reset:
-          if (m.node < 0) {
-            for (std::size_t k = 0; k < n; ++k) reset_node(k);
-          } else if (static_cast<std::size_t>(m.node) < n) {
-            reset_node(static_cast<std::size_t>(m.node));
-          }
-          break;
-      }
-    }
+  void set_mu(int branch, double value) noexcept {
+    if (!(value >= 0.0) || !std::isfinite(value)) return;
+    (branch == 0 ? mu1 : mu2) = static_cast<T>(value);
   }
+
+  void drain_control() noexcept { detail::drain_control(*this, control); }
 
   const T* fast_regressor(std::size_t k) const noexcept {
     return filtered ? reg[k].filtered_fast() : reg[k].fast();

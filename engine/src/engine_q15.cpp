@@ -12,6 +12,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/dsp/q15_two_rate_regressor.hpp"
+#include "engine_control.hpp"
 
 namespace anc {
 namespace {
@@ -155,40 +156,14 @@ struct EngineQ15::State {
   void trip(std::size_t k) noexcept {
     reset_node(k);
     ++resets[k];
-    if (cfg.telemetry_capacity) {
-      TelemetryRecord r;
-      r.kind = TelemetryRecord::Kind::divergence;
-      r.node = static_cast<std::uint32_t>(k);
-      r.block = blocks;
-      r.resets = resets[k];
-      (void)telemetry.try_push(r);
-    }
+    if (cfg.telemetry_capacity) detail::report_divergence(telemetry, k, blocks, resets[k]);
   }
 
-  void drain_control() noexcept {
-    ControlMessage m;
-    while (control.try_pop(m)) {
-      switch (m.kind) {
-        case ControlMessage::Kind::set_mu_fast:
-          if (mu_to_q15(m.value, mu1)) update_leak();
-          break;
-        case ControlMessage::Kind::set_mu_slow:
-          if (mu_to_q15(m.value, mu2)) update_leak();
-          break;
-        case ControlMessage::Kind::freeze: frozen = true; break;
-        case ControlMessage::Kind::resume: frozen = false; break;
-        case ControlMessage::Kind::bypass_on: bypass = true; break;
-        case ControlMessage::Kind::bypass_off: bypass = false; break;
-        case ControlMessage::Kind::reset:
-          if (m.node < 0) {
-            for (std::size_t k = 0; k < n; ++k) reset_node(k);
-          } else if (static_cast<std::size_t>(m.node) < n) {
-            reset_node(static_cast<std::size_t>(m.node));
-          }
-          break;
-      }
-    }
+  void set_mu(int branch, double value) noexcept {
+    if (mu_to_q15(value, branch == 0 ? mu1 : mu2)) update_leak();
   }
+
+  void drain_control() noexcept { detail::drain_control(*this, control); }
 
   const q15_t* fast_regressor(std::size_t k) const noexcept {
     return filtered ? reg[k].filtered_fast() : reg[k].fast();
