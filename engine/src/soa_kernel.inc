@@ -79,6 +79,16 @@ constexpr bool kPermuteCombine = false;
 /// phases: all φ rows to scratch, then the combine broadcasts φ lanes from
 /// scratch, whose stores have retired by then.
 constexpr std::size_t kPermuteMaxRows = 64;
+/// With permutes, the φ rows still go to scratch first, and of each group of 8
+/// rows kPermuteRows broadcast lane l by a permute, the rest by a broadcast
+/// load (combine_rows_mixed): that splits the work between the shuffle and the
+/// load ports (measured on Zen 5, paper sizes N = 10: 4 of 8 is best, ~4 %
+/// faster than all-permute; 2 or 6 are slower).
+constexpr bool kMixedCombine = true;
+#ifndef ANC_SOA_PERMUTE_ROWS
+#  define ANC_SOA_PERMUTE_ROWS 4
+#endif
+constexpr std::size_t kPermuteRows = ANC_SOA_PERMUTE_ROWS;
 template <class T>
 constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
 template <class T>
@@ -535,6 +545,13 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
+    if (combine && permute && kMixedCombine) {
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
+      combine_rows_mixed(c.w, c.tmp, c.m1);
+      combine_rows_mixed(c.h, c.tmp + c.m1 * P(), c.m2);
+      return;
+    }
     if (combine && !permute) {
       // All φ rows first, then the combine reads them: the narrow reloads of
       // a row then find its store long retired (see kPermuteMaxRows).
@@ -660,6 +677,47 @@ struct Kernel {
         vstore(wt + i0 * P() + q * W, a);
       }
     }
+  }
+
+  /// The combine for one vector of lanes (CH = 1) from φ rows in scratch,
+  /// balancing two ports: of each group of 8 rows, the first 4 broadcast lane
+  /// l by a permute of the row (shuffle port), the last 4 by a broadcast load
+  /// (load ports). Either alone saturates its port. Same per-element order
+  /// (l ascending).
+  void combine_rows_mixed(T* wt, const T* phi, std::size_t rows) noexcept {
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    using E = typename IVecOf<T>::elem;
+    const std::uint32_t* lb = c.chunk_l + c.chunk_row[0];
+    const std::uint32_t* le = c.chunk_l + c.chunk_row[1];
+    std::size_t i0 = 0;
+    for (; i0 + kGroup <= rows; i0 += kGroup) {
+      const T* t = phi + i0 * W;
+      V<T> p[kPermuteRows], a[kGroup];
+      for (std::size_t r = 0; r < kPermuteRows; ++r) p[r] = vload(t + r * W);
+      for (std::size_t r = 0; r < kGroup; ++r) a[r] = V<T>{};
+      for (const std::uint32_t* j = lb; j != le; ++j) {
+        const std::size_t l = *j;
+        const V<T> cv = vload(c.comb + l * W);
+        const IV<T> ix = IV<T>{} + static_cast<E>(l);
+#pragma GCC unroll 8
+        for (std::size_t r = 0; r < kPermuteRows; ++r) a[r] += __builtin_shuffle(p[r], ix) * cv;
+#pragma GCC unroll 8
+        for (std::size_t r = kPermuteRows; r < kGroup; ++r) a[r] += splat(t[r * W + l]) * cv;
+      }
+      T* o = wt + i0 * W;
+#pragma GCC unroll 8
+      for (std::size_t r = 0; r < kGroup; ++r) vstore(o + r * W, a[r]);
+    }
+    for (; i0 < rows; ++i0) {
+      const V<T> p = vload(phi + i0 * W);
+      V<T> a{};
+      for (const std::uint32_t* j = lb; j != le; ++j)
+        a += __builtin_shuffle(p, IV<T>{} + static_cast<E>(*j)) * vload(c.comb + *j * W);
+      vstore(wt + i0 * W, a);
+    }
+#else
+    combine_rows(wt, phi, rows);
+#endif
   }
 
   /// update_rows with combine for one vector of lanes (CH = 1): φ rows stay in
