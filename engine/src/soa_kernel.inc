@@ -84,7 +84,15 @@ constexpr std::size_t kPermuteMaxRows = 64;
 /// load (combine_rows_mixed): that splits the work between the shuffle and the
 /// load ports (measured on Zen 5, paper sizes N = 10: 4 of 8 is best, ~4 %
 /// faster than all-permute; 2 or 6 are slower).
+/// The broadcast loads of a row just stored wait for the store to commit (a
+/// wide store does not forward to a narrow load): a fixed latency on the
+/// sample-to-sample chain, which only pays off for longer neighbour lists
+/// (N = 1: 63 → 78 ns/sample with it); below this many, all-permute.
 constexpr bool kMixedCombine = true;
+#ifndef ANC_SOA_MIXED_MIN
+#  define ANC_SOA_MIXED_MIN 6
+#endif
+constexpr std::uint32_t kMixedMinNeighbours = ANC_SOA_MIXED_MIN;
 #ifndef ANC_SOA_PERMUTE_ROWS
 #  define ANC_SOA_PERMUTE_ROWS 4
 #endif
@@ -545,7 +553,8 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
-    if (combine && permute && kMixedCombine) {
+    if (combine && permute && kMixedCombine &&
+        c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours) {
       phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
       phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
       combine_rows_mixed(c.w, c.tmp, c.m1);
