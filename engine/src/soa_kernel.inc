@@ -22,6 +22,10 @@
 // Real-time: no allocation, no locks, no exceptions, no system calls.
 #include "soa_core.hpp"
 
+#if defined(__SSE2__)
+#  include <immintrin.h>  // mask extraction for the per-sample output watchdog
+#endif
+
 #ifndef ANC_SOA_KERNEL_NAME
 #  error "define ANC_SOA_KERNEL_NAME before including soa_kernel.inc"
 #endif
@@ -121,6 +125,30 @@ inline void vstore(T* p, V<T> v) noexcept {
 template <class T>
 inline V<T> splat(T s) noexcept {
   return (V<T>{} + T(1)) * s;
+}
+/// Every lane of a comparison result (-1 / 0 per lane) set: one mask
+/// extraction (vptestmd / movmskps) instead of a lane-by-lane extract-and-test
+/// chain, which sat on the per-sample path of the output watchdog. A 64-bit
+/// true lane has both 32-bit halves set, so the 32-bit forms serve both types.
+template <class T>
+inline bool all_set(IV<T> m) noexcept {
+#if ANC_SOA_VECTOR_BYTES == 64 && defined(__AVX512F__)
+  __m512i v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm512_test_epi32_mask(v, v) == 0xFFFF;
+#elif ANC_SOA_VECTOR_BYTES == 32 && defined(__AVX__)
+  __m256 v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm256_movemask_ps(v) == 0xFF;
+#elif ANC_SOA_VECTOR_BYTES == 16 && defined(__SSE2__)
+  __m128 v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm_movemask_ps(v) == 0xF;
+#else
+  bool all = true;
+  for (std::size_t i = 0; i < sizeof(IV<T>) / sizeof(typename IVecOf<T>::elem); ++i) all &= (m[i] != 0);
+  return all;
+#endif
 }
 template <class T>
 inline bool finite(T v) noexcept {
@@ -265,16 +293,18 @@ struct Kernel {
     }
     // Inf·0 and NaN·0 are NaN: one probe vector per frame, and a quick
     // probe of the whole sub-block first (the common case: all finite).
+    // Independent accumulators for x, d and slow (one chain would be 2–3
+    // dependent operations per vector per frame, on every sub-block).
     const V<T> zero{};
-    V<T> all{};
+    V<T> ax{}, ad{}, as{};
     for (std::size_t i = 0; i < nf * NC(); ++i) {
-      all += vload(c.xin + i * W) * zero;
-      all += vload(c.din + i * W) * zero;
-      if (c.separate_slow) all += vload(c.sin + i * W) * zero;
+      ax += vload(c.xin + i * W) * zero;
+      ad += vload(c.din + i * W) * zero;
     }
-    bool any = false;
-    for (std::size_t i = 0; i < W; ++i) any |= (all[i] != T{});
-    if (!any) return 0;
+    if (c.separate_slow)
+      for (std::size_t i = 0; i < nf * NC(); ++i) as += vload(c.sin + i * W) * zero;
+    const V<T> all = ax + ad + as;
+    if (all_set<T>(all == zero)) return 0;
     std::uint64_t mask = 0;
     for (std::size_t f = 0; f < nf; ++f) {
       V<T> probe{};
@@ -381,12 +411,12 @@ struct Kernel {
       // Watchdog on the output (!(|y| <= limit) also catches NaN); padding
       // lanes are zero.
       const T lim = c.out_limit;
-      bool bad = false;
+      IV<T> ok = IV<T>{} - 1;
       for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> yv = vload(yr + q * W);
-        const auto ok = (yv <= splat(lim)) & (yv >= splat(-lim));
-        for (std::size_t i = 0; i < W; ++i) bad |= (ok[i] == 0);
+        ok &= (yv <= splat(lim)) & (yv >= splat(-lim));
       }
+      const bool bad = !all_set<T>(ok);
       if (bad) {
         if (c.centralized) {
           // A centralized trip resets every node in the middle of the sample:
