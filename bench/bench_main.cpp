@@ -24,6 +24,7 @@
 #include "anc/dsp/fir.hpp"
 #include "anc/dsp/kernels.hpp"
 #include "anc/engine/engine_q15.hpp"
+#include "anc/platform/denormals.hpp"
 #include "bench_setup.hpp"
 #include "peak_fma.hpp"
 #ifdef ANC_BENCH_LIQUID
@@ -222,6 +223,10 @@ void engine_rows(const char* name) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The benchmark thread runs with FTZ/DAZ set, as the audio callbacks of
+  // platform/ do before they call the engine: Engine::process's own guard then
+  // finds the mode set and does not write MXCSR (see denormals.hpp).
+  anc::platform::ScopedNoDenormals thread_mode;
   benchmark::Initialize(&argc, argv);
   benchmark::RegisterBenchmark("BM_Peak", BM_Peak)->ArgName("f64")->Arg(0)->Arg(1)->Iterations(1);
   for (long taps : {8L, 128L}) {

@@ -12,6 +12,7 @@
 #include <type_traits>
 
 #include "anc/engine/engine_q15.hpp"
+#include "anc/platform/denormals.hpp"
 #include "bench_setup.hpp"
 #include "commands.hpp"
 #include "peak_fma.hpp"
@@ -28,6 +29,9 @@ struct BenchOptions {
 
 template <class Eng, class T>
 void run_bench(const BenchOptions& o) {
+  // FTZ/DAZ for the whole run, as an audio callback thread has it (platform/
+  // sets it before calling the engine), so Engine::process skips the MXCSR write.
+  platform::ScopedNoDenormals thread_mode;
   bench::Sizes sz{o.m1, o.m2, o.ls};
   EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
   c.bit_exact = o.exact;
