@@ -719,10 +719,10 @@ struct Kernel {
   }
 
   /// The combine for one vector of lanes (CH = 1) from φ rows in scratch,
-  /// balancing two ports: of each group of 8 rows, the first 4 broadcast lane
-  /// l by a permute of the row (shuffle port), the last 4 by a broadcast load
-  /// (load ports). Either alone saturates its port. Same per-element order
-  /// (l ascending).
+  /// balancing two ports: of each group of 8 rows, the first kPermuteRows
+  /// broadcast lane l by a permute of the row (shuffle port), the others by a
+  /// broadcast load (load ports); measured, either alone is slower. Same
+  /// per-element order (l ascending).
   void combine_rows_mixed(T* wt, const T* phi, std::size_t rows) noexcept {
 #if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
     using E = typename IVecOf<T>::elem;
