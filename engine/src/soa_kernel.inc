@@ -22,6 +22,10 @@
 // Real-time: no allocation, no locks, no exceptions, no system calls.
 #include "soa_core.hpp"
 
+#if defined(__SSE2__)
+#  include <immintrin.h>  // mask extraction for the per-sample output watchdog
+#endif
+
 #ifndef ANC_SOA_KERNEL_NAME
 #  error "define ANC_SOA_KERNEL_NAME before including soa_kernel.inc"
 #endif
@@ -79,6 +83,24 @@ constexpr bool kPermuteCombine = false;
 /// phases: all φ rows to scratch, then the combine broadcasts φ lanes from
 /// scratch, whose stores have retired by then.
 constexpr std::size_t kPermuteMaxRows = 64;
+/// With permutes, the φ rows still go to scratch first, and of each group of 8
+/// rows kPermuteRows broadcast lane l by a permute, the rest by a broadcast
+/// load (combine_rows_mixed): that splits the work between the shuffle and the
+/// load ports (measured on Zen 5, paper sizes N = 10: 4 of 8 is best, ~4 %
+/// faster than all-permute; 2 or 6 are slower).
+/// The broadcast loads of a row just stored wait for the store to commit (a
+/// wide store does not forward to a narrow load): a fixed latency on the
+/// sample-to-sample chain, which only pays off for longer neighbour lists
+/// (N = 1: 63 → 78 ns/sample with it); below this many, all-permute.
+constexpr bool kMixedCombine = true;
+#ifndef ANC_SOA_MIXED_MIN
+#  define ANC_SOA_MIXED_MIN 6
+#endif
+constexpr std::uint32_t kMixedMinNeighbours = ANC_SOA_MIXED_MIN;
+#ifndef ANC_SOA_PERMUTE_ROWS
+#  define ANC_SOA_PERMUTE_ROWS 4
+#endif
+constexpr std::size_t kPermuteRows = ANC_SOA_PERMUTE_ROWS;
 template <class T>
 constexpr std::size_t kLanes = ANC_SOA_VECTOR_BYTES / sizeof(T);
 template <class T>
@@ -103,6 +125,30 @@ inline void vstore(T* p, V<T> v) noexcept {
 template <class T>
 inline V<T> splat(T s) noexcept {
   return (V<T>{} + T(1)) * s;
+}
+/// Every lane of a comparison result (-1 / 0 per lane) set: one mask
+/// extraction (vptestmd / movmskps) instead of a lane-by-lane extract-and-test
+/// chain, which sat on the per-sample path of the output watchdog. A 64-bit
+/// true lane has both 32-bit halves set, so the 32-bit forms serve both types.
+template <class T>
+inline bool all_set(IV<T> m) noexcept {
+#if ANC_SOA_VECTOR_BYTES == 64 && defined(__AVX512F__)
+  __m512i v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm512_test_epi32_mask(v, v) == 0xFFFF;
+#elif ANC_SOA_VECTOR_BYTES == 32 && defined(__AVX__)
+  __m256 v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm256_movemask_ps(v) == 0xFF;
+#elif ANC_SOA_VECTOR_BYTES == 16 && defined(__SSE2__)
+  __m128 v;
+  __builtin_memcpy(&v, &m, sizeof v);
+  return _mm_movemask_ps(v) == 0xF;
+#else
+  bool all = true;
+  for (std::size_t i = 0; i < sizeof(IV<T>) / sizeof(typename IVecOf<T>::elem); ++i) all &= (m[i] != 0);
+  return all;
+#endif
 }
 template <class T>
 inline bool finite(T v) noexcept {
@@ -247,16 +293,18 @@ struct Kernel {
     }
     // Inf·0 and NaN·0 are NaN: one probe vector per frame, and a quick
     // probe of the whole sub-block first (the common case: all finite).
+    // Independent accumulators for x, d and slow (one chain would be 2–3
+    // dependent operations per vector per frame, on every sub-block).
     const V<T> zero{};
-    V<T> all{};
+    V<T> ax{}, ad{}, as{};
     for (std::size_t i = 0; i < nf * NC(); ++i) {
-      all += vload(c.xin + i * W) * zero;
-      all += vload(c.din + i * W) * zero;
-      if (c.separate_slow) all += vload(c.sin + i * W) * zero;
+      ax += vload(c.xin + i * W) * zero;
+      ad += vload(c.din + i * W) * zero;
     }
-    bool any = false;
-    for (std::size_t i = 0; i < W; ++i) any |= (all[i] != T{});
-    if (!any) return 0;
+    if (c.separate_slow)
+      for (std::size_t i = 0; i < nf * NC(); ++i) as += vload(c.sin + i * W) * zero;
+    const V<T> all = ax + ad + as;
+    if (all_set<T>(all == zero)) return 0;
     std::uint64_t mask = 0;
     for (std::size_t f = 0; f < nf; ++f) {
       V<T> probe{};
@@ -363,12 +411,12 @@ struct Kernel {
       // Watchdog on the output (!(|y| <= limit) also catches NaN); padding
       // lanes are zero.
       const T lim = c.out_limit;
-      bool bad = false;
+      IV<T> ok = IV<T>{} - 1;
       for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> yv = vload(yr + q * W);
-        const auto ok = (yv <= splat(lim)) & (yv >= splat(-lim));
-        for (std::size_t i = 0; i < W; ++i) bad |= (ok[i] == 0);
+        ok &= (yv <= splat(lim)) & (yv >= splat(-lim));
       }
+      const bool bad = !all_set<T>(ok);
       if (bad) {
         if (c.centralized) {
           // A centralized trip resets every node in the middle of the sample:
@@ -535,6 +583,14 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
+    if (combine && permute && kMixedCombine &&
+        c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours) {
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
+      combine_rows_mixed(c.w, c.tmp, c.m1);
+      combine_rows_mixed(c.h, c.tmp + c.m1 * P(), c.m2);
+      return;
+    }
     if (combine && !permute) {
       // All φ rows first, then the combine reads them: the narrow reloads of
       // a row then find its store long retired (see kPermuteMaxRows).
@@ -660,6 +716,47 @@ struct Kernel {
         vstore(wt + i0 * P() + q * W, a);
       }
     }
+  }
+
+  /// The combine for one vector of lanes (CH = 1) from φ rows in scratch,
+  /// balancing two ports: of each group of 8 rows, the first kPermuteRows
+  /// broadcast lane l by a permute of the row (shuffle port), the others by a
+  /// broadcast load (load ports); measured, either alone is slower. Same
+  /// per-element order (l ascending).
+  void combine_rows_mixed(T* wt, const T* phi, std::size_t rows) noexcept {
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    using E = typename IVecOf<T>::elem;
+    const std::uint32_t* lb = c.chunk_l + c.chunk_row[0];
+    const std::uint32_t* le = c.chunk_l + c.chunk_row[1];
+    std::size_t i0 = 0;
+    for (; i0 + kGroup <= rows; i0 += kGroup) {
+      const T* t = phi + i0 * W;
+      V<T> p[kPermuteRows], a[kGroup];
+      for (std::size_t r = 0; r < kPermuteRows; ++r) p[r] = vload(t + r * W);
+      for (std::size_t r = 0; r < kGroup; ++r) a[r] = V<T>{};
+      for (const std::uint32_t* j = lb; j != le; ++j) {
+        const std::size_t l = *j;
+        const V<T> cv = vload(c.comb + l * W);
+        const IV<T> ix = IV<T>{} + static_cast<E>(l);
+#pragma GCC unroll 8
+        for (std::size_t r = 0; r < kPermuteRows; ++r) a[r] += __builtin_shuffle(p[r], ix) * cv;
+#pragma GCC unroll 8
+        for (std::size_t r = kPermuteRows; r < kGroup; ++r) a[r] += splat(t[r * W + l]) * cv;
+      }
+      T* o = wt + i0 * W;
+#pragma GCC unroll 8
+      for (std::size_t r = 0; r < kGroup; ++r) vstore(o + r * W, a[r]);
+    }
+    for (; i0 < rows; ++i0) {
+      const V<T> p = vload(phi + i0 * W);
+      V<T> a{};
+      for (const std::uint32_t* j = lb; j != le; ++j)
+        a += __builtin_shuffle(p, IV<T>{} + static_cast<E>(*j)) * vload(c.comb + *j * W);
+      vstore(wt + i0 * W, a);
+    }
+#else
+    combine_rows(wt, phi, rows);
+#endif
   }
 
   /// update_rows with combine for one vector of lanes (CH = 1): φ rows stay in
