@@ -11,7 +11,7 @@
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/platform/denormals.hpp"
-#include "engine_control.hpp"
+#include "engine_common.hpp"
 #include "soa_build.hpp"
 
 namespace anc {
@@ -60,12 +60,6 @@ void validate(const EngineConfig& c) {
   if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
     bad("paths.secondary_model is required for live ANC");
   if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0)) bad("watchdog limits must be > 0");
-}
-
-std::size_t longest(const std::vector<std::vector<double>>& rows) {
-  std::size_t n = 0;
-  for (const auto& r : rows) n = std::max(n, r.size());
-  return n;
 }
 
 /// Rows padded to a common length `len`, one per node, converted to T.
@@ -203,13 +197,7 @@ struct Engine<T>::State {
       dsp::lms_adapt(phi + k * m1, wk(k), fast_regressor(k), keep1, mu1 * scale, m1);
       dsp::lms_adapt(psi + k * m2, hk(k), slow_regressor(k), keep2, mu2 * scale, m2);
     }
-    if (until_combine != 0) {
-      --until_combine;
-      std::swap(w, phi);
-      std::swap(h, psi);
-      return;
-    }
-    until_combine = cfg.combine_every - 1;
+    if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
     for (std::size_t k = 0; k < n; ++k) {
       T* wo = wk(k);
       T* ho = hk(k);
@@ -374,11 +362,11 @@ Engine<T>::Engine(const EngineConfig& config) {
   st.dec_taps.assign(dec.begin(), dec.end());
   if (st.filtered) {
     const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
-    st.ls_model = longest(model);
+    st.ls_model = detail::longest(model);
     st.model_taps = per_node_rows<T>(model, st.n, st.ls_model);
   }
   if (c.mode == Mode::anc_offline) {
-    st.ls_plant = longest(c.secondary);
+    st.ls_plant = detail::longest(c.secondary);
     st.plant_taps = per_node_rows<T>(c.secondary, st.n, st.ls_plant);
   }
 
@@ -423,7 +411,7 @@ Engine<T>::Engine(const EngineConfig& config) {
   st.nb_row.assign(st.n + 1, 0);
   for (std::size_t k = 0; k < st.n; ++k) {
     for (std::size_t l = 0; l < st.n; ++l) {
-      const double cv = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+      const double cv = detail::combination_weight(c, l, k);
       if (cv != 0.0) {
         st.nb_col.push_back(static_cast<std::uint32_t>(l));
         st.nb_c.push_back(static_cast<T>(cv));
@@ -453,7 +441,7 @@ Engine<T>::Engine(const EngineConfig& config) {
     std::vector<double> comb(st.n * st.n, 0.0);
     for (std::size_t k = 0; k < st.n; ++k)
       for (std::size_t l = 0; l < st.n; ++l)
-        comb[l + k * st.n] = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+        comb[l + k * st.n] = detail::combination_weight(c, l, k);
     st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd, c.bit_exact);
     st.soa = true;
     st.mirror_w.assign(st.n * st.m1, T{});

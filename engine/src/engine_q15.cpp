@@ -12,7 +12,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/dsp/q15_two_rate_regressor.hpp"
-#include "engine_control.hpp"
+#include "engine_common.hpp"
 
 namespace anc {
 namespace {
@@ -74,12 +74,6 @@ std::vector<q15_t> per_node_q15(const std::vector<std::vector<double>>& rows, st
                 shared ? std::string(key) : std::string(key) + " (node " + std::to_string(k) + ")");
   }
   return out;
-}
-
-std::size_t longest(const std::vector<std::vector<double>>& rows) {
-  std::size_t n = 0;
-  for (const auto& r : rows) n = std::max(n, r.size());
-  return n;
 }
 
 /// Step size to Q15 (block rate: set-up and control messages).
@@ -188,13 +182,7 @@ struct EngineQ15::State {
       dsp::lms_update_q15(phi + k * m1, wk(k), rf, m1, s1);
       dsp::lms_update_q15(psi + k * m2, hk(k), rs, m2, s2);
     }
-    if (until_combine != 0) {
-      --until_combine;
-      std::swap(w, phi);
-      std::swap(h, psi);
-      return;
-    }
-    until_combine = cfg.combine_every - 1;
+    if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t b = nb_row[k], cnt = nb_row[k + 1] - nb_row[k];
       dsp::combine_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt);
@@ -312,11 +300,11 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   if (st.filtered) {
     const bool own = !c.secondary_model.empty();
     const auto& model = own ? c.secondary_model : c.secondary;
-    st.ls_model = longest(model);
+    st.ls_model = detail::longest(model);
     st.model_taps = per_node_q15(model, st.n, st.ls_model, own ? "paths.secondary_model" : "paths.secondary");
   }
   if (c.mode == Mode::anc_offline) {
-    st.ls_plant = longest(c.secondary);
+    st.ls_plant = detail::longest(c.secondary);
     st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant, "paths.secondary");
   }
 
@@ -365,7 +353,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   std::vector<std::int32_t> qcol(st.n);
   for (std::size_t k = 0; k < st.n; ++k) {
     for (std::size_t l = 0; l < st.n; ++l)
-      col[l] = c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+      col[l] = detail::combination_weight(c, l, k);
     if (!dsp::quantize_column_q15(col.data(), st.n, qcol.data()))
       bad("network: combination column " + std::to_string(k) + " must be non-negative and sum to 1");
     for (std::size_t l = 0; l < st.n; ++l) {
