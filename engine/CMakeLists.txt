@@ -11,6 +11,10 @@ add_library(anc_engine
   src/soa_kernel_fast_generic.cpp
   src/soa_kernel_fast_avx2.cpp
   src/soa_kernel_fast_avx512.cpp
+  src/taps_core.cpp
+  src/taps_kernel_generic.cpp
+  src/taps_kernel_avx2.cpp
+  src/taps_kernel_avx512.cpp
   src/network.cpp
   src/path_identifier.cpp
   src/room.cpp
@@ -27,11 +31,11 @@ target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE Eigen3::E
 set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
-  PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
+  src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
-  foreach(v "" "fast_")
-    set_property(SOURCE src/soa_kernel_${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
-    set_property(SOURCE src/soa_kernel_${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+  foreach(v soa_kernel_ soa_kernel_fast_ taps_kernel_)
+    set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
+    set_property(SOURCE src/${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
       -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
   endforeach()
 endif()

@@ -52,6 +52,7 @@ struct Case {
   std::size_t m1 = 6, m2 = 3, decimation = 2, phase = 0;
   double mu = 0.02;
   bool nan_inputs = false;  // non-finite samples at slow instants (watchdog, input side)
+  bool long_paths = false;  // 20-tap secondary paths, 33-tap decimator
 };
 
 EngineConfig config_for(const Case& cs, Rng& rng) {
@@ -62,7 +63,7 @@ EngineConfig config_for(const Case& cs, Rng& rng) {
   c.slow_taps = cs.m2;
   c.decimation = cs.decimation;
   c.phase = cs.phase;
-  c.decimator_taps = 9;
+  c.decimator_taps = cs.long_paths ? 33 : 9;
   c.mu_fast = cs.normalized ? 0.3 : cs.mu;
   c.mu_slow = cs.normalized ? 0.2 : 0.75 * cs.mu;
   c.normalized = cs.normalized;
@@ -75,8 +76,8 @@ EngineConfig config_for(const Case& cs, Rng& rng) {
   c.telemetry_capacity = 4096;
   if (cs.mode != Mode::estimation) {
     for (std::size_t k = 0; k < c.nodes; ++k) {
-      std::vector<double> s(2 + k % 3);
-      for (double& v : s) v = 0.5 * rng.gaussian();
+      std::vector<double> s(cs.long_paths ? 18 + k % 3 : 2 + k % 3);
+      for (std::size_t i = 0; i < s.size(); ++i) s[i] = 0.5 * rng.gaussian() / (1.0 + 0.3 * static_cast<double>(i));
       s[0] = 1.0;
       c.secondary.push_back(s);
     }
@@ -218,13 +219,22 @@ void check_case(const Case& cs) {
   const std::size_t trip0 = chaotic ? first_trip(c, x, d, frames) : frames;
   double worst = 0.0;  // of the fast variants, reported below
   std::size_t split_checks = 0;
+  using Layout = EngineConfig::Layout;
+  for (Layout layout : {Layout::node_lanes, Layout::tap_lanes})
   for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
     for (bool exact : {true, false}) {
+      if (layout == Layout::tap_lanes && exact) continue;  // the node-major layout has no exact variant
       c.reference = false;
       c.simd = simd;
       c.bit_exact = exact;
+      c.layout = layout;
       Engine<T> probe(c);
       const std::string variant = probe.kernel_name();
+      if (layout == Layout::tap_lanes) {
+        // Diffusion runs node-major; centralized falls back to the SoA layout (tested above).
+        ASSERT_EQ(variant.rfind(cs.strategy == Strategy::diffusion ? "taps-" : "soa-", 0), 0u) << variant;
+        if (cs.strategy != Strategy::diffusion) continue;
+      }
       std::vector<RunOut<T>> opts;
       for (std::size_t b = 0; b < splits.size(); ++b) {
         const std::vector<std::size_t>& blocks = splits[b];
@@ -332,6 +342,14 @@ std::vector<Case> cases() {
     Case sr = c;
     sr.m2 = 0, sr.name = mn + "_single_rate";
     add(sr);
+    // Several pad units per row (and partial ones): 37 + 19 taps, a 20-tap
+    // secondary path, a 33-tap decimator (Δ = 3).
+    Case lg = c;
+    lg.m1 = 37, lg.m2 = 19, lg.decimation = 3, lg.long_paths = true, lg.mu = 0.004, lg.name = mn + "_long";
+    add(lg);
+    Case lgn = lg;
+    lgn.normalized = true, lgn.combine_every = 2, lgn.name = mn + "_long_nlms_combine2";
+    add(lgn);
     Case nan = c;
     nan.nan_inputs = true, nan.separate_slow = true, nan.name = mn + "_nan_inputs";
     add(nan);

@@ -13,6 +13,7 @@
 #include "anc/platform/denormals.hpp"
 #include "engine_common.hpp"
 #include "soa_build.hpp"
+#include "taps_build.hpp"
 
 namespace anc {
 namespace {
@@ -132,6 +133,10 @@ struct Engine<T>::State {
   // schedules, control state, watchdog counters and telemetry sums.
   bool soa = false;
   detail::SoaStore<T> store;
+  // The node-major path (EngineConfig::Layout::tap_lanes); the same members
+  // as for soa are then used.
+  bool taps = false;
+  detail::TapsStore<T> tstore;
   mutable std::vector<T> mirror_w, mirror_h;  // AoS copies for fast_weights()/slow_weights()
   std::vector<T> energy;                      // ‖w_k‖² + ‖h_k‖² at block end (SoA path)
   bool energy_valid = false;
@@ -145,6 +150,10 @@ struct Engine<T>::State {
   void reset_node(std::size_t k) noexcept {
     if (soa) {
       detail::soa_reset_lane(store.core, k);
+      return;
+    }
+    if (taps) {
+      detail::taps_reset_node(tstore.core, k);
       return;
     }
     std::fill_n(wk(k), m1, T{});
@@ -232,6 +241,7 @@ struct Engine<T>::State {
   /// ‖w_k‖² + ‖h_k‖² in T.
   T weight_energy(std::size_t k) const noexcept {
     if (soa) return energy_valid ? energy[k] : detail::soa_weight_energy(store.core, k);
+    if (taps) return energy_valid ? energy[k] : detail::taps_weight_energy(tstore.core, k);
     return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2);
   }
 
@@ -245,7 +255,7 @@ struct Engine<T>::State {
     drain_control();
     std::fill(acc_e.begin(), acc_e.end(), 0.0);
     std::fill(acc_d.begin(), acc_d.end(), 0.0);
-    if (soa) {
+    if (soa || taps) {
       detail::SoaSched<T> sched;
       sched.until_slow = &until_slow;
       sched.until_combine = &until_combine;
@@ -255,7 +265,11 @@ struct Engine<T>::State {
       sched.bypass = bypass;
       sched.trip = &State::trip_thunk;
       sched.ctx = this;
-      store.fn(store.core, io, sched);
+      if (taps) {
+        tstore.fn(tstore.core, io, sched);
+      } else {
+        store.fn(store.core, io, sched);
+      }
     } else {
       process_reference(io);
     }
@@ -310,8 +324,8 @@ struct Engine<T>::State {
   void finish_block(const BlockIo<T>& io, std::chrono::steady_clock::time_point t0) noexcept {
     // Block-rate watchdog on the weight norms, then telemetry.
     const double limit2 = cfg.watchdog_weight_limit * cfg.watchdog_weight_limit;
-    if (soa) {  // computed by the kernel at the end of the block
-      std::copy_n(store.core.wenergy, n, energy.data());
+    if (soa || taps) {  // computed by the kernel at the end of the block
+      std::copy_n(taps ? tstore.core.wenergy : store.core.wenergy, n, energy.data());
       energy_valid = true;
     }
     for (std::size_t k = 0; k < n; ++k) {
@@ -321,6 +335,10 @@ struct Engine<T>::State {
     samples += io.frames;
     if (soa && !energy_valid && cfg.telemetry_capacity) {  // a trip above changed the weights
       detail::soa_weight_energies(store.core, energy.data());
+      energy_valid = true;
+    }
+    if (taps && !energy_valid && cfg.telemetry_capacity) {
+      for (std::size_t k = 0; k < n; ++k) energy[k] = detail::taps_weight_energy(tstore.core, k);
       energy_valid = true;
     }
     if (cfg.telemetry_capacity) {
@@ -442,8 +460,17 @@ Engine<T>::Engine(const EngineConfig& config) {
     for (std::size_t k = 0; k < st.n; ++k)
       for (std::size_t l = 0; l < st.n; ++l)
         comb[l + k * st.n] = detail::combination_weight(c, l, k);
-    st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd, c.bit_exact);
-    st.soa = true;
+    const bool tap_lanes = !c.bit_exact && c.strategy == Strategy::diffusion &&
+                           (c.layout == EngineConfig::Layout::tap_lanes ||
+                            (c.layout == EngineConfig::Layout::automatic && st.m1 + st.m2 >= kTapLanesMinTaps));
+    if (tap_lanes) {
+      st.tstore.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd);
+      st.taps = true;
+    } else {
+      st.store.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd,
+                     c.bit_exact);
+      st.soa = true;
+    }
     st.mirror_w.assign(st.n * st.m1, T{});
     st.mirror_h.assign(st.n * st.m2, T{});
     st.energy.assign(st.n, T{});
@@ -467,6 +494,7 @@ void Engine<T>::reset() noexcept {
   for (auto& r : st.reg) r.reset();
   for (auto& p : st.plant) p.reset();
   if (st.soa) detail::soa_reset_all(st.store.core);
+  if (st.taps) detail::taps_reset_all(st.tstore.core);
   st.until_slow = st.cfg.phase;
   st.until_combine = st.cfg.combine_every - 1;
   st.samples = 0;
@@ -482,16 +510,24 @@ const EngineConfig& Engine<T>::config() const noexcept { return s_->cfg; }
 template <class T>
 std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept {
   const State& st = *s_;
-  if (!st.soa) return {st.wk(k), st.m1};
+  if (!st.soa && !st.taps) return {st.wk(k), st.m1};
   T* out = st.mirror_w.data() + k * st.m1;
+  if (st.taps) {
+    detail::taps_weights(st.tstore.core, k, false, out);
+    return {out, st.m1};
+  }
   for (std::size_t i = 0; i < st.m1; ++i) out[i] = st.store.core.w[i * st.store.core.lanes + k];
   return {out, st.m1};
 }
 template <class T>
 std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept {
   const State& st = *s_;
-  if (!st.soa) return {st.hk(k), st.m2};
+  if (!st.soa && !st.taps) return {st.hk(k), st.m2};
   T* out = st.mirror_h.data() + k * st.m2;
+  if (st.taps) {
+    detail::taps_weights(st.tstore.core, k, true, out);
+    return {out, st.m2};
+  }
   for (std::size_t i = 0; i < st.m2; ++i) out[i] = st.store.core.h[i * st.store.core.lanes + k];
   return {out, st.m2};
 }
@@ -506,7 +542,9 @@ std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept { return 
 template <class T>
 std::uint64_t Engine<T>::samples_processed() const noexcept { return s_->samples; }
 template <class T>
-const char* Engine<T>::kernel_name() const noexcept { return s_->soa ? s_->store.isa : "reference"; }
+const char* Engine<T>::kernel_name() const noexcept {
+  return s_->taps ? s_->tstore.isa : s_->soa ? s_->store.isa : "reference";
+}
 
 template class Engine<float>;
 template class Engine<double>;

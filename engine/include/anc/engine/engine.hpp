@@ -96,7 +96,17 @@ struct EngineConfig {
   /// true: every sum in the reference path's order without FMA contraction, so
   /// bit-identical to it on the portable build (slower).
   bool bit_exact = false;
+  /// Layout of the optimized path. node_lanes: structure of arrays, the
+  /// vector lanes run nodes (soa-*); tap_lanes: node-major, the lanes run
+  /// taps, sparse combine (taps-*; diffusion only, no bit-exact variant);
+  /// automatic: tap_lanes for long filters (fast_taps + slow_taps >=
+  /// kTapLanesMinTaps) where it supports the configuration, else node_lanes.
+  enum class Layout : std::uint8_t { automatic, node_lanes, tap_lanes };
+  Layout layout = Layout::automatic;
 };
+
+/// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes.
+inline constexpr std::size_t kTapLanesMinTaps = 64;
 
 /// Planar channel view: channel k starts at data + k·stride.
 template <class T>
@@ -162,7 +172,8 @@ class Engine {
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
   /// "reference", "soa-generic", "soa-avx2" or "soa-avx512" ("-exact" appended
-  /// when EngineConfig::bit_exact).
+  /// when EngineConfig::bit_exact), or "taps-generic", "taps-avx2",
+  /// "taps-avx512" (EngineConfig::Layout::tap_lanes).
   const char* kernel_name() const noexcept;
 
  private:

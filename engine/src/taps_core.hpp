@@ -1,0 +1,111 @@
+// Internal: the node-major ("taps in lanes") state of the optimized engine
+// path, for long filters.
+//
+// The structure-of-arrays layout of soa_core.hpp puts the nodes in the vector
+// lanes. With few nodes and many taps that wastes most of the combine (a
+// 16-lane vector holds 10 nodes, of which ~4.6 are neighbours of a given node)
+// and pads every row. Here every node owns contiguous arrays and the vector
+// lanes run over taps:
+//
+// - weights w_k and h_k are stored *reversed* and front-padded with zeros to a
+//   multiple of 64 bytes ("pad units"), one row of wstride = m1p + m2p values
+//   per node, so that y = Σ_i w_i·x(n − i) is a dot product of the row with
+//   the newest m1p entries of an ascending-time history;
+// - every history is a *linear* buffer per node in ascending time, newest
+//   entry at `cur` (shared by all nodes). A window of length L ends at cur; at
+//   each sub-block boundary the newest `hist` entries are moved to the front.
+//   The raw inputs of a whole sub-block are copied in at once (planar input
+//   channels are already node-major), so x and s need no per-sample push;
+//   derived signals (u, x′, ū, f, the plant's y) are written at cur;
+// - the strided slow regressor u′ = [f(n), f(n − Δ), …] is read from one of Δ
+//   "phase" lines, each receiving every Δ-th f value, so it is contiguous too;
+// - the combine w_k = Σ_{l∈N_k} c_lk φ_l runs over the CSR neighbour list:
+//   only the non-zero c_lk, as axpys over whole rows.
+//
+// Padding: windows are read padded (the extra, older entries are finite and
+// meet zero weights); the adapt writes zeros to the padding lanes (a select,
+// so a non-finite regressor cannot leak into them), and the NLMS power masks
+// them out.
+//
+// Like soa_core.hpp this header is included by ISA-specific translation
+// units: plain data only, no member functions, no standard-library types.
+// Real-time: the kernels never allocate, lock, throw or make system calls.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "soa_core.hpp"  // SoaSched, kSoaSubBlock
+
+namespace anc::detail {
+
+template <class T>
+struct TapsLine {
+  T* buf = nullptr;        // nodes × stride
+  std::size_t stride = 0;  // elements per node
+  std::size_t hist = 0;    // entries kept across a sub-block boundary (longest padded window − 1)
+  std::size_t cur = 0;     // index of the newest entry (all nodes)
+};
+
+template <class T>
+struct TapsCore {
+  std::size_t n = 0;
+  std::size_t m1 = 0, m2 = 0, m1p = 0, m2p = 0;  // taps and padded lengths
+  std::size_t wstride = 0;                       // m1p + m2p
+  std::size_t factor = 1;
+  std::size_t ldp = 0, lsp = 0, lpp = 0;  // padded decimator, model ŝ, plant s lengths
+  int mode = 0;
+  bool filtered = false, normalized = false, separate_slow = false, every_sample = true, telemetry = false;
+  std::size_t combine_every = 1;
+  T eps{}, leakage{}, out_limit{};
+
+  TapsLine<T> x, s, u, xf, ub, pl;  // s.buf == nullptr: the decimator reads x
+  TapsLine<T>* f = nullptr;         // `factor` phase lines of the filtered slow signal
+  std::size_t fphase = 0;           // the phase line of the newest f value
+
+  T* w = nullptr;       // n × wstride, [w reversed | h reversed], front-padded
+  T* phi = nullptr;     // the same shape: the adapted φ, ψ
+  T* dec = nullptr;     // ldp shared decimator taps, reversed, front-padded
+  T* model = nullptr;   // n × lsp, ŝ_k reversed, front-padded
+  T* plant = nullptr;   // n × lpp, s_k reversed, front-padded
+  T* mask = nullptr;    // 2 pad units: 1 where the first unit of the fast (0) / slow (1) row is a real tap
+  T* held = nullptr;    // n: ū_k(n)
+  T* err = nullptr;     // n: e_k used for adaptation
+  T* wenergy = nullptr; // n: ‖w_k‖² + ‖h_k‖² at the end of the last block
+  // Combine in CSR form: for node k, entries [nb_row[k], nb_row[k+1]) of (nb_col, nb_c).
+  const std::uint32_t* nb_row = nullptr;
+  const std::uint32_t* nb_col = nullptr;
+  const T* nb_c = nullptr;
+  // Set by the kernel around an input-side watchdog trip: the current frame's
+  // raw x and s are then not history yet and stay (they are sanitized next).
+  bool keep_current_input = false;
+  double* acc_e = nullptr;  // n values (telemetry)
+  double* acc_d = nullptr;
+};
+
+template <class T>
+using TapsBlockFn = void (*)(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+
+// ISA variants (taps_kernel_<isa>.cpp): partial sums and FMA, like the fast
+// SoA variant; there is no bit-exact variant of this layout.
+template <class T>
+void taps_block_generic(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void taps_block_avx2(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+template <class T>
+void taps_block_avx512(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+
+// Portable helpers (taps_core.cpp).
+template <class T>
+void taps_reset_node(TapsCore<T>& c, std::size_t k) noexcept;
+template <class T>
+void taps_reset_all(TapsCore<T>& c) noexcept;
+template <class T>
+T taps_weight_energy(const TapsCore<T>& c, std::size_t k) noexcept;
+/// w_k (fast) or h_k (slow) in natural tap order into out.
+template <class T>
+void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexcept;
+template <class T>
+TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept;
+
+}  // namespace anc::detail
