@@ -17,8 +17,12 @@ using Clock = std::chrono::steady_clock;
 #if defined(__x86_64__) || defined(__i386__)
 #  define ANC_PEAK_KERNEL(NAME, TARGET, VT, SET1, FMA, ADDV, LANES, ET)                 \
     __attribute__((target(TARGET))) double NAME(std::uint64_t iters) {                     \
-      VT a0 = SET1(ET(1.0)), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0, \
-         a8 = a0, a9 = a0, a10 = a0, a11 = a0;                                             \
+      /* Distinct start values: with equal ones the compiler merges the */                 \
+      /* twelve identical chains into one (GCC 12 did), which then runs */                 \
+      /* latency-bound while twelve are counted. */                                        \
+      VT a0 = SET1(ET(1.00)), a1 = SET1(ET(1.01)), a2 = SET1(ET(1.02)), a3 = SET1(ET(1.03)), \
+         a4 = SET1(ET(1.04)), a5 = SET1(ET(1.05)), a6 = SET1(ET(1.06)), a7 = SET1(ET(1.07)), \
+         a8 = SET1(ET(1.08)), a9 = SET1(ET(1.09)), a10 = SET1(ET(1.10)), a11 = SET1(ET(1.11)); \
       const VT m = SET1(ET(0.999999)), c = SET1(ET(1e-7));                                 \
       for (std::uint64_t i = 0; i < iters; ++i) {                                          \
         a0 = FMA(a0, m, c), a1 = FMA(a1, m, c), a2 = FMA(a2, m, c), a3 = FMA(a3, m, c);    \

@@ -27,6 +27,8 @@ class TapsStore {
   std::vector<TapsLine<T>> f_lines_;
   std::vector<std::uint32_t> nb_row_, nb_col_;
   std::vector<T> nb_c_;
+  std::vector<std::size_t> nb_off_;
+  std::vector<const T*> rows_;
 };
 
 extern template class TapsStore<float>;

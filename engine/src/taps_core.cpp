@@ -37,7 +37,6 @@ void taps_reset_node(TapsCore<T>& c, std::size_t k) noexcept {
   for (TapsLine<T>* L : {&c.u, &c.xf, &c.ub}) clear_node(*L, k, L->cur + 1);
   for (std::size_t p = 0; p < c.factor && c.f; ++p) clear_node(c.f[p], k, c.f[p].cur + 1);
   std::fill_n(c.w + k * c.wstride, c.wstride, T{});
-  std::fill_n(c.phi + k * c.wstride, c.wstride, T{});
   c.held[k] = T{};
   c.err[k] = T{};
 }
@@ -48,7 +47,6 @@ void taps_reset_all(TapsCore<T>& c) noexcept {
   for (std::size_t p = 0; p < c.factor && c.f; ++p) clear_line(c.f[p], c.n);
   c.fphase = 0;
   std::fill_n(c.w, c.n * c.wstride, T{});
-  std::fill_n(c.phi, c.n * c.wstride, T{});
   std::fill_n(c.held, c.n, T{});
   std::fill_n(c.err, c.n, T{});
 }
@@ -138,19 +136,22 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
       {&c.u, c.m2p, per_slow, slow},
       {&c.xf, c.m1p, kSoaSubBlock, c.filtered},
       {&c.ub, c.lsp, kSoaSubBlock, c.filtered && slow},
-      {&c.pl, c.lpp, kSoaSubBlock, c.lpp > 0},
+      {&c.pl, c.lpp + 1, kSoaSubBlock, c.lpp > 0},  // the plant window ends one sample back
   };
   for (TapsLine<T>& L : f_lines_) lines.push_back({&L, c.m2p, per_slow, true});
-  // Strides: a whole number of 64-byte units plus one, so that the same tap
-  // of consecutive nodes does not share an address modulo 4 KiB.
+  // Strides: room for 4 pad units of slack (the block FIRs compute whole
+  // vectors past the last frame) and a whole number of 64-byte units plus
+  // one, so that the same tap of consecutive nodes does not share an address
+  // modulo 4 KiB.
   std::size_t total = 0;
   for (Want& l : lines) {
     if (!l.used) continue;
     l.line->hist = l.window - 1;
-    l.line->stride = round_up(l.window - 1 + l.fresh, U) + U;
+    l.line->stride = round_up(l.window - 1 + l.fresh + 4 * U, U) + U;
     total += c.n * l.line->stride;
   }
-  total += 2 * c.n * c.wstride + c.ldp + c.n * (c.lsp + c.lpp) + 2 * U + 3 * round_up(c.n, U);
+  total += c.n * (c.wstride + kTapsChunk * U) + 2 * round_up(c.n, U) + c.ldp + c.n * (c.lsp + c.lpp) + 2 * U + 6 * round_up(c.n, U) + kSoaSubBlock +
+           4 * U;
   storage_.assign(total + U, T{});
   T* base = storage_.data();
   while (reinterpret_cast<std::uintptr_t>(base) % 64 != 0) ++base;
@@ -166,7 +167,10 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   }
   c.f = f_lines_.empty() ? nullptr : f_lines_.data();
   c.w = take(c.n * c.wstride);
-  c.phi = take(c.n * c.wstride);
+  c.phi = take(c.n * kTapsChunk * U);
+  c.steps = take(2 * round_up(c.n, U));
+  rows_.assign(2 * c.n, nullptr);
+  c.rows = rows_.data();
   c.dec = take(c.ldp);
   c.model = take(c.n * c.lsp);
   c.plant = take(c.n * c.lpp);
@@ -174,6 +178,10 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   c.held = take(round_up(c.n, U));
   c.err = take(round_up(c.n, U));
   c.wenergy = take(round_up(c.n, U));
+  c.plant0 = take(round_up(c.n, U));
+  c.yk = take(round_up(c.n, U));
+  c.hk = take(round_up(c.n, U));
+  c.scratch = take(kSoaSubBlock + 4 * U);
 
   // Taps reversed and front-padded: element i of a padded row of length Lp
   // multiplies the history entry Lp − 1 − i samples before the newest.
@@ -183,7 +191,13 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   if (slow) reversed(c.dec, c.ldp, dec.data(), sh.ld);
   for (std::size_t k = 0; k < c.n; ++k) {
     if (c.lsp) reversed(c.model + k * c.lsp, c.lsp, model.data() + k * sh.ls, sh.ls);
-    if (c.lpp) reversed(c.plant + k * c.lpp, c.lpp, plant.data() + k * sh.lp, sh.lp);
+    if (c.lpp) {
+      // Element i of the window ending one sample back is y(n − lpp + i):
+      // tap s_{lpp − i}, for 1 <= lpp − i < lp.
+      const T* sk = plant.data() + k * sh.lp;
+      c.plant0[k] = sk[0];
+      for (std::size_t j = 1; j < sh.lp; ++j) c.plant[k * c.lpp + c.lpp - j] = sk[j];
+    }
   }
   for (std::size_t i = 0; i < U; ++i) {
     c.mask[i] = (i >= c.m1p - c.m1) ? T(1) : T{};
@@ -204,6 +218,9 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   c.nb_row = nb_row_.data();
   c.nb_col = nb_col_.data();
   c.nb_c = nb_c_.data();
+  nb_off_.clear();
+  for (std::uint32_t l : nb_col_) nb_off_.push_back(l * kTapsChunk * U);
+  c.nb_off = nb_off_.data();
   fn = taps_select<T>(simd, &isa);
 }
 

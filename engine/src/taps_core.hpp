@@ -16,11 +16,15 @@
 //   each sub-block boundary the newest `hist` entries are moved to the front.
 //   The raw inputs of a whole sub-block are copied in at once (planar input
 //   channels are already node-major), so x and s need no per-sample push;
-//   derived signals (u, x′, ū, f, the plant's y) are written at cur;
+//   the signals that do not depend on the weights (u, ū, x′, f) are computed
+//   for the whole sub-block at its start, as FIRs vectorized over time, and
+//   recomputed for one node after a watchdog reset of that node; only y, e
+//   and the plant's y history are written sample by sample;
 // - the strided slow regressor u′ = [f(n), f(n − Δ), …] is read from one of Δ
 //   "phase" lines, each receiving every Δ-th f value, so it is contiguous too;
 // - the combine w_k = Σ_{l∈N_k} c_lk φ_l runs over the CSR neighbour list:
-//   only the non-zero c_lk, as axpys over whole rows.
+//   only the non-zero c_lk, chunk by chunk over the taps right after the
+//   adapt of that chunk, in place (no whole-row φ array).
 //
 // Padding: windows are read padded (the extra, older entries are finite and
 // meet zero weights); the adapt writes zeros to the padding lanes (a select,
@@ -47,6 +51,9 @@ struct TapsLine {
   std::size_t cur = 0;     // index of the newest entry (all nodes)
 };
 
+/// Pad units per chunk of the adapt-combine (taps_kernel.inc).
+inline constexpr std::size_t kTapsChunk = 8;
+
 template <class T>
 struct TapsCore {
   std::size_t n = 0;
@@ -64,18 +71,25 @@ struct TapsCore {
   std::size_t fphase = 0;           // the phase line of the newest f value
 
   T* w = nullptr;       // n × wstride, [w reversed | h reversed], front-padded
-  T* phi = nullptr;     // the same shape: the adapted φ, ψ
+  T* phi = nullptr;     // n × kTapsChunk pad units: φ of one chunk of taps (scratch)
+  const T** rows = nullptr;  // 2n: the fast and slow regressor windows of the current sample
+  T* steps = nullptr;        // 2n: μ1'e_k, μ2'e_k of the current sample
   T* dec = nullptr;     // ldp shared decimator taps, reversed, front-padded
   T* model = nullptr;   // n × lsp, ŝ_k reversed, front-padded
-  T* plant = nullptr;   // n × lpp, s_k reversed, front-padded
+  T* plant = nullptr;   // n × lpp: taps 1.. of s_k for the window ending one sample back (see build)
+  T* plant0 = nullptr;  // n: s_k,0 (the tap of the newest y, kept off the window)
   T* mask = nullptr;    // 2 pad units: 1 where the first unit of the fast (0) / slow (1) row is a real tap
   T* held = nullptr;    // n: ū_k(n)
   T* err = nullptr;     // n: e_k used for adaptation
   T* wenergy = nullptr; // n: ‖w_k‖² + ‖h_k‖² at the end of the last block
+  T* scratch = nullptr; // kSoaSubBlock + 4 pad units: f of one node over a sub-block
+  T* yk = nullptr;      // n: y_k of the current sample (phase-ordered path)
+  T* hk = nullptr;      // n: the plant's history term of the current sample
   // Combine in CSR form: for node k, entries [nb_row[k], nb_row[k+1]) of (nb_col, nb_c).
   const std::uint32_t* nb_row = nullptr;
   const std::uint32_t* nb_col = nullptr;
   const T* nb_c = nullptr;
+  const std::size_t* nb_off = nullptr;  // nb_col · kTapsChunk pad units: φ_l in the chunk scratch
   // Set by the kernel around an input-side watchdog trip: the current frame's
   // raw x and s are then not history yet and stay (they are sanitized next).
   bool keep_current_input = false;

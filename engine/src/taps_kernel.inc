@@ -13,10 +13,6 @@
 // Real-time: no allocation, no locks, no exceptions, no system calls.
 #include "taps_core.hpp"
 
-#if defined(__SSE2__)
-#  include <immintrin.h>
-#endif
-
 #ifndef ANC_TAPS_KERNEL_NAME
 #  error "define ANC_TAPS_KERNEL_NAME before including taps_kernel.inc"
 #endif
@@ -59,52 +55,37 @@ inline V<T> splat(T s) noexcept {
   return (V<T>{} + T(1)) * s;  // s·1 is exact; V{} + s would turn −0 into +0
 }
 
-/// Sum of the lanes, halving (512 → 256 → 128 → 1; the wide adds first).
-/// Not _mm512_reduce_add_*: GCC 12 warns (-Wmaybe-uninitialized) inside it.
-#if defined(__AVX__)
-inline float hsum256(__m256 z) noexcept {
-  __m128 a = _mm_add_ps(_mm256_castps256_ps128(z), _mm256_extractf128_ps(z, 1));
-  a = _mm_add_ps(a, _mm_movehl_ps(a, a));
-  a = _mm_add_ss(a, _mm_movehdup_ps(a));
-  return _mm_cvtss_f32(a);
-}
-inline double hsum256(__m256d z) noexcept {
-  __m128d a = _mm_add_pd(_mm256_castpd256_pd128(z), _mm256_extractf128_pd(z, 1));
-  a = _mm_add_sd(a, _mm_unpackhi_pd(a, a));
-  return _mm_cvtsd_f64(a);
-}
-#endif
-inline float hsum(V<float> v) noexcept {
-#if ANC_TAPS_VECTOR_BYTES == 64 && defined(__AVX512F__)
-  __m256 lo, hi;  // the halves by memcpy: the extract intrinsics warn
-  __builtin_memcpy(&lo, &v, sizeof lo);
-  __builtin_memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
-  return hsum256(_mm256_add_ps(lo, hi));
-#elif ANC_TAPS_VECTOR_BYTES == 32 && defined(__AVX__)
-  __m256 z;
-  __builtin_memcpy(&z, &v, sizeof z);
-  return hsum256(z);
-#else
-  float s = 0.f;
-  for (std::size_t i = 0; i < kW<float>; ++i) s += v[i];
-  return s;
-#endif
-}
-inline double hsum(V<double> v) noexcept {
-#if ANC_TAPS_VECTOR_BYTES == 64 && defined(__AVX512F__)
-  __m256d lo, hi;
-  __builtin_memcpy(&lo, &v, sizeof lo);
-  __builtin_memcpy(&hi, reinterpret_cast<const char*>(&v) + sizeof lo, sizeof hi);
-  return hsum256(_mm256_add_pd(lo, hi));
-#elif ANC_TAPS_VECTOR_BYTES == 32 && defined(__AVX__)
-  __m256d z;
-  __builtin_memcpy(&z, &v, sizeof z);
-  return hsum256(z);
-#else
-  double s = 0.0;
-  for (std::size_t i = 0; i < kW<double>; ++i) s += v[i];
-  return s;
-#endif
+/// Sum of the lanes, halving (512 → 256 → 128 bits → 1 lane; the wide adds
+/// first), all in registers. Vector extensions and __builtin_shufflevector
+/// (GCC >= 12, Clang): intrinsics with memcpy casts went through the stack,
+/// and a wide store does not forward to the narrower reloads.
+template <class T, std::size_t N>
+struct Half {
+  typedef T type __attribute__((vector_size(N * sizeof(T) / 2)));
+};
+template <class T>
+inline T hsum(V<T> v) noexcept {
+  constexpr std::size_t N = kW<T>;
+  if constexpr (N == 16) {
+    const typename Half<T, 16>::type a =
+        __builtin_shufflevector(v, v, 0, 1, 2, 3, 4, 5, 6, 7) + __builtin_shufflevector(v, v, 8, 9, 10, 11, 12, 13, 14, 15);
+    const typename Half<T, 8>::type b = __builtin_shufflevector(a, a, 0, 1, 2, 3) + __builtin_shufflevector(a, a, 4, 5, 6, 7);
+    const typename Half<T, 4>::type c2 = __builtin_shufflevector(b, b, 0, 1) + __builtin_shufflevector(b, b, 2, 3);
+    return c2[0] + c2[1];
+  } else if constexpr (N == 8) {
+    const typename Half<T, 8>::type b = __builtin_shufflevector(v, v, 0, 1, 2, 3) + __builtin_shufflevector(v, v, 4, 5, 6, 7);
+    const typename Half<T, 4>::type c2 = __builtin_shufflevector(b, b, 0, 1) + __builtin_shufflevector(b, b, 2, 3);
+    return c2[0] + c2[1];
+  } else if constexpr (N == 4) {
+    const typename Half<T, 4>::type c2 = __builtin_shufflevector(v, v, 0, 1) + __builtin_shufflevector(v, v, 2, 3);
+    return c2[0] + c2[1];
+  } else if constexpr (N == 2) {
+    return v[0] + v[1];
+  } else {
+    T s{};
+    for (std::size_t i = 0; i < N; ++i) s += v[i];
+    return s;
+  }
 }
 
 template <class T>
@@ -129,7 +110,7 @@ template <class T>
 inline T dot(const T* a, const T* b, std::size_t len) noexcept {
   V<T> a0{}, a1{}, a2{}, a3{};
   dot_acc(a0, a1, a2, a3, a, b, len);
-  return hsum((a0 + a1) + (a2 + a3));
+  return hsum<T>((a0 + a1) + (a2 + a3));
 }
 /// Σ r[i]² over a window whose first pad unit is masked (padding lanes out).
 template <class T>
@@ -146,31 +127,51 @@ inline T masked_power(const T* r, const T* mask, std::size_t len) noexcept {
     const V<T> v = vload(r + i);
     a1 += v * v;
   }
-  return hsum(a0 + a1);
+  return hsum<T>(a0 + a1);
 }
-/// out = keep·w + step·r over len, the first pad unit's padding lanes zero.
+/// out[j] = Σ_i taps[i]·in[j − len + 1 + i] for j in [j0, j1) (in and out point
+/// at frame 0), vectorized over j: four vectors of frames at a time, even and
+/// odd taps in separate sums (eight independent chains). Whole vectors are
+/// computed and stored past j1 (the lines have the slack).
 template <class T>
-inline void adapt_row(T* out, const T* w, const T* r, const T* mask, T keep, T step, std::size_t len) noexcept {
+inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::size_t j0, std::size_t j1) noexcept {
   constexpr std::size_t W = kW<T>;
-  const V<T> kv = splat(keep), sv = splat(step);
-  std::size_t i = 0;
-  for (; i < kUnit<T> && i < len; i += W) {
-    const V<T> v = kv * vload(w + i) + sv * vload(r + i);
-    vstore(out + i, vload(mask + i) != V<T>{} ? v : V<T>{});
+  for (std::size_t j = j0; j < j1; j += 4 * W) {
+    const T* p = in + j + 1 - len;
+    V<T> a0{}, a1{}, a2{}, a3{}, b0{}, b1{}, b2{}, b3{};
+    for (std::size_t i = 0; i < len; i += 2, p += 2) {
+      const V<T> t0 = splat(taps[i]), t1 = splat(taps[i + 1]);
+      a0 += t0 * vload(p);
+      a1 += t0 * vload(p + W);
+      a2 += t0 * vload(p + 2 * W);
+      a3 += t0 * vload(p + 3 * W);
+      b0 += t1 * vload(p + 1);
+      b1 += t1 * vload(p + 1 + W);
+      b2 += t1 * vload(p + 1 + 2 * W);
+      b3 += t1 * vload(p + 1 + 3 * W);
+    }
+    vstore(out + j, a0 + b0);
+    vstore(out + j + W, a1 + b1);
+    vstore(out + j + 2 * W, a2 + b2);
+    vstore(out + j + 3 * W, a3 + b3);
   }
-  for (; i < len; i += W) vstore(out + i, kv * vload(w + i) + sv * vload(r + i));
 }
 
 template <class T>
 struct TapsKernel {
   TapsCore<T>& c;
   SoaSched<T>& sc;
+  std::size_t nf = 0;      // frames of the current sub-block
+  std::size_t tfirst = 0;  // its first slow instant (frame index; >= nf: none)
+  std::size_t fphase0 = 0; // c.fphase at its start
 
   T* node(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride; }
   /// The window of length len of node k ending at the newest entry.
   const T* win(const TapsLine<T>& L, std::size_t k, std::size_t len) const noexcept {
     return L.buf + k * L.stride + L.cur + 1 - len;
   }
+  /// Node k's entry of frame 0 of the sub-block in a fast line.
+  T* at0(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride + L.hist; }
 
   /// Moves the newest `hist` entries of every node to the front.
   void rebase(TapsLine<T>& L) const noexcept {
@@ -185,14 +186,19 @@ struct TapsKernel {
 
   void block(const BlockIo<T>& io) noexcept {
     for (std::size_t t0 = 0; t0 < io.frames; t0 += kSoaSubBlock) {
-      const std::size_t nf = (io.frames - t0 < kSoaSubBlock) ? io.frames - t0 : kSoaSubBlock;
+      nf = (io.frames - t0 < kSoaSubBlock) ? io.frames - t0 : kSoaSubBlock;
+      tfirst = *sc.until_slow;
+      fphase0 = c.fphase;
       for (TapsLine<T>* L : {&c.x, &c.s, &c.u, &c.xf, &c.ub, &c.pl}) rebase(*L);
       for (std::size_t p = 0; p < c.factor && c.f; ++p) rebase(c.f[p]);
-      const bool careful = load_inputs(io, t0, nf);
+      const bool careful = load_inputs(io, t0);
+#ifndef ABL_NODERIVE
+      for (std::size_t k = 0; k < c.n; ++k) derive(k, 0);
+#endif
       if (careful) {
-        for (std::size_t f = 0; f < nf; ++f) sample<true>(io, t0 + f);
+        for (std::size_t f = 0; f < nf; ++f) sample<true>(io, t0, f);
       } else {
-        for (std::size_t f = 0; f < nf; ++f) sample<false>(io, t0 + f);
+        for (std::size_t f = 0; f < nf; ++f) sample<false>(io, t0, f);
       }
     }
     for (std::size_t k = 0; k < c.n; ++k) {
@@ -201,15 +207,55 @@ struct TapsKernel {
     }
   }
 
+  /// The signals of node k that do not depend on the weights, for frames
+  /// [j0, nf) of the sub-block, from its lines as they are now: the decimator
+  /// output u at the slow instants (u line), the held ū (ub line), x′ = ŝ∗x
+  /// (xf line) and f = ŝ∗ū (phase lines). Called for every node at the start
+  /// of a sub-block, and for one node after its histories were reset.
+  void derive(std::size_t k, std::size_t j0) noexcept {
+    const bool slow = c.m2 > 0;
+    const std::size_t D = c.factor;
+    std::size_t first = tfirst;  // first slow instant >= j0
+    if (first < j0) first += (j0 - first + D - 1) / D * D;
+    if (slow) {
+      const T* src = c.s.buf ? at0(c.s, k) : at0(c.x, k);
+      T* ul = at0(c.u, k);
+      for (std::size_t j = first; j < nf; j += D) ul[(j - tfirst) / D] = dot(c.dec, src + j + 1 - c.ldp, c.ldp);
+    }
+    if (!c.filtered) return;
+    const T* model = c.model + k * c.lsp;
+    block_fir(at0(c.xf, k), at0(c.x, k), model, c.lsp, j0, nf);
+    if (!slow) return;
+    T* ub = at0(c.ub, k);
+    const T* ul = at0(c.u, k);
+    T h = j0 == 0 ? c.held[k] : ub[j0 - 1];
+    for (std::size_t j = j0; j < nf; ++j) {
+      if (j == first) {
+        h = ul[(j - tfirst) / D];
+        first += D;
+      }
+      ub[j] = h;
+    }
+    c.held[k] = h;
+    T* fs = c.scratch;
+    block_fir(fs, ub, model, c.lsp, j0, nf);
+    for (std::size_t j = j0; j < nf; ++j) {
+      std::size_t p = fphase0 + 1 + j % D;
+      if (p >= D) p -= D;
+      TapsLine<T>& L = c.f[p];
+      L.buf[k * L.stride + L.hist + j / D] = fs[j];
+    }
+  }
+
   /// Copies the raw inputs of the sub-block behind the newest history entry;
   /// true if any input sample is non-finite (then every sample is checked).
-  bool load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+  bool load_inputs(const BlockIo<T>& io, std::size_t t0) noexcept {
     V<T> probe{};
     const V<T> zero{};
     auto copy = [&](TapsLine<T>& L, const PlanarView<const T>& in) {
       for (std::size_t k = 0; k < c.n; ++k) {
         const T* src = in.data + k * in.stride + t0;
-        T* dst = L.buf + k * L.stride + L.cur + 1;
+        T* dst = at0(L, k);
         std::size_t i = 0;
         for (; i + kW<T> <= nf; i += kW<T>) {
           const V<T> v = vload(src + i);
@@ -237,38 +283,81 @@ struct TapsKernel {
     return bad;
   }
 
+  // --- one sample ------------------------------------------------------------
+  /// y_k = w_k·x_k + h_k·u_k.
+  T node_y(std::size_t k) const noexcept {
+    if (sc.bypass) return T{};
+    const T* wk = c.w + k * c.wstride;
+    V<T> a0{}, a1{}, a2{}, a3{};
+    dot_acc(a0, a1, a2, a3, wk, win(c.x, k, c.m1p), c.m1p);
+    if (c.m2 > 0) dot_acc(a0, a1, a2, a3, wk + c.m1p, win(c.u, k, c.m2p), c.m2p);
+    return hsum<T>((a0 + a1) + (a2 + a3));
+  }
+  /// Σ_{j>=1} s_j·y(n − j): the plant's taps over the y history (the window
+  /// ends one sample back, so it does not wait for this sample's y).
+  T node_plant_history(std::size_t k) const noexcept {
+    return dot(c.plant + k * c.lpp, win(c.pl, k, c.lpp + 1), c.lpp);
+  }
+  /// Output watchdog, e_k, the outputs and the telemetry sums of node k.
+  void node_output(const BlockIo<T>& io, std::size_t t, std::size_t f, std::size_t k, T y, T d,
+                   T plant_history) noexcept {
+    const T lim = c.out_limit;
+    if (!(y <= lim && y >= -lim)) {  // also catches NaN
+      sc.trip(sc.ctx, k);
+      y = T{};
+      derive(k, f + 1);
+    }
+    T e;
+    if (c.mode == static_cast<int>(Mode::anc_offline)) {
+      node(c.pl, k)[c.pl.cur] = y;
+      e = d - (c.plant0[k] * y + plant_history);
+    } else if (c.mode == static_cast<int>(Mode::estimation)) {
+      e = d - y;
+    } else {
+      e = d;
+    }
+    c.err[k] = e;
+    if (io.e.data) io.e.data[k * io.e.stride + t] = e;
+    if (io.y.data) io.y.data[k * io.y.stride + t] = y;
+    if (c.telemetry) {
+      c.acc_e[k] += static_cast<double>(e) * static_cast<double>(e);
+      c.acc_d[k] += static_cast<double>(d) * static_cast<double>(d);
+    }
+  }
+  /// Careful = true (a sub-block with a non-finite input): node after node,
+  /// each checked first, in the reference's order of events. Otherwise phase
+  /// after phase over all nodes (every y, then the watchdog and e in node
+  /// order, then every adapt), so the independent per-node chains
+  /// (dot → sum → e → step) overlap in the out-of-order window instead of
+  /// running one after the other; the events are the same.
   template <bool Careful>
-  void sample(const BlockIo<T>& io, std::size_t t) noexcept {
+  void sample(const BlockIo<T>& io, std::size_t t0, std::size_t f) noexcept {
     std::size_t& until_slow = *sc.until_slow;
     const bool tick = (until_slow == 0);
     until_slow = tick ? c.factor - 1 : until_slow - 1;
     const bool adapt = !sc.frozen && !sc.bypass && (c.every_sample || tick);
     const bool slow = c.m2 > 0;
     const bool offline = c.mode == static_cast<int>(Mode::anc_offline);
-    const bool estimation = c.mode == static_cast<int>(Mode::estimation);
+    const std::size_t t = t0 + f;
 
-    // This frame's entries (x and s were copied in by load_inputs).
+    // This frame's entries (written by load_inputs and derive) become history.
     ++c.x.cur;
     if (c.s.buf) ++c.s.cur;
     if (slow && tick) ++c.u.cur;
-    TapsLine<T>* fl = nullptr;
     if (c.filtered) {
       ++c.xf.cur;
       if (slow) {
         ++c.ub.cur;
         c.fphase = (c.fphase + 1 == c.factor) ? 0 : c.fphase + 1;
-        fl = &c.f[c.fphase];
-        ++fl->cur;
+        ++c.f[c.fphase].cur;
       }
     }
     if (offline) ++c.pl.cur;
 
-    const T lim = c.out_limit;
-    const T keep1 = T(1) - sc.mu1 * c.leakage;
-    const T keep2 = T(1) - sc.mu2 * c.leakage;
-    for (std::size_t k = 0; k < c.n; ++k) {
-      T d = io.d.data ? io.d.data[k * io.d.stride + t] : T{};
-      if constexpr (Careful) {
+    const T* dk = io.d.data ? io.d.data + t : nullptr;
+    if constexpr (Careful) {
+      for (std::size_t k = 0; k < c.n; ++k) {
+        T d = dk ? dk[k * io.d.stride] : T{};
         T& x = node(c.x, k)[c.x.cur];
         T* s = c.s.buf ? &node(c.s, k)[c.s.cur] : nullptr;
         if (!finite(x) || !finite(d) || (s && !finite(*s))) {
@@ -278,103 +367,117 @@ struct TapsKernel {
           if (!finite(x)) x = T{};
           if (!finite(d)) d = T{};
           if (s && !finite(*s)) *s = T{};
+          derive(k, f);
         }
+        const T y = node_y(k);
+        node_output(io, t, f, k, y, d, offline ? node_plant_history(k) : T{});
       }
-      if (slow && tick) {
-        const T u = dot(c.dec, c.s.buf ? win(c.s, k, c.ldp) : win(c.x, k, c.ldp), c.ldp);
-        node(c.u, k)[c.u.cur] = u;
-        c.held[k] = u;
+    } else {
+      T* yv = c.yk;
+      T* hv = c.hk;
+      for (std::size_t k = 0; k < c.n; ++k) {
+        yv[k] = node_y(k);
+        if (offline) hv[k] = node_plant_history(k);
       }
-      const T* model = c.model + k * c.lsp;
-      if (c.filtered) {
-        node(c.xf, k)[c.xf.cur] = dot(model, win(c.x, k, c.lsp), c.lsp);
-        if (slow) {
-          node(c.ub, k)[c.ub.cur] = c.held[k];
-          node(*fl, k)[fl->cur] = dot(model, win(c.ub, k, c.lsp), c.lsp);
-        }
-      }
-      T* wk = c.w + k * c.wstride;
-      T y{};
-      if (!sc.bypass) {
-        V<T> a0{}, a1{}, a2{}, a3{};
-        dot_acc(a0, a1, a2, a3, wk, win(c.x, k, c.m1p), c.m1p);
-        if (slow) dot_acc(a0, a1, a2, a3, wk + c.m1p, win(c.u, k, c.m2p), c.m2p);
-        y = hsum((a0 + a1) + (a2 + a3));
-      }
-      if (!(y <= lim && y >= -lim)) {  // also catches NaN
-        sc.trip(sc.ctx, k);
-        y = T{};
-      }
-      T e;
-      if (offline) {
-        node(c.pl, k)[c.pl.cur] = y;
-        e = d - dot(c.plant + k * c.lpp, win(c.pl, k, c.lpp), c.lpp);
-      } else if (estimation) {
-        e = d - y;
-      } else {
-        e = d;
-      }
-      c.err[k] = e;
-      if (io.e.data) io.e.data[k * io.e.stride + t] = e;
-      if (io.y.data) io.y.data[k * io.y.stride + t] = y;
-      if (c.telemetry) {
-        c.acc_e[k] += static_cast<double>(e) * static_cast<double>(e);
-        c.acc_d[k] += static_cast<double>(d) * static_cast<double>(d);
-      }
-      if (!adapt) continue;
-      // Adapt (only node k's own state): φ_k = keep·w_k + μ'e·r_k.
-      const T* r1 = estimation ? win(c.x, k, c.m1p) : win(c.xf, k, c.m1p);
-      const T* r2 = slow ? (estimation ? win(c.u, k, c.m2p) : win(*fl, k, c.m2p)) : nullptr;
-      T scale = e;
-      if (c.normalized) {
-        T p = masked_power(r1, c.mask, c.m1p);
-        if (slow) p += masked_power(r2, c.mask + kUnit<T>, c.m2p);
-        scale = (T(1) / (c.eps + p)) * e;
-      }
-      T* pk = c.phi + k * c.wstride;
-      adapt_row(pk, wk, r1, c.mask, keep1, sc.mu1 * scale, c.m1p);
-      if (slow) adapt_row(pk + c.m1p, wk + c.m1p, r2, c.mask + kUnit<T>, keep2, sc.mu2 * scale, c.m2p);
+      for (std::size_t k = 0; k < c.n; ++k)
+        node_output(io, t, f, k, yv[k], dk ? dk[k * io.d.stride] : T{}, offline ? hv[k] : T{});
     }
     if (!adapt) return;
     std::size_t& until_combine = *sc.until_combine;
-    if (until_combine != 0) {  // w ← φ
-      --until_combine;
-      T* tmp = c.w;
-      c.w = c.phi;
-      c.phi = tmp;
-      return;
-    }
-    until_combine = c.combine_every - 1;
-    combine();
+    const bool combine = until_combine == 0;
+    until_combine = combine ? c.combine_every - 1 : until_combine - 1;
+    adapt_combine(combine);
   }
 
-  /// w_k = Σ_{l∈N_k} c_lk φ_l, four vectors of a row at a time (l ascending).
-  void combine() noexcept {
-    constexpr std::size_t W = kW<T>;
-    const std::size_t len = c.wstride;
-    for (std::size_t k = 0; k < c.n; ++k) {
-      const std::uint32_t b = c.nb_row[k], e = c.nb_row[k + 1];
-      T* out = c.w + k * len;
-      std::size_t i = 0;
-      for (; i + 4 * W <= len; i += 4 * W) {
-        V<T> a0{}, a1{}, a2{}, a3{};
-        for (std::uint32_t j = b; j < e; ++j) {
-          const V<T> cv = splat(c.nb_c[j]);
-          const T* p = c.phi + c.nb_col[j] * len + i;
-          a0 += cv * vload(p);
-          a1 += cv * vload(p + W);
-          a2 += cv * vload(p + 2 * W);
-          a3 += cv * vload(p + 3 * W);
-        }
-        vstore(out + i, a0);
-        vstore(out + i + W, a1);
-        vstore(out + i + 2 * W, a2);
-        vstore(out + i + 3 * W, a3);
+  /// Adapt then combine, chunk by chunk over the taps (kChunk vectors): φ of
+  /// every node for one chunk goes to scratch, then w_k ← Σ_{l∈N_k} c_lk φ_l
+  /// for that chunk, in place (l ascending). Without a combine, w ← φ. The
+  /// working set of a chunk stays in L1, and there is no whole-row φ array
+  /// (at N = 10, M1 + M2 = 320 the rows alone would fill most of L1).
+  /// Everything is hoisted into locals: the vector stores are memcpys, which
+  /// the compiler must assume may alias the core.
+  void adapt_combine(bool combine) noexcept {
+    constexpr std::size_t W = kW<T>, CW = kTapsChunk * kUnit<T>;
+    const std::size_t n = c.n, len = c.wstride;
+    const bool slow = c.m2 > 0;
+    const bool estimation = c.mode == static_cast<int>(Mode::estimation);
+    T* const w = c.w;
+    T* const tmp = c.phi;  // n × CW
+    const T** const r1 = c.rows;
+    const T** const r2 = c.rows + n;
+    T* const s1 = c.steps;
+    T* const s2 = c.steps + n;
+    for (std::size_t k = 0; k < n; ++k) {
+      r1[k] = estimation ? win(c.x, k, c.m1p) : win(c.xf, k, c.m1p);
+      r2[k] = slow ? (estimation ? win(c.u, k, c.m2p) : win(c.f[c.fphase], k, c.m2p)) : nullptr;
+      T scale = c.err[k];
+      if (c.normalized) {
+        T p = masked_power(r1[k], c.mask, c.m1p);
+        if (slow) p += masked_power(r2[k], c.mask + kUnit<T>, c.m2p);
+        scale = (T(1) / (c.eps + p)) * scale;
       }
-      for (; i < len; i += W) {
-        V<T> a{};
-        for (std::uint32_t j = b; j < e; ++j) a += splat(c.nb_c[j]) * vload(c.phi + c.nb_col[j] * len + i);
-        vstore(out + i, a);
+      s1[k] = sc.mu1 * scale;
+      s2[k] = sc.mu2 * scale;
+    }
+    const std::uint32_t* const row = c.nb_row;
+    const std::size_t* const off = c.nb_off;  // l·CW
+    const T* const cw = c.nb_c;
+    for (int seg = 0; seg < (slow ? 2 : 1); ++seg) {
+      const std::size_t base = seg ? c.m1p : 0, seglen = seg ? c.m2p : c.m1p;
+      const T keep = T(1) - (seg ? sc.mu2 : sc.mu1) * c.leakage;
+      const T* const mask = c.mask + (seg ? kUnit<T> : 0);
+      const T* const* const rr = seg ? r2 : r1;
+      const T* const st = seg ? s2 : s1;
+      for (std::size_t i0 = 0; i0 < seglen; i0 += CW) {
+        const std::size_t nv = (seglen - i0 < CW ? seglen - i0 : CW);
+        for (std::size_t k = 0; k < n; ++k) {
+          T* const out = combine ? tmp + k * CW : w + k * len + base + i0;
+          const T* const wk = w + k * len + base + i0;
+          const T* const rk = rr[k] + i0;
+          const V<T> kv = splat(keep), sv = splat(st[k]);
+          std::size_t i = 0;
+          if (i0 == 0) {  // the first pad unit: padding lanes stay zero
+            for (; i < kUnit<T>; i += W) {
+              const V<T> v = kv * vload(wk + i) + sv * vload(rk + i);
+              vstore(out + i, vload(mask + i) != V<T>{} ? v : V<T>{});
+            }
+          }
+          for (; i < nv; i += W) vstore(out + i, kv * vload(wk + i) + sv * vload(rk + i));
+        }
+        if (!combine) continue;
+        for (std::size_t k = 0; k < n; ++k) {
+          const std::uint32_t b = row[k], e = row[k + 1];
+          T* const out = w + k * len + base + i0;
+          std::size_t i = 0;
+          for (; i + 8 * W <= nv; i += 8 * W) {
+            V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
+            for (std::uint32_t j = b; j < e; ++j) {
+              const V<T> cv = splat(cw[j]);
+              const T* p = tmp + off[j] + i;
+              a0 += cv * vload(p);
+              a1 += cv * vload(p + W);
+              a2 += cv * vload(p + 2 * W);
+              a3 += cv * vload(p + 3 * W);
+              a4 += cv * vload(p + 4 * W);
+              a5 += cv * vload(p + 5 * W);
+              a6 += cv * vload(p + 6 * W);
+              a7 += cv * vload(p + 7 * W);
+            }
+            vstore(out + i, a0);
+            vstore(out + i + W, a1);
+            vstore(out + i + 2 * W, a2);
+            vstore(out + i + 3 * W, a3);
+            vstore(out + i + 4 * W, a4);
+            vstore(out + i + 5 * W, a5);
+            vstore(out + i + 6 * W, a6);
+            vstore(out + i + 7 * W, a7);
+          }
+          for (; i < nv; i += W) {
+            V<T> a{};
+            for (std::uint32_t j = b; j < e; ++j) a += splat(cw[j]) * vload(tmp + off[j] + i);
+            vstore(out + i, a);
+          }
+        }
       }
     }
   }

@@ -25,6 +25,7 @@ struct BenchOptions {
   std::size_t nodes = 10, block = 1, m1 = 16, m2 = 8, ls = 8;
   double seconds = 2.0;
   bool reference = false, exact = false, peak = false;
+  std::string layout = "auto";
 };
 
 template <class Eng, class T>
@@ -35,6 +36,9 @@ void run_bench(const BenchOptions& o) {
   bench::Sizes sz{o.m1, o.m2, o.ls};
   EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
   c.bit_exact = o.exact;
+  c.layout = o.layout == "lanes"  ? EngineConfig::Layout::node_lanes
+             : o.layout == "taps" ? EngineConfig::Layout::tap_lanes
+                                  : EngineConfig::Layout::automatic;
   Eng engine(c);
   bench::Signals<T> sig = bench::make_signals<T>(o.nodes, 8192);
   std::size_t t = 0;
@@ -106,10 +110,16 @@ void add_bench(CLI::App& app) {
                 "Time the scalar reference path instead of the optimized one (f32, f64)");
   sub->add_flag("--exact", o->exact,
                 "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
+  sub->add_option("--layout", o->layout,
+                  "Optimized path layout: auto (taps for M1 + M2 >= 64), lanes (nodes in vector lanes), "
+                  "taps (node-major, taps in lanes; diffusion, fast variant)")
+      ->check(CLI::IsMember({"auto", "lanes", "taps"}))
+      ->capture_default_str();
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
   sub->callback([o] {
     if (o->kernel == "q15") {
-      if (o->reference || o->exact) throw CLI::ValidationError("--reference/--exact", "apply to f32 and f64 only");
+      if (o->reference || o->exact || o->layout != "auto")
+        throw CLI::ValidationError("--reference/--exact/--layout", "apply to f32 and f64 only");
       run_bench<EngineQ15, std::int16_t>(*o);
     } else if (o->kernel == "f64") {
       run_bench<Engine<double>, double>(*o);
