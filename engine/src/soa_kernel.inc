@@ -155,6 +155,16 @@ inline bool finite(T v) noexcept {
   return (v - v) == T{};  // false for ±Inf and NaN
 }
 
+/// Compile-time index packs (no standard-library templates in the kernels).
+template <std::size_t... J>
+struct Seq {};
+template <std::size_t N, std::size_t... J>
+struct MakeSeq : MakeSeq<N - 1, N - 1, J...> {};
+template <std::size_t... J>
+struct MakeSeq<0, J...> {
+  using type = Seq<J...>;
+};
+
 /// CH > 0: the lanes are exactly CH vectors (a compile-time row stride, no
 /// chunk loops: the common small networks); CH = 0: any lane count.
 template <class T, std::size_t CH>
@@ -256,6 +266,34 @@ struct Kernel {
     return acc;
   }
 
+  /// In-register transpose of W rows of W lanes (r[i][j] ↔ r[j][i]): log2 W
+  /// stages, each swapping the off-diagonal S×S blocks of every 2S×2S block
+  /// with two-source shuffles (vpermt2ps/pd, constant masks); everything
+  /// unrolled at compile time, so r stays in registers. Used for the planar
+  /// ↔ SoA copies when the lanes are one vector (CH = 1), in place of W·n
+  /// scalar loads and stores per group of W frames.
+  template <std::size_t S, bool Hi, std::size_t... J>
+  static IV<T> stage_mask(Seq<J...>) noexcept {
+    using E = typename IVecOf<T>::elem;
+    return IV<T>{static_cast<E>(Hi ? ((J & S) ? W + J : J + S) : ((J & S) ? W + J - S : J))...};
+  }
+  template <std::size_t S>
+  static void transpose_stage(V<T>* r) noexcept {
+    const IV<T> lo = stage_mask<S, false>(typename MakeSeq<W>::type{});
+    const IV<T> hi = stage_mask<S, true>(typename MakeSeq<W>::type{});
+#pragma GCC unroll 16
+    for (std::size_t i = 0; i < W; ++i) {
+      if ((i & S) != 0) continue;
+      const V<T> a = r[i], b = r[i + S];
+      r[i] = __builtin_shuffle(a, b, lo);
+      r[i + S] = __builtin_shuffle(a, b, hi);
+    }
+    if constexpr (S > 1) transpose_stage<S / 2>(r);
+  }
+  static void transpose(V<T>* r) noexcept { transpose_stage<W / 2>(r); }
+  static constexpr bool kVectorTranspose = CH == 1 && (W == 8 || W == 16);
+  static constexpr bool kVectorOutputs = false;
+
   // --- one block ------------------------------------------------------------
   void block(const BlockIo<T>& io) noexcept {
     for (std::size_t t0 = 0; t0 < io.frames; t0 += kSoaSubBlock) {
@@ -277,18 +315,37 @@ struct Kernel {
   /// mask of the frames with a non-finite input (those run in reference order;
   /// per frame, so that the result does not depend on the block split).
   std::uint64_t load_inputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+    std::size_t f0 = 0;  // frames [0, f0) copied by whole transposed groups
+    if constexpr (kVectorTranspose) {
+      auto group = [&](const T* data, std::size_t stride, T* dst, std::size_t fg) {
+        V<T> r[W];
+#pragma GCC unroll 16
+        for (std::size_t k = 0; k < W; ++k) r[k] = (data && k < c.n) ? vload(data + k * stride + t0 + fg) : V<T>{};
+        transpose(r);
+#pragma GCC unroll 16
+        for (std::size_t f = 0; f < W; ++f) vstore(dst + (fg + f) * W, r[f]);
+      };
+      for (; f0 + W <= nf; f0 += W) {
+        group(io.x.data, io.x.stride, c.xin, f0);
+        group(io.d.data, io.d.stride, c.din, f0);
+        if (c.separate_slow) {
+          const PlanarView<const T>& sv = io.slow.data ? io.slow : io.x;
+          group(sv.data, sv.stride, c.sin, f0);
+        }
+      }
+    }
     for (std::size_t k = 0; k < c.n; ++k) {
       const T* xp = io.x.data + k * io.x.stride + t0;
-      for (std::size_t f = 0; f < nf; ++f) c.xin[f * P() + k] = xp[f];
+      for (std::size_t f = f0; f < nf; ++f) c.xin[f * P() + k] = xp[f];
       if (io.d.data) {
         const T* dp = io.d.data + k * io.d.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) c.din[f * P() + k] = dp[f];
+        for (std::size_t f = f0; f < nf; ++f) c.din[f * P() + k] = dp[f];
       } else {
-        for (std::size_t f = 0; f < nf; ++f) c.din[f * P() + k] = T{};
+        for (std::size_t f = f0; f < nf; ++f) c.din[f * P() + k] = T{};
       }
-      if (c.separate_slow) {
-        const T* sp = io.slow.data + k * io.slow.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) c.sin[f * P() + k] = sp[f];
+      if (c.separate_slow) {  // as the reference: no slow input = x
+        const T* sp = io.slow.data ? io.slow.data + k * io.slow.stride + t0 : xp;
+        for (std::size_t f = f0; f < nf; ++f) c.sin[f * P() + k] = sp[f];
       }
     }
     // Inf·0 and NaN·0 are NaN: one probe vector per frame, and a quick
@@ -322,14 +379,33 @@ struct Kernel {
   }
 
   void store_outputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
+    std::size_t f0 = 0;
+    // The outputs stay scalar: whole-vector stores into planar rows that are
+    // congruent modulo 4 KiB (as in the benchmark's buffers) measured slower
+    // (130–146 against 118 ns/sample, paper sizes, N = 10), the inputs gain.
+    if constexpr (kVectorTranspose && kVectorOutputs) {
+      auto group = [&](const T* src, T* data, std::size_t stride, std::size_t fg) {
+        V<T> r[W];
+#pragma GCC unroll 16
+        for (std::size_t f = 0; f < W; ++f) r[f] = vload(src + (fg + f) * W);
+        transpose(r);
+#pragma GCC unroll 16
+        for (std::size_t k = 0; k < W; ++k)
+          if (k < c.n) vstore(data + k * stride + t0 + fg, r[k]);
+      };
+      for (; f0 + W <= nf; f0 += W) {
+        if (io.e.data) group(c.eout, io.e.data, io.e.stride, f0);
+        if (io.y.data) group(c.yout, io.y.data, io.y.stride, f0);
+      }
+    }
     for (std::size_t k = 0; k < c.n; ++k) {
       if (io.e.data) {
         T* ep = io.e.data + k * io.e.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) ep[f] = c.eout[f * P() + k];
+        for (std::size_t f = f0; f < nf; ++f) ep[f] = c.eout[f * P() + k];
       }
       if (io.y.data) {
         T* yp = io.y.data + k * io.y.stride + t0;
-        for (std::size_t f = 0; f < nf; ++f) yp[f] = c.yout[f * P() + k];
+        for (std::size_t f = f0; f < nf; ++f) yp[f] = c.yout[f * P() + k];
       }
       if (c.telemetry) {
         double ae = 0.0, ad = 0.0;
@@ -350,22 +426,28 @@ struct Kernel {
     const bool tick = (until_slow == 0);
     until_slow = tick ? c.factor - 1 : until_slow - 1;
     const bool adapt = !sc.frozen && !sc.bypass && (c.every_sample || tick);
+    // CH = 1, fast path: e (and then μ'e) stays in a register from the
+    // output to the φ rows, instead of a store and reload at every step of
+    // the sample-to-sample chain y → e → step → φ → combine → next y.
+    V<T> ev{};
+    bool in_reg = false;
     if (careful) {
       careful_sample(f, tick);
     } else {
-      fast_sample(f, tick);
+      in_reg = fast_sample(f, tick, ev);
     }
     if (adapt) {
       if (c.centralized) {
         adapt_centralized();
       } else {
-        adapt_diffusion();
+        adapt_diffusion(in_reg ? &ev : nullptr);
       }
     }
   }
 
   // --- the vector sample ------------------------------------------------------
-  void fast_sample(std::size_t f, bool tick) noexcept {
+  /// Returns true with e in `ev` when the lanes are one vector (CH = 1).
+  bool fast_sample(std::size_t f, bool tick, V<T>& ev) noexcept {
     const std::size_t save_x = c.x.pos, save_s = c.s.pos, save_u = c.u.pos, save_xf = c.xf.pos,
                       save_ub = c.ub.pos, save_f = c.f.pos;
     const bool slow = c.m2 > 0;
@@ -400,12 +482,14 @@ struct Kernel {
     }
 
     T* yr = c.yout + f * P();
+    V<T> y0{};  // y of chunk 0, kept in a register for CH = 1
     if (sc.bypass) {
       for (std::size_t q = 0; q < NC(); ++q) vstore(yr + q * W, V<T>{});
     } else {
       for (std::size_t q = 0; q < NC(); ++q) {
         const V<T> a0 = dotv(c.w + q * W, slot(c.x, 0) + q * W, c.m1);
         const V<T> a1 = dotv(c.h + q * W, slot(c.u, 0) + q * W, c.m2);
+        if (q == 0) y0 = a0 + a1;
         vstore(yr + q * W, a0 + a1);
       }
       // Watchdog on the output (!(|y| <= limit) also catches NaN); padding
@@ -413,7 +497,7 @@ struct Kernel {
       const T lim = c.out_limit;
       IV<T> ok = IV<T>{} - 1;
       for (std::size_t q = 0; q < NC(); ++q) {
-        const V<T> yv = vload(yr + q * W);
+        const V<T> yv = (CH == 1) ? y0 : vload(yr + q * W);
         ok &= (yv <= splat(lim)) & (yv >= splat(-lim));
       }
       const bool bad = !all_set<T>(ok);
@@ -426,7 +510,7 @@ struct Kernel {
           if (slow)
             for (std::size_t i = 0; i < P(); ++i) c.held[i] = c.tmp[i];
           careful_sample(f, tick);
-          return;
+          return false;
         }
         for (std::size_t k = 0; k < c.n; ++k) {
           if (!(yr[k] <= lim && yr[k] >= -lim)) {
@@ -434,11 +518,30 @@ struct Kernel {
             yr[k] = T{};
           }
         }
+        y0 = vload(yr);
       }
     }
 
     const T* dr = c.din + f * P();
     T* er = c.eout + f * P();
+    if constexpr (CH == 1 && !kExact) {
+      // e in registers; the plant's taps 1.. over the y history (older rows)
+      // are added to tap 0 times this y, so the plant does not reload the y
+      // it has just stored.
+      const V<T> yv = y0;
+      if (c.mode == static_cast<int>(Mode::anc_offline)) {
+        advance(c.pl);
+        put(c.pl, 0, yv);
+        ev = vload(dr) - (vload(c.plant) * yv + dotv(c.plant + P(), slot(c.pl, 1), c.lp - 1));
+      } else if (c.mode == static_cast<int>(Mode::estimation)) {
+        ev = vload(dr) - yv;
+      } else {
+        ev = vload(dr);
+      }
+      vstore(er, ev);
+      vstore(c.err, ev);
+      return true;
+    }
     if (c.mode == static_cast<int>(Mode::anc_offline)) {
       advance(c.pl);
       for (std::size_t q = 0; q < NC(); ++q) put(c.pl, q, vload(yr + q * W));
@@ -450,6 +553,7 @@ struct Kernel {
       for (std::size_t q = 0; q < NC(); ++q) vstore(er + q * W, vload(dr + q * W));
     }
     for (std::size_t q = 0; q < NC(); ++q) vstore(c.err + q * W, vload(er + q * W));
+    return false;
   }
 
   // --- the reference-order sample (non-finite input, centralized trips) ------
@@ -554,21 +658,27 @@ struct Kernel {
     return dotv(slot(c.u, 0) + q * W, slot(c.u, 0) + q * W, c.m2);
   }
 
-  void adapt_diffusion() noexcept {
+  /// ein: e of the one lane vector in a register (CH = 1), or nullptr (from c.err).
+  void adapt_diffusion(const V<T>* ein) noexcept {
     const T keep1 = T(1) - sc.mu1 * c.leakage;
     const T keep2 = T(1) - sc.mu2 * c.leakage;
     T* step1 = c.steps;
     T* step2 = c.steps + P();
+    V<T> s1v{}, s2v{};  // the steps of chunk 0 (registers, for CH = 1)
     for (std::size_t q = 0; q < NC(); ++q) {
-      V<T> scale = vload(c.err + q * W);
+      V<T> scale = (ein && q == 0) ? *ein : vload(c.err + q * W);
       if (c.normalized) {
         const V<T> p1 = dotv(fast_reg(0) + q * W, fast_reg(0) + q * W, c.m1);
         const V<T> p2 = slow_power(q);
         scale = (splat(T(1)) / (splat(c.eps) + (p1 + p2))) * scale;
       }
-      vstore(step1 + q * W, splat(sc.mu1) * scale);
-      vstore(step2 + q * W, splat(sc.mu2) * scale);
+      s1v = splat(sc.mu1) * scale;
+      s2v = splat(sc.mu2) * scale;
+      vstore(step1 + q * W, s1v);
+      vstore(step2 + q * W, s2v);
     }
+    const V<T>* sr1 = (CH == 1 && ein) ? &s1v : nullptr;
+    const V<T>* sr2 = (CH == 1 && ein) ? &s2v : nullptr;
     std::size_t& until_combine = *sc.until_combine;
     bool combine = true;
     if (until_combine != 0) {
@@ -585,8 +695,8 @@ struct Kernel {
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
     if (combine && permute && kMixedCombine &&
         c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours) {
-      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
-      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
       combine_rows_mixed(c.w, c.tmp, c.m1);
       combine_rows_mixed(c.h, c.tmp + c.m1 * P(), c.m2);
       return;
@@ -594,14 +704,14 @@ struct Kernel {
     if (combine && !permute) {
       // All φ rows first, then the combine reads them: the narrow reloads of
       // a row then find its store long retired (see kPermuteMaxRows).
-      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1);
-      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2);
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
       combine_rows(c.w, c.tmp, c.m1);
       combine_rows(c.h, c.tmp + c.m1 * P(), c.m2);
       return;
     }
-    update_rows(c.w, c.m1, r1, P(), keep1, step1, combine);
-    update_rows(c.h, c.m2, r2, rs2, keep2, step2, combine);
+    update_rows(c.w, c.m1, r1, P(), keep1, step1, combine, sr1);
+    update_rows(c.h, c.m2, r2, rs2, keep2, step2, combine, sr2);
   }
 
   /// φ rows = keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ), kGroup rows
@@ -611,11 +721,11 @@ struct Kernel {
   /// variants; the fast one contracts the products into FMAs.
   /// (keep = 1 needs no branch: 1·w is exact.)
   void update_rows(T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, const T* step,
-                   bool combine) noexcept {
+                   bool combine, const V<T>* sreg) noexcept {
     const V<T> kv = splat(keep);
     if constexpr (kPermuteCombine && CH == 1) {
       if (combine && c.m1 + c.m2 <= kPermuteMaxRows) {
-        update_rows_permute(wt, rows, rb, rs, kv, vload(step));
+        update_rows_permute(wt, rows, rb, rs, kv, sreg ? *sreg : vload(step));
         return;
       }
     }
@@ -670,9 +780,15 @@ struct Kernel {
   }
 
   /// φ rows out[i] = keep·w[i] + step·r[i] (no combine, or its first phase).
-  void phi_rows(T* out, const T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep,
-                const T* step) noexcept {
+  void phi_rows(T* out, const T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, const T* step,
+                const V<T>* sreg) noexcept {
     const V<T> kv = splat(keep);
+    if (sreg) {  // CH = 1, the step in a register
+      const V<T> sv = *sreg;
+      for (std::size_t i = 0; i < rows; ++i, out += P(), wt += P(), rb += rs)
+        vstore(out, kv * vload(wt) + sv * vload(rb));
+      return;
+    }
     for (std::size_t i = 0; i < rows; ++i, out += P(), wt += P(), rb += rs)
       for (std::size_t q = 0; q < NC(); ++q)
         vstore(out + q * W, kv * vload(wt + q * W) + vload(step + q * W) * vload(rb + q * W));
@@ -725,28 +841,14 @@ struct Kernel {
   /// per-element order (l ascending).
   void combine_rows_mixed(T* wt, const T* phi, std::size_t rows) noexcept {
 #if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    std::size_t i0 = 0;
+    // 16 rows per pass where possible (the per-neighbour overhead, index
+    // vector, column load and loop, is shared by twice the rows), then 8.
+    for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) combine_group<2 * kGroup, 2 * kPermuteRows>(wt, phi, i0);
+    for (; i0 + kGroup <= rows; i0 += kGroup) combine_group<kGroup, kPermuteRows>(wt, phi, i0);
     using E = typename IVecOf<T>::elem;
     const std::uint32_t* lb = c.chunk_l + c.chunk_row[0];
     const std::uint32_t* le = c.chunk_l + c.chunk_row[1];
-    std::size_t i0 = 0;
-    for (; i0 + kGroup <= rows; i0 += kGroup) {
-      const T* t = phi + i0 * W;
-      V<T> p[kPermuteRows], a[kGroup];
-      for (std::size_t r = 0; r < kPermuteRows; ++r) p[r] = vload(t + r * W);
-      for (std::size_t r = 0; r < kGroup; ++r) a[r] = V<T>{};
-      for (const std::uint32_t* j = lb; j != le; ++j) {
-        const std::size_t l = *j;
-        const V<T> cv = vload(c.comb + l * W);
-        const IV<T> ix = IV<T>{} + static_cast<E>(l);
-#pragma GCC unroll 8
-        for (std::size_t r = 0; r < kPermuteRows; ++r) a[r] += __builtin_shuffle(p[r], ix) * cv;
-#pragma GCC unroll 8
-        for (std::size_t r = kPermuteRows; r < kGroup; ++r) a[r] += splat(t[r * W + l]) * cv;
-      }
-      T* o = wt + i0 * W;
-#pragma GCC unroll 8
-      for (std::size_t r = 0; r < kGroup; ++r) vstore(o + r * W, a[r]);
-    }
     for (; i0 < rows; ++i0) {
       const V<T> p = vload(phi + i0 * W);
       V<T> a{};
@@ -758,6 +860,34 @@ struct Kernel {
     combine_rows(wt, phi, rows);
 #endif
   }
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+  /// G rows from i0: the first PR broadcast lane l by a permute of the row,
+  /// the others by a broadcast load (l ascending per element).
+  template <std::size_t G, std::size_t PR>
+  void combine_group(T* wt, const T* phi, std::size_t i0) noexcept {
+    using E = typename IVecOf<T>::elem;
+    const std::uint32_t* lb = c.chunk_l + c.chunk_row[0];
+    const std::uint32_t* le = c.chunk_l + c.chunk_row[1];
+    const T* t = phi + i0 * W;
+    V<T> p[PR], a[G];
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < PR; ++r) p[r] = vload(t + r * W);
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) a[r] = V<T>{};
+    for (const std::uint32_t* j = lb; j != le; ++j) {
+      const std::size_t l = *j;
+      const V<T> cv = vload(c.comb + l * W);
+      const IV<T> ix = IV<T>{} + static_cast<E>(l);
+#pragma GCC unroll 16
+      for (std::size_t r = 0; r < PR; ++r) a[r] += __builtin_shuffle(p[r], ix) * cv;
+#pragma GCC unroll 16
+      for (std::size_t r = PR; r < G; ++r) a[r] += splat(t[r * W + l]) * cv;
+    }
+    T* o = wt + i0 * W;
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) vstore(o + r * W, a[r]);
+  }
+#endif
 
   /// update_rows with combine for one vector of lanes (CH = 1): φ rows stay in
   /// registers; lane l is broadcast by a permute. Same per-element order.

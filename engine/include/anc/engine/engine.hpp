@@ -106,7 +106,7 @@ struct EngineConfig {
 };
 
 /// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes.
-inline constexpr std::size_t kTapLanesMinTaps = 64;
+inline constexpr std::size_t kTapLanesMinTaps = 160;
 
 /// Planar channel view: channel k starts at data + k·stride.
 template <class T>
