@@ -32,6 +32,10 @@ set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp s
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
   src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
+# The node-major kernels loop over runtime tap counts (measured: -funroll-loops
+# ~5 % faster at M1 = 256, M2 = 64, Ls = 128, N = 10).
+set_property(SOURCE src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp
+  APPEND PROPERTY COMPILE_OPTIONS -funroll-loops)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   foreach(v soa_kernel_ soa_kernel_fast_ taps_kernel_)
     set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
