@@ -1,12 +1,14 @@
 // Issue test 9: Engine::process() allocates nothing. Global operator new and
 // malloc/calloc/realloc are replaced by counting versions; the test asserts
-// zero calls over 10⁴ blocks after warm-up, for float and double and the
-// three modes, with control messages and telemetry flowing.
+// zero calls over 10⁴ blocks after warm-up, for float and double, the three
+// modes and both optimized layouts (nodes in lanes, taps in lanes), with
+// control messages, a node reset and telemetry flowing.
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <string>
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
@@ -55,8 +57,9 @@ using namespace anc;
 namespace {
 
 template <class T>
-long allocations_during_process(Mode mode) {
+long allocations_during_process(Mode mode, EngineConfig::Layout layout = EngineConfig::Layout::node_lanes) {
   EngineConfig c;
+  c.layout = layout;
   c.mode = mode;
   c.nodes = 10;
   c.normalized = true;
@@ -66,6 +69,8 @@ long allocations_during_process(Mode mode) {
   c.telemetry_capacity = 64;
   c.measure_time = true;
   Engine<T> engine(c);
+  const std::string kernel = engine.kernel_name();
+  EXPECT_EQ(kernel.rfind(layout == EngineConfig::Layout::tap_lanes ? "taps-" : "soa-", 0), 0u) << kernel;
   const std::size_t block = 64;
   Rng rng(1);
   const auto x = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
@@ -112,4 +117,11 @@ TEST(Realtime, ProcessNeverAllocatesFloat) {
 
 TEST(Realtime, ProcessNeverAllocatesDouble) {
   EXPECT_EQ(allocations_during_process<double>(Mode::anc_offline), 0);
+}
+
+TEST(Realtime, TapLanesLayoutNeverAllocates) {
+  for (Mode m : {Mode::anc_offline, Mode::estimation, Mode::anc_live}) {
+    EXPECT_EQ(allocations_during_process<float>(m, EngineConfig::Layout::tap_lanes), 0);
+    EXPECT_EQ(allocations_during_process<double>(m, EngineConfig::Layout::tap_lanes), 0);
+  }
 }

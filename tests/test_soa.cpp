@@ -3,7 +3,11 @@
 // schedule, combine_every, NLMS/leakage option, slow-channel source, block
 // split, node count (one and several vector chunks, with padding lanes),
 // non-finite inputs, output-watchdog trips, and every instruction-set variant
-// the CPU runs, in both SoA variants:
+// the CPU runs, for both optimized layouts: nodes in lanes (SoA, both
+// variants below) and taps in lanes (node-major, EngineConfig::Layout::
+// tap_lanes; fast variant only, diffusion only: centralized falls back to
+// SoA, which the test checks by the kernel name). The "_long" cases (37 + 19
+// taps, 20-tap paths, Δ = 3) span several 64-byte pad units per row:
 //
 // - bit_exact = true: the kernels sum every per-node quantity in the
 //   reference's order and are compiled without FP contraction, so on the
