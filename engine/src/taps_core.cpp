@@ -139,15 +139,17 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
       {&c.pl, c.lpp + 1, kSoaSubBlock, c.lpp > 0},  // the plant window ends one sample back
   };
   for (TapsLine<T>& L : f_lines_) lines.push_back({&L, c.m2p, per_slow, true});
-  // Strides: room for 4 pad units of slack (the block FIRs compute whole
-  // vectors past the last frame) and a whole number of 64-byte units plus
-  // one, so that the same tap of consecutive nodes does not share an address
-  // modulo 4 KiB.
+  // Room for kTapsRebaseEvery sub-blocks between rebases; strides with a
+  // pad unit of slack (the block FIRs compute whole vectors past the last
+  // frame), a whole number of 64-byte units plus one, so that the same tap of
+  // consecutive nodes does not share an address modulo 4 KiB.
   std::size_t total = 0;
   for (Want& l : lines) {
     if (!l.used) continue;
     l.line->hist = l.window - 1;
-    l.line->stride = round_up(l.window - 1 + l.fresh + 4 * U, U) + U;
+    l.line->fresh = l.fresh;
+    l.line->room = l.line->hist + kTapsRebaseEvery * l.fresh;
+    l.line->stride = round_up(l.line->room + U, U) + U;
     total += c.n * l.line->stride;
   }
   total += c.n * (c.wstride + kTapsChunk * U) + 2 * round_up(c.n, U) + c.ldp + c.n * (c.lsp + c.lpp) + 2 * U + 6 * round_up(c.n, U) + kSoaSubBlock +

@@ -12,8 +12,9 @@
 //   per node, so that y = Σ_i w_i·x(n − i) is a dot product of the row with
 //   the newest m1p entries of an ascending-time history;
 // - every history is a *linear* buffer per node in ascending time, newest
-//   entry at `cur` (shared by all nodes). A window of length L ends at cur; at
-//   each sub-block boundary the newest `hist` entries are moved to the front.
+//   entry at `cur` (shared by all nodes). A window of length L ends at cur;
+//   when a line has no room for another sub-block, the newest `hist` entries
+//   are moved to the front (every few sub-blocks, not every call).
 //   The raw inputs of a whole sub-block are copied in at once (planar input
 //   channels are already node-major), so x and s need no per-sample push;
 //   the signals that do not depend on the weights (u, ū, x′, f) are computed
@@ -49,10 +50,15 @@ struct TapsLine {
   std::size_t stride = 0;  // elements per node
   std::size_t hist = 0;    // entries kept across a sub-block boundary (longest padded window − 1)
   std::size_t cur = 0;     // index of the newest entry (all nodes)
+  std::size_t fresh = 0;   // most new entries in one sub-block
+  std::size_t room = 0;    // entries usable before a rebase (hist + several sub-blocks)
+  std::size_t base = 0;    // kernel: index of the current sub-block's first entry
 };
 
 /// Pad units per chunk of the adapt-combine (taps_kernel.inc).
 inline constexpr std::size_t kTapsChunk = 8;
+/// Sub-blocks of fresh entries a history line holds between rebases.
+inline constexpr std::size_t kTapsRebaseEvery = 4;
 
 template <class T>
 struct TapsCore {

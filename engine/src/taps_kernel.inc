@@ -131,12 +131,16 @@ inline T masked_power(const T* r, const T* mask, std::size_t len) noexcept {
 }
 /// out[j] = Σ_i taps[i]·in[j − len + 1 + i] for j in [j0, j1) (in and out point
 /// at frame 0), vectorized over j: four vectors of frames at a time, even and
-/// odd taps in separate sums (eight independent chains). Whole vectors are
-/// computed and stored past j1 (the lines have the slack).
+/// odd taps in separate sums (eight independent chains), then single vectors.
+/// The last vector is computed and stored whole past j1 (the lines have a
+/// pad unit of slack). Every output lane sums its taps in the same order
+/// whichever loop computes it, so x′ and f do not depend on the block split
+/// (a per-frame dot product for short tails would, and test_soa catches it).
 template <class T>
 inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::size_t j0, std::size_t j1) noexcept {
   constexpr std::size_t W = kW<T>;
-  for (std::size_t j = j0; j < j1; j += 4 * W) {
+  std::size_t j = j0;
+  for (; j + 4 * W <= j1; j += 4 * W) {
     const T* p = in + j + 1 - len;
     V<T> a0{}, a1{}, a2{}, a3{}, b0{}, b1{}, b2{}, b3{};
     for (std::size_t i = 0; i < len; i += 2, p += 2) {
@@ -155,6 +159,15 @@ inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::
     vstore(out + j + 2 * W, a2 + b2);
     vstore(out + j + 3 * W, a3 + b3);
   }
+  for (; j < j1; j += W) {
+    const T* p = in + j + 1 - len;
+    V<T> a0{}, b0{};
+    for (std::size_t i = 0; i < len; i += 2, p += 2) {
+      a0 += splat(taps[i]) * vload(p);
+      b0 += splat(taps[i + 1]) * vload(p + 1);
+    }
+    vstore(out + j, a0 + b0);
+  }
 }
 
 template <class T>
@@ -170,18 +183,23 @@ struct TapsKernel {
   const T* win(const TapsLine<T>& L, std::size_t k, std::size_t len) const noexcept {
     return L.buf + k * L.stride + L.cur + 1 - len;
   }
-  /// Node k's entry of frame 0 of the sub-block in a fast line.
-  T* at0(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride + L.hist; }
+  /// Node k's entry of the sub-block's first frame (fast lines) or first
+  /// slow instant / phase entry (slow lines).
+  T* at0(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride + L.base; }
 
-  /// Moves the newest `hist` entries of every node to the front.
+  /// Starts a sub-block on line L: when it has no room for another one, the
+  /// newest `hist` entries of every node move to the front.
   void rebase(TapsLine<T>& L) const noexcept {
-    if (!L.buf || L.cur + 1 == L.hist) return;
-    const std::size_t from = L.cur + 1 - L.hist;
-    for (std::size_t k = 0; k < c.n; ++k) {
-      T* p = L.buf + k * L.stride;
-      for (std::size_t i = 0; i < L.hist; ++i) p[i] = p[from + i];
+    if (!L.buf) return;
+    if (L.cur + 1 + L.fresh > L.room) {
+      const std::size_t from = L.cur + 1 - L.hist;
+      for (std::size_t k = 0; k < c.n; ++k) {
+        T* p = L.buf + k * L.stride;
+        for (std::size_t i = 0; i < L.hist; ++i) p[i] = p[from + i];
+      }
+      L.cur = L.hist - 1;
     }
-    L.cur = L.hist - 1;
+    L.base = L.cur + 1;
   }
 
   void block(const BlockIo<T>& io) noexcept {
@@ -243,7 +261,7 @@ struct TapsKernel {
       std::size_t p = fphase0 + 1 + j % D;
       if (p >= D) p -= D;
       TapsLine<T>& L = c.f[p];
-      L.buf[k * L.stride + L.hist + j / D] = fs[j];
+      L.buf[k * L.stride + L.base + j / D] = fs[j];
     }
   }
 
