@@ -18,6 +18,43 @@ struct SoaShape {
   double eps = 0, leakage = 0, out_limit = 0;
 };
 
+/// Hands out consecutive pieces of one buffer whose first piece starts on a
+/// 64-byte boundary (the storage gets `count` elements plus the slack).
+template <class T>
+class AlignedCarver {
+ public:
+  AlignedCarver(std::vector<T>& storage, std::size_t count) {
+    storage.assign(count + 64 / sizeof(T), T{});
+    base_ = storage.data();
+    while (reinterpret_cast<std::uintptr_t>(base_) % 64 != 0) ++base_;
+  }
+  T* take(std::size_t count) noexcept {
+    T* p = base_;
+    base_ += count;
+    return p;
+  }
+
+ private:
+  T* base_ = nullptr;
+};
+
+/// The shape's options into a core of either layout.
+template <class T>
+void fill_options(CoreOptions<T>& c, const SoaShape& sh, double* acc_e, double* acc_d) {
+  c.mode = static_cast<int>(sh.mode);
+  c.filtered = sh.mode != Mode::estimation;
+  c.normalized = sh.normalized;
+  c.separate_slow = sh.separate_slow;
+  c.every_sample = sh.every_sample;
+  c.telemetry = sh.telemetry;
+  c.combine_every = sh.combine_every;
+  c.eps = static_cast<T>(sh.eps);
+  c.leakage = static_cast<T>(sh.leakage);
+  c.out_limit = static_cast<T>(sh.out_limit);
+  c.acc_e = acc_e;
+  c.acc_d = acc_d;
+}
+
 template <class T>
 class SoaStore {
  public:

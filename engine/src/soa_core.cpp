@@ -106,19 +106,8 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.ld = sh.m2 > 0 ? sh.ld : 0;
   c.ls = sh.ls;
   c.lp = sh.mode == Mode::anc_offline ? sh.lp : 0;
-  c.mode = static_cast<int>(sh.mode);
-  c.filtered = sh.mode != Mode::estimation;
-  c.normalized = sh.normalized;
-  c.separate_slow = sh.separate_slow;
+  fill_options(c, sh, acc_e, acc_d);
   c.centralized = sh.centralized;
-  c.every_sample = sh.every_sample;
-  c.telemetry = sh.telemetry;
-  c.combine_every = sh.combine_every;
-  c.eps = static_cast<T>(sh.eps);
-  c.leakage = static_cast<T>(sh.leakage);
-  c.out_limit = static_cast<T>(sh.out_limit);
-  c.acc_e = acc_e;
-  c.acc_d = acc_d;
   const bool slow = c.m2 > 0;
   const bool own_s = slow && c.separate_slow;
 
@@ -148,15 +137,9 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
   rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + std::max<std::size_t>(8, c.m1 + c.m2) + 2 + 1 + io_rows;
   const std::size_t scalars = c.ld;
-  storage_.assign(rows * P + scalars + 2 * W, T{});
   // 64-byte alignment of every row (rows are whole vectors).
-  T* base = storage_.data();
-  while (reinterpret_cast<std::uintptr_t>(base) % 64 != 0) ++base;
-  auto take = [&](std::size_t count) {
-    T* p = base;
-    base += count;
-    return p;
-  };
+  AlignedCarver<T> carver(storage_, rows * P + scalars + W);
+  auto take = [&](std::size_t count) { return carver.take(count); };
   for (const Want& l : lines) {
     l.line->len = l.len;
     l.line->cap = l.len + 1;

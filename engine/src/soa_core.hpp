@@ -38,17 +38,25 @@ struct SoaLine {
 /// many frames, processed, and transposed back.
 inline constexpr std::size_t kSoaSubBlock = 64;
 
+/// The options of a network both optimized layouts read (filled from the
+/// shape by fill_options, soa_build.hpp).
 template <class T>
-struct SoaCore {
+struct CoreOptions {
+  int mode = 0;  // Mode as int
+  bool filtered = false, normalized = false, separate_slow = false, every_sample = true, telemetry = false;
+  std::size_t combine_every = 1;
+  T eps{}, leakage{}, out_limit{};
+  double* acc_e = nullptr;  // n values (telemetry)
+  double* acc_d = nullptr;
+};
+
+template <class T>
+struct SoaCore : CoreOptions<T> {
   std::size_t n = 0, lanes = 0;        // nodes, padded lane count (multiple of 64 bytes)
   std::size_t m1 = 0, m2 = 0;          // M1, M2
   std::size_t factor = 1;              // Δ
   std::size_t ld = 0, ls = 0, lp = 0;  // decimator, model ŝ, plant s lengths
-  int mode = 0;                        // Mode as int
-  bool filtered = false, normalized = false, separate_slow = false, centralized = false;
-  bool every_sample = true, telemetry = false;
-  std::size_t combine_every = 1;
-  T eps{}, leakage{}, out_limit{};
+  bool centralized = false;
 
   SoaLine<T> x, s, u, xf, ub, f, pl;  // s.buf == nullptr: the decimator reads x
   T* w = nullptr;       // m1 rows
@@ -72,8 +80,6 @@ struct SoaCore {
   T* sin = nullptr;
   T* eout = nullptr;
   T* yout = nullptr;
-  double* acc_e = nullptr;  // n values (telemetry)
-  double* acc_d = nullptr;
 };
 
 /// Per-block schedule and control state, owned by the engine.

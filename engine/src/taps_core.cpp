@@ -103,21 +103,10 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   c.wstride = c.m1p + c.m2p;
   c.factor = sh.factor;
   const bool slow = c.m2 > 0;
-  c.filtered = sh.mode != Mode::estimation;
+  fill_options(c, sh, acc_e, acc_d);
   c.ldp = slow ? round_up(sh.ld, U) : 0;
   c.lsp = c.filtered ? round_up(sh.ls, U) : 0;
   c.lpp = sh.mode == Mode::anc_offline ? round_up(sh.lp, U) : 0;
-  c.mode = static_cast<int>(sh.mode);
-  c.normalized = sh.normalized;
-  c.separate_slow = sh.separate_slow;
-  c.every_sample = sh.every_sample;
-  c.telemetry = sh.telemetry;
-  c.combine_every = sh.combine_every;
-  c.eps = static_cast<T>(sh.eps);
-  c.leakage = static_cast<T>(sh.leakage);
-  c.out_limit = static_cast<T>(sh.out_limit);
-  c.acc_e = acc_e;
-  c.acc_d = acc_d;
   const bool own_s = slow && c.separate_slow;
 
   // Lines: (history = longest padded window − 1, new entries per sub-block).
@@ -152,16 +141,11 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
     l.line->stride = round_up(l.line->room + U, U) + U;
     total += c.n * l.line->stride;
   }
-  total += c.n * (c.wstride + kTapsChunk * U) + 2 * round_up(c.n, U) + c.ldp + c.n * (c.lsp + c.lpp) + 2 * U + 6 * round_up(c.n, U) + kSoaSubBlock +
-           4 * U;
-  storage_.assign(total + U, T{});
-  T* base = storage_.data();
-  while (reinterpret_cast<std::uintptr_t>(base) % 64 != 0) ++base;
-  auto take = [&](std::size_t count) {
-    T* p = base;
-    base += count;
-    return p;
-  };
+  total += c.n * (c.wstride + kTapsChunk * U);                   // w, φ chunk scratch
+  total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;                  // taps, masks
+  total += 8 * round_up(c.n, U) + kSoaSubBlock + 4 * U;            // per-node scalars, f scratch
+  AlignedCarver<T> carver(storage_, total);
+  auto take = [&](std::size_t count) { return carver.take(count); };
   for (const Want& l : lines) {
     if (!l.used) continue;
     l.line->buf = take(c.n * l.line->stride);

@@ -61,16 +61,12 @@ inline constexpr std::size_t kTapsChunk = 8;
 inline constexpr std::size_t kTapsRebaseEvery = 4;
 
 template <class T>
-struct TapsCore {
+struct TapsCore : CoreOptions<T> {
   std::size_t n = 0;
   std::size_t m1 = 0, m2 = 0, m1p = 0, m2p = 0;  // taps and padded lengths
   std::size_t wstride = 0;                       // m1p + m2p
   std::size_t factor = 1;
   std::size_t ldp = 0, lsp = 0, lpp = 0;  // padded decimator, model ŝ, plant s lengths
-  int mode = 0;
-  bool filtered = false, normalized = false, separate_slow = false, every_sample = true, telemetry = false;
-  std::size_t combine_every = 1;
-  T eps{}, leakage{}, out_limit{};
 
   TapsLine<T> x, s, u, xf, ub, pl;  // s.buf == nullptr: the decimator reads x
   TapsLine<T>* f = nullptr;         // `factor` phase lines of the filtered slow signal
@@ -99,8 +95,6 @@ struct TapsCore {
   // Set by the kernel around an input-side watchdog trip: the current frame's
   // raw x and s are then not history yet and stay (they are sanitized next).
   bool keep_current_input = false;
-  double* acc_e = nullptr;  // n values (telemetry)
-  double* acc_d = nullptr;
 };
 
 template <class T>
