@@ -83,7 +83,7 @@ struct EngineConfig {
   // (arm_lms_q15's postShift), 0 <= p <= 7.
   int q15_post_shift = 2;
   // Implementation (internal; the paths give the same outputs within rounding,
-  // see README.perf.md).
+  // see README.md, "Performance").
   /// true: the scalar reference path (one node after the other), kept as the
   /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
   bool reference = false;
