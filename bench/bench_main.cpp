@@ -160,6 +160,14 @@ void BM_EngineQ15(benchmark::State& st) {
   st.SetLabel(std::string("q15 ") + size_name(size));
 }
 
+void set_latency_counters(benchmark::State& st, const Latency& l) {
+  st.counters["p50_us"] = l.p50_us;
+  st.counters["p99_us"] = l.p99_us;
+  st.counters["p999_us"] = l.p999_us;
+  st.counters["max_us"] = l.max_us;
+  st.counters["calls"] = static_cast<double>(l.calls);
+}
+
 void BM_LatencyQ15(benchmark::State& st) {
   const auto n = static_cast<std::size_t>(st.range(1));
   const auto block = static_cast<std::size_t>(st.range(2));
@@ -168,11 +176,7 @@ void BM_LatencyQ15(benchmark::State& st) {
   Signals<std::int16_t> sig = make_signals<std::int16_t>(n, 4096);
   Latency l;
   for (auto _ : st) l = measure_latency(engine, sig, block, 100000, 10000);
-  st.counters["p50_us"] = l.p50_us;
-  st.counters["p99_us"] = l.p99_us;
-  st.counters["p999_us"] = l.p999_us;
-  st.counters["max_us"] = l.max_us;
-  st.counters["calls"] = static_cast<double>(l.calls);
+  set_latency_counters(st, l);
   st.SetLabel("q15");
 }
 
@@ -198,11 +202,7 @@ void BM_Latency(benchmark::State& st) {
   Signals<T> sig = make_signals<T>(n, 4096);
   Latency l;
   for (auto _ : st) l = measure_latency(engine, sig, block, 100000, 10000);
-  st.counters["p50_us"] = l.p50_us;
-  st.counters["p99_us"] = l.p99_us;
-  st.counters["p999_us"] = l.p999_us;
-  st.counters["max_us"] = l.max_us;
-  st.counters["calls"] = static_cast<double>(l.calls);
+  set_latency_counters(st, l);
   st.SetLabel(std::string(engine.kernel_name()) + " " + size_name(size));
 }
 

@@ -147,6 +147,19 @@ struct Engine<T>::State {
   T* wk(std::size_t k) const noexcept { return w + k * m1; }
   T* hk(std::size_t k) const noexcept { return h + k * m2; }
 
+  /// w_k or h_k in tap order (optimized paths: copied out of their layout).
+  std::span<const T> weights(std::size_t k, bool slow) const noexcept {
+    const std::size_t len = slow ? m2 : m1;
+    if (!soa && !taps) return {slow ? hk(k) : wk(k), len};
+    T* out = (slow ? mirror_h : mirror_w).data() + k * len;
+    if (taps) {
+      detail::taps_weights(tstore.core, k, slow, out);
+    } else {
+      detail::soa_weights(store.core, k, slow, out);
+    }
+    return {out, len};
+  }
+
   void reset_node(std::size_t k) noexcept {
     if (soa) {
       detail::soa_reset_lane(store.core, k);
@@ -240,8 +253,9 @@ struct Engine<T>::State {
 
   /// ‖w_k‖² + ‖h_k‖² in T.
   T weight_energy(std::size_t k) const noexcept {
-    if (soa) return energy_valid ? energy[k] : detail::soa_weight_energy(store.core, k);
-    if (taps) return energy_valid ? energy[k] : detail::taps_weight_energy(tstore.core, k);
+    if ((soa || taps) && energy_valid) return energy[k];
+    if (soa) return detail::soa_weight_energy(store.core, k);
+    if (taps) return detail::taps_weight_energy(tstore.core, k);
     return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2);
   }
 
@@ -333,12 +347,12 @@ struct Engine<T>::State {
       if (!(norm2 <= limit2)) trip(k);
     }
     samples += io.frames;
-    if (soa && !energy_valid && cfg.telemetry_capacity) {  // a trip above changed the weights
-      detail::soa_weight_energies(store.core, energy.data());
-      energy_valid = true;
-    }
-    if (taps && !energy_valid && cfg.telemetry_capacity) {
-      for (std::size_t k = 0; k < n; ++k) energy[k] = detail::taps_weight_energy(tstore.core, k);
+    if ((soa || taps) && !energy_valid && cfg.telemetry_capacity) {  // a trip above changed the weights
+      if (soa) {
+        detail::soa_weight_energies(store.core, energy.data());  // all lanes at once
+      } else {
+        for (std::size_t k = 0; k < n; ++k) energy[k] = weight_energy(k);
+      }
       energy_valid = true;
     }
     if (cfg.telemetry_capacity) {
@@ -388,41 +402,7 @@ Engine<T>::Engine(const EngineConfig& config) {
     st.plant_taps = per_node_rows<T>(c.secondary, st.n, st.ls_plant);
   }
 
-  dsp::TwoRateShape shape;
-  shape.fast_taps = st.m1;
-  shape.slow_taps = st.m2;
-  shape.factor = c.decimation;
-  shape.phase = c.phase;
-  shape.decimator_taps = st.dec_taps.size();
-  shape.model_taps = st.ls_model;
-  const std::size_t per_reg = dsp::TwoRateRegressor<T>::storage_size(shape);
-  st.reg_storage.assign(per_reg * st.n, T{});
-  st.reg.reserve(st.n);
-  for (std::size_t k = 0; k < st.n; ++k) {
-    std::span<const T> model;
-    if (st.filtered) model = std::span<const T>(st.model_taps).subspan(k * st.ls_model, st.ls_model);
-    st.reg.emplace_back(shape, std::span<const T>(st.dec_taps), model,
-                        std::span<T>(st.reg_storage).subspan(k * per_reg, per_reg));
-  }
-  if (c.mode == Mode::anc_offline) {
-    const std::size_t per_fir = dsp::Fir<T>::state_size(st.ls_plant);
-    st.plant_storage.assign(per_fir * st.n, T{});
-    st.plant.reserve(st.n);
-    for (std::size_t k = 0; k < st.n; ++k)
-      st.plant.emplace_back(std::span<const T>(st.plant_taps).subspan(k * st.ls_plant, st.ls_plant),
-                            std::span<T>(st.plant_storage).subspan(k * per_fir, per_fir));
-  }
-
-  for (int b = 0; b < 2; ++b) {
-    st.wbuf[b].assign(st.n * st.m1, T{});
-    st.hbuf[b].assign(st.n * st.m2, T{});
-  }
-  st.w = st.wbuf[0].data();
-  st.phi = st.wbuf[1].data();
-  st.h = st.hbuf[0].data();
-  st.psi = st.hbuf[1].data();
-  st.err.assign(st.n, T{});
-  st.resets.assign(st.n, 0);
+  detail::build_node_units(st, c);
   st.acc_e.assign(st.n, 0.0);
   st.acc_d.assign(st.n, 0.0);
 
@@ -509,27 +489,11 @@ template <class T>
 const EngineConfig& Engine<T>::config() const noexcept { return s_->cfg; }
 template <class T>
 std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept {
-  const State& st = *s_;
-  if (!st.soa && !st.taps) return {st.wk(k), st.m1};
-  T* out = st.mirror_w.data() + k * st.m1;
-  if (st.taps) {
-    detail::taps_weights(st.tstore.core, k, false, out);
-    return {out, st.m1};
-  }
-  for (std::size_t i = 0; i < st.m1; ++i) out[i] = st.store.core.w[i * st.store.core.lanes + k];
-  return {out, st.m1};
+  return s_->weights(k, false);
 }
 template <class T>
 std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept {
-  const State& st = *s_;
-  if (!st.soa && !st.taps) return {st.hk(k), st.m2};
-  T* out = st.mirror_h.data() + k * st.m2;
-  if (st.taps) {
-    detail::taps_weights(st.tstore.core, k, true, out);
-    return {out, st.m2};
-  }
-  for (std::size_t i = 0; i < st.m2; ++i) out[i] = st.store.core.h[i * st.store.core.lanes + k];
-  return {out, st.m2};
+  return s_->weights(k, true);
 }
 template <class T>
 std::span<const T> Engine<T>::decimator_taps() const noexcept { return s_->dec_taps; }

@@ -7,9 +7,11 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <utility>
 #include <vector>
 
+#include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/engine/engine.hpp"
 
 namespace anc::detail {
@@ -24,6 +26,51 @@ inline std::size_t longest(const std::vector<std::vector<double>>& rows) {
 /// c_lk of the configured combination; identity when none is given.
 inline double combination_weight(const EngineConfig& c, std::size_t l, std::size_t k) {
   return c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
+}
+
+/// The per-node units of the scalar state `st` of either engine (Engine<T>
+/// and EngineQ15 keep the same members): the two-rate regressors over one
+/// storage, the simulated plants (anc_offline), the double-buffered weights
+/// w/φ and h/ψ, e_k and the reset counters, all zero. Set-up only.
+template <class State>
+void build_node_units(State& st, const EngineConfig& c) {
+  using Reg = typename decltype(st.reg)::value_type;
+  using Fir = typename decltype(st.plant)::value_type;
+  using S = typename decltype(st.err)::value_type;
+  dsp::TwoRateShape shape;
+  shape.fast_taps = st.m1;
+  shape.slow_taps = st.m2;
+  shape.factor = c.decimation;
+  shape.phase = c.phase;
+  shape.decimator_taps = st.dec_taps.size();
+  shape.model_taps = st.ls_model;
+  const std::size_t per_reg = Reg::storage_size(shape);
+  st.reg_storage.assign(per_reg * st.n, S{});
+  st.reg.reserve(st.n);
+  for (std::size_t k = 0; k < st.n; ++k) {
+    std::span<const S> model;
+    if (st.filtered) model = std::span<const S>(st.model_taps).subspan(k * st.ls_model, st.ls_model);
+    st.reg.emplace_back(shape, std::span<const S>(st.dec_taps), model,
+                        std::span<S>(st.reg_storage).subspan(k * per_reg, per_reg));
+  }
+  if (c.mode == Mode::anc_offline) {
+    const std::size_t per_fir = Fir::state_size(st.ls_plant);
+    st.plant_storage.assign(per_fir * st.n, S{});
+    st.plant.reserve(st.n);
+    for (std::size_t k = 0; k < st.n; ++k)
+      st.plant.emplace_back(std::span<const S>(st.plant_taps).subspan(k * st.ls_plant, st.ls_plant),
+                            std::span<S>(st.plant_storage).subspan(k * per_fir, per_fir));
+  }
+  for (int b = 0; b < 2; ++b) {
+    st.wbuf[b].assign(st.n * st.m1, S{});
+    st.hbuf[b].assign(st.n * st.m2, S{});
+  }
+  st.w = st.wbuf[0].data();
+  st.phi = st.wbuf[1].data();
+  st.h = st.hbuf[0].data();
+  st.psi = st.hbuf[1].data();
+  st.err.assign(st.n, S{});
+  st.resets.assign(st.n, 0);
 }
 
 /// The combine_every schedule, called once per adaptation: true when this

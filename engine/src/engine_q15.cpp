@@ -308,41 +308,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
     st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant, "paths.secondary");
   }
 
-  dsp::TwoRateShape shape;
-  shape.fast_taps = st.m1;
-  shape.slow_taps = st.m2;
-  shape.factor = c.decimation;
-  shape.phase = c.phase;
-  shape.decimator_taps = st.dec_taps.size();
-  shape.model_taps = st.ls_model;
-  const std::size_t per_reg = dsp::TwoRateRegressorQ15::storage_size(shape);
-  st.reg_storage.assign(per_reg * st.n, 0);
-  st.reg.reserve(st.n);
-  for (std::size_t k = 0; k < st.n; ++k) {
-    std::span<const q15_t> model;
-    if (st.filtered) model = std::span<const q15_t>(st.model_taps).subspan(k * st.ls_model, st.ls_model);
-    st.reg.emplace_back(shape, std::span<const q15_t>(st.dec_taps), model,
-                        std::span<q15_t>(st.reg_storage).subspan(k * per_reg, per_reg));
-  }
-  if (c.mode == Mode::anc_offline) {
-    const std::size_t per_fir = dsp::FirQ15::state_size(st.ls_plant);
-    st.plant_storage.assign(per_fir * st.n, 0);
-    st.plant.reserve(st.n);
-    for (std::size_t k = 0; k < st.n; ++k)
-      st.plant.emplace_back(std::span<const q15_t>(st.plant_taps).subspan(k * st.ls_plant, st.ls_plant),
-                            std::span<q15_t>(st.plant_storage).subspan(k * per_fir, per_fir));
-  }
-
-  for (int b = 0; b < 2; ++b) {
-    st.wbuf[b].assign(st.n * st.m1, 0);
-    st.hbuf[b].assign(st.n * st.m2, 0);
-  }
-  st.w = st.wbuf[0].data();
-  st.phi = st.wbuf[1].data();
-  st.h = st.hbuf[0].data();
-  st.psi = st.hbuf[1].data();
-  st.err.assign(st.n, 0);
-  st.resets.assign(st.n, 0);
+  detail::build_node_units(st, c);
   st.sat.assign(st.n, 0);
   st.acc_e.assign(st.n, 0);
   st.acc_d.assign(st.n, 0);

@@ -53,6 +53,13 @@ T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept {
 }
 
 template <class T>
+void soa_weights(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept {
+  const T* rows = slow ? c.h : c.w;
+  const std::size_t len = slow ? c.m2 : c.m1;
+  for (std::size_t i = 0; i < len; ++i) out[i] = rows[i * c.lanes + k];
+}
+
+template <class T>
 void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
   // Row by row over all lanes (vectorizes), each lane summed in the same order
   // as soa_weight_energy.
@@ -192,6 +199,8 @@ template void soa_reset_all<float>(SoaCore<float>&) noexcept;
 template void soa_reset_all<double>(SoaCore<double>&) noexcept;
 template float soa_weight_energy<float>(const SoaCore<float>&, std::size_t) noexcept;
 template double soa_weight_energy<double>(const SoaCore<double>&, std::size_t) noexcept;
+template void soa_weights<float>(const SoaCore<float>&, std::size_t, bool, float*) noexcept;
+template void soa_weights<double>(const SoaCore<double>&, std::size_t, bool, double*) noexcept;
 template void soa_weight_energies<float>(const SoaCore<float>&, float*) noexcept;
 template void soa_weight_energies<double>(const SoaCore<double>&, double*) noexcept;
 template class SoaStore<float>;

@@ -120,6 +120,9 @@ void soa_reset_all(SoaCore<T>& c) noexcept;
 /// ‖w_k‖² + ‖h_k‖² in T, summed in the reference order.
 template <class T>
 T soa_weight_energy(const SoaCore<T>& c, std::size_t k) noexcept;
+/// w_k (fast) or h_k (slow) of lane k into out.
+template <class T>
+void soa_weights(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept;
 /// The same for every node at once (out[k], k < n); uses the tmp rows.
 template <class T>
 void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
