@@ -291,8 +291,31 @@ struct Kernel {
     if constexpr (S > 1) transpose_stage<S / 2>(r);
   }
   static void transpose(V<T>* r) noexcept { transpose_stage<W / 2>(r); }
+  /// A vector stored as 16-byte pieces: planar rows are only 16-byte aligned
+  /// (malloc), and a whole-vector store across two cache lines costs more
+  /// than the pieces.
+  typedef T Quad __attribute__((vector_size(16)));
+  static void store16(T* p, V<T> v) noexcept {
+    if constexpr (sizeof(T) == 4 && W == 16) {
+      store_q(p, __builtin_shufflevector(v, v, 0, 1, 2, 3));
+      store_q(p + 4, __builtin_shufflevector(v, v, 4, 5, 6, 7));
+      store_q(p + 8, __builtin_shufflevector(v, v, 8, 9, 10, 11));
+      store_q(p + 12, __builtin_shufflevector(v, v, 12, 13, 14, 15));
+    } else if constexpr (sizeof(T) == 4 && W == 8) {
+      store_q(p, __builtin_shufflevector(v, v, 0, 1, 2, 3));
+      store_q(p + 4, __builtin_shufflevector(v, v, 4, 5, 6, 7));
+    } else if constexpr (sizeof(T) == 8 && W == 8) {
+      store_q(p, __builtin_shufflevector(v, v, 0, 1));
+      store_q(p + 2, __builtin_shufflevector(v, v, 2, 3));
+      store_q(p + 4, __builtin_shufflevector(v, v, 4, 5));
+      store_q(p + 6, __builtin_shufflevector(v, v, 6, 7));
+    } else {
+      vstore(p, v);
+    }
+  }
+  static void store_q(T* p, Quad q) noexcept { __builtin_memcpy(p, &q, sizeof q); }
   static constexpr bool kVectorTranspose = CH == 1 && (W == 8 || W == 16);
-  static constexpr bool kVectorOutputs = false;
+  static constexpr bool kVectorOutputs = kVectorTranspose;
 
   // --- one block ------------------------------------------------------------
   void block(const BlockIo<T>& io) noexcept {
@@ -380,9 +403,11 @@ struct Kernel {
 
   void store_outputs(const BlockIo<T>& io, std::size_t t0, std::size_t nf) noexcept {
     std::size_t f0 = 0;
-    // The outputs stay scalar: whole-vector stores into planar rows that are
-    // congruent modulo 4 KiB (as in the benchmark's buffers) measured slower
-    // (130–146 against 118 ns/sample, paper sizes, N = 10), the inputs gain.
+    // Transposed back W frames at a time and stored in 16-byte pieces: the
+    // planar rows are only 16-byte aligned, and whole-vector stores across
+    // cache lines measured slower than the scalar copies (130–146 against
+    // 118 ns/sample, paper sizes, N = 10); the pieces are faster than both
+    // (same-round A/B: 110.8 → 107.5 ns/sample).
     if constexpr (kVectorTranspose && kVectorOutputs) {
       auto group = [&](const T* src, T* data, std::size_t stride, std::size_t fg) {
         V<T> r[W];
@@ -391,7 +416,7 @@ struct Kernel {
         transpose(r);
 #pragma GCC unroll 16
         for (std::size_t k = 0; k < W; ++k)
-          if (k < c.n) vstore(data + k * stride + t0 + fg, r[k]);
+          if (k < c.n) store16(data + k * stride + t0 + fg, r[k]);
       };
       for (; f0 + W <= nf; f0 += W) {
         if (io.e.data) group(c.eout, io.e.data, io.e.stride, f0);
