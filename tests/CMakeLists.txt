@@ -75,3 +75,13 @@ endif()
 
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
 anc_add_test(test_room test_room.cpp LIBS anc::engine)
+
+# The live loop without JACK: room + engine with one period of loop delay, the
+# default step's margin against model phase errors, anc live's divergence supervisor.
+if(TARGET anc)
+  find_package(tomlplusplus REQUIRED)
+  anc_add_test(test_live_loop test_live_loop.cpp ${PROJECT_SOURCE_DIR}/tools/anc/live_config.cpp
+    LIBS anc::engine anc::io tomlplusplus::tomlplusplus)
+  target_include_directories(test_live_loop PRIVATE ${PROJECT_SOURCE_DIR}/tools/anc)
+  target_compile_definitions(test_live_loop PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endif()

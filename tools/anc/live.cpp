@@ -23,6 +23,7 @@
 #include "commands.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
+#include "live_supervisor.hpp"
 
 namespace anc::cli {
 namespace {
@@ -63,6 +64,9 @@ class RawTerminal {
   bool active_ = false;
 };
 
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kPhaseMargin = 50.0 * kPi / 180.0;  // model phase error the step warning allows for
+
 struct NodeAccum {
   double e2 = 0.0;
   std::size_t blocks = 0;
@@ -84,6 +88,18 @@ void run_live(const LiveOptions& o) {
   c.telemetry_capacity = 1 << 15;
   c.measure_time = true;
   const std::size_t n = c.nodes;
+  // The loop delay the model measured (bulk delay of ŝ, including the audio
+  // I/O): with NLMS, a pure tone is stable only while μ/2 · D stays below
+  // π/2 minus the model's phase error at the tone (live_supervisor.hpp).
+  std::size_t loop_delay = 0;
+  for (const auto& row : c.secondary_model) loop_delay = std::max(loop_delay, bulk_delay(row));
+  const double mu_bound = loop_delay ? 2.0 * (kPi / 2.0 - kPhaseMargin) / static_cast<double>(loop_delay) : 1.0;
+  if (c.normalized && std::max(c.mu_fast, c.mu_slow) > mu_bound)
+    std::fprintf(stderr,
+                 "anc live: warning: mu %.3g is above %.3g, the NLMS step that a tone tolerates with a %.0f degree "
+                 "model phase error at the loop delay of %zu samples (bulk delay of the model); it may diverge on "
+                 "tonal noise (the supervisor then lowers it)\n",
+                 std::max(c.mu_fast, c.mu_slow), mu_bound, kPhaseMargin * 180.0 / kPi, loop_delay);
   Engine<float> engine(c);
 
   platform::AudioSystem audio(lc.live.client_name);
@@ -135,6 +151,8 @@ void run_live(const LiveOptions& o) {
   double mu1 = c.mu_fast, mu2 = c.mu_slow, on_at = warmup ? lc.live.warmup_seconds : 0.0;
   std::string stop_reason = "end of --duration";
   int exit_code = 0;
+  LiveSupervisor supervisor(lc.live.supervisor, n, c.mu_fast, c.mu_slow, c.normalized ? mu_bound : 0.0);
+  bool gave_up = false;
 
   const auto now_s = [&] { return rate > 0 ? static_cast<double>(frames) / rate : 0.0; };
   const auto push = [&](ControlMessage m) {
@@ -156,6 +174,7 @@ void run_live(const LiveOptions& o) {
     while (engine.telemetry().try_pop(tr)) {
       if (tr.kind == TelemetryRecord::Kind::divergence) {
         ++divergences;
+        supervisor.watchdog_reset(t);
         if (divergences <= 10)
           std::fprintf(stderr, "%sanc live: watchdog reset node %u at %.2f s (non-finite input or divergence)%s\n",
                        tty_status ? "\n" : "", tr.node + 1, t, divergences == 10 ? "; further resets not shown" : "");
@@ -167,10 +186,13 @@ void run_live(const LiveOptions& o) {
       if (p != 0.0) all_zero = false;
       weight_norm[tr.node] = tr.weight_norm;
       resets[tr.node] = tr.resets;
-      if (!warm_done && t >= lc.live.warmup_seconds * 0.5) ref[tr.node].add(p);  // settled part of the warm-up
+      // The settled part of the warm-up; blocks of digital silence (inputs not
+      // connected yet) are not the ANC-off level.
+      if (!warm_done && t >= lc.live.warmup_seconds * 0.5 && p > 0.0) ref[tr.node].add(p);
       if (warm_done) {
         status_acc[tr.node].add(p);
         csv_acc[tr.node].add(p);
+        supervisor.add(tr.node, p);
       }
     }
     if (any) {
@@ -193,8 +215,38 @@ void run_live(const LiveOptions& o) {
       warm_done = true;
       push({ControlMessage::Kind::bypass_off, -1, 0.0});
       std::fprintf(stderr, "%sanc live: warm-up done at %.2f s, ANC on\n", tty_status ? "\n" : "", t);
+      std::vector<double> reference(n);
+      for (std::size_t k = 0; k < n; ++k) reference[k] = ref[k].mean();
+      supervisor.start(t, reference);
     }
     const auto ref_mean = [&](std::size_t k) { return ref[k].mean() > 0 ? ref[k].mean() : 1.0; };
+
+    switch (supervisor.poll(t)) {
+      case LiveSupervisor::Action::none: break;
+      case LiveSupervisor::Action::stop_and_reset:
+        push({ControlMessage::Kind::bypass_on, -1, 0.0});
+        push({ControlMessage::Kind::reset, -1, 0.0});
+        std::fprintf(stderr,
+                     "%sanc live: adaptation diverged at %.2f s (node %d residual %+.1f dB over ANC off): ANC off, "
+                     "all nodes reset%s\n",
+                     tty_status ? "\n" : "", t, supervisor.diverged_node() + 1, supervisor.excess_db(),
+                     supervisor.recoveries() <= lc.live.supervisor.max_recoveries ? ", steps lowered" : "");
+        break;
+      case LiveSupervisor::Action::resume:
+        mu1 = supervisor.mu_fast();
+        mu2 = supervisor.mu_slow();
+        push({ControlMessage::Kind::set_mu_fast, -1, mu1});
+        push({ControlMessage::Kind::set_mu_slow, -1, mu2});
+        if (!bypass) push({ControlMessage::Kind::bypass_off, -1, 0.0});
+        std::fprintf(stderr, "%sanc live: ANC on again at %.2f s with mu_fast %.4g, mu_slow %.4g (recovery %zu)\n",
+                     tty_status ? "\n" : "", t, mu1, mu2, supervisor.recoveries());
+        break;
+      case LiveSupervisor::Action::give_up:
+        gave_up = true;
+        std::fprintf(stderr, "%sanc live: adaptation diverged %zu times; ANC stays off\n", tty_status ? "\n" : "",
+                     supervisor.recoveries());
+        break;
+    }
 
     if (warm_done && t >= on_at + next_csv) {
       std::vector<double> row(n);
@@ -241,7 +293,10 @@ void run_live(const LiveOptions& o) {
         frozen = !frozen;
         push({frozen ? ControlMessage::Kind::freeze : ControlMessage::Kind::resume, -1, 0.0});
         break;
-      case 'r': push({ControlMessage::Kind::reset, -1, 0.0}); break;
+      case 'r':
+        push({ControlMessage::Kind::reset, -1, 0.0});
+        supervisor.restart_window(t);
+        break;
       case '+':
       case '=':
       case '-': {
@@ -250,6 +305,7 @@ void run_live(const LiveOptions& o) {
         mu2 *= f;
         push({ControlMessage::Kind::set_mu_fast, -1, mu1});
         push({ControlMessage::Kind::set_mu_slow, -1, mu2});
+        supervisor.set_mu(mu1, mu2);
         std::fprintf(stderr, "%sanc live: mu_fast %.4g, mu_slow %.4g\n", tty_status ? "\n" : "", mu1, mu2);
         break;
       }
@@ -280,6 +336,10 @@ void run_live(const LiveOptions& o) {
   }
   stream.stop();
   if (tty_status) std::fprintf(stderr, "\n");
+  if (gave_up && !exit_code) {
+    stop_reason = "the adaptation diverged " + std::to_string(supervisor.recoveries()) + " times and ANC was left off";
+    exit_code = 1;
+  }
   platform::CallbackRecord r;
   while (stream.records().try_pop(r)) callback_us.push_back(r.us);
 
@@ -322,6 +382,8 @@ void run_live(const LiveOptions& o) {
               static_cast<unsigned long long>(stream.xruns()), total_resets,
               static_cast<unsigned long long>(processor.nonfinite_outputs()),
               static_cast<unsigned long long>(silent_events), static_cast<unsigned long long>(stream.dropped_records()));
+  std::printf("  divergence recoveries %zu%s; steps at the end: mu_fast %.4g, mu_slow %.4g (loop delay %zu samples)\n",
+              supervisor.recoveries(), gave_up ? " (then ANC left off)" : "", mu1, mu2, loop_delay);
 
   if (!o.telemetry.empty()) write_file_atomically(o.telemetry, csv.str());
   if (!o.summary.empty()) {
@@ -333,7 +395,10 @@ void run_live(const LiveOptions& o) {
        << ", \"p99\": " << p99 << ", \"max\": " << mx << ", \"count\": " << callback_us.size()
        << "},\n  \"xruns\": " << stream.xruns() << ",\n  \"watchdog_resets\": " << total_resets
        << ",\n  \"nonfinite_outputs\": " << processor.nonfinite_outputs() << ",\n  \"silent_events\": "
-       << silent_events << ",\n  \"divergence_records\": " << divergences << "\n}\n";
+       << silent_events << ",\n  \"divergence_records\": " << divergences << ",\n  \"recoveries\": "
+       << supervisor.recoveries() << ",\n  \"supervisor_gave_up\": " << (gave_up ? "true" : "false")
+       << ",\n  \"mu_fast\": " << mu1 << ",\n  \"mu_slow\": " << mu2 << ",\n  \"loop_delay\": " << loop_delay
+       << "\n}\n";
     write_file_atomically(o.summary, js.str());
   }
   if (exit_code) throw std::runtime_error("anc live: " + stop_reason);

@@ -37,6 +37,14 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     s.telemetry_interval = t.number("telemetry_interval", s.telemetry_interval, 0.001, false, 60.0);
     s.mu_step = t.number("mu_step", s.mu_step, 1.0, true, 100.0);
     s.secondary_model_file = t.string("secondary_model_file", "");
+    SupervisorSettings& v = s.supervisor;
+    v.enabled = t.boolean("supervise").value_or(v.enabled);
+    v.divergence_db = t.number("divergence_db", v.divergence_db, 0.0, true, 100.0);
+    v.window_seconds = t.number("divergence_window", v.window_seconds, 0.01, false, 60.0);
+    v.flush_seconds = t.number("recovery_flush", v.flush_seconds, 0.0, false, 60.0);
+    v.backoff = t.number("mu_backoff", v.backoff, 0.0, true, 1.0);
+    if (!(v.backoff < 1.0)) t.fail("mu_backoff", "must be < 1");
+    v.max_recoveries = static_cast<std::size_t>(t.integer("max_recoveries", static_cast<std::int64_t>(v.max_recoveries), 0, 1000));
     t.reject_unknown();
   }
   {

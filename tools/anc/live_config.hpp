@@ -10,6 +10,7 @@
 #include <string>
 
 #include "anc/io/config.hpp"
+#include "live_supervisor.hpp"
 
 namespace anc::cli {
 
@@ -22,6 +23,7 @@ struct LiveSettings {
   double telemetry_interval = 0.1;   // seconds per CSV row
   double mu_step = 2.0;              // factor of the μ up/down keys
   std::string secondary_model_file;  // ŝ taps file (relative to the config)
+  SupervisorSettings supervisor;     // divergence detection and recovery (live_supervisor.hpp)
 };
 
 struct IdentifySettings {

@@ -61,6 +61,7 @@ def main(out):
         "tail_seconds": len(tail) * 0.5, "tail_seconds_with_xruns": len(tail_all) * 0.5,
         "callback_us": cb, "period_us": live["period_us"], "live_xruns": live["xruns"],
         "plant_xruns": plant["xruns"], "watchdog_resets": live["watchdog_resets"],
+        "recoveries": live.get("recoveries", 0), "mu_end": [live.get("mu_fast"), live.get("mu_slow")],
         "nonfinite_outputs": live["nonfinite_outputs"], "live_ok": live["ok"], "plant_ok": plant["ok"],
     }
     json.dump(res, open(f"{out}/loopback.json", "w"), indent=2)
@@ -79,7 +80,8 @@ def main(out):
     print(f"  callback: p50 {cb['p50']:.1f} us, p99 {cb['p99']:.1f} us, max {cb['max']:.1f} us = "
           f"{cb['p50'] / p:.3f} / {cb['p99'] / p:.3f} / {cb['max'] / p:.3f} of the {p:.0f} us period")
     print(f"  xruns: live {live['xruns']}, plant {plant['xruns']}; watchdog resets {live['watchdog_resets']}, "
-          f"non-finite outputs {live['nonfinite_outputs']}")
+          f"non-finite outputs {live['nonfinite_outputs']}; divergence recoveries {res['recoveries']} "
+          f"(steps at the end {res['mu_end'][0]}, {res['mu_end'][1]})")
 
 
 if __name__ == "__main__":

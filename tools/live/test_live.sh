@@ -9,7 +9,10 @@
 #     build; a self-test proves the check fails on a violation);
 #  4. a NaN from the plant or the plant stopping mid-run ending anc live
 #     badly (exit status, non-finite output, no watchdog report);
-#  5. latency not measured (it is printed for the README).
+#  5. latency not measured (it is printed for the README);
+#  6. a step far too large for the loop (mu = 0.1, 5x the default) not being
+#     caught by anc live's divergence supervisor (it must recover, lower the
+#     step and still attenuate the tone by 20 dB).
 set -uo pipefail
 anc=$1 rtcheck=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -55,6 +58,20 @@ ANC_RTCHECK_SELFTEST=1 timeout 20 "$rtcheck" live --config "$here/tools/live/liv
 st=$?
 if [ "$st" -eq 70 ] && grep -q 'rt-check: FAILED' "$work/selftest.err"; then echo "PASS: rt-check self-test detects an allocation"
 else echo "FAIL: rt-check self-test (status $st)"; cat "$work/selftest.err"; fail=1; fi
+
+echo "== 6: divergence supervisor: mu = 0.1 must be caught, lowered and still attenuate"
+sed 's/^mu_fast = .*/mu_fast = 0.1/; s/^mu_slow = .*/mu_slow = 0.1/' "$here/tools/live/live.toml" >"$work/live_mu.toml"
+"$anc" plant --config "$here/tools/live/plant_tonal.toml" --report "$work/plant_mu.json" >"$work/plant_mu.out" 2>&1 &
+plant=$!
+sleep 1.2  # the plant connects engines after its ANC-off second: anc live's warm-up then hears the noise
+timeout 40 "$anc" live --config "$work/live_mu.toml" --secondary-model "$work/tonal/secondary.txt" \
+  --duration 8 --summary "$work/mu.json" >"$work/mu.out" 2>"$work/mu.err"
+st=$?
+kill -TERM "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
+grep -E 'diverged|ANC on again|ANC stays off' "$work/mu.err"; cat "$work/mu.out"
+[ "$st" -eq 0 ] && echo "PASS: anc live with mu = 0.1 exits cleanly (0)" || { echo "FAIL: anc live (mu = 0.1) exit status $st"; fail=1; }
+check "the supervisor recovered and lowered the step" "r['recoveries'] >= 1 and not r['supervisor_gave_up'] and r['mu_fast'] < 0.1" "$work/mu.json"
+check "tonal attenuation >= 20 dB after the recovery" "r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$work/mu.json"
 
 # Asynchronous server here: a killed client does not stall the graph, so
 # anc live sees its inputs go silent and must carry on (in synchronous mode

@@ -1,0 +1,279 @@
+// The live loop without audio hardware: anc plant's room (engine/room.hpp)
+// and anc live's engine (tools/live/live.toml) in the loop exactly as on the
+// JACK loopback (the plant hears y one period late), plus the divergence
+// supervisor of anc live (tools/anc/live_supervisor.hpp).
+//
+// Why: a tonal FxNLMS loop diverges once the step is too large for the loop
+// delay and the phase error of the identified model at the tone (measured on
+// the loopback: μ = 0.05 diverged with models off by 20–40° at 150 Hz; the
+// loop alignment itself never moved). These tests pin the default step's
+// margin and the recovery.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <vector>
+
+#include "anc/engine/engine.hpp"
+#include "anc/engine/random.hpp"
+#include "anc/engine/room.hpp"
+#include "anc/engine/scenario.hpp"
+#include "live_config.hpp"
+#include "live_supervisor.hpp"
+
+namespace anc {
+namespace {
+
+constexpr std::size_t kPeriod = 64;
+constexpr double kRate = 16000.0;
+constexpr double kPi = 3.14159265358979323846;
+
+RoomConfig loopback_room() {  // tools/live/plant_tonal.toml
+  RoomConfig r;
+  r.nodes = 4;
+  r.sample_rate = kRate;
+  r.source = RoomSource::tonal;
+  r.level = 0.1;
+  r.frequency = 150.0;
+  r.harmonics = 4;
+  Rng p(1, 1000), s(1, 1001);  // anc plant's default paths
+  r.primary = {random_path(p, 16)};
+  r.secondary = {random_path(s, 8)};
+  return r;
+}
+
+/// The true secondary response as anc live sees it (one JACK period of loop
+/// delay in front), `taps` long, every frequency's phase shifted by `deg`.
+std::vector<double> rotated_model(const Room& room, std::size_t taps, double deg) {
+  std::vector<double> h(kPeriod, 0.0);
+  for (double v : room.secondary_response(0)) h.push_back(v);
+  h.resize(taps, 0.0);
+  const std::size_t n = 1024;
+  std::vector<std::complex<double>> H(n / 2 + 1);
+  const std::complex<double> rot = std::polar(1.0, deg * kPi / 180.0);
+  for (std::size_t f = 0; f <= n / 2; ++f) {
+    std::complex<double> acc;
+    for (std::size_t i = 0; i < h.size(); ++i) acc += h[i] * std::polar(1.0, -2.0 * kPi * double(f * i) / double(n));
+    H[f] = (f == 0 || f == n / 2) ? std::complex<double>(acc.real(), 0.0) : acc * rot;
+  }
+  std::vector<double> out(taps);
+  for (std::size_t i = 0; i < taps; ++i) {
+    double v = H[0].real() + H[n / 2].real() * ((i % 2) ? -1.0 : 1.0);
+    for (std::size_t f = 1; f < n / 2; ++f) v += 2.0 * (H[f] * std::polar(1.0, 2.0 * kPi * double(f * i) / double(n))).real();
+    out[i] = v / double(n);
+  }
+  return out;
+}
+
+struct LoopResult {
+  double final_db = 0.0;  // e²/d² over the last 2 s
+  std::size_t recoveries = 0;
+  bool gave_up = false;
+  double mu_end = 0.0;
+};
+
+/// 1 s of the room alone, 1 s of bypassed warm-up (the ANC-off reference), then
+/// ANC on until `seconds`; the supervisor (if given) acts like anc live's control thread.
+LoopResult run_loop(double model_deg, double mu, double seconds, const cli::SupervisorSettings* sup_settings) {
+  cli::LiveConfig lc = cli::load_live_config(ANC_SOURCE_DIR "/tools/live/live.toml");
+  EngineConfig c = lc.run.engine;
+  RoomConfig rc = loopback_room();
+  Room room(rc);
+  c.secondary_model = {rotated_model(room, 128, model_deg)};
+  if (mu > 0) c.mu_fast = c.mu_slow = mu;
+  c.telemetry_capacity = 1 << 12;
+  const std::size_t n = c.nodes;
+  Engine<float> engine(c);
+  cli::LiveSupervisor sup(sup_settings ? *sup_settings : cli::SupervisorSettings{}, n, c.mu_fast, c.mu_slow);
+
+  std::vector<float> x(n * kPeriod), e(n * kPeriod), y(n * kPeriod, 0.f), heard(n * kPeriod, 0.f);
+  std::vector<const float*> yp(n);
+  std::vector<float*> xp(n), ep(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    yp[k] = heard.data() + k * kPeriod;
+    xp[k] = x.data() + k * kPeriod;
+    ep[k] = e.data() + k * kPeriod;
+  }
+  const std::size_t second = static_cast<std::size_t>(kRate) / kPeriod;
+  const std::size_t blocks = static_cast<std::size_t>(seconds * kRate) / kPeriod;
+  const std::size_t tail_from = blocks - 2 * second;
+  (void)engine.control().try_push({ControlMessage::Kind::bypass_on, -1, 0.0});
+  std::vector<double> ref(n, 0.0);
+  double sd = 0, se = 0;
+  LoopResult res;
+  for (std::size_t b = 0; b < blocks; ++b) {
+    RoomBlock rb;
+    room.process(yp, xp, ep, kPeriod, rb);
+    if (b >= second) {  // the engine connects after the room's ANC-off second
+      const double t = double((b - second + 1) * kPeriod) / kRate;  // the engine's audio time
+      if (b == 2 * second) {
+        (void)engine.control().try_push({ControlMessage::Kind::bypass_off, -1, 0.0});
+        for (double& r : ref) r /= double(second);
+        if (sup_settings) sup.start(t, ref);
+      }
+      BlockIo<float> io;
+      io.frames = kPeriod;
+      io.x = {x.data(), kPeriod};
+      io.d = {e.data(), kPeriod};
+      io.y = {y.data(), kPeriod};
+      engine.process(io);
+      heard = y;  // the next period's plant input
+      TelemetryRecord tr;
+      while (engine.telemetry().try_pop(tr)) {
+        if (tr.kind != TelemetryRecord::Kind::node_block) continue;
+        if (b < 2 * second) ref[tr.node] += tr.error_power;
+        else sup.add(tr.node, tr.error_power);
+      }
+      switch (sup.poll(t)) {
+        case cli::LiveSupervisor::Action::stop_and_reset:
+          (void)engine.control().try_push({ControlMessage::Kind::bypass_on, -1, 0.0});
+          (void)engine.control().try_push({ControlMessage::Kind::reset, -1, 0.0});
+          break;
+        case cli::LiveSupervisor::Action::resume:
+          (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, sup.mu_fast()});
+          (void)engine.control().try_push({ControlMessage::Kind::set_mu_slow, -1, sup.mu_slow()});
+          (void)engine.control().try_push({ControlMessage::Kind::bypass_off, -1, 0.0});
+          break;
+        case cli::LiveSupervisor::Action::give_up: res.gave_up = true; break;
+        case cli::LiveSupervisor::Action::none: break;
+      }
+    }
+    if (b >= tail_from)
+      for (std::size_t k = 0; k < n; ++k) {
+        sd += rb.d2[k];
+        se += rb.e2[k];
+      }
+  }
+  res.final_db = 10.0 * std::log10(std::max(se, 1e-300) / sd);
+  res.recoveries = sup.recoveries();
+  res.mu_end = sup.mu_fast();
+  return res;
+}
+
+// The default step of tools/live/live.toml converges on the loopback's tonal
+// noise with models off by ±45° at every frequency (identified models were off
+// by up to ±42° at 150 Hz), without the supervisor.
+TEST(LiveLoop, DefaultStepToleratesModelPhaseErrors) {
+  for (double deg : {0.0, 45.0, -45.0}) {
+    const LoopResult r = run_loop(deg, 0.0, 8.0, nullptr);
+    EXPECT_LT(r.final_db, -25.0) << "model phase error " << deg << " degrees";
+  }
+}
+
+// The old default (μ = 0.05) with a 30° model error diverges (the +133 dB
+// failure of the loopback test) ...
+TEST(LiveLoop, TooLargeStepDivergesWithoutSupervisor) {
+  const LoopResult r = run_loop(30.0, 0.05, 6.0, nullptr);
+  EXPECT_GT(r.final_db, 20.0);
+}
+
+// ... and the supervisor recovers it: ANC off, reset, half the step, on again.
+TEST(LiveLoop, SupervisorRecoversFromDivergence) {
+  cli::SupervisorSettings s;
+  const LoopResult r = run_loop(30.0, 0.05, 8.0, &s);
+  EXPECT_GE(r.recoveries, 1u);
+  EXPECT_FALSE(r.gave_up);
+  EXPECT_LE(r.mu_end, 0.025 + 1e-12);
+  EXPECT_LT(r.final_db, -25.0);
+}
+
+// A step that no back-off rescues in time: ANC is left off (e = d, not louder).
+TEST(LiveLoop, SupervisorGivesUpAndLeavesAncOff) {
+  cli::SupervisorSettings s;
+  s.max_recoveries = 1;
+  const LoopResult r = run_loop(30.0, 1.0, 8.0, &s);
+  EXPECT_TRUE(r.gave_up);
+  EXPECT_EQ(r.recoveries, 2u);
+  EXPECT_NEAR(r.final_db, 0.0, 0.5);
+}
+
+TEST(LiveSupervisor, StateMachine) {
+  cli::SupervisorSettings s;  // +6 dB over 0.2 s, flush 0.2 s, back-off 0.5, 4 recoveries
+  cli::LiveSupervisor sup(s, 2, 0.04, 0.02);
+  using A = cli::LiveSupervisor::Action;
+  EXPECT_EQ(sup.poll(10.0), A::none);  // not started
+  sup.start(1.0, {1.0, 2.0});
+  double t = 1.0;
+  const auto feed = [&](double p0, double p1, double until) {
+    A last = A::none;
+    while (t < until) {
+      t += 0.004;
+      sup.add(0, p0);
+      sup.add(1, p1);
+      const A a = sup.poll(t);
+      if (a != A::none) last = a;
+      if (a != A::none) break;
+    }
+    return last;
+  };
+  EXPECT_EQ(feed(0.1, 7.0, 3.0), A::none);  // node 2 at +5.4 dB: below the threshold
+  EXPECT_EQ(feed(0.1, 9.0, 4.0), A::stop_and_reset);  // +6.5 dB
+  EXPECT_EQ(sup.diverged_node(), 1);
+  EXPECT_DOUBLE_EQ(sup.mu_fast(), 0.02);
+  EXPECT_DOUBLE_EQ(sup.mu_slow(), 0.01);
+  const double stopped = t;
+  EXPECT_EQ(feed(100.0, 100.0, 10.0), A::resume);  // ignored while flushing
+  EXPECT_NEAR(t - stopped, 0.2, 0.005);
+  sup.set_mu(0.08, 0.08);  // a key press: later back-offs start there
+  EXPECT_EQ(feed(5.0, 1.0, 10.0), A::stop_and_reset);  // node 1 at +7 dB
+  EXPECT_EQ(sup.diverged_node(), 0);
+  EXPECT_DOUBLE_EQ(sup.mu_fast(), 0.04);
+  for (int i = 0; i < 3; ++i) {  // recoveries 3 and 4
+    EXPECT_EQ(feed(0.0, 0.0, 100.0), A::resume);
+    EXPECT_EQ(feed(5.0, 1.0, 100.0), A::stop_and_reset);
+  }
+  EXPECT_EQ(sup.recoveries(), 5u);
+  EXPECT_DOUBLE_EQ(sup.mu_fast(), 0.08 / 8);  // recoveries 2–4 halved it; the fifth does not
+  EXPECT_EQ(feed(0.0, 0.0, 100.0), A::give_up);
+  EXPECT_EQ(sup.state(), cli::LiveSupervisor::State::gave_up);
+  EXPECT_EQ(feed(50.0, 50.0, 110.0), A::none);
+
+  cli::LiveSupervisor late(s, 1, 0.1, 0.1);  // silent warm-up: the first window with signal is the reference
+  late.start(0.0, {0.0});
+  t = 0.0;
+  const auto feed1 = [&](double p, double until) {
+    while (t < until) {
+      t += 0.004;
+      late.add(0, p);
+      if (late.poll(t) != A::none) return true;
+    }
+    return false;
+  };
+  EXPECT_FALSE(feed1(0.0, 0.5));
+  EXPECT_FALSE(feed1(1.0, 1.0));
+  EXPECT_TRUE(feed1(5.0, 2.0));
+
+  // The delay-limited cap, and the watchdog's grace window (once per 5 windows).
+  cli::LiveSupervisor capped(s, 1, 0.1, 0.1, 0.015);
+  capped.start(0.0, {1.0});
+  t = 0.0;
+  const auto feed2 = [&](double p, double until) {
+    while (t < until) {
+      t += 0.004;
+      capped.add(0, p);
+      const A a = capped.poll(t);
+      if (a != A::none) return a;
+    }
+    return A::none;
+  };
+  capped.watchdog_reset(0.0);
+  EXPECT_EQ(feed2(50.0, 0.39), A::none);  // the grace window and the first judged one started at 0.2 s
+  EXPECT_EQ(feed2(50.0, 0.42), A::stop_and_reset);
+  EXPECT_DOUBLE_EQ(capped.mu_fast(), 0.015);
+  EXPECT_EQ(feed2(1.0, 1.0), A::resume);
+  capped.watchdog_reset(t);  // within 5 windows of the last grace: none
+  EXPECT_EQ(feed2(50.0, t + 0.25), A::stop_and_reset);
+  EXPECT_DOUBLE_EQ(capped.mu_fast(), 0.0075);
+
+  cli::SupervisorSettings off;
+  off.enabled = false;
+  cli::LiveSupervisor idle(off, 1, 0.1, 0.1);
+  idle.start(0.0, {1.0});
+  for (double u = 0.0; u < 2.0; u += 0.01) {
+    idle.add(0, 1e6);
+    EXPECT_EQ(idle.poll(u), A::none);
+  }
+}
+
+}  // namespace
+}  // namespace anc
