@@ -36,6 +36,20 @@ struct TVecOf<double> {
 template <class T>
 using V = typename TVecOf<T>::type;
 template <class T>
+struct TIVecOf;
+template <>
+struct TIVecOf<float> {
+  typedef std::int32_t elem;
+  typedef std::int32_t type __attribute__((vector_size(ANC_TAPS_VECTOR_BYTES)));
+};
+template <>
+struct TIVecOf<double> {
+  typedef std::int64_t elem;
+  typedef std::int64_t type __attribute__((vector_size(ANC_TAPS_VECTOR_BYTES)));
+};
+template <class T>
+using IV = typename TIVecOf<T>::type;  // lane indices for __builtin_shuffle
+template <class T>
 constexpr std::size_t kW = ANC_TAPS_VECTOR_BYTES / sizeof(T);  // lanes per native vector
 template <class T>
 constexpr std::size_t kUnit = 64 / sizeof(T);  // the layout's pad unit
@@ -93,6 +107,78 @@ inline bool finite(T v) noexcept {
   return (v - v) == T{};  // false for ±Inf and NaN
 }
 
+/// The consecutive native vectors of a window that starts anywhere (the
+/// history windows move by one entry per frame), read by aligned loads and
+/// one two-source permute per vector (AVX-512: vpermt2ps/pd), instead of a
+/// 64-byte load across two cache lines, which costs about two loads
+/// (measured on this VM: a dot product with one such operand streams 4.0
+/// loads/ns, with both aligned 6.3). The vectors are the values the unaligned
+/// load gives (the dot products are bit for bit those of dot_acc). Reads up to one vector past the
+/// window (every line has a pad unit of slack after its room). Other builds:
+/// unaligned loads (AVX2 has no two-source variable permute).
+template <class T>
+struct WinReader {
+#if ANC_TAPS_VECTOR_BYTES == 64 && defined(__AVX512F__) && defined(__GNUC__) && !defined(__clang__)
+  static constexpr bool kPermute = true;
+#else
+  static constexpr bool kPermute = false;
+#endif
+  static constexpr std::size_t W = kW<T>;
+  const T* a;
+  V<T> lo{};
+  IV<T> idx{};  // lane i: entry shift + i of lo ‖ hi
+
+  explicit WinReader(const T* p) noexcept : a(p) {
+    if constexpr (kPermute) {
+      using E = typename TIVecOf<T>::elem;
+      const std::uintptr_t u = reinterpret_cast<std::uintptr_t>(p);
+      a = reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
+      const auto shift = static_cast<E>((u & (sizeof(V<T>) - 1)) / sizeof(T));
+      if constexpr (W == 16) {
+        idx = IV<T>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15} + shift;
+      } else {
+        idx = IV<T>{0, 1, 2, 3, 4, 5, 6, 7} + shift;
+      }
+      lo = vload(a);
+    }
+  }
+  V<T> next() noexcept {
+    if constexpr (kPermute) {
+      const V<T> hi = vload(a + W);
+      const V<T> v = __builtin_shuffle(lo, hi, idx);
+      lo = hi;
+      a += W;
+      return v;
+    } else {
+      const V<T> v = vload(a);
+      a += W;
+      return v;
+    }
+  }
+};
+
+/// Σ w[i]·r[i] over len (a multiple of the pad unit) into four partial sums,
+/// r a window (WinReader): the same sums as dot_acc.
+template <class T>
+inline void dot_acc_win(V<T>& a0, V<T>& a1, V<T>& a2, V<T>& a3, const T* w, const T* r, std::size_t len) noexcept {
+  constexpr std::size_t W = kW<T>;
+  WinReader<T> rd(r);
+  std::size_t i = 0;
+  for (; i + 4 * W <= len; i += 4 * W) {
+    a0 += vload(w + i) * rd.next();
+    a1 += vload(w + i + W) * rd.next();
+    a2 += vload(w + i + 2 * W) * rd.next();
+    a3 += vload(w + i + 3 * W) * rd.next();
+  }
+  for (; i + W <= len; i += W) a0 += vload(w + i) * rd.next();
+}
+template <class T>
+inline T dot_win(const T* w, const T* r, std::size_t len) noexcept {
+  V<T> a0{}, a1{}, a2{}, a3{};
+  dot_acc_win(a0, a1, a2, a3, w, r, len);
+  return hsum<T>((a0 + a1) + (a2 + a3));
+}
+
 /// Σ a[i]·b[i] over len (a multiple of the pad unit) into four partial sums.
 template <class T>
 inline void dot_acc(V<T>& a0, V<T>& a1, V<T>& a2, V<T>& a3, const T* a, const T* b, std::size_t len) noexcept {
@@ -143,6 +229,45 @@ inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::
   for (; j + 4 * W <= j1; j += 4 * W) {
     const T* p = in + j + 1 - len;
     V<T> a0{}, a1{}, a2{}, a3{}, b0{}, b1{}, b2{}, b3{};
+    if constexpr (WinReader<T>::kPermute) {
+      // The same vectors from aligned loads: five aligned vectors x0..x4 in
+      // registers, and per tap a two-source permute at the tap's shift
+      // (WinReader); the loads move on by one vector every W taps.
+      using E = typename TIVecOf<T>::elem;
+      const std::uintptr_t u = reinterpret_cast<std::uintptr_t>(p);
+      const T* a = reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
+      E sh = static_cast<E>((u & (sizeof(V<T>) - 1)) / sizeof(T));
+      IV<T> iota;
+      if constexpr (W == 16) {
+        iota = IV<T>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+      } else {
+        iota = IV<T>{0, 1, 2, 3, 4, 5, 6, 7};
+      }
+      V<T> x0 = vload(a), x1 = vload(a + W), x2 = vload(a + 2 * W), x3 = vload(a + 3 * W), x4 = vload(a + 4 * W);
+      for (std::size_t i = 0; i < len; i += 2) {
+        const IV<T> i0 = iota + sh, i1 = iota + (sh + 1);  // sh + 1 <= W: the second source
+        const V<T> t0 = splat(taps[i]), t1 = splat(taps[i + 1]);
+        a0 += t0 * __builtin_shuffle(x0, x1, i0);
+        a1 += t0 * __builtin_shuffle(x1, x2, i0);
+        a2 += t0 * __builtin_shuffle(x2, x3, i0);
+        a3 += t0 * __builtin_shuffle(x3, x4, i0);
+        b0 += t1 * __builtin_shuffle(x0, x1, i1);
+        b1 += t1 * __builtin_shuffle(x1, x2, i1);
+        b2 += t1 * __builtin_shuffle(x2, x3, i1);
+        b3 += t1 * __builtin_shuffle(x3, x4, i1);
+        sh += 2;
+        if (sh >= static_cast<E>(W)) {
+          sh -= static_cast<E>(W);
+          a += W;
+          x0 = x1, x1 = x2, x2 = x3, x3 = x4, x4 = vload(a + 4 * W);
+        }
+      }
+      vstore(out + j, a0 + b0);
+      vstore(out + j + W, a1 + b1);
+      vstore(out + j + 2 * W, a2 + b2);
+      vstore(out + j + 3 * W, a3 + b3);
+      continue;
+    }
     for (std::size_t i = 0; i < len; i += 2, p += 2) {
       const V<T> t0 = splat(taps[i]), t1 = splat(taps[i + 1]);
       a0 += t0 * vload(p);
@@ -238,7 +363,7 @@ struct TapsKernel {
     if (slow) {
       const T* src = c.s.buf ? at0(c.s, k) : at0(c.x, k);
       T* ul = at0(c.u, k);
-      for (std::size_t j = first; j < nf; j += D) ul[(j - tfirst) / D] = dot(c.dec, src + j + 1 - c.ldp, c.ldp);
+      for (std::size_t j = first; j < nf; j += D) ul[(j - tfirst) / D] = dot_win(c.dec, src + j + 1 - c.ldp, c.ldp);
     }
     if (!c.filtered) return;
     const T* model = c.model + k * c.lsp;
@@ -307,14 +432,14 @@ struct TapsKernel {
     if (sc.bypass) return T{};
     const T* wk = c.w + k * c.wstride;
     V<T> a0{}, a1{}, a2{}, a3{};
-    dot_acc(a0, a1, a2, a3, wk, win(c.x, k, c.m1p), c.m1p);
-    if (c.m2 > 0) dot_acc(a0, a1, a2, a3, wk + c.m1p, win(c.u, k, c.m2p), c.m2p);
+    dot_acc_win(a0, a1, a2, a3, wk, win(c.x, k, c.m1p), c.m1p);
+    if (c.m2 > 0) dot_acc_win(a0, a1, a2, a3, wk + c.m1p, win(c.u, k, c.m2p), c.m2p);
     return hsum<T>((a0 + a1) + (a2 + a3));
   }
   /// Σ_{j>=1} s_j·y(n − j): the plant's taps over the y history (the window
   /// ends one sample back, so it does not wait for this sample's y).
   T node_plant_history(std::size_t k) const noexcept {
-    return dot(c.plant + k * c.lpp, win(c.pl, k, c.lpp + 1), c.lpp);
+    return dot_win(c.plant + k * c.lpp, win(c.pl, k, c.lpp + 1), c.lpp);
   }
   /// Output watchdog, e_k, the outputs and the telemetry sums of node k.
   void node_output(const BlockIo<T>& io, std::size_t t, std::size_t f, std::size_t k, T y, T d,
@@ -443,6 +568,7 @@ struct TapsKernel {
     for (int seg = 0; seg < (slow ? 2 : 1); ++seg) {
       const std::size_t base = seg ? c.m1p : 0, seglen = seg ? c.m2p : c.m1p;
       const T keep = T(1) - (seg ? sc.mu2 : sc.mu1) * c.leakage;
+      const bool leak = keep != T(1);
       const T* const mask = c.mask + (seg ? kUnit<T> : 0);
       const T* const* const rr = seg ? r2 : r1;
       const T* const st = seg ? s2 : s1;
@@ -451,16 +577,22 @@ struct TapsKernel {
         for (std::size_t k = 0; k < n; ++k) {
           T* const out = combine ? tmp + k * CW : w + k * len + base + i0;
           const T* const wk = w + k * len + base + i0;
-          const T* const rk = rr[k] + i0;
+          WinReader<T> rk(rr[k] + i0);
           const V<T> kv = splat(keep), sv = splat(st[k]);
+          // φ = keep·w + step·r; without leakage w + step·r, one rounding
+          // (FMA), whatever the compiler would pair up in the general form.
+          auto phi = [&](const T* wp) {
+            const V<T> r = rk.next();
+            return leak ? kv * vload(wp) + sv * r : vload(wp) + sv * r;
+          };
           std::size_t i = 0;
           if (i0 == 0) {  // the first pad unit: padding lanes stay zero
             for (; i < kUnit<T>; i += W) {
-              const V<T> v = kv * vload(wk + i) + sv * vload(rk + i);
+              const V<T> v = phi(wk + i);
               vstore(out + i, vload(mask + i) != V<T>{} ? v : V<T>{});
             }
           }
-          for (; i < nv; i += W) vstore(out + i, kv * vload(wk + i) + sv * vload(rk + i));
+          for (; i < nv; i += W) vstore(out + i, phi(wk + i));
         }
         if (!combine) continue;
         for (std::size_t k = 0; k < n; ++k) {
