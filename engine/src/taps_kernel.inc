@@ -128,17 +128,27 @@ struct WinReader {
   V<T> lo{};
   IV<T> idx{};  // lane i: entry shift + i of lo ‖ hi
 
+  using E = typename TIVecOf<T>::elem;
+  /// Lane i = i (kPermute builds: 16 floats or 8 doubles).
+  static IV<T> iota() noexcept {
+    if constexpr (W == 16) {
+      return IV<T>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+    } else {
+      return IV<T>{0, 1, 2, 3, 4, 5, 6, 7};
+    }
+  }
+  /// The aligned vector at or before p, and p's offset from it in elements.
+  static const T* align_down(const T* p, E& shift) noexcept {
+    const std::uintptr_t u = reinterpret_cast<std::uintptr_t>(p);
+    shift = static_cast<E>((u & (sizeof(V<T>) - 1)) / sizeof(T));
+    return reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
+  }
+
   explicit WinReader(const T* p) noexcept : a(p) {
     if constexpr (kPermute) {
-      using E = typename TIVecOf<T>::elem;
-      const std::uintptr_t u = reinterpret_cast<std::uintptr_t>(p);
-      a = reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
-      const auto shift = static_cast<E>((u & (sizeof(V<T>) - 1)) / sizeof(T));
-      if constexpr (W == 16) {
-        idx = IV<T>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15} + shift;
-      } else {
-        idx = IV<T>{0, 1, 2, 3, 4, 5, 6, 7} + shift;
-      }
+      E shift = 0;
+      a = align_down(p, shift);
+      idx = iota() + shift;
       lo = vload(a);
     }
   }
@@ -233,16 +243,10 @@ inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::
       // The same vectors from aligned loads: five aligned vectors x0..x4 in
       // registers, and per tap a two-source permute at the tap's shift
       // (WinReader); the loads move on by one vector every W taps.
-      using E = typename TIVecOf<T>::elem;
-      const std::uintptr_t u = reinterpret_cast<std::uintptr_t>(p);
-      const T* a = reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
-      E sh = static_cast<E>((u & (sizeof(V<T>) - 1)) / sizeof(T));
-      IV<T> iota;
-      if constexpr (W == 16) {
-        iota = IV<T>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
-      } else {
-        iota = IV<T>{0, 1, 2, 3, 4, 5, 6, 7};
-      }
+      using E = typename WinReader<T>::E;
+      E sh = 0;
+      const T* a = WinReader<T>::align_down(p, sh);
+      const IV<T> iota = WinReader<T>::iota();
       V<T> x0 = vload(a), x1 = vload(a + W), x2 = vload(a + 2 * W), x3 = vload(a + 3 * W), x4 = vload(a + 4 * W);
       for (std::size_t i = 0; i < len; i += 2) {
         const IV<T> i0 = iota + sh, i1 = iota + (sh + 1);  // sh + 1 <= W: the second source
