@@ -87,6 +87,8 @@ struct TapsCore : CoreOptions<T> {
   T* scratch = nullptr; // kSoaSubBlock + 4 pad units: f of one node over a sub-block
   T* yk = nullptr;      // n: y_k of the current sample (phase-ordered path)
   T* hk = nullptr;      // n: the plant's history term of the current sample
+  T* ynext = nullptr;   // n: y_k of the next frame, summed by the combine
+  T* ypart = nullptr;   // n pad units: its partial sums over the chunks done
   // Combine in CSR form: for node k, entries [nb_row[k], nb_row[k+1]) of (nb_col, nb_c).
   const std::uint32_t* nb_row = nullptr;
   const std::uint32_t* nb_col = nullptr;

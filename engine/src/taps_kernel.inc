@@ -306,6 +306,7 @@ struct TapsKernel {
   std::size_t nf = 0;      // frames of the current sub-block
   std::size_t tfirst = 0;  // its first slow instant (frame index; >= nf: none)
   std::size_t fphase0 = 0; // c.fphase at its start
+  bool ynext_ok = false;   // c.ynext holds this frame's y (summed by the last combine)
 
   T* node(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride; }
   /// The window of length len of node k ending at the newest entry.
@@ -339,6 +340,7 @@ struct TapsKernel {
       for (TapsLine<T>* L : {&c.x, &c.s, &c.u, &c.xf, &c.ub, &c.pl}) rebase(*L);
       for (std::size_t p = 0; p < c.factor && c.f; ++p) rebase(c.f[p]);
       const bool careful = load_inputs(io, t0);
+      ynext_ok = false;
 #ifndef ABL_NODERIVE
       for (std::size_t k = 0; k < c.n; ++k) derive(k, 0);
 #endif
@@ -432,13 +434,36 @@ struct TapsKernel {
 
   // --- one sample ------------------------------------------------------------
   /// y_k = w_k·x_k + h_k·u_k.
+  /// Summed chunk by chunk of the adapt-combine (kTapsChunk pad units; four
+  /// partial sums in each, as dot_acc assigns them), the chunks in order, then
+  /// the lanes: the order in which adapt_combine sums the next frame's y
+  /// from the weights it has just computed, so either gives the same bits.
   T node_y(std::size_t k) const noexcept {
     if (sc.bypass) return T{};
+    constexpr std::size_t W = kW<T>, CW = kTapsChunk * kUnit<T>;
     const T* wk = c.w + k * c.wstride;
-    V<T> a0{}, a1{}, a2{}, a3{};
-    dot_acc_win(a0, a1, a2, a3, wk, win(c.x, k, c.m1p), c.m1p);
-    if (c.m2 > 0) dot_acc_win(a0, a1, a2, a3, wk + c.m1p, win(c.u, k, c.m2p), c.m2p);
-    return hsum<T>((a0 + a1) + (a2 + a3));
+    V<T> total{};
+    for (int seg = 0; seg < (c.m2 > 0 ? 2 : 1); ++seg) {
+      const std::size_t base = seg ? c.m1p : 0, seglen = seg ? c.m2p : c.m1p;
+      const T* const xw = seg ? win(c.u, k, c.m2p) : win(c.x, k, c.m1p);
+      for (std::size_t i0 = 0; i0 < seglen; i0 += CW) {
+        const std::size_t nv = (seglen - i0 < CW ? seglen - i0 : CW);
+        WinReader<T> rd(xw + i0);
+        const T* const wc = wk + base + i0;
+        V<T> a0{}, a1{}, a2{}, a3{};
+        std::size_t i = 0;
+        for (; i + 4 * W <= nv; i += 4 * W) {
+          a0 += vload(wc + i) * rd.next();
+          a1 += vload(wc + i + W) * rd.next();
+          a2 += vload(wc + i + 2 * W) * rd.next();
+          a3 += vload(wc + i + 3 * W) * rd.next();
+        }
+        for (; i < nv; i += W) a0 += vload(wc + i) * rd.next();
+        const V<T> part = (a0 + a1) + (a2 + a3);
+        total = (seg == 0 && i0 == 0) ? part : total + part;
+      }
+    }
+    return hsum<T>(total);
   }
   /// Σ_{j>=1} s_j·y(n − j): the plant's taps over the y history (the window
   /// ends one sample back, so it does not wait for this sample's y).
@@ -523,9 +548,10 @@ struct TapsKernel {
       T* yv = c.yk;
       T* hv = c.hk;
       for (std::size_t k = 0; k < c.n; ++k) {
-        yv[k] = node_y(k);
+        yv[k] = ynext_ok ? c.ynext[k] : node_y(k);
         if (offline) hv[k] = node_plant_history(k);
       }
+      ynext_ok = false;
       for (std::size_t k = 0; k < c.n; ++k)
         node_output(io, t, f, k, yv[k], dk ? dk[k * io.d.stride] : T{}, offline ? hv[k] : T{});
     }
@@ -533,7 +559,12 @@ struct TapsKernel {
     std::size_t& until_combine = *sc.until_combine;
     const bool combine = until_combine == 0;
     until_combine = combine ? c.combine_every - 1 : until_combine - 1;
-    adapt_combine(combine);
+    // With a combine and the next frame in this sub-block (its inputs and
+    // derived rows are in the lines already, and nothing else changes the
+    // weights or the windows before its y), the combine sums that frame's y
+    // from the new weights while they are in registers (node_y's order).
+    ynext_ok = !Careful && combine && f + 1 < nf;
+    adapt_combine(combine, ynext_ok);
   }
 
   /// Adapt then combine, chunk by chunk over the taps (kChunk vectors): φ of
@@ -543,7 +574,7 @@ struct TapsKernel {
   /// (at N = 10, M1 + M2 = 320 the rows alone would fill most of L1).
   /// Everything is hoisted into locals: the vector stores are memcpys, which
   /// the compiler must assume may alias the core.
-  void adapt_combine(bool combine) noexcept {
+  void adapt_combine(bool combine, bool next_y) noexcept {
     constexpr std::size_t W = kW<T>, CW = kTapsChunk * kUnit<T>;
     const std::size_t n = c.n, len = c.wstride;
     const bool slow = c.m2 > 0;
@@ -566,6 +597,7 @@ struct TapsKernel {
       s1[k] = sc.mu1 * scale;
       s2[k] = sc.mu2 * scale;
     }
+    const bool tick_next = *sc.until_slow == 0;  // the next frame is a slow instant
     const std::uint32_t* const row = c.nb_row;
     const std::size_t* const off = c.nb_off;  // l·CW
     const T* const cw = c.nb_c;
@@ -599,9 +631,14 @@ struct TapsKernel {
           for (; i < nv; i += W) vstore(out + i, phi(wk + i));
         }
         if (!combine) continue;
+        const bool first = seg == 0 && i0 == 0;
         for (std::size_t k = 0; k < n; ++k) {
           const std::uint32_t b = row[k], e = row[k + 1];
           T* const out = w + k * len + base + i0;
+          // The next frame's regressor window (u advances at its slow instants).
+          const TapsLine<T>& L = seg ? c.u : c.x;
+          WinReader<T> rd(L.buf + k * L.stride + L.cur + (seg && !tick_next ? 0 : 1) + 1 - seglen + i0);
+          V<T> y0{}, y1{}, y2{}, y3{};
           std::size_t i = 0;
           for (; i + 8 * W <= nv; i += 8 * W) {
             V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
@@ -625,15 +662,54 @@ struct TapsKernel {
             vstore(out + i + 5 * W, a5);
             vstore(out + i + 6 * W, a6);
             vstore(out + i + 7 * W, a7);
+            if (next_y) {
+              y0 += a0 * rd.next();
+              y1 += a1 * rd.next();
+              y2 += a2 * rd.next();
+              y3 += a3 * rd.next();
+              y0 += a4 * rd.next();
+              y1 += a5 * rd.next();
+              y2 += a6 * rd.next();
+              y3 += a7 * rd.next();
+            }
+          }
+          for (; i + 4 * W <= nv; i += 4 * W) {
+            V<T> a0{}, a1{}, a2{}, a3{};
+            for (std::uint32_t j = b; j < e; ++j) {
+              const V<T> cv = splat(cw[j]);
+              const T* p = tmp + off[j] + i;
+              a0 += cv * vload(p);
+              a1 += cv * vload(p + W);
+              a2 += cv * vload(p + 2 * W);
+              a3 += cv * vload(p + 3 * W);
+            }
+            vstore(out + i, a0);
+            vstore(out + i + W, a1);
+            vstore(out + i + 2 * W, a2);
+            vstore(out + i + 3 * W, a3);
+            if (next_y) {
+              y0 += a0 * rd.next();
+              y1 += a1 * rd.next();
+              y2 += a2 * rd.next();
+              y3 += a3 * rd.next();
+            }
           }
           for (; i < nv; i += W) {
             V<T> a{};
             for (std::uint32_t j = b; j < e; ++j) a += splat(cw[j]) * vload(tmp + off[j] + i);
             vstore(out + i, a);
+            if (next_y) y0 += a * rd.next();
+          }
+          if (next_y) {
+            const V<T> part = (y0 + y1) + (y2 + y3);
+            T* const tot = c.ypart + k * W;
+            vstore(tot, first ? part : vload(tot) + part);
           }
         }
       }
     }
+    if (next_y)
+      for (std::size_t k = 0; k < n; ++k) c.ynext[k] = hsum<T>(vload(c.ypart + k * W));
   }
 };
 
