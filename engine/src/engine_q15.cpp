@@ -21,6 +21,30 @@ using dsp::q15_t;
 
 [[noreturn]] void bad(const std::string& what) { throw std::invalid_argument(what); }
 
+/// dsp::combine_q15 with the neighbours outermost and the taps innermost, in
+/// int32: out[i] = sat16(round(Σ_j c[j]·φ_{idx[j]}[i] / 2^15)). The columns of
+/// the quantized combination matrix are non-negative and sum to exactly 2^15
+/// (dsp::quantize_column_q15), so |Σ| <= 2^15·2^15 = 2^30: the int32 sum is
+/// exact, the result bit for bit that of combine_q15 (int64, taps outermost),
+/// and the inner loop vectorizes (q15_engine_test compares with the scalar
+/// model). Chunks of 64 taps keep the sums on the stack.
+ANC_REALTIME void combine_columns_q15(q15_t* out, std::size_t n, const q15_t* phi, std::size_t stride,
+                                      const std::uint32_t* idx, const std::int32_t* c, std::size_t count) noexcept {
+  constexpr std::size_t kChunk = 64;
+  std::int32_t acc[kChunk];
+  for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
+    const std::size_t len = std::min(kChunk, n - i0);
+    for (std::size_t i = 0; i < len; ++i) acc[i] = 0;
+    for (std::size_t j = 0; j < count; ++j) {
+      const std::int32_t cj = c[j];
+      const q15_t* p = phi + static_cast<std::size_t>(idx[j]) * stride + i0;
+      for (std::size_t i = 0; i < len; ++i) acc[i] += cj * std::int32_t{p[i]};
+    }
+    for (std::size_t i = 0; i < len; ++i)
+      out[i0 + i] = dsp::sat16(static_cast<std::int64_t>((acc[i] + (std::int32_t{1} << 14)) >> 15));
+  }
+}
+
 void check_rows(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
   if (rows.size() != 1 && rows.size() != nodes)
     bad(std::string(key) + ": expected 1 row or one per node (" + std::to_string(nodes) + "), got " +
@@ -185,8 +209,8 @@ struct EngineQ15::State {
     if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t b = nb_row[k], cnt = nb_row[k + 1] - nb_row[k];
-      dsp::combine_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt);
-      dsp::combine_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt);
+      combine_columns_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt);
+      combine_columns_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt);
     }
   }
 
