@@ -57,6 +57,7 @@ struct Case {
   double mu = 0.02;
   bool nan_inputs = false;  // non-finite samples at slow instants (watchdog, input side)
   bool long_paths = false;  // 20-tap secondary paths, 33-tap decimator
+  double radius = 0.5;      // of the geometric graph
 };
 
 EngineConfig config_for(const Case& cs, Rng& rng) {
@@ -76,7 +77,7 @@ EngineConfig config_for(const Case& cs, Rng& rng) {
   c.combine_every = cs.combine_every;
   c.strategy = cs.strategy;
   c.separate_slow_input = cs.separate_slow;
-  c.combination = combination_matrix(make_geometric(cs.nodes, 0.5, 7), Combination::metropolis);
+  c.combination = combination_matrix(make_geometric(cs.nodes, cs.radius, 7), Combination::metropolis);
   c.telemetry_capacity = 4096;
   if (cs.mode != Mode::estimation) {
     for (std::size_t k = 0; k < c.nodes; ++k) {
@@ -343,6 +344,13 @@ std::vector<Case> cases() {
     Case many = c;
     many.nodes = 21, many.name = mn + "_21_nodes";  // two float chunks, three double chunks
     add(many);
+    // A sparser graph in one lane vector (10 nodes, neighbourhoods of 2 to 8):
+    // the fast SoA kernel's slot combine with extra broadcasts (soa_core.cpp
+    // plan_slots picks 5 slots and 4 extras for float here; double needs
+    // two vectors).
+    Case sparse = c;
+    sparse.nodes = 10, sparse.radius = 0.45, sparse.name = mn + "_10_nodes_sparse";
+    add(sparse);
     Case sr = c;
     sr.m2 = 0, sr.name = mn + "_single_rate";
     add(sr);

@@ -70,6 +70,10 @@ class SoaStore {
  private:
   std::vector<T> storage_;
   std::vector<std::uint32_t> chunk_row_, chunk_l_;
+  std::vector<unsigned char> slot_idx_;
+  std::vector<T> slot_coef_, extra_coef_;
+  std::vector<std::uint32_t> extra_l_;
+  void plan_slots(std::size_t lanes);
 };
 
 extern template class SoaStore<float>;

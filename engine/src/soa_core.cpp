@@ -1,5 +1,6 @@
 // Set-up and the non-hot helpers of the SoA engine path (portable code).
 #include <algorithm>
+#include <cstring>
 
 #include "soa_build.hpp"
 
@@ -190,7 +191,87 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   }
   c.chunk_row = chunk_row_.data();
   c.chunk_l = chunk_l_.data();
+  if (P == W && !exact) plan_slots(P);
   fn = soa_select<T>(simd, exact, &isa);
+}
+
+/// The slot combine for one vector of lanes, if it is cheaper than the mixed
+/// one. Per output row, with S slots and E extra broadcasts: S + E FMAs and
+/// S − 1 permutes; FMAs and permutes share three pipes, the FMAs two of
+/// them (measured on Zen 5), so a row costs max((S+E)/2, (2S+E−1)/3) cycles;
+/// the mixed combine costs L/2 for the L neighbours in the chunk list (L
+/// FMAs, L/2 permutes). S is chosen to minimize the cost. The order of the
+/// sum per lane: itself, then its other neighbours ascending (slots), then
+/// the extras ascending; the fast variant's tolerance covers the reordering.
+template <class T>
+void SoaStore<T>::plan_slots(std::size_t lanes) {
+  SoaCore<T>& c = core;
+  std::vector<std::vector<std::uint32_t>> others(lanes);  // neighbours l != k, ascending
+  std::size_t most = 0;
+  for (std::size_t k = 0; k < c.n; ++k) {
+    for (std::size_t l = 0; l < c.n; ++l)
+      if (l != k && c.comb[l * lanes + k] != T{}) others[k].push_back(static_cast<std::uint32_t>(l));
+    most = std::max(most, others[k].size());
+  }
+  auto extras_for = [&](std::size_t slots) {  // distinct l beyond slots − 1 others
+    std::vector<bool> need(c.n, false);
+    for (std::size_t k = 0; k < c.n; ++k)
+      for (std::size_t j = slots - 1; j < others[k].size(); ++j) need[others[k][j]] = true;
+    std::vector<std::uint32_t> out;
+    for (std::size_t l = 0; l < c.n; ++l)
+      if (need[l]) out.push_back(static_cast<std::uint32_t>(l));
+    return out;
+  };
+  auto cost = [](double s, double e) { return std::max((s + e) / 2.0, (2.0 * s + e - 1.0) / 3.0); };
+  const double mixed = static_cast<double>(chunk_row_[1] - chunk_row_[0]) / 2.0;
+  std::size_t best = 0;
+  double best_cost = mixed;
+  for (std::size_t s = 1; s <= most + 1; ++s) {
+    const double v = cost(static_cast<double>(s), static_cast<double>(extras_for(s).size()));
+    if (v < best_cost - 1e-9) best = s, best_cost = v;
+  }
+  c.nslots = 0;
+  if (best == 0) return;
+  extra_l_ = extras_for(best);
+  slot_idx_.assign(best * 64, 0);
+  slot_coef_.assign(best * lanes, T{});
+  extra_coef_.assign(extra_l_.size() * lanes, T{});
+  for (std::size_t s = 0; s < best; ++s) {
+    for (std::size_t k = 0; k < lanes; ++k) {
+      std::size_t src = k;
+      T cf{};
+      if (k < c.n) {
+        if (s == 0) {
+          cf = c.comb[k * lanes + k];
+        } else if (s - 1 < others[k].size()) {
+          src = others[k][s - 1];
+          cf = c.comb[src * lanes + k];
+        }
+      }
+      if constexpr (sizeof(T) == 4) {
+        const auto v = static_cast<std::int32_t>(src);
+        std::memcpy(&slot_idx_[s * 64 + k * 4], &v, 4);
+      } else {
+        const auto v = static_cast<std::int64_t>(src);
+        std::memcpy(&slot_idx_[s * 64 + k * 8], &v, 8);
+      }
+      slot_coef_[s * lanes + k] = cf;
+    }
+  }
+  for (std::size_t e = 0; e < extra_l_.size(); ++e) {
+    const std::uint32_t l = extra_l_[e];
+    for (std::size_t k = 0; k < c.n; ++k) {
+      const auto& o = others[k];
+      for (std::size_t j = best - 1; j < o.size(); ++j)
+        if (o[j] == l) extra_coef_[e * lanes + k] = c.comb[l * lanes + k];
+    }
+  }
+  c.nslots = static_cast<std::uint32_t>(best);
+  c.nextra = static_cast<std::uint32_t>(extra_l_.size());
+  c.slot_idx = slot_idx_.data();
+  c.slot_coef = slot_coef_.data();
+  c.extra_l = extra_l_.data();
+  c.extra_coef = extra_coef_.data();
 }
 
 template void soa_reset_lane<float>(SoaCore<float>&, std::size_t) noexcept;

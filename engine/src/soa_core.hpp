@@ -75,6 +75,17 @@ struct SoaCore : CoreOptions<T> {
   // chunk_l[chunk_row[q] .. chunk_row[q+1]), ascending.
   const std::uint32_t* chunk_row = nullptr;
   const std::uint32_t* chunk_l = nullptr;
+  // Slot combine (one vector of lanes, fast variant with permutes): row i of w
+  // is Σ_s slot_coef[s] ⊙ φ_i[slot_idx[s]] (slot 0 the node itself, no
+  // permute) + Σ_e extra_coef[e] ⊙ φ_i[extra_l[e]] (broadcasts, for the
+  // neighbours beyond the slots). nslots == 0: not planned (the mixed
+  // combine is as cheap or cheaper). Index rows hold lane numbers as
+  // integers of sizeof(T) bytes.
+  std::uint32_t nslots = 0, nextra = 0;
+  const unsigned char* slot_idx = nullptr;  // nslots rows of 64 bytes
+  const T* slot_coef = nullptr;             // nslots rows
+  const std::uint32_t* extra_l = nullptr;   // nextra lanes
+  const T* extra_coef = nullptr;            // nextra rows
   T* xin = nullptr;     // kSoaSubBlock rows each
   T* din = nullptr;
   T* sin = nullptr;

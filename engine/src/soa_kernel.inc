@@ -718,6 +718,13 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
+    if (combine && permute && c.nslots > 0) {
+      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
+      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
+      combine_rows_slots(c.w, c.tmp, c.m1);
+      combine_rows_slots(c.h, c.tmp + c.m1 * P(), c.m2);
+      return;
+    }
     if (combine && permute && kMixedCombine &&
         c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours) {
       phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
@@ -885,7 +892,51 @@ struct Kernel {
     combine_rows(wt, phi, rows);
 #endif
   }
+  /// The slot combine for one vector of lanes (SoaCore::nslots, planned in
+  /// soa_core.cpp): per row, the node's own term, one permute and FMA per
+  /// further slot, and a broadcast FMA per extra neighbour.
+  void combine_rows_slots(T* wt, const T* phi, std::size_t rows) noexcept {
 #if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    if constexpr (W == kLayoutLanes<T>) {
+      std::size_t i0 = 0;
+      for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) slots_group<2 * kGroup>(wt, phi, i0);
+      for (; i0 + kGroup <= rows; i0 += kGroup) slots_group<kGroup>(wt, phi, i0);
+      for (; i0 < rows; ++i0) slots_group<1>(wt, phi, i0);
+      return;
+    }
+#endif
+    combine_rows(wt, phi, rows);
+  }
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+  /// G rows of the slot combine from i0 (each slot's index and coefficients
+  /// loaded once for the G rows).
+  template <std::size_t G>
+  void slots_group(T* wt, const T* phi, std::size_t i0) noexcept {
+    const T* t = phi + i0 * W;
+    V<T> p[G], a[G];
+    const V<T> c0 = vload(c.slot_coef);
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) {
+      p[r] = vload(t + r * W);
+      a[r] = c0 * p[r];
+    }
+    for (std::size_t s = 1; s < c.nslots; ++s) {
+      IV<T> ix;
+      __builtin_memcpy(&ix, c.slot_idx + s * 64, sizeof ix);
+      const V<T> cf = vload(c.slot_coef + s * W);
+#pragma GCC unroll 16
+      for (std::size_t r = 0; r < G; ++r) a[r] += cf * __builtin_shuffle(p[r], ix);
+    }
+    for (std::size_t e = 0; e < c.nextra; ++e) {
+      const std::size_t l = c.extra_l[e];
+      const V<T> cf = vload(c.extra_coef + e * W);
+#pragma GCC unroll 16
+      for (std::size_t r = 0; r < G; ++r) a[r] += cf * splat(t[r * W + l]);
+    }
+    T* o = wt + i0 * W;
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) vstore(o + r * W, a[r]);
+  }
   /// G rows from i0: the first PR broadcast lane l by a permute of the row,
   /// the others by a broadcast load (l ascending per element).
   template <std::size_t G, std::size_t PR>
