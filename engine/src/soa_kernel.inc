@@ -315,7 +315,6 @@ struct Kernel {
   }
   static void store_q(T* p, Quad q) noexcept { __builtin_memcpy(p, &q, sizeof q); }
   static constexpr bool kVectorTranspose = CH == 1 && (W == 8 || W == 16);
-  static constexpr bool kVectorOutputs = kVectorTranspose;
 
   // --- one block ------------------------------------------------------------
   void block(const BlockIo<T>& io) noexcept {
@@ -408,7 +407,7 @@ struct Kernel {
     // cache lines measured slower than the scalar copies (130–146 against
     // 118 ns/sample, paper sizes, N = 10); the pieces are faster than both
     // (same-round A/B: 110.8 → 107.5 ns/sample).
-    if constexpr (kVectorTranspose && kVectorOutputs) {
+    if constexpr (kVectorTranspose) {
       auto group = [&](const T* src, T* data, std::size_t stride, std::size_t fg) {
         V<T> r[W];
 #pragma GCC unroll 16
@@ -718,19 +717,23 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
-    if (combine && permute && c.nslots > 0) {
+    // One vector of lanes: the slot combine where planned, else the mixed
+    // one for longer neighbour lists; both read the φ rows from scratch.
+    const bool slots = c.nslots > 0;
+    if (combine && permute &&
+        (slots || (kMixedCombine && c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours))) {
       phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
       phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
-      combine_rows_slots(c.w, c.tmp, c.m1);
-      combine_rows_slots(c.h, c.tmp + c.m1 * P(), c.m2);
-      return;
-    }
-    if (combine && permute && kMixedCombine &&
-        c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours) {
-      phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
-      phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
-      combine_rows_mixed(c.w, c.tmp, c.m1);
-      combine_rows_mixed(c.h, c.tmp + c.m1 * P(), c.m2);
+      for (int seg = 0; seg < 2; ++seg) {
+        T* const wt = seg ? c.h : c.w;
+        const T* const phi = c.tmp + (seg ? c.m1 * P() : 0);
+        const std::size_t rows = seg ? c.m2 : c.m1;
+        if (slots) {
+          combine_rows_slots(wt, phi, rows);
+        } else {
+          combine_rows_mixed(wt, phi, rows);
+        }
+      }
       return;
     }
     if (combine && !permute) {

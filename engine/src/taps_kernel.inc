@@ -124,7 +124,7 @@ struct WinReader {
   static constexpr bool kPermute = false;
 #endif
   static constexpr std::size_t W = kW<T>;
-  const T* a;
+  const T* a = nullptr;
   V<T> lo{};
   IV<T> idx{};  // lane i: entry shift + i of lo ‖ hi
 
@@ -144,6 +144,7 @@ struct WinReader {
     return reinterpret_cast<const T*>(u & ~std::uintptr_t{sizeof(V<T>) - 1});
   }
 
+  WinReader() noexcept = default;  // reads nothing until assigned a window
   explicit WinReader(const T* p) noexcept : a(p) {
     if constexpr (kPermute) {
       E shift = 0;
@@ -341,9 +342,7 @@ struct TapsKernel {
       for (std::size_t p = 0; p < c.factor && c.f; ++p) rebase(c.f[p]);
       const bool careful = load_inputs(io, t0);
       ynext_ok = false;
-#ifndef ABL_NODERIVE
       for (std::size_t k = 0; k < c.n; ++k) derive(k, 0);
-#endif
       if (careful) {
         for (std::size_t f = 0; f < nf; ++f) sample<true>(io, t0, f);
       } else {
@@ -440,7 +439,7 @@ struct TapsKernel {
   /// from the weights it has just computed, so either gives the same bits.
   T node_y(std::size_t k) const noexcept {
     if (sc.bypass) return T{};
-    constexpr std::size_t W = kW<T>, CW = kTapsChunk * kUnit<T>;
+    constexpr std::size_t CW = kTapsChunk * kUnit<T>;
     const T* wk = c.w + k * c.wstride;
     V<T> total{};
     for (int seg = 0; seg < (c.m2 > 0 ? 2 : 1); ++seg) {
@@ -448,17 +447,8 @@ struct TapsKernel {
       const T* const xw = seg ? win(c.u, k, c.m2p) : win(c.x, k, c.m1p);
       for (std::size_t i0 = 0; i0 < seglen; i0 += CW) {
         const std::size_t nv = (seglen - i0 < CW ? seglen - i0 : CW);
-        WinReader<T> rd(xw + i0);
-        const T* const wc = wk + base + i0;
         V<T> a0{}, a1{}, a2{}, a3{};
-        std::size_t i = 0;
-        for (; i + 4 * W <= nv; i += 4 * W) {
-          a0 += vload(wc + i) * rd.next();
-          a1 += vload(wc + i + W) * rd.next();
-          a2 += vload(wc + i + 2 * W) * rd.next();
-          a3 += vload(wc + i + 3 * W) * rd.next();
-        }
-        for (; i < nv; i += W) a0 += vload(wc + i) * rd.next();
+        dot_acc_win(a0, a1, a2, a3, wk + base + i0, xw + i0, nv);
         const V<T> part = (a0 + a1) + (a2 + a3);
         total = (seg == 0 && i0 == 0) ? part : total + part;
       }
@@ -636,8 +626,11 @@ struct TapsKernel {
           const std::uint32_t b = row[k], e = row[k + 1];
           T* const out = w + k * len + base + i0;
           // The next frame's regressor window (u advances at its slow instants).
-          const TapsLine<T>& L = seg ? c.u : c.x;
-          WinReader<T> rd(L.buf + k * L.stride + L.cur + (seg && !tick_next ? 0 : 1) + 1 - seglen + i0);
+          WinReader<T> rd;
+          if (next_y) {
+            const TapsLine<T>& L = seg ? c.u : c.x;
+            rd = WinReader<T>(L.buf + k * L.stride + L.cur + (seg && !tick_next ? 0 : 1) + 1 - seglen + i0);
+          }
           V<T> y0{}, y1{}, y2{}, y3{};
           std::size_t i = 0;
           for (; i + 8 * W <= nv; i += 8 * W) {
