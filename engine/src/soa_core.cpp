@@ -144,6 +144,13 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   // stalls the loads of din/xin behind the stores to eout/yout).
   const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
   rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + std::max<std::size_t>(8, c.m1 + c.m2) + 2 + 1 + io_rows;
+  // Filters ahead of the frames (soa_kernel.inc, prepare): blocks of 8
+  // outputs, the decimator's Δ frames apart, read up to 7·Δ rows past the
+  // newest frame.
+  c.lin_pad = 8 * std::max<std::size_t>(1, c.factor);
+  const std::size_t xlin_rows = c.lin_pad + kSoaSubBlock + std::max(c.ld, c.ls);
+  const std::size_t ulin_rows = c.lin_pad + kSoaSubBlock + c.ls;
+  rows += xlin_rows * (own_s ? 2 : 1) + ulin_rows + 3 * kSoaSubBlock;
   const std::size_t scalars = c.ld;
   // 64-byte alignment of every row (rows are whole vectors).
   AlignedCarver<T> carver(storage_, rows * P + scalars + W);
@@ -169,6 +176,12 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.sin = take((kSoaSubBlock + 3) * P);
   c.eout = take((kSoaSubBlock + 3) * P);
   c.yout = take((kSoaSubBlock + 3) * P);
+  c.xlin = take(xlin_rows * P);
+  c.slin = own_s ? take(xlin_rows * P) : nullptr;
+  c.ulin = take(ulin_rows * P);
+  c.xfpre = take(kSoaSubBlock * P);
+  c.upre = take(kSoaSubBlock * P);
+  c.fpre = take(kSoaSubBlock * P);
   c.dec = take(scalars);
 
   for (std::size_t j = 0; j < c.ld; ++j) c.dec[j] = dec[j];

@@ -91,6 +91,18 @@ struct SoaCore : CoreOptions<T> {
   T* sin = nullptr;
   T* eout = nullptr;
   T* yout = nullptr;
+  // The weight-independent filters of a sub-block (decimator u, x′ = ŝ∗x,
+  // f = ŝ∗ū), computed ahead of its frames: the sources newest first (frame f
+  // of the sub-block in row lin_pad + nf − 1 − f, then the line's history;
+  // rows [0, lin_pad) stay zero: the blocked filters' discarded outputs read
+  // them), and one output row per frame.
+  std::size_t lin_pad = 0;
+  T* xlin = nullptr;    // lin_pad + kSoaSubBlock + max(ld, ls) rows
+  T* slin = nullptr;    // the same, separate slow input (else nullptr)
+  T* ulin = nullptr;    // lin_pad + kSoaSubBlock + ls rows: ū per frame
+  T* xfpre = nullptr;   // kSoaSubBlock rows each: x′, ū (held), f
+  T* upre = nullptr;
+  T* fpre = nullptr;
 };
 
 /// Per-block schedule and control state, owned by the engine.

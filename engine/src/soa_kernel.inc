@@ -233,31 +233,9 @@ struct Kernel {
       return ((a0 + a1) + (a2 + a3)) + ((a4 + a5) + (a6 + a7));
     }
   }
-  /// Σ_j taps[j]·b[j·P()] with taps shared by all lanes (the decimator).
-  V<T> dots(const T* taps, const T* b, std::size_t len) const noexcept {
-    if constexpr (kExact) {
-      V<T> acc{};
-      for (std::size_t j = 0; j < len; ++j) acc += splat(taps[j]) * vload(b + j * P());
-      return acc;
-    } else {
-      V<T> a0{}, a1{}, a2{}, a3{};
-      std::size_t j = 0;
-      for (; j + 4 <= len; j += 4, b += 4 * P()) {
-        a0 += splat(taps[j]) * vload(b);
-        a1 += splat(taps[j + 1]) * vload(b + P());
-        a2 += splat(taps[j + 2]) * vload(b + 2 * P());
-        a3 += splat(taps[j + 3]) * vload(b + 3 * P());
-      }
-      for (; j < len; ++j, b += P()) a0 += splat(taps[j]) * vload(b);
-      return (a0 + a1) + (a2 + a3);
-    }
-  }
   /// Σ_j taps[j]·line(j) for chunk q; per-node taps (rows) or shared scalars.
   V<T> dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
     return dotv(taps + q * W, slot(L, 0) + q * W, len);
-  }
-  V<T> dot_shared(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t q) const noexcept {
-    return dots(taps, slot(L, 0) + q * W, len);
   }
   T lane_dot_rows(const T* taps, const SoaLine<T>& L, std::size_t len, std::size_t k) const noexcept {
     T acc{};
@@ -321,7 +299,14 @@ struct Kernel {
     for (std::size_t t0 = 0; t0 < io.frames; t0 += kSoaSubBlock) {
       const std::size_t nf = (io.frames - t0 < kSoaSubBlock) ? io.frames - t0 : kSoaSubBlock;
       const std::uint64_t careful = load_inputs(io, t0, nf);
-      for (std::size_t f = 0; f < nf; ++f) sample(f, ((careful >> f) & 1u) != 0);
+      prepare(0, nf);
+      for (std::size_t f = 0; f < nf; ++f) {
+        sample(f, ((careful >> f) & 1u) != 0);
+        if (redo_) {  // a lane was reset, or its input sanitized: the filters ahead
+          redo_ = false;
+          prepare(f + 1, nf);
+        }
+      }
       store_outputs(io, t0, nf);
     }
     // Weight energies for the block-rate watchdog and telemetry, vectorized
@@ -331,6 +316,139 @@ struct Kernel {
       const V<T> b = dotv(c.h + q * W, c.h + q * W, c.m2);
       vstore(c.wenergy + q * W, a + b);
     }
+  }
+
+  // --- the weight-independent filters, ahead of the frames ---------------------
+  // The decimator u, x′ = ŝ∗x and f = ŝ∗ū do not depend on the weights, so
+  // they are computed for the whole sub-block before its frames run, in blocks
+  // of kFir outputs: each source row is loaded once per chunk of up to 8 taps
+  // and feeds every output of the block it belongs to, and the taps of a chunk
+  // stay in registers. Per frame in line, every output needed its own loads of
+  // taps and rows (the decimator's 33 taps: 66 loads per output, now ~13).
+  // Every output sums its taps in ascending order with one accumulator: the
+  // reference order, in both variants.
+  static constexpr std::size_t kFir = 8;
+  bool redo_ = false;  // set when a frame reset a lane or sanitized an input
+
+  /// Chunk of TC taps tv[0..TC) for the kFir outputs whose windows start at
+  /// rows low + (kFir − 1 − r)·S (output r), S > 0 compile-time: the rows
+  /// shared by the outputs are loaded once.
+  template <std::size_t S, std::size_t TC, std::size_t I = 0>
+  __attribute__((always_inline)) void fir_rows(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low) const noexcept {
+    if constexpr (I < (kFir - 1) * S + TC) {
+      const V<T> row = vload(low + I * P());
+      fir_row<S, TC, I>(acc, tv, row);
+      fir_rows<S, TC, I + 1>(acc, tv, low);
+    }
+  }
+  template <std::size_t S, std::size_t TC, std::size_t I, std::size_t R = 0>
+  __attribute__((always_inline)) static void fir_row(V<T> (&acc)[kFir], const V<T> (&tv)[8], V<T> row) noexcept {
+    if constexpr (R < kFir) {
+      constexpr long j = static_cast<long>(I) - static_cast<long>((kFir - 1 - R) * S);
+      if constexpr (j >= 0 && j < static_cast<long>(TC)) acc[R] += tv[j] * row;
+      fir_row<S, TC, I, R + 1>(acc, tv, row);
+    }
+  }
+  /// The same for a run-time stride s (no row sharing).
+  template <std::size_t TC>
+  __attribute__((always_inline)) void fir_strided(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low,
+                                                  std::size_t s) const noexcept {
+#pragma GCC unroll 8
+    for (std::size_t r = 0; r < kFir; ++r)
+#pragma GCC unroll 8
+      for (std::size_t j = 0; j < TC; ++j) acc[r] += tv[j] * vload(low + ((kFir - 1 - r) * s + j) * P());
+  }
+  template <std::size_t TC>
+  void fir_chunk(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low, std::size_t s) const noexcept {
+    if (s == 1) {
+      fir_rows<1, TC>(acc, tv, low);
+    } else if (s == 2) {
+      fir_rows<2, TC>(acc, tv, low);
+    } else {
+      fir_strided<TC>(acc, tv, low, s);
+    }
+  }
+  /// acc[r] = Σ_{j<len} tap_j ⊙ lin[(low_row + (kFir − 1 − r)·s + j)·P() + q·W],
+  /// tap_j = rows[j·P() + q·W] (per-lane taps) or splat(scalars[j]).
+  void fir_block(V<T> (&acc)[kFir], const T* lin, std::size_t low_row, std::size_t s, const T* rows,
+                 const T* scalars, std::size_t len, std::size_t q) const noexcept {
+#pragma GCC unroll 8
+    for (std::size_t r = 0; r < kFir; ++r) acc[r] = V<T>{};
+    for (std::size_t j0 = 0; j0 < len; j0 += 8) {
+      const std::size_t tc = (len - j0 < 8) ? len - j0 : 8;
+      V<T> tv[8];
+#pragma GCC unroll 8
+      for (std::size_t j = 0; j < 8; ++j)
+        tv[j] = (j >= tc) ? V<T>{} : rows ? vload(rows + (j0 + j) * P() + q * W) : splat(scalars[j0 + j]);
+      const T* low = lin + (low_row + j0) * P() + q * W;
+      switch (tc) {
+        case 1: fir_chunk<1>(acc, tv, low, s); break;
+        case 2: fir_chunk<2>(acc, tv, low, s); break;
+        case 3: fir_chunk<3>(acc, tv, low, s); break;
+        case 4: fir_chunk<4>(acc, tv, low, s); break;
+        case 5: fir_chunk<5>(acc, tv, low, s); break;
+        case 6: fir_chunk<6>(acc, tv, low, s); break;
+        case 7: fir_chunk<7>(acc, tv, low, s); break;
+        default: fir_chunk<8>(acc, tv, low, s); break;
+      }
+    }
+  }
+  /// Per-lane-tap filter (ŝ rows) of every frame in [fa, nf) over lin, into out.
+  void fir_frames(T* out, const T* lin, std::size_t top, std::size_t fa, std::size_t nf) const noexcept {
+    for (std::size_t f = fa; f < nf; f += kFir)
+      for (std::size_t q = 0; q < NC(); ++q) {
+        V<T> acc[kFir];
+        fir_block(acc, lin, top - (f + kFir - 1), 1, c.model, nullptr, c.ls, q);
+        for (std::size_t r = 0; r < kFir && f + r < nf; ++r) vstore(out + (f + r) * P() + q * W, acc[r]);
+      }
+  }
+  /// Newest-first source rows: frames [fa, nf) of `in`, then `hist` rows of
+  /// history from L (its slot j is frame fa − 1 − j).
+  void fill_lin(T* lin, std::size_t top, const T* in, const SoaLine<T>& L, std::size_t hist, std::size_t fa,
+                std::size_t nf) const noexcept {
+    for (std::size_t f = fa; f < nf; ++f)
+      for (std::size_t q = 0; q < NC(); ++q) vstore(lin + (top - f) * P() + q * W, vload(in + f * P() + q * W));
+    for (std::size_t j = 0; j < hist; ++j)
+      for (std::size_t q = 0; q < NC(); ++q)
+        vstore(lin + (top - fa + 1 + j) * P() + q * W, vload(slot(L, j) + q * W));
+  }
+  /// The filters ahead for frames [fa, nf) of the sub-block, from the lines'
+  /// state before frame fa (slot 0 = frame fa − 1), c.held and the slow
+  /// schedule.
+  void prepare(std::size_t fa, std::size_t nf) noexcept {
+    if (fa >= nf) return;
+    const bool slow = c.m2 > 0;
+    const std::size_t top = c.lin_pad + nf - 1;  // row of frame f: top − f
+    const bool own_s = c.s.buf != nullptr;
+    const std::size_t hx = (c.filtered && c.ls > 0) ? c.ls - 1 : 0;
+    const std::size_t hd = (slow && c.ld > 0) ? c.ld - 1 : 0;
+    fill_lin(c.xlin, top, c.xin, c.x, (!own_s && hd > hx) ? hd : hx, fa, nf);
+    if (own_s) fill_lin(c.slin, top, c.sin, c.s, hd, fa, nf);
+    if (c.filtered) fir_frames(c.xfpre, c.xlin, top, fa, nf);
+    if (!slow) return;
+    // Decimator outputs at the tick frames (the schedule as in sample()), kFir
+    // at a time, then ū per frame.
+    const std::size_t D = c.factor;
+    const T* src = own_s ? c.slin : c.xlin;
+    std::size_t first = fa + *sc.until_slow;
+    for (std::size_t t = first; t < nf; t += kFir * D)
+      for (std::size_t q = 0; q < NC(); ++q) {
+        V<T> acc[kFir];
+        fir_block(acc, src, top - (t + (kFir - 1) * D), D, nullptr, c.dec, c.ld, q);
+        for (std::size_t r = 0; r < kFir && t + r * D < nf; ++r) vstore(c.upre + (t + r * D) * P() + q * W, acc[r]);
+      }
+    std::size_t next = first;  // the next tick frame
+    for (std::size_t f = fa; f < nf; ++f) {
+      if (f == next) {
+        next += D;
+        continue;
+      }
+      const T* prev = (f == fa) ? c.held : c.upre + (f - 1) * P();
+      for (std::size_t q = 0; q < NC(); ++q) vstore(c.upre + f * P() + q * W, vload(prev + q * W));
+    }
+    if (!c.filtered) return;
+    fill_lin(c.ulin, top, c.upre, c.ub, c.ls > 0 ? c.ls - 1 : 0, fa, nf);
+    fir_frames(c.fpre, c.ulin, top, fa, nf);
   }
 
   /// Transposes the inputs of frames [t0, t0 + nf) into SoA rows; returns a
@@ -485,23 +603,25 @@ struct Kernel {
       advance(c.s);
       for (std::size_t q = 0; q < NC(); ++q) put(c.s, q, vload(c.sin + f * P() + q * W));
     }
+    // The decimator and the x′, f filters of this frame were computed ahead
+    // (prepare): upre holds ū after the frame (the new u on a tick).
+    const T* ur = c.upre + f * P();
     if (slow && tick) {
-      const SoaLine<T>& src = c.s.buf ? c.s : c.x;
       advance(c.u);
       for (std::size_t q = 0; q < NC(); ++q) {
-        const V<T> u = dot_shared(c.dec, src, c.ld, q);
+        const V<T> u = vload(ur + q * W);
         put(c.u, q, u);
         vstore(c.held + q * W, u);
       }
     }
     if (c.filtered) {
       advance(c.xf);
-      for (std::size_t q = 0; q < NC(); ++q) put(c.xf, q, dot_rows(c.model, c.x, c.ls, q));
+      for (std::size_t q = 0; q < NC(); ++q) put(c.xf, q, vload(c.xfpre + f * P() + q * W));
       if (slow) {
         advance(c.ub);
-        for (std::size_t q = 0; q < NC(); ++q) put(c.ub, q, vload(c.held + q * W));
+        for (std::size_t q = 0; q < NC(); ++q) put(c.ub, q, vload(ur + q * W));
         advance(c.f);
-        for (std::size_t q = 0; q < NC(); ++q) put(c.f, q, dot_rows(c.model, c.ub, c.ls, q));
+        for (std::size_t q = 0; q < NC(); ++q) put(c.f, q, vload(c.fpre + f * P() + q * W));
       }
     }
 
@@ -540,6 +660,7 @@ struct Kernel {
           if (!(yr[k] <= lim && yr[k] >= -lim)) {
             sc.trip(sc.ctx, k);
             yr[k] = T{};
+            redo_ = true;
           }
         }
         y0 = vload(yr);
@@ -582,6 +703,7 @@ struct Kernel {
 
   // --- the reference-order sample (non-finite input, centralized trips) ------
   void careful_sample(std::size_t f, bool tick) noexcept {
+    redo_ = true;  // sanitized inputs or reset lanes: the filters ahead are stale
     const bool slow = c.m2 > 0;
     const bool offline = c.mode == static_cast<int>(Mode::anc_offline);
     advance(c.x);
