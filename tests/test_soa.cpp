@@ -344,13 +344,16 @@ std::vector<Case> cases() {
     Case many = c;
     many.nodes = 21, many.name = mn + "_21_nodes";  // two float chunks, three double chunks
     add(many);
-    // A sparser graph in one lane vector (10 nodes, neighbourhoods of 2 to 8):
-    // the fast SoA kernel's slot combine with extra broadcasts (soa_core.cpp
-    // plan_slots picks 5 slots and 4 extras for float here; double needs
-    // two vectors).
+    // Sparser graphs in one float lane vector (10 nodes, neighbourhoods of 2
+    // to 8; 15 nodes, one padding lane): the fast SoA kernel's slot combine
+    // with extra broadcasts (soa_core.cpp plan_slots; double needs two
+    // vectors).
     Case sparse = c;
     sparse.nodes = 10, sparse.radius = 0.45, sparse.name = mn + "_10_nodes_sparse";
     add(sparse);
+    Case sparse15 = c;
+    sparse15.nodes = 15, sparse15.radius = 0.4, sparse15.name = mn + "_15_nodes_sparse";
+    add(sparse15);
     Case sr = c;
     sr.m2 = 0, sr.name = mn + "_single_rate";
     add(sr);
