@@ -412,11 +412,50 @@ struct Kernel {
       for (std::size_t q = 0; q < NC(); ++q)
         vstore(lin + (top - fa + 1 + j) * P() + q * W, vload(slot(L, j) + q * W));
   }
+  /// One frame (blocks of one frame, B = 1: the copies and the blocks of 8
+  /// outputs would cost more than the frame). The frame's source rows go into
+  /// the lines' next slots ahead of their pushes (the same values; the spare
+  /// slot is outside every window), and each output is one accumulator over
+  /// the line window, taps ascending: the same sums as fir_block.
+  T* next_slot(SoaLine<T>& L, const T* row) const noexcept {
+    T* p = L.buf + (L.pos == 0 ? L.cap - 1 : L.pos - 1) * P();
+    for (std::size_t q = 0; q < NC(); ++q) {
+      const V<T> v = vload(row + q * W);
+      vstore(p + q * W, v);
+      vstore(p + L.cap * P() + q * W, v);
+    }
+    return p;
+  }
+  V<T> fir_one(const T* win, const T* rows, const T* scalars, std::size_t len, std::size_t q) const noexcept {
+    V<T> acc{};
+    for (std::size_t j = 0; j < len; ++j)
+      acc += (rows ? vload(rows + j * P() + q * W) : splat(scalars[j])) * vload(win + j * P() + q * W);
+    return acc;
+  }
+  void prepare_one(std::size_t f) noexcept {
+    const bool slow = c.m2 > 0;
+    const T* xw = next_slot(c.x, c.xin + f * P());
+    if (c.filtered)
+      for (std::size_t q = 0; q < NC(); ++q) vstore(c.xfpre + f * P() + q * W, fir_one(xw, c.model, nullptr, c.ls, q));
+    if (!slow) return;
+    const T* sw = c.s.buf ? next_slot(c.s, c.sin + f * P()) : xw;
+    T* ur = c.upre + f * P();
+    for (std::size_t q = 0; q < NC(); ++q)
+      vstore(ur + q * W, *sc.until_slow == 0 ? fir_one(sw, nullptr, c.dec, c.ld, q) : vload(c.held + q * W));
+    if (!c.filtered) return;
+    const T* uw = next_slot(c.ub, ur);
+    for (std::size_t q = 0; q < NC(); ++q) vstore(c.fpre + f * P() + q * W, fir_one(uw, c.model, nullptr, c.ls, q));
+  }
+
   /// The filters ahead for frames [fa, nf) of the sub-block, from the lines'
   /// state before frame fa (slot 0 = frame fa − 1), c.held and the slow
   /// schedule.
   void prepare(std::size_t fa, std::size_t nf) noexcept {
     if (fa >= nf) return;
+    if (nf - fa == 1) {
+      prepare_one(fa);
+      return;
+    }
     const bool slow = c.m2 > 0;
     const std::size_t top = c.lin_pad + nf - 1;  // row of frame f: top − f
     const bool own_s = c.s.buf != nullptr;
