@@ -234,6 +234,43 @@ TEST(Q15Lms, OutputAndUpdateBitExactIncludingSaturation) {
       }
 }
 
+// The SSE2 update (lms_update_q15_fast) against the scalar kernel, bit for
+// bit: random and extreme α (μ·e over the whole Q15 × Q15 range), r and w
+// (full scale, saturating), every shift it takes and one beyond, lengths
+// around the 8-tap vectors, in place too.
+TEST(Q15Lms, FastUpdateBitExactAgainstScalar) {
+  anc::Rng rng(11);
+  const std::int32_t alphas[] = {0, 1, -1, 32767 * 32767, -32767 * 32768, 32767 * -32768 + 1, 1 << 15,
+                                 -(1 << 15), (1 << 15) - 1, 12345 * 678};
+  std::size_t checked = 0;
+  for (int shift = 14; shift <= 42; ++shift) {
+    for (std::size_t n : {1u, 7u, 8u, 9u, 16u, 24u, 37u}) {
+      for (int trial = 0; trial < 12; ++trial) {
+        Vec w = random_q15(rng, n), r = random_q15(rng, n);
+        if (trial % 3 == 0)
+          for (std::size_t i = 0; i < n; ++i) {
+            r[i] = (i % 2) ? q15_t{-32768} : q15_t{32767};
+            w[i] = (i % 3) ? q15_t{32767} : q15_t{-32768};
+          }
+        anc::dsp::LmsStepQ15 st;
+        st.shift = shift;
+        st.lambda = 0;
+        const auto mu = static_cast<std::int32_t>(std::floor(rng.uniform(0.0, 32768.0)));
+        const auto e = static_cast<std::int32_t>(std::floor(rng.uniform(-32768.0, 32768.0)));
+        st.alpha = trial < 10 ? alphas[trial] : mu * e;
+        Vec want(n), got(n), alias = w;
+        anc::dsp::lms_update_q15(want.data(), w.data(), r.data(), n, st);
+        anc::dsp::lms_update_q15_fast(got.data(), w.data(), r.data(), n, st);
+        anc::dsp::lms_update_q15_fast(alias.data(), alias.data(), r.data(), n, st);
+        ASSERT_EQ(got, want) << "shift " << shift << " n " << n << " alpha " << st.alpha;
+        ASSERT_EQ(alias, want) << "in place, shift " << shift << " n " << n;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 29u * 7u * 12u);
+}
+
 TEST(Q15Lms, UpdateRoundsToNearestAndSaturates) {
   // p = 0, s = 30: Δ = μ·e·r / 2^30. μ = 0.5, e = 0.5, r = 2^−15·3 → Δ = 0.75 LSB → +1
   // (truncation would give 0); r negative → −0.75 → −1 (truncation would give −1 too,

@@ -14,6 +14,10 @@
 #include "anc/dsp/q15_two_rate_regressor.hpp"
 #include "engine_common.hpp"
 
+#if defined(__SSE2__)
+#  include <emmintrin.h>
+#endif
+
 namespace anc {
 namespace {
 
@@ -28,11 +32,48 @@ using dsp::q15_t;
 /// exact, the result bit for bit that of combine_q15 (int64, taps outermost),
 /// and the inner loop vectorizes (q15_engine_test compares with the scalar
 /// model). Chunks of 64 taps keep the sums on the stack.
+///
+/// With SSE2 (every x86-64) and all c[j] < 2^15 (pairs16): 8 taps at a time,
+/// two neighbours per multiply-add (`pmaddwd` on their taps interleaved, the
+/// two coefficients in each 32-bit lane: c_j·φ_j + c_j'·φ_j' < 2^31, exact),
+/// then the same rounding and saturation (`psrad`, `packssdw`). Baseline
+/// x86-64 has no 32-bit vector multiply, which made the int32 loop slow.
 ANC_REALTIME void combine_columns_q15(q15_t* out, std::size_t n, const q15_t* phi, std::size_t stride,
-                                      const std::uint32_t* idx, const std::int32_t* c, std::size_t count) noexcept {
+                                      const std::uint32_t* idx, const std::int32_t* c, std::size_t count,
+                                      bool pairs16) noexcept {
+  std::size_t done = 0;
+#if defined(__SSE2__)
+  if (pairs16) {
+    const __m128i half = _mm_set1_epi32(1 << 14);
+    for (; done + 8 <= n; done += 8) {
+      __m128i lo = _mm_setzero_si128(), hi = _mm_setzero_si128();
+      std::size_t j = 0;
+      for (; j + 2 <= count; j += 2) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(phi + idx[j] * stride + done));
+        const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(phi + idx[j + 1] * stride + done));
+        const __m128i cc = _mm_set1_epi32(static_cast<std::int32_t>(static_cast<std::uint32_t>(c[j]) |
+                                                                    (static_cast<std::uint32_t>(c[j + 1]) << 16)));
+        lo = _mm_add_epi32(lo, _mm_madd_epi16(_mm_unpacklo_epi16(a, b), cc));
+        hi = _mm_add_epi32(hi, _mm_madd_epi16(_mm_unpackhi_epi16(a, b), cc));
+      }
+      if (j < count) {
+        const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(phi + idx[j] * stride + done));
+        const __m128i cc = _mm_set1_epi32(c[j]);
+        const __m128i z = _mm_setzero_si128();
+        lo = _mm_add_epi32(lo, _mm_madd_epi16(_mm_unpacklo_epi16(a, z), cc));
+        hi = _mm_add_epi32(hi, _mm_madd_epi16(_mm_unpackhi_epi16(a, z), cc));
+      }
+      lo = _mm_srai_epi32(_mm_add_epi32(lo, half), 15);
+      hi = _mm_srai_epi32(_mm_add_epi32(hi, half), 15);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + done), _mm_packs_epi32(lo, hi));
+    }
+  }
+#else
+  (void)pairs16;
+#endif
   constexpr std::size_t kChunk = 64;
   std::int32_t acc[kChunk];
-  for (std::size_t i0 = 0; i0 < n; i0 += kChunk) {
+  for (std::size_t i0 = done; i0 < n; i0 += kChunk) {
     const std::size_t len = std::min(kChunk, n - i0);
     for (std::size_t i = 0; i < len; ++i) acc[i] = 0;
     for (std::size_t j = 0; j < count; ++j) {
@@ -133,6 +174,7 @@ struct EngineQ15::State {
 
   std::vector<std::uint32_t> nb_row, nb_col;
   std::vector<std::int32_t> nb_c;  // Q15 in [0, 32768], columns sum to 32768
+  bool pairs16 = true;             // every nb_c < 32768 (fits int16: the SSE2 combine)
 
   std::size_t until_slow = 0, until_combine = 0;
   std::uint64_t samples = 0, blocks = 0;
@@ -203,14 +245,14 @@ struct EngineQ15::State {
         s1 = dsp::lms_step_q15(mu1, err[k], lam1, p);
         s2 = dsp::lms_step_q15(mu2, err[k], lam2, p);
       }
-      dsp::lms_update_q15(phi + k * m1, wk(k), rf, m1, s1);
-      dsp::lms_update_q15(psi + k * m2, hk(k), rs, m2, s2);
+      dsp::lms_update_q15_fast(phi + k * m1, wk(k), rf, m1, s1);
+      dsp::lms_update_q15_fast(psi + k * m2, hk(k), rs, m2, s2);
     }
     if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t b = nb_row[k], cnt = nb_row[k + 1] - nb_row[k];
-      combine_columns_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt);
-      combine_columns_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt);
+      combine_columns_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt, pairs16);
+      combine_columns_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt, pairs16);
     }
   }
 
@@ -354,6 +396,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
     }
     st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
   }
+  for (const std::int32_t v : st.nb_c) st.pairs16 = st.pairs16 && v < 32768;
   s_ = std::move(s);
   reset();
 }

@@ -35,6 +35,10 @@
 
 #include "anc/dsp/q15.hpp"
 
+#if defined(__SSE2__)
+#  include <emmintrin.h>
+#endif
+
 namespace anc::dsp {
 
 inline constexpr int kQ15MaxPostShift = 7;
@@ -100,6 +104,46 @@ ANC_REALTIME constexpr void lms_update_q15(q15_t* out, const q15_t* w, const q15
     const std::int64_t acc = static_cast<std::int64_t>(st.alpha) * r[i] - st.lambda * w[i];
     out[i] = sat16(static_cast<std::int64_t>(w[i]) + ((acc + half) >> st.shift));
   }
+}
+
+/// lms_update_q15, bit for bit, 8 taps at a time with SSE2 (every x86-64; the
+/// rest, and other targets, by lms_update_q15) when there is no leakage
+/// (λ = 0) and 16 <= s <= 40 (plain LMS: s = 30 + p). Baseline x86-64 has no
+/// 64-bit vector product; instead α = α_h·2^15 + α_l (α_h = α >> 15 and
+/// 0 <= α_l < 2^15 both fit int16), A = α_h·r and B = α_l·r are exact
+/// 16 × 16-bit products, and
+///   round((α·r) / 2^s) = ⌊(2^15·(A + 2^(s−16)) + B) / 2^s⌋
+///                      = (A + 2^(s−16) + (B >> 15)) >> (s − 15),
+/// since the low 15 bits of B cannot carry past the division; |A| <= 2^30,
+/// so the sum fits int32 for s <= 40. Then φ = sat16(w + that), as there.
+ANC_REALTIME inline void lms_update_q15_fast(q15_t* out, const q15_t* w, const q15_t* r, std::size_t n,
+                                             const LmsStepQ15& st) noexcept {
+  std::size_t done = 0;
+#if defined(__SSE2__)
+  if (st.lambda == 0 && st.shift >= 16 && st.shift <= 40) {
+    const __m128i vah = _mm_set1_epi16(static_cast<std::int16_t>(st.alpha >> 15));
+    const __m128i val = _mm_set1_epi16(static_cast<std::int16_t>(st.alpha & 0x7FFF));
+    const __m128i bias = _mm_set1_epi32(std::int32_t{1} << (st.shift - 16));
+    const __m128i sh = _mm_cvtsi32_si128(st.shift - 15);
+    for (; done + 8 <= n; done += 8) {
+      const __m128i rv = _mm_loadu_si128(reinterpret_cast<const __m128i*>(r + done));
+      const __m128i wv = _mm_loadu_si128(reinterpret_cast<const __m128i*>(w + done));
+      // 32-bit products from the low and high halves of the 16 × 16-bit ones.
+      const __m128i alo = _mm_mullo_epi16(rv, vah), ahi = _mm_mulhi_epi16(rv, vah);
+      const __m128i blo = _mm_mullo_epi16(rv, val), bhi = _mm_mulhi_epi16(rv, val);
+      const __m128i a0 = _mm_unpacklo_epi16(alo, ahi), a1 = _mm_unpackhi_epi16(alo, ahi);
+      const __m128i b0 = _mm_unpacklo_epi16(blo, bhi), b1 = _mm_unpackhi_epi16(blo, bhi);
+      const __m128i d0 = _mm_sra_epi32(_mm_add_epi32(_mm_add_epi32(a0, bias), _mm_srai_epi32(b0, 15)), sh);
+      const __m128i d1 = _mm_sra_epi32(_mm_add_epi32(_mm_add_epi32(a1, bias), _mm_srai_epi32(b1, 15)), sh);
+      // w sign-extended to int32 (each lane with itself, shifted back), + Δ, saturated.
+      const __m128i w0 = _mm_srai_epi32(_mm_unpacklo_epi16(wv, wv), 16);
+      const __m128i w1 = _mm_srai_epi32(_mm_unpackhi_epi16(wv, wv), 16);
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(out + done),
+                       _mm_packs_epi32(_mm_add_epi32(w0, d0), _mm_add_epi32(w1, d1)));
+    }
+  }
+#endif
+  lms_update_q15(out + done, w + done, r + done, n - done, st);
 }
 
 }  // namespace anc::dsp
