@@ -234,6 +234,31 @@ TEST(Q15Lms, OutputAndUpdateBitExactIncludingSaturation) {
       }
 }
 
+// mac_q15 (vectorized at run time on x86) against a plain int64 loop: random
+// and full-scale operands, the one pair that wraps in 32 bits (all −32768),
+// every length up to 40 and a long one.
+TEST(Q15Mac, BitExactAgainstInt64LoopIncludingTheWrappingPair) {
+  anc::Rng rng(5);
+  auto naive = [](std::int64_t acc, const Vec& a, const Vec& b) {
+    for (std::size_t i = 0; i < a.size(); ++i) acc += std::int64_t{a[i]} * std::int64_t{b[i]};
+    return acc;
+  };
+  for (std::size_t n = 0; n <= 40; ++n) {
+    for (int trial = 0; trial < 6; ++trial) {
+      Vec a = random_q15(rng, n), b = random_q15(rng, n);
+      if (trial == 1) a.assign(n, q15_t{-32768}), b.assign(n, q15_t{-32768});  // every pair wraps
+      if (trial == 2) a.assign(n, q15_t{-32768}), b.assign(n, q15_t{32767});
+      if (trial == 3)
+        for (std::size_t i = 0; i < n; ++i) a[i] = b[i] = (i % 3) ? q15_t{-32768} : q15_t{32767};
+      const std::int64_t acc0 = trial == 4 ? -(std::int64_t{1} << 40) : 12345;
+      ASSERT_EQ(anc::dsp::mac_q15(acc0, a.data(), b.data(), n), naive(acc0, a, b)) << "n " << n << " trial " << trial;
+    }
+  }
+  Vec a(4099, q15_t{-32768}), b(4099, q15_t{-32768});
+  EXPECT_EQ(anc::dsp::mac_q15(0, a.data(), b.data(), a.size()), std::int64_t{4099} << 30);
+  static_assert(anc::dsp::mac_q15(0, nullptr, nullptr, 0) == 0);
+}
+
 // The SSE2 update (lms_update_q15_fast) against the scalar kernel, bit for
 // bit: random and extreme α (μ·e over the whole Q15 × Q15 range), r and w
 // (full scale, saturating), every shift it takes and one beyond, lengths

@@ -16,8 +16,13 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <type_traits>
 
 #include "anc/dsp/realtime.hpp"
+
+#if defined(__SSE2__)
+#  include <emmintrin.h>
+#endif
 
 namespace anc::dsp {
 
@@ -35,8 +40,33 @@ ANC_REALTIME constexpr q15_t sat16(std::int64_t x) noexcept {
 /// Q15 × Q15 products accumulated in 64 bits: Σ a[i]·b[i] as an exact Q30 sum.
 /// Scaling and overflow: each product fits in 31 bits; the int64 sum cannot
 /// overflow for n < 2^32.
+///
+/// At run time on x86 (SSE2, every x86-64), 8 products at a time: `pmaddwd`
+/// sums pairs into int32. A pair sum lies in [−2^31 + 2^16, 2^31] and only
+/// 2^31 (all four operands −32768) wraps, to −2^31; minus 2^16 every pair sum
+/// is exact in int32, so the lanes are widened to int64 and summed, and
+/// 2^16 per pair is added back. The same integer, so bit for bit the loop.
 ANC_REALTIME constexpr std::int64_t mac_q15(std::int64_t acc, const q15_t* a, const q15_t* b, std::size_t n) noexcept {
-  for (std::size_t i = 0; i < n; ++i) acc += static_cast<std::int32_t>(a[i]) * static_cast<std::int32_t>(b[i]);
+  std::size_t i = 0;
+#if defined(__SSE2__)
+  if (!std::is_constant_evaluated() && n >= 8) {
+    const __m128i off = _mm_set1_epi32(1 << 16);
+    __m128i s0 = _mm_setzero_si128(), s1 = _mm_setzero_si128();
+    for (; i + 8 <= n; i += 8) {
+      const __m128i p = _mm_sub_epi32(_mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + i)),
+                                                     _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + i))),
+                                      off);
+      const __m128i sign = _mm_srai_epi32(p, 31);
+      s0 = _mm_add_epi64(s0, _mm_unpacklo_epi32(p, sign));
+      s1 = _mm_add_epi64(s1, _mm_unpackhi_epi32(p, sign));
+    }
+    const __m128i s = _mm_add_epi64(s0, s1);
+    std::int64_t lanes[2];
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(lanes), s);
+    acc += lanes[0] + lanes[1] + static_cast<std::int64_t>(i / 2) * (std::int64_t{1} << 16);
+  }
+#endif
+  for (; i < n; ++i) acc += static_cast<std::int32_t>(a[i]) * static_cast<std::int32_t>(b[i]);
   return acc;
 }
 
