@@ -11,9 +11,11 @@
 //   (State::process in engine.cpp), so on the same compiler flags the results
 //   are the reference's bit for bit;
 // - fast (ANC_SOA_EXACT = 0, soa_kernel_fast_<isa>.cpp, -ffp-contract=fast):
-//   dot products over taps use 8 independent partial sums (a tree at the end)
-//   and FMAs, which cuts the per-sample dependency chain (y → e → update →
-//   combine → next y) several-fold; results equal the reference within
+//   the dot products on the per-sample chain (y, plant, NLMS powers) use 8
+//   independent partial sums (a tree at the end) and FMAs, which cuts the
+//   dependency chain (y → e → update → combine → next y) several-fold; the
+//   filters computed ahead of the frames (prepare) keep the reference's
+//   order, with FMAs; results equal the reference within
 //   rounding (test_soa states the tolerance). The fast variant is still
 //   deterministic and independent of how a stream is split into blocks: the
 //   choice of the scalar reference-order sample (non-finite input) is made
