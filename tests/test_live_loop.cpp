@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <complex>
+#include <initializer_list>
 #include <vector>
 
 #include "anc/engine/engine.hpp"
@@ -187,6 +188,20 @@ TEST(LiveLoop, SupervisorGivesUpAndLeavesAncOff) {
   EXPECT_NEAR(r.final_db, 0.0, 0.5);
 }
 
+/// Feeds `sup` the per-node powers every 4 ms from t until `until` (t advances)
+/// and returns its first action other than none, or none.
+cli::LiveSupervisor::Action run_until(cli::LiveSupervisor& sup, double& t, double until,
+                                      std::initializer_list<double> powers) {
+  while (t < until) {
+    t += 0.004;
+    std::size_t k = 0;
+    for (const double p : powers) sup.add(k++, p);
+    const auto a = sup.poll(t);
+    if (a != cli::LiveSupervisor::Action::none) return a;
+  }
+  return cli::LiveSupervisor::Action::none;
+}
+
 TEST(LiveSupervisor, StateMachine) {
   cli::SupervisorSettings s;  // +6 dB over 0.2 s, flush 0.2 s, back-off 0.5, 4 recoveries
   cli::LiveSupervisor sup(s, 2, 0.04, 0.02);
@@ -194,18 +209,7 @@ TEST(LiveSupervisor, StateMachine) {
   EXPECT_EQ(sup.poll(10.0), A::none);  // not started
   sup.start(1.0, {1.0, 2.0});
   double t = 1.0;
-  const auto feed = [&](double p0, double p1, double until) {
-    A last = A::none;
-    while (t < until) {
-      t += 0.004;
-      sup.add(0, p0);
-      sup.add(1, p1);
-      const A a = sup.poll(t);
-      if (a != A::none) last = a;
-      if (a != A::none) break;
-    }
-    return last;
-  };
+  const auto feed = [&](double p0, double p1, double until) { return run_until(sup, t, until, {p0, p1}); };
   EXPECT_EQ(feed(0.1, 7.0, 3.0), A::none);  // node 2 at +5.4 dB: below the threshold
   EXPECT_EQ(feed(0.1, 9.0, 4.0), A::stop_and_reset);  // +6.5 dB
   EXPECT_EQ(sup.diverged_node(), 1);
@@ -231,14 +235,7 @@ TEST(LiveSupervisor, StateMachine) {
   cli::LiveSupervisor late(s, 1, 0.1, 0.1);  // silent warm-up: the first window with signal is the reference
   late.start(0.0, {0.0});
   t = 0.0;
-  const auto feed1 = [&](double p, double until) {
-    while (t < until) {
-      t += 0.004;
-      late.add(0, p);
-      if (late.poll(t) != A::none) return true;
-    }
-    return false;
-  };
+  const auto feed1 = [&](double p, double until) { return run_until(late, t, until, {p}) != A::none; };
   EXPECT_FALSE(feed1(0.0, 0.5));
   EXPECT_FALSE(feed1(1.0, 1.0));
   EXPECT_TRUE(feed1(5.0, 2.0));
@@ -247,15 +244,7 @@ TEST(LiveSupervisor, StateMachine) {
   cli::LiveSupervisor capped(s, 1, 0.1, 0.1, 0.015);
   capped.start(0.0, {1.0});
   t = 0.0;
-  const auto feed2 = [&](double p, double until) {
-    while (t < until) {
-      t += 0.004;
-      capped.add(0, p);
-      const A a = capped.poll(t);
-      if (a != A::none) return a;
-    }
-    return A::none;
-  };
+  const auto feed2 = [&](double p, double until) { return run_until(capped, t, until, {p}); };
   capped.watchdog_reset(0.0);
   EXPECT_EQ(feed2(50.0, 0.39), A::none);  // the grace window and the first judged one started at 0.2 s
   EXPECT_EQ(feed2(50.0, 0.42), A::stop_and_reset);
