@@ -70,7 +70,7 @@ class SoaStore {
  private:
   std::vector<T> storage_;
   std::vector<std::uint32_t> chunk_row_, chunk_l_;
-  std::vector<unsigned char> slot_idx_;
+  std::vector<unsigned char> slot_idx_, fold_idx_, fold_keep_;
   std::vector<T> slot_coef_, extra_coef_;
   std::vector<std::uint32_t> extra_l_;
   void plan_slots(std::size_t lanes);

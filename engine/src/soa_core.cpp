@@ -209,16 +209,22 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
 }
 
 /// The slot combine for one vector of lanes, if it is cheaper than the mixed
-/// one. Per output row, with S slots and E extra broadcasts: S + E FMAs and
-/// S − 1 permutes; FMAs and permutes share three pipes, the FMAs two of
-/// them (measured on Zen 5), so a row costs max((S+E)/2, (2S+E−1)/3) cycles;
-/// the mixed combine costs L/2 for the L neighbours in the chunk list (L
-/// FMAs, L/2 permutes). S is chosen to minimize the cost. The order of the
-/// sum per lane: itself, then its other neighbours ascending (slots), then
-/// the extras ascending; the fast variant's tolerance covers the reordering.
+/// one. Per output row, with S slots, E extra broadcasts and H = 1 if any
+/// helper lane is used (else 0): S + E FMAs, S − 1 + H permutes and H adds;
+/// FMAs and permutes share three pipes, the FMAs two of them (measured on
+/// Zen 5), so a row costs max((S+E)/2, (2S+E−1+H)/3) cycles; the mixed
+/// combine costs L/2 for the L neighbours in the chunk list (L FMAs, L/2
+/// permutes). A node with more than S − 1 other neighbours takes a free
+/// padding lane as its helper (the most overflowing nodes first) for the
+/// next S − 1 of them; what neither covers goes to the extras. S (with or
+/// without helpers) is chosen to minimize the cost. The order of the sum per
+/// lane: itself, its other neighbours ascending (slots), the extras
+/// ascending, then the helper lane's sum; the fast variant's tolerance covers
+/// the reordering.
 template <class T>
 void SoaStore<T>::plan_slots(std::size_t lanes) {
   SoaCore<T>& c = core;
+  constexpr std::size_t kNone = ~std::size_t{0};
   std::vector<std::vector<std::uint32_t>> others(lanes);  // neighbours l != k, ascending
   std::size_t most = 0;
   for (std::size_t k = 0; k < c.n; ++k) {
@@ -226,30 +232,72 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
       if (l != k && c.comb[l * lanes + k] != T{}) others[k].push_back(static_cast<std::uint32_t>(l));
     most = std::max(most, others[k].size());
   }
-  auto extras_for = [&](std::size_t slots) {  // distinct l beyond slots − 1 others
+  struct Plan {
+    std::size_t slots = 0;
+    std::vector<std::size_t> helper;   // per node: its helper lane, or kNone
+    std::vector<std::size_t> covered;  // per node: others covered by slots and helper
+    std::vector<std::uint32_t> extra;  // distinct l beyond the covered ones
+    std::size_t nhelp = 0;
+    double cost = 0.0;
+  };
+  auto make = [&](std::size_t slots, bool helpers) {
+    Plan p;
+    p.slots = slots;
+    p.helper.assign(c.n, kNone);
+    p.covered.assign(c.n, slots - 1);
+    if (helpers && slots > 1) {
+      std::vector<std::size_t> order;
+      for (std::size_t k = 0; k < c.n; ++k)
+        if (others[k].size() > slots - 1) order.push_back(k);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](std::size_t a, std::size_t b) { return others[a].size() > others[b].size(); });
+      std::size_t lane = c.n;
+      for (std::size_t k : order) {
+        if (lane >= lanes) break;
+        p.helper[k] = lane++;
+        p.covered[k] = 2 * (slots - 1);
+        ++p.nhelp;
+      }
+    }
     std::vector<bool> need(c.n, false);
     for (std::size_t k = 0; k < c.n; ++k)
-      for (std::size_t j = slots - 1; j < others[k].size(); ++j) need[others[k][j]] = true;
-    std::vector<std::uint32_t> out;
+      for (std::size_t j = p.covered[k]; j < others[k].size(); ++j) need[others[k][j]] = true;
     for (std::size_t l = 0; l < c.n; ++l)
-      if (need[l]) out.push_back(static_cast<std::uint32_t>(l));
-    return out;
+      if (need[l]) p.extra.push_back(static_cast<std::uint32_t>(l));
+    const double sv = static_cast<double>(slots), ev = static_cast<double>(p.extra.size());
+    const double hv = p.nhelp > 0 ? 1.0 : 0.0;
+    p.cost = std::max((sv + ev) / 2.0, (2.0 * sv + ev - 1.0 + hv) / 3.0);
+    return p;
   };
-  auto cost = [](double s, double e) { return std::max((s + e) / 2.0, (2.0 * s + e - 1.0) / 3.0); };
   const double mixed = static_cast<double>(chunk_row_[1] - chunk_row_[0]) / 2.0;
-  std::size_t best = 0;
-  double best_cost = mixed;
-  for (std::size_t s = 1; s <= most + 1; ++s) {
-    const double v = cost(static_cast<double>(s), static_cast<double>(extras_for(s).size()));
-    if (v < best_cost - 1e-9) best = s, best_cost = v;
-  }
+  Plan best;
+  best.cost = mixed;
+  for (std::size_t s = 1; s <= most + 1; ++s)
+    for (bool helpers : {false, true}) {
+      Plan p = make(s, helpers);
+      if (p.cost < best.cost - 1e-9) best = std::move(p);
+    }
   c.nslots = 0;
-  if (best == 0) return;
-  extra_l_ = extras_for(best);
-  slot_idx_.assign(best * 64, 0);
-  slot_coef_.assign(best * lanes, T{});
+  c.nhelp = 0;
+  if (best.slots == 0) return;
+  const std::size_t S = best.slots;
+  extra_l_ = best.extra;
+  slot_idx_.assign(S * 64, 0);
+  slot_coef_.assign(S * lanes, T{});
   extra_coef_.assign(extra_l_.size() * lanes, T{});
-  for (std::size_t s = 0; s < best; ++s) {
+  auto put_index = [](std::vector<unsigned char>& v, std::size_t at, std::size_t lane) {
+    if constexpr (sizeof(T) == 4) {
+      const auto x = static_cast<std::int32_t>(lane);
+      std::memcpy(&v[at * 4], &x, 4);
+    } else {
+      const auto x = static_cast<std::int64_t>(lane);
+      std::memcpy(&v[at * 8], &x, 8);
+    }
+  };
+  std::vector<std::size_t> node_of(lanes, kNone);  // helper lane → its node
+  for (std::size_t k = 0; k < c.n; ++k)
+    if (best.helper[k] != kNone) node_of[best.helper[k]] = k;
+  for (std::size_t s = 0; s < S; ++s) {
     for (std::size_t k = 0; k < lanes; ++k) {
       std::size_t src = k;
       T cf{};
@@ -260,14 +308,14 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
           src = others[k][s - 1];
           cf = c.comb[src * lanes + k];
         }
+      } else if (node_of[k] != kNone && s > 0) {  // helper lane: the node's next S − 1 others
+        const std::size_t node = node_of[k], j = S - 1 + (s - 1);
+        if (j < others[node].size()) {
+          src = others[node][j];
+          cf = c.comb[src * lanes + node];
+        }
       }
-      if constexpr (sizeof(T) == 4) {
-        const auto v = static_cast<std::int32_t>(src);
-        std::memcpy(&slot_idx_[s * 64 + k * 4], &v, 4);
-      } else {
-        const auto v = static_cast<std::int64_t>(src);
-        std::memcpy(&slot_idx_[s * 64 + k * 8], &v, 8);
-      }
+      put_index(slot_idx_, s * 64 / sizeof(T) + k, src);
       slot_coef_[s * lanes + k] = cf;
     }
   }
@@ -275,12 +323,23 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
     const std::uint32_t l = extra_l_[e];
     for (std::size_t k = 0; k < c.n; ++k) {
       const auto& o = others[k];
-      for (std::size_t j = best - 1; j < o.size(); ++j)
+      for (std::size_t j = best.covered[k]; j < o.size(); ++j)
         if (o[j] == l) extra_coef_[e * lanes + k] = c.comb[l * lanes + k];
     }
   }
-  c.nslots = static_cast<std::uint32_t>(best);
+  if (best.nhelp > 0) {
+    fold_idx_.assign(64, 0);
+    fold_keep_.assign(64, 0xFF);
+    for (std::size_t k = 0; k < lanes; ++k) {
+      put_index(fold_idx_, k, (k < c.n && best.helper[k] != kNone) ? best.helper[k] : lanes);  // ≥ lanes: zero
+      if (node_of[k] != kNone) std::memset(&fold_keep_[k * sizeof(T)], 0, sizeof(T));
+    }
+    c.fold_idx = fold_idx_.data();
+    c.fold_keep = fold_keep_.data();
+  }
+  c.nslots = static_cast<std::uint32_t>(S);
   c.nextra = static_cast<std::uint32_t>(extra_l_.size());
+  c.nhelp = static_cast<std::uint32_t>(best.nhelp);
   c.slot_idx = slot_idx_.data();
   c.slot_coef = slot_coef_.data();
   c.extra_l = extra_l_.data();

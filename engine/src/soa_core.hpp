@@ -81,11 +81,19 @@ struct SoaCore : CoreOptions<T> {
   // neighbours beyond the slots). nslots == 0: not planned (the mixed
   // combine is as cheap or cheaper). Index rows hold lane numbers as
   // integers of sizeof(T) bytes.
-  std::uint32_t nslots = 0, nextra = 0;
+  // Helper lanes (padding lanes, nhelp > 0): a node with more neighbours
+  // than slots sums the rest in a padding lane through the same slots; one
+  // two-source permute per row then adds each helper lane's sum into its
+  // node's lane (fold_idx: lane k takes lane fold_idx[k] of the sum, or W +
+  // anything = zero) and fold_keep (all ones, or zero in the helper lanes)
+  // clears the helper lanes, so padding lanes of w stay zero.
+  std::uint32_t nslots = 0, nextra = 0, nhelp = 0;
   const unsigned char* slot_idx = nullptr;  // nslots rows of 64 bytes
   const T* slot_coef = nullptr;             // nslots rows
   const std::uint32_t* extra_l = nullptr;   // nextra lanes
   const T* extra_coef = nullptr;            // nextra rows
+  const unsigned char* fold_idx = nullptr;  // 64 bytes (integers of sizeof(T) bytes)
+  const unsigned char* fold_keep = nullptr; // 64 bytes
   T* xin = nullptr;     // kSoaSubBlock rows each
   T* din = nullptr;
   T* sin = nullptr;

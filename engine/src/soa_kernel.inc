@@ -725,7 +725,7 @@ struct Kernel {
         ev = vload(dr);
       }
       vstore(er, ev);
-      vstore(c.err, ev);
+      if (c.centralized) vstore(c.err, ev);  // adapt_diffusion takes ev itself
       return true;
     }
     if (c.mode == static_cast<int>(Mode::anc_offline)) {
@@ -861,6 +861,7 @@ struct Kernel {
       }
       s1v = splat(sc.mu1) * scale;
       s2v = splat(sc.mu2) * scale;
+      if (CH == 1 && ein) continue;  // the steps stay in registers (sr1, sr2)
       vstore(step1 + q * W, s1v);
       vstore(step2 + q * W, s2v);
     }
@@ -880,9 +881,19 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
-    // One vector of lanes: the slot combine where planned, else the mixed
-    // one for longer neighbour lists; both read the φ rows from scratch.
+    // One vector of lanes: the slot combine where planned (φ in registers
+    // when the steps are; from scratch after a careful frame), else the mixed
+    // one for longer neighbour lists (φ from scratch).
     const bool slots = c.nslots > 0;
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
+    if constexpr (CH == 1 && W == kLayoutLanes<T>) {
+      if (combine && permute && slots && sr1) {  // φ in registers, straight into the slot combine
+        fused_slots(c.w, c.m1, r1, P(), splat(keep1), *sr1);
+        fused_slots(c.h, c.m2, r2, rs2, splat(keep2), *sr2);
+        return;
+      }
+    }
+#endif
     if (combine && permute &&
         (slots || (kMixedCombine && c.chunk_row[1] - c.chunk_row[0] >= kMixedMinNeighbours))) {
       phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
@@ -934,7 +945,7 @@ struct Kernel {
       T* out = combine ? c.tmp : wt + i0 * P();
       for (std::size_t r = 0; r < nr; ++r, wr += P(), rr += rs, out += P())
         for (std::size_t q = 0; q < NC(); ++q)
-          vstore(out + q * W, kv * vload(wr + q * W) + vload(step + q * W) * vload(rr + q * W));
+          vstore(out + q * W, kv * vload(wr + q * W) + (sreg ? *sreg : vload(step + q * W)) * vload(rr + q * W));
       if (!combine) continue;
       for (std::size_t q = 0; q < NC(); ++q) {
         const std::size_t lq = q * W / kLayoutLanes<T>;
@@ -983,6 +994,11 @@ struct Kernel {
     const V<T> kv = splat(keep);
     if (sreg) {  // CH = 1, the step in a register
       const V<T> sv = *sreg;
+      if (keep == T(1)) {  // no leakage: one FMA (1·w is exact)
+        for (std::size_t i = 0; i < rows; ++i, out += P(), wt += P(), rb += rs)
+          vstore(out, vload(wt) + sv * vload(rb));
+        return;
+      }
       for (std::size_t i = 0; i < rows; ++i, out += P(), wt += P(), rb += rs)
         vstore(out, kv * vload(wt) + sv * vload(rb));
       return;
@@ -1099,9 +1115,66 @@ struct Kernel {
 #pragma GCC unroll 16
       for (std::size_t r = 0; r < G; ++r) a[r] += cf * splat(t[r * W + l]);
     }
+    fold_helpers<G>(a);
     T* o = wt + i0 * W;
 #pragma GCC unroll 16
     for (std::size_t r = 0; r < G; ++r) vstore(o + r * W, a[r]);
+  }
+  /// The slot combine fused with the φ rows (one vector of lanes, steps in
+  /// registers): φ never goes to scratch, and the extra neighbours' lanes are
+  /// broadcast by permutes. The same sums as phi_rows + combine_rows_slots.
+  void fused_slots(T* wt, std::size_t rows, const T* rb, std::size_t rs, V<T> kv, V<T> sv) noexcept {
+    std::size_t i0 = 0;
+    for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) slots_fused<2 * kGroup>(wt, rb, rs, kv, sv, i0);
+    for (; i0 + kGroup <= rows; i0 += kGroup) slots_fused<kGroup>(wt, rb, rs, kv, sv, i0);
+    for (; i0 < rows; ++i0) slots_fused<1>(wt, rb, rs, kv, sv, i0);
+  }
+  template <std::size_t G>
+  void slots_fused(T* wt, const T* rb, std::size_t rs, V<T> kv, V<T> sv, std::size_t i0) noexcept {
+    using E = typename IVecOf<T>::elem;
+    T* o = wt + i0 * W;
+    const T* rr = rb + i0 * rs;
+    V<T> p[G], a[G];
+    const V<T> c0 = vload(c.slot_coef);
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) {
+      p[r] = kv * vload(o + r * W) + sv * vload(rr + r * rs);
+      a[r] = c0 * p[r];
+    }
+    for (std::size_t s = 1; s < c.nslots; ++s) {
+      IV<T> ix;
+      __builtin_memcpy(&ix, c.slot_idx + s * 64, sizeof ix);
+      const V<T> cf = vload(c.slot_coef + s * W);
+#pragma GCC unroll 16
+      for (std::size_t r = 0; r < G; ++r) a[r] += cf * __builtin_shuffle(p[r], ix);
+    }
+    for (std::size_t e = 0; e < c.nextra; ++e) {
+      const IV<T> ix = IV<T>{} + static_cast<E>(c.extra_l[e]);
+      const V<T> cf = vload(c.extra_coef + e * W);
+#pragma GCC unroll 16
+      for (std::size_t r = 0; r < G; ++r) a[r] += cf * __builtin_shuffle(p[r], ix);
+    }
+    fold_helpers<G>(a);
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) vstore(o + r * W, a[r]);
+  }
+  /// Each helper lane's sum into its node's lane, the helper lanes cleared
+  /// (SoaCore::nhelp).
+  template <std::size_t G>
+  void fold_helpers(V<T> (&a)[G]) const noexcept {
+    if (c.nhelp == 0) return;
+    IV<T> fx, keep;
+    __builtin_memcpy(&fx, c.fold_idx, sizeof fx);
+    __builtin_memcpy(&keep, c.fold_keep, sizeof keep);
+#pragma GCC unroll 16
+    for (std::size_t r = 0; r < G; ++r) {
+      IV<T> bits;
+      __builtin_memcpy(&bits, &a[r], sizeof bits);
+      bits &= keep;
+      V<T> own;
+      __builtin_memcpy(&own, &bits, sizeof own);
+      a[r] = own + __builtin_shuffle(a[r], V<T>{}, fx);
+    }
   }
   /// G rows from i0: the first PR broadcast lane l by a permute of the row,
   /// the others by a broadcast load (l ascending per element).
