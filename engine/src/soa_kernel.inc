@@ -80,11 +80,12 @@ constexpr bool kPermuteCombine = true;
 #else
 constexpr bool kPermuteCombine = false;
 #endif
-/// Otherwise (and for many taps, where the permutes' port pressure costs more
-/// than it saves: measured on Zen 5), the fused adapt-combine runs in two
-/// phases: all φ rows to scratch, then the combine broadcasts φ lanes from
-/// scratch, whose stores have retired by then.
-constexpr std::size_t kPermuteMaxRows = 64;
+/// Otherwise the fused adapt-combine runs in two phases: all φ rows to
+/// scratch, then the combine broadcasts φ lanes from scratch, whose stores
+/// have retired by then. (Up to session 4 long filters, M1 + M2 > 64, also
+/// took that path: the permutes' port pressure cost more than they saved.
+/// With the helper-lane slot combine the permute paths are faster at every
+/// size measured: N = 1..16, M1 + M2 = 96..320; 14-33 % at M1 + M2 = 96..144.)
 /// With permutes, the φ rows still go to scratch first, and of each group of 8
 /// rows kPermuteRows broadcast lane l by a permute, the rest by a broadcast
 /// load (combine_rows_mixed): that splits the work between the shuffle and the
@@ -880,7 +881,7 @@ struct Kernel {
     const T* r1 = slot(c.filtered ? c.xf : c.x, 0);
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
-    const bool permute = kPermuteCombine && CH == 1 && c.m1 + c.m2 <= kPermuteMaxRows;
+    const bool permute = kPermuteCombine && CH == 1;
     // One vector of lanes: the slot combine where planned (φ in registers
     // when the steps are; from scratch after a careful frame), else the mixed
     // one for longer neighbour lists (φ from scratch).
@@ -888,8 +889,8 @@ struct Kernel {
 #if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
     if constexpr (CH == 1 && W == kLayoutLanes<T>) {
       if (combine && permute && slots && sr1) {  // φ in registers, straight into the slot combine
-        fused_slots(c.w, c.m1, r1, P(), splat(keep1), *sr1);
-        fused_slots(c.h, c.m2, r2, rs2, splat(keep2), *sr2);
+        fused_slots(c.w, c.m1, r1, P(), keep1, *sr1);
+        fused_slots(c.h, c.m2, r2, rs2, keep2, *sr2);
         return;
       }
     }
@@ -912,7 +913,7 @@ struct Kernel {
     }
     if (combine && !permute) {
       // All φ rows first, then the combine reads them: the narrow reloads of
-      // a row then find its store long retired (see kPermuteMaxRows).
+      // a row then find its store long retired (see kPermuteCombine).
       phi_rows(c.tmp, c.w, c.m1, r1, P(), keep1, step1, sr1);
       phi_rows(c.tmp + c.m1 * P(), c.h, c.m2, r2, rs2, keep2, step2, sr2);
       combine_rows(c.w, c.tmp, c.m1);
@@ -933,7 +934,7 @@ struct Kernel {
                    bool combine, const V<T>* sreg) noexcept {
     const V<T> kv = splat(keep);
     if constexpr (kPermuteCombine && CH == 1) {
-      if (combine && c.m1 + c.m2 <= kPermuteMaxRows) {
+      if (combine) {
         update_rows_permute(wt, rows, rb, rs, kv, sreg ? *sreg : vload(step));
         return;
       }
@@ -1123,13 +1124,21 @@ struct Kernel {
   /// The slot combine fused with the φ rows (one vector of lanes, steps in
   /// registers): φ never goes to scratch, and the extra neighbours' lanes are
   /// broadcast by permutes. The same sums as phi_rows + combine_rows_slots.
+  void fused_slots(T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, V<T> sv) noexcept {
+    if (keep == T(1)) {  // no leakage: φ = w + step·r, one FMA (1·w is exact)
+      fused_slots<true>(wt, rows, rb, rs, splat(keep), sv);
+    } else {
+      fused_slots<false>(wt, rows, rb, rs, splat(keep), sv);
+    }
+  }
+  template <bool Unit>
   void fused_slots(T* wt, std::size_t rows, const T* rb, std::size_t rs, V<T> kv, V<T> sv) noexcept {
     std::size_t i0 = 0;
-    for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) slots_fused<2 * kGroup>(wt, rb, rs, kv, sv, i0);
-    for (; i0 + kGroup <= rows; i0 += kGroup) slots_fused<kGroup>(wt, rb, rs, kv, sv, i0);
-    for (; i0 < rows; ++i0) slots_fused<1>(wt, rb, rs, kv, sv, i0);
+    for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) slots_fused<2 * kGroup, Unit>(wt, rb, rs, kv, sv, i0);
+    for (; i0 + kGroup <= rows; i0 += kGroup) slots_fused<kGroup, Unit>(wt, rb, rs, kv, sv, i0);
+    for (; i0 < rows; ++i0) slots_fused<1, Unit>(wt, rb, rs, kv, sv, i0);
   }
-  template <std::size_t G>
+  template <std::size_t G, bool Unit>
   void slots_fused(T* wt, const T* rb, std::size_t rs, V<T> kv, V<T> sv, std::size_t i0) noexcept {
     using E = typename IVecOf<T>::elem;
     T* o = wt + i0 * W;
@@ -1138,7 +1147,7 @@ struct Kernel {
     const V<T> c0 = vload(c.slot_coef);
 #pragma GCC unroll 16
     for (std::size_t r = 0; r < G; ++r) {
-      p[r] = kv * vload(o + r * W) + sv * vload(rr + r * rs);
+      p[r] = (Unit ? vload(o + r * W) : kv * vload(o + r * W)) + sv * vload(rr + r * rs);
       a[r] = c0 * p[r];
     }
     for (std::size_t s = 1; s < c.nslots; ++s) {
