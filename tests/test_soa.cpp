@@ -346,8 +346,8 @@ std::vector<Case> cases() {
     add(many);
     // Sparser graphs in one float lane vector (10 nodes, neighbourhoods of 2
     // to 8; 15 nodes, one padding lane): the fast SoA kernel's slot combine
-    // with extra broadcasts (soa_core.cpp plan_slots; double needs two
-    // vectors).
+    // with helper lanes and extra broadcasts (soa_core.cpp plan_slots;
+    // double needs two vectors). Skipping the helper fold fails 62 cases.
     Case sparse = c;
     sparse.nodes = 10, sparse.radius = 0.45, sparse.name = mn + "_10_nodes_sparse";
     add(sparse);
