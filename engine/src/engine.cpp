@@ -440,9 +440,12 @@ Engine<T>::Engine(const EngineConfig& config) {
     for (std::size_t k = 0; k < st.n; ++k)
       for (std::size_t l = 0; l < st.n; ++l)
         comb[l + k * st.n] = detail::combination_weight(c, l, k);
+    // automatic: long filters, or one node with filters that are not short
+    // (the SoA layout would run 1 lane of 16; README, "The optimized paths").
+    const bool auto_taps = st.m1 + st.m2 >= kTapLanesMinTaps || (st.n == 1 && st.m1 + st.m2 >= kTapLanesMinTapsOneNode);
     const bool tap_lanes = !c.bit_exact && c.strategy == Strategy::diffusion &&
                            (c.layout == EngineConfig::Layout::tap_lanes ||
-                            (c.layout == EngineConfig::Layout::automatic && st.m1 + st.m2 >= kTapLanesMinTaps));
+                            (c.layout == EngineConfig::Layout::automatic && auto_taps));
     if (tap_lanes) {
       st.tstore.build(sh, st.dec_taps, st.model_taps, st.plant_taps, comb, st.acc_e.data(), st.acc_d.data(), c.simd);
       st.taps = true;

@@ -100,13 +100,18 @@ struct EngineConfig {
   /// vector lanes run nodes (soa-*); tap_lanes: node-major, the lanes run
   /// taps, sparse combine (taps-*; diffusion only, no bit-exact variant);
   /// automatic: tap_lanes for long filters (fast_taps + slow_taps >=
-  /// kTapLanesMinTaps) where it supports the configuration, else node_lanes.
+  /// kTapLanesMinTaps, or >= kTapLanesMinTapsOneNode for a single node),
+  /// where it supports the configuration, else node_lanes.
   enum class Layout : std::uint8_t { automatic, node_lanes, tap_lanes };
   Layout layout = Layout::automatic;
 };
 
 /// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes.
 inline constexpr std::size_t kTapLanesMinTaps = 160;
+/// The same for a network of one node (measured, f32, B = 64: at M1 + M2 =
+/// 64 the node-major layout takes 54 ns/sample against 106, at 24 it is
+/// 49-77 against 66).
+inline constexpr std::size_t kTapLanesMinTapsOneNode = 48;
 
 /// Planar channel view: channel k starts at data + k·stride.
 template <class T>
