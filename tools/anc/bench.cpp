@@ -111,8 +111,10 @@ void add_bench(CLI::App& app) {
   sub->add_flag("--exact", o->exact,
                 "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
   sub->add_option("--layout", o->layout,
-                  "Optimized path layout: auto (taps for M1 + M2 >= 64), lanes (nodes in vector lanes), "
-                  "taps (node-major, taps in lanes; diffusion, fast variant)")
+                  "Optimized path layout: auto (taps for M1 + M2 >= " + std::to_string(kTapLanesMinTaps) +
+                      ", or >= " + std::to_string(kTapLanesMinTapsOneNode) +
+                      " for one node), lanes (nodes in vector lanes), "
+                      "taps (node-major, taps in lanes; diffusion, fast variant)")
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
