@@ -82,10 +82,9 @@ constexpr bool kPermuteCombine = false;
 #endif
 /// Otherwise the fused adapt-combine runs in two phases: all φ rows to
 /// scratch, then the combine broadcasts φ lanes from scratch, whose stores
-/// have retired by then. (Up to session 4 long filters, M1 + M2 > 64, also
-/// took that path: the permutes' port pressure cost more than they saved.
-/// With the helper-lane slot combine the permute paths are faster at every
-/// size measured: N = 1..16, M1 + M2 = 96..320; 14-33 % at M1 + M2 = 96..144.)
+/// have retired by then. (The permute paths are used at every filter length:
+/// with the helper-lane slot combine they measured faster at N = 1..16,
+/// M1 + M2 = 96..320.)
 /// With permutes, the φ rows still go to scratch first, and of each group of 8
 /// rows kPermuteRows broadcast lane l by a permute, the rest by a broadcast
 /// load (combine_rows_mixed): that splits the work between the shuffle and the
@@ -882,15 +881,15 @@ struct Kernel {
     const T* r2 = c.filtered ? slot(c.f, 0) : slot(c.u, 0);
     const std::size_t rs2 = c.filtered ? c.factor * P() : P();
     const bool permute = kPermuteCombine && CH == 1;
-    // One vector of lanes: the slot combine where planned (φ in registers
-    // when the steps are; from scratch after a careful frame), else the mixed
-    // one for longer neighbour lists (φ from scratch).
+    // One vector of lanes: the slot combine where planned (φ in registers,
+    // straight into it; the steps from memory after a careful frame), else
+    // the mixed one for longer neighbour lists (φ from scratch).
     const bool slots = c.nslots > 0;
 #if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
     if constexpr (CH == 1 && W == kLayoutLanes<T>) {
-      if (combine && permute && slots && sr1) {  // φ in registers, straight into the slot combine
-        fused_slots(c.w, c.m1, r1, P(), keep1, *sr1);
-        fused_slots(c.h, c.m2, r2, rs2, keep2, *sr2);
+      if (combine && slots) {
+        fused_slots(c.w, c.m1, r1, P(), keep1, sr1 ? *sr1 : vload(step1));
+        fused_slots(c.h, c.m2, r2, rs2, keep2, sr2 ? *sr2 : vload(step2));
         return;
       }
     }
@@ -903,8 +902,8 @@ struct Kernel {
         T* const wt = seg ? c.h : c.w;
         const T* const phi = c.tmp + (seg ? c.m1 * P() : 0);
         const std::size_t rows = seg ? c.m2 : c.m1;
-        if (slots) {
-          combine_rows_slots(wt, phi, rows);
+        if (slots) {  // planned, but this build has no slot combine
+          combine_rows(wt, phi, rows);
         } else {
           combine_rows_mixed(wt, phi, rows);
         }
@@ -1075,55 +1074,12 @@ struct Kernel {
     combine_rows(wt, phi, rows);
 #endif
   }
+#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
   /// The slot combine for one vector of lanes (SoaCore::nslots, planned in
-  /// soa_core.cpp): per row, the node's own term, one permute and FMA per
-  /// further slot, and a broadcast FMA per extra neighbour.
-  void combine_rows_slots(T* wt, const T* phi, std::size_t rows) noexcept {
-#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
-    if constexpr (W == kLayoutLanes<T>) {
-      std::size_t i0 = 0;
-      for (; i0 + 2 * kGroup <= rows; i0 += 2 * kGroup) slots_group<2 * kGroup>(wt, phi, i0);
-      for (; i0 + kGroup <= rows; i0 += kGroup) slots_group<kGroup>(wt, phi, i0);
-      for (; i0 < rows; ++i0) slots_group<1>(wt, phi, i0);
-      return;
-    }
-#endif
-    combine_rows(wt, phi, rows);
-  }
-#if ANC_SOA_VECTOR_BYTES >= 32 && defined(__GNUC__) && !defined(__clang__)
-  /// G rows of the slot combine from i0 (each slot's index and coefficients
-  /// loaded once for the G rows).
-  template <std::size_t G>
-  void slots_group(T* wt, const T* phi, std::size_t i0) noexcept {
-    const T* t = phi + i0 * W;
-    V<T> p[G], a[G];
-    const V<T> c0 = vload(c.slot_coef);
-#pragma GCC unroll 16
-    for (std::size_t r = 0; r < G; ++r) {
-      p[r] = vload(t + r * W);
-      a[r] = c0 * p[r];
-    }
-    for (std::size_t s = 1; s < c.nslots; ++s) {
-      IV<T> ix;
-      __builtin_memcpy(&ix, c.slot_idx + s * 64, sizeof ix);
-      const V<T> cf = vload(c.slot_coef + s * W);
-#pragma GCC unroll 16
-      for (std::size_t r = 0; r < G; ++r) a[r] += cf * __builtin_shuffle(p[r], ix);
-    }
-    for (std::size_t e = 0; e < c.nextra; ++e) {
-      const std::size_t l = c.extra_l[e];
-      const V<T> cf = vload(c.extra_coef + e * W);
-#pragma GCC unroll 16
-      for (std::size_t r = 0; r < G; ++r) a[r] += cf * splat(t[r * W + l]);
-    }
-    fold_helpers<G>(a);
-    T* o = wt + i0 * W;
-#pragma GCC unroll 16
-    for (std::size_t r = 0; r < G; ++r) vstore(o + r * W, a[r]);
-  }
-  /// The slot combine fused with the φ rows (one vector of lanes, steps in
-  /// registers): φ never goes to scratch, and the extra neighbours' lanes are
-  /// broadcast by permutes. The same sums as phi_rows + combine_rows_slots.
+  /// soa_core.cpp), fused with the φ rows: φ never goes to scratch. Per row,
+  /// the node's own term, one permute and FMA per further slot, the extra
+  /// neighbours' lanes broadcast by permutes, then the helper lanes folded in
+  /// (each slot's index and coefficients loaded once for a group of rows).
   void fused_slots(T* wt, std::size_t rows, const T* rb, std::size_t rs, T keep, V<T> sv) noexcept {
     if (keep == T(1)) {  // no leakage: φ = w + step·r, one FMA (1·w is exact)
       fused_slots<true>(wt, rows, rb, rs, splat(keep), sv);
