@@ -143,7 +143,10 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   }
   total += c.n * (c.wstride + kTapsChunk * U);                   // w, φ chunk scratch
   total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;                  // taps, masks
-  total += 9 * round_up(c.n, U) + c.n * U + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
+  c.wchunks = (c.m1p + kTapsChunk * U - 1) / (kTapsChunk * U);
+  c.hchunks = (c.m2p + kTapsChunk * U - 1) / (kTapsChunk * U);
+  const std::size_t nchunks = c.wchunks + c.hchunks;
+  total += 10 * round_up(c.n, U) + c.n * U * nchunks + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
   AlignedCarver<T> carver(storage_, total);
   auto take = [&](std::size_t count) { return carver.take(count); };
   for (const Want& l : lines) {
@@ -168,7 +171,8 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   c.yk = take(round_up(c.n, U));
   c.hk = take(round_up(c.n, U));
   c.ynext = take(round_up(c.n, U));
-  c.ypart = take(c.n * U);
+  c.ypart = take(c.n * U * nchunks);
+  c.hnext = take(round_up(c.n, U));
   c.scratch = take(kSoaSubBlock + 4 * U);
 
   // Taps reversed and front-padded: element i of a padded row of length Lp

@@ -88,7 +88,10 @@ struct TapsCore : CoreOptions<T> {
   T* yk = nullptr;      // n: y_k of the current sample (phase-ordered path)
   T* hk = nullptr;      // n: the plant's history term of the current sample
   T* ynext = nullptr;   // n: y_k of the next frame, summed by the combine
-  T* ypart = nullptr;   // n pad units: its partial sums over the chunks done
+  T* hnext = nullptr;   // n: the plant's history term of the next frame (with ynext)
+  T* ypart = nullptr;   // n × (wchunks + hchunks) pad units: its partial sum per chunk
+  std::size_t wchunks = 0, hchunks = 0;  // adapt-combine chunks over w and over h
+  bool reverse = false;                  // the next adapt-combine runs its chunks in reverse
   // Combine in CSR form: for node k, entries [nb_row[k], nb_row[k+1]) of (nb_col, nb_c).
   const std::uint32_t* nb_row = nullptr;
   const std::uint32_t* nb_col = nullptr;
