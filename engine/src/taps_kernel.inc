@@ -365,10 +365,13 @@ struct TapsKernel {
     const std::size_t D = c.factor;
     std::size_t first = tfirst;  // first slow instant >= j0
     if (first < j0) first += (j0 - first + D - 1) / D * D;
+    // (Frame j >= tfirst is slow entry (j − tfirst) / D; the loops below
+    // count instead of dividing, a division per frame cost ~8 % at large sizes.)
+    const std::size_t first_entry = first >= nf ? 0 : (first - tfirst) / D;
     if (slow) {
       const T* src = c.s.buf ? at0(c.s, k) : at0(c.x, k);
-      T* ul = at0(c.u, k);
-      for (std::size_t j = first; j < nf; j += D) ul[(j - tfirst) / D] = dot_win(c.dec, src + j + 1 - c.ldp, c.ldp);
+      T* ul = at0(c.u, k) + first_entry;
+      for (std::size_t j = first; j < nf; j += D) *ul++ = dot_win(c.dec, src + j + 1 - c.ldp, c.ldp);
     }
     if (!c.filtered) return;
     const T* model = c.model + k * c.lsp;
@@ -377,9 +380,10 @@ struct TapsKernel {
     T* ub = at0(c.ub, k);
     const T* ul = at0(c.u, k);
     T h = j0 == 0 ? c.held[k] : ub[j0 - 1];
+    const T* un = ul + first_entry;
     for (std::size_t j = j0; j < nf; ++j) {
       if (j == first) {
-        h = ul[(j - tfirst) / D];
+        h = *un++;
         first += D;
       }
       ub[j] = h;
@@ -387,11 +391,14 @@ struct TapsKernel {
     c.held[k] = h;
     T* fs = c.scratch;
     block_fir(fs, ub, model, c.lsp, j0, nf);
+    // Frame j goes to phase line (fphase0 + 1 + j mod D) mod D, entry j / D.
+    std::size_t r = j0 % D, q = j0 / D, p = fphase0 + 1 + r;
+    if (p >= D) p -= D;
     for (std::size_t j = j0; j < nf; ++j) {
-      std::size_t p = fphase0 + 1 + j % D;
-      if (p >= D) p -= D;
       TapsLine<T>& L = c.f[p];
-      L.buf[k * L.stride + L.base + j / D] = fs[j];
+      L.buf[k * L.stride + L.base + q] = fs[j];
+      if (++p == D) p = 0;
+      if (++r == D) r = 0, ++q;
     }
   }
 
