@@ -53,6 +53,7 @@ TEST(Config, DefaultsAreTheDocumentedOnes) {
   ASSERT_EQ(c.secondary.size(), 1u);
   EXPECT_EQ(c.secondary[0], (std::vector<double>{1.0, 0.5}));
   EXPECT_TRUE(c.secondary_model.empty());
+  EXPECT_EQ(c.layout, anc::EngineConfig::Layout::automatic);
 }
 
 TEST(Config, EveryKeyReachesItsField) {
@@ -81,6 +82,7 @@ epsilon = 0.5
 leakage = 0.125
 update = "slow_rate"
 post_shift = 3
+layout = "taps"
 [paths]
 secondary = [[1.0], [0.5], [0.25], [2.0]]
 secondary_model = [1.0, 0.0]
@@ -112,6 +114,7 @@ primary = [0.0, 1.0]
   EXPECT_EQ(c.leakage, 0.125);
   EXPECT_EQ(c.update, anc::Update::slow_rate);
   EXPECT_EQ(rc.post_shift, 3);
+  EXPECT_EQ(c.layout, anc::EngineConfig::Layout::tap_lanes);
   EXPECT_EQ(c.secondary.size(), 4u);
   EXPECT_EQ(c.secondary[3], (std::vector<double>{2.0}));
   EXPECT_EQ(c.secondary_model, (std::vector<std::vector<double>>{{1.0, 0.0}}));
@@ -164,6 +167,7 @@ INSTANTIATE_TEST_SUITE_P(
                       BadValue{NET SEC "[filter]\nleakage = -1\n", "filter.leakage must be >= 0"},
                       BadValue{NET SEC "[filter]\nupdate = \"never\"\n", "filter.update must be"},
                       BadValue{NET SEC "[filter]\npost_shift = 8\n", "filter.post_shift must be in 0..7"},
+                      BadValue{NET SEC "[filter]\nlayout = \"soa\"\n", "filter.layout must be auto, lanes or taps"},
                       BadValue{NET, "paths.secondary (or paths.secondary_file) is required"},
                       BadValue{NET "[paths]\nsecondary = [[1.0], [2.0]]\n", "paths.secondary must have 1 row or one per node"},
                       BadValue{NET "[paths]\nsecondary = []\n", "paths.secondary must be a non-empty array"},
