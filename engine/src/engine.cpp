@@ -462,6 +462,13 @@ Engine<T>::Engine(const EngineConfig& config) {
   reset();
 }
 
+EngineConfig::Layout parse_layout(const std::string& name) {
+  if (name == "auto") return EngineConfig::Layout::automatic;
+  if (name == "lanes") return EngineConfig::Layout::node_lanes;
+  if (name == "taps") return EngineConfig::Layout::tap_lanes;
+  throw std::invalid_argument("unknown layout '" + name + "' (auto, lanes, taps)");
+}
+
 template <class T>
 Engine<T>::~Engine() = default;
 

@@ -365,8 +365,8 @@ struct TapsKernel {
     const std::size_t D = c.factor;
     std::size_t first = tfirst;  // first slow instant >= j0
     if (first < j0) first += (j0 - first + D - 1) / D * D;
-    // (Frame j >= tfirst is slow entry (j − tfirst) / D; the loops below
-    // count instead of dividing, a division per frame cost ~8 % at large sizes.)
+    // Frame j >= tfirst is slow entry (j − tfirst) / D; the loops below count
+    // instead of dividing per frame.
     const std::size_t first_entry = first >= nf ? 0 : (first - tfirst) / D;
     if (slow) {
       const T* src = c.s.buf ? at0(c.s, k) : at0(c.x, k);
@@ -572,7 +572,7 @@ struct TapsKernel {
   /// (at N = 10, M1 + M2 = 320 the rows alone would fill most of L1).
   ///
   /// What a frame touches (weights, windows, the plant's taps and y history)
-  /// can exceed L1 at large sizes (about 55 KB at N = 10, M1 + M2 = 320,
+  /// can exceed L1 at large sizes (about 65 KB at N = 10, M1 + M2 = 320,
   /// Ls = 128, against 48 KB). Walked in the same order every frame, an LRU
   /// cache then misses on nearly everything, because each frame evicts the
   /// data the next frame needs first. So every other frame runs the chunks
@@ -630,102 +630,100 @@ struct TapsKernel {
       const T* const st = seg ? s2 : s1;
       const std::size_t i0 = (seg ? q - q1 : q) * CW;
       const std::size_t nv = (seglen - i0 < CW ? seglen - i0 : CW);
-      {
-        for (std::size_t k = 0; k < n; ++k) {
-          T* const out = combine ? tmp + k * CW : w + k * len + base + i0;
-          const T* const wk = w + k * len + base + i0;
-          WinReader<T> rk(rr[k] + i0);
-          const V<T> kv = splat(keep), sv = splat(st[k]);
-          // φ = keep·w + step·r; without leakage w + step·r, one rounding
-          // (FMA), whatever the compiler would pair up in the general form.
-          auto phi = [&](const T* wp) {
-            const V<T> r = rk.next();
-            return leak ? kv * vload(wp) + sv * r : vload(wp) + sv * r;
-          };
-          std::size_t i = 0;
-          if (i0 == 0) {  // the first pad unit: padding lanes stay zero
-            for (; i < kUnit<T>; i += W) {
-              const V<T> v = phi(wk + i);
-              vstore(out + i, vload(mask + i) != V<T>{} ? v : V<T>{});
-            }
+      for (std::size_t k = 0; k < n; ++k) {
+        T* const out = combine ? tmp + k * CW : w + k * len + base + i0;
+        const T* const wk = w + k * len + base + i0;
+        WinReader<T> rk(rr[k] + i0);
+        const V<T> kv = splat(keep), sv = splat(st[k]);
+        // φ = keep·w + step·r; without leakage w + step·r, one rounding
+        // (FMA), whatever the compiler would pair up in the general form.
+        auto phi = [&](const T* wp) {
+          const V<T> r = rk.next();
+          return leak ? kv * vload(wp) + sv * r : vload(wp) + sv * r;
+        };
+        std::size_t i = 0;
+        if (i0 == 0) {  // the first pad unit: padding lanes stay zero
+          for (; i < kUnit<T>; i += W) {
+            const V<T> v = phi(wk + i);
+            vstore(out + i, vload(mask + i) != V<T>{} ? v : V<T>{});
           }
-          for (; i < nv; i += W) vstore(out + i, phi(wk + i));
         }
-        if (!combine) continue;
-        for (std::size_t k = 0; k < n; ++k) {
-          const std::uint32_t b = row[k], e = row[k + 1];
-          T* const out = w + k * len + base + i0;
-          // The next frame's regressor window (u advances at its slow instants).
-          WinReader<T> rd;
+        for (; i < nv; i += W) vstore(out + i, phi(wk + i));
+      }
+      if (!combine) continue;
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::uint32_t b = row[k], e = row[k + 1];
+        T* const out = w + k * len + base + i0;
+        // The next frame's regressor window (u advances at its slow instants).
+        WinReader<T> rd;
+        if (next_y) {
+          const TapsLine<T>& L = seg ? c.u : c.x;
+          rd = WinReader<T>(L.buf + k * L.stride + L.cur + (seg && !tick_next ? 0 : 1) + 1 - seglen + i0);
+        }
+        V<T> y0{}, y1{}, y2{}, y3{};
+        std::size_t i = 0;
+        for (; i + 8 * W <= nv; i += 8 * W) {
+          V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
+          for (std::uint32_t j = b; j < e; ++j) {
+            const V<T> cv = splat(cw[j]);
+            const T* p = tmp + off[j] + i;
+            a0 += cv * vload(p);
+            a1 += cv * vload(p + W);
+            a2 += cv * vload(p + 2 * W);
+            a3 += cv * vload(p + 3 * W);
+            a4 += cv * vload(p + 4 * W);
+            a5 += cv * vload(p + 5 * W);
+            a6 += cv * vload(p + 6 * W);
+            a7 += cv * vload(p + 7 * W);
+          }
+          vstore(out + i, a0);
+          vstore(out + i + W, a1);
+          vstore(out + i + 2 * W, a2);
+          vstore(out + i + 3 * W, a3);
+          vstore(out + i + 4 * W, a4);
+          vstore(out + i + 5 * W, a5);
+          vstore(out + i + 6 * W, a6);
+          vstore(out + i + 7 * W, a7);
           if (next_y) {
-            const TapsLine<T>& L = seg ? c.u : c.x;
-            rd = WinReader<T>(L.buf + k * L.stride + L.cur + (seg && !tick_next ? 0 : 1) + 1 - seglen + i0);
+            y0 += a0 * rd.next();
+            y1 += a1 * rd.next();
+            y2 += a2 * rd.next();
+            y3 += a3 * rd.next();
+            y0 += a4 * rd.next();
+            y1 += a5 * rd.next();
+            y2 += a6 * rd.next();
+            y3 += a7 * rd.next();
           }
-          V<T> y0{}, y1{}, y2{}, y3{};
-          std::size_t i = 0;
-          for (; i + 8 * W <= nv; i += 8 * W) {
-            V<T> a0{}, a1{}, a2{}, a3{}, a4{}, a5{}, a6{}, a7{};
-            for (std::uint32_t j = b; j < e; ++j) {
-              const V<T> cv = splat(cw[j]);
-              const T* p = tmp + off[j] + i;
-              a0 += cv * vload(p);
-              a1 += cv * vload(p + W);
-              a2 += cv * vload(p + 2 * W);
-              a3 += cv * vload(p + 3 * W);
-              a4 += cv * vload(p + 4 * W);
-              a5 += cv * vload(p + 5 * W);
-              a6 += cv * vload(p + 6 * W);
-              a7 += cv * vload(p + 7 * W);
-            }
-            vstore(out + i, a0);
-            vstore(out + i + W, a1);
-            vstore(out + i + 2 * W, a2);
-            vstore(out + i + 3 * W, a3);
-            vstore(out + i + 4 * W, a4);
-            vstore(out + i + 5 * W, a5);
-            vstore(out + i + 6 * W, a6);
-            vstore(out + i + 7 * W, a7);
-            if (next_y) {
-              y0 += a0 * rd.next();
-              y1 += a1 * rd.next();
-              y2 += a2 * rd.next();
-              y3 += a3 * rd.next();
-              y0 += a4 * rd.next();
-              y1 += a5 * rd.next();
-              y2 += a6 * rd.next();
-              y3 += a7 * rd.next();
-            }
+        }
+        for (; i + 4 * W <= nv; i += 4 * W) {
+          V<T> a0{}, a1{}, a2{}, a3{};
+          for (std::uint32_t j = b; j < e; ++j) {
+            const V<T> cv = splat(cw[j]);
+            const T* p = tmp + off[j] + i;
+            a0 += cv * vload(p);
+            a1 += cv * vload(p + W);
+            a2 += cv * vload(p + 2 * W);
+            a3 += cv * vload(p + 3 * W);
           }
-          for (; i + 4 * W <= nv; i += 4 * W) {
-            V<T> a0{}, a1{}, a2{}, a3{};
-            for (std::uint32_t j = b; j < e; ++j) {
-              const V<T> cv = splat(cw[j]);
-              const T* p = tmp + off[j] + i;
-              a0 += cv * vload(p);
-              a1 += cv * vload(p + W);
-              a2 += cv * vload(p + 2 * W);
-              a3 += cv * vload(p + 3 * W);
-            }
-            vstore(out + i, a0);
-            vstore(out + i + W, a1);
-            vstore(out + i + 2 * W, a2);
-            vstore(out + i + 3 * W, a3);
-            if (next_y) {
-              y0 += a0 * rd.next();
-              y1 += a1 * rd.next();
-              y2 += a2 * rd.next();
-              y3 += a3 * rd.next();
-            }
-          }
-          for (; i < nv; i += W) {
-            V<T> a{};
-            for (std::uint32_t j = b; j < e; ++j) a += splat(cw[j]) * vload(tmp + off[j] + i);
-            vstore(out + i, a);
-            if (next_y) y0 += a * rd.next();
-          }
+          vstore(out + i, a0);
+          vstore(out + i + W, a1);
+          vstore(out + i + 2 * W, a2);
+          vstore(out + i + 3 * W, a3);
           if (next_y) {
-            vstore(c.ypart + (k * qn + q) * W, (y0 + y1) + (y2 + y3));
+            y0 += a0 * rd.next();
+            y1 += a1 * rd.next();
+            y2 += a2 * rd.next();
+            y3 += a3 * rd.next();
           }
+        }
+        for (; i < nv; i += W) {
+          V<T> a{};
+          for (std::uint32_t j = b; j < e; ++j) a += splat(cw[j]) * vload(tmp + off[j] + i);
+          vstore(out + i, a);
+          if (next_y) y0 += a * rd.next();
+        }
+        if (next_y) {
+          vstore(c.ypart + (k * qn + q) * W, (y0 + y1) + (y2 + y3));
         }
       }
     }

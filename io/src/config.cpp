@@ -185,18 +185,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
     rc.post_shift = static_cast<int>(ps);
     c.q15_post_shift = rc.post_shift;
   }
-  {
-    // The optimized path's layout (f32, f64; the Q15 engine has one).
-    const std::string l = filter.string("layout").value_or("auto");
-    if (l == "auto") {
-      c.layout = EngineConfig::Layout::automatic;
-    } else if (l == "lanes") {
-      c.layout = EngineConfig::Layout::node_lanes;
-    } else if (l == "taps") {
-      c.layout = EngineConfig::Layout::tap_lanes;
-    } else {
-      filter.fail("layout", "must be auto, lanes or taps");
-    }
+  try {  // the optimized path's layout (f32, f64; the Q15 engine has one)
+    c.layout = parse_layout(filter.string("layout").value_or("auto"));
+  } catch (const std::invalid_argument&) {
+    filter.fail("layout", "must be auto, lanes or taps");
   }
   filter.reject_unknown();
 

@@ -36,9 +36,7 @@ void run_bench(const BenchOptions& o) {
   bench::Sizes sz{o.m1, o.m2, o.ls};
   EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
   c.bit_exact = o.exact;
-  c.layout = o.layout == "lanes"  ? EngineConfig::Layout::node_lanes
-             : o.layout == "taps" ? EngineConfig::Layout::tap_lanes
-                                  : EngineConfig::Layout::automatic;
+  c.layout = parse_layout(o.layout);  // validated by CLI11 (IsMember)
   Eng engine(c);
   bench::Signals<T> sig = bench::make_signals<T>(o.nodes, 8192);
   std::size_t t = 0;

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "anc/dsp/realtime.hpp"
@@ -112,6 +113,9 @@ inline constexpr std::size_t kTapLanesMinTaps = 160;
 /// 64 the node-major layout takes 54 ns/sample against 106, at 24 it is
 /// 49-77 against 66).
 inline constexpr std::size_t kTapLanesMinTapsOneNode = 48;
+/// "auto", "lanes" or "taps" (filter.layout, anc bench --layout); throws
+/// std::invalid_argument for anything else.
+EngineConfig::Layout parse_layout(const std::string& name);
 
 /// Planar channel view: channel k starts at data + k·stride.
 template <class T>
