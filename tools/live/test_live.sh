@@ -12,7 +12,8 @@
 #  5. latency not measured (it is printed for the README);
 #  6. a step far too large for the loop (mu = 0.1, 5x the default) not being
 #     caught by anc live's divergence supervisor (it must recover, lower the
-#     step and still attenuate the tone by 20 dB).
+#     step and still attenuate the tone by 20 dB, judged like 1. on the
+#     xrun-free intervals of the last third).
 set -uo pipefail
 anc=$1 rtcheck=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -60,18 +61,30 @@ if [ "$st" -eq 70 ] && grep -q 'rt-check: FAILED' "$work/selftest.err"; then ech
 else echo "FAIL: rt-check self-test (status $st)"; cat "$work/selftest.err"; fail=1; fi
 
 echo "== 6: divergence supervisor: mu = 0.1 must be caught, lowered and still attenuate"
-sed 's/^mu_fast = .*/mu_fast = 0.1/; s/^mu_slow = .*/mu_slow = 0.1/' "$here/tools/live/live.toml" >"$work/live_mu.toml"
-"$anc" plant --config "$here/tools/live/plant_tonal.toml" --report "$work/plant_mu.json" >"$work/plant_mu.out" 2>&1 &
+# Its files take the names loopback_report.py reads, so the attenuation is
+# judged as in part 1: the plant's own e and d over the xrun-free intervals
+# of the last third (an xrun is a sandbox scheduling glitch; one 0.5 s
+# interval hit by one reads about -13 dB and pulls the last third of anc
+# live's own figure under 20 dB, which the report prints beside it).
+mu=$work/mu; mkdir -p "$mu"; cp "$work/tonal/secondary.txt" "$mu/secondary.txt"
+sed 's/^mu_fast = .*/mu_fast = 0.1/; s/^mu_slow = .*/mu_slow = 0.1/' "$here/tools/live/live.toml" >"$mu/live_mu.toml"
+"$anc" plant --config "$here/tools/live/plant_tonal.toml" --report "$mu/plant.json" >"$mu/plant.out" 2>&1 &
 plant=$!
 sleep 1.2  # the plant connects engines after its ANC-off second: anc live's warm-up then hears the noise
-timeout 40 "$anc" live --config "$work/live_mu.toml" --secondary-model "$work/tonal/secondary.txt" \
-  --duration 8 --summary "$work/mu.json" >"$work/mu.out" 2>"$work/mu.err"
+timeout 40 "$anc" live --config "$mu/live_mu.toml" --secondary-model "$mu/secondary.txt" \
+  --duration 11 --summary "$mu/live.json" >"$mu/live.out" 2>"$mu/live.err"
 st=$?
 kill -TERM "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
-grep -E 'diverged|ANC on again|ANC stays off' "$work/mu.err"; cat "$work/mu.out"
+grep -E 'diverged|ANC on again|ANC stays off' "$mu/live.err"; cat "$mu/live.out"
 [ "$st" -eq 0 ] && echo "PASS: anc live with mu = 0.1 exits cleanly (0)" || { echo "FAIL: anc live (mu = 0.1) exit status $st"; fail=1; }
-check "the supervisor recovered and lowered the step" "r['recoveries'] >= 1 and not r['supervisor_gave_up'] and r['mu_fast'] < 0.1" "$work/mu.json"
-check "tonal attenuation >= 20 dB after the recovery" "r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$work/mu.json"
+check "the supervisor recovered and lowered the step" "r['recoveries'] >= 1 and not r['supervisor_gave_up'] and r['mu_fast'] < 0.1" "$mu/live.json"
+if [ -f "$mu/plant.json" ] && /usr/bin/python3 "$here/tools/live/loopback_report.py" "$mu" >"$mu/report.out"; then
+  grep -E 'attenuation|including' "$mu/report.out"
+  check "tonal attenuation >= 20 dB after the recovery (over >= 1 xrun-free s)" \
+    "r['tail_seconds'] >= 1.0 and r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$mu/loopback.json"
+else
+  echo "FAIL: no plant report for the divergence run"; fail=1
+fi
 
 # Asynchronous server here: a killed client does not stall the graph, so
 # anc live sees its inputs go silent and must carry on (in synchronous mode
