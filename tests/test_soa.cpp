@@ -419,3 +419,57 @@ TEST(SoaWatchdog, UnstableStepSizeTripsTheSameNodes) {
   for (auto r : opt.resets) total += r;
   EXPECT_GT(total, 0u);
 }
+
+// Layout::automatic picks the node-major layout exactly from the filter length
+// tap_lanes_min_taps() gives for the node count and the vector width the
+// kernels run (one tap below it: nodes in lanes), for both sample types and
+// every instruction set this CPU runs; and the rule's thresholds are the
+// crossovers README "The optimized paths" lists (f32: 16 lanes of 64 bytes,
+// 8 of 32).
+template <class T>
+void check_automatic_layout() {
+  for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
+    for (std::size_t nodes : {1, 2, 3, 4, 6, 8, 10, 13, 16, 17, 24}) {
+      const std::size_t taps = tap_lanes_min_taps(nodes, simd_vector_bytes(simd), sizeof(T));
+      for (std::size_t total : {taps - 1, taps}) {
+        EngineConfig c;
+        c.mode = Mode::anc_offline;
+        c.nodes = nodes;
+        c.slow_taps = total / 4;
+        c.fast_taps = total - c.slow_taps;
+        c.decimation = 2;
+        c.combination = combination_matrix(make_ring(nodes), Combination::metropolis);
+        c.secondary = {{1.0, 0.4}};
+        c.simd = simd;
+        Engine<T> engine(c);
+        const std::string name = engine.kernel_name();
+        SCOPED_TRACE(name + ", " + std::to_string(nodes) + " nodes, M1 + M2 = " + std::to_string(total));
+        EXPECT_EQ(name.rfind(total >= taps ? "taps-" : "soa-", 0), 0u);
+        // The resolved instruction set is the one both layouts run.
+        const std::size_t bytes = simd_vector_bytes(simd);
+        EXPECT_NE(name.find(bytes == 64 ? "avx512" : bytes == 32 ? "avx2" : "generic"), std::string::npos);
+      }
+    }
+}
+
+TEST(SoaLayout, AutomaticFollowsTheLaneUtilizationRule) {
+  check_automatic_layout<float>();
+  check_automatic_layout<double>();
+  // f32, AVX-512 (16 lanes): 1, 2, 4, 8, 10, 16 nodes fill 1/8, 2/8, 4/8, 4/8, 5/8, 8/8; 17 nodes need two vectors.
+  const std::size_t f = sizeof(float);
+  EXPECT_EQ(tap_lanes_min_taps(1, 64, f), 48u);
+  EXPECT_EQ(tap_lanes_min_taps(2, 64, f), 48u);
+  EXPECT_EQ(tap_lanes_min_taps(4, 64, f), 56u);
+  EXPECT_EQ(tap_lanes_min_taps(8, 64, f), 160u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 64, f), 280u);
+  EXPECT_EQ(tap_lanes_min_taps(16, 64, f), 700u);
+  EXPECT_EQ(tap_lanes_min_taps(17, 64, f), 128u);
+  // AVX2 (8 f32 lanes), and f64 on AVX-512 (8 lanes): 10 nodes are more than one vector.
+  EXPECT_EQ(tap_lanes_min_taps(4, 32, f), 24u);
+  EXPECT_EQ(tap_lanes_min_taps(8, 32, f), 48u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 32, f), 64u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 64, sizeof(double)), 128u);
+  // The generic kernels keep the earlier rule.
+  EXPECT_EQ(tap_lanes_min_taps(1, 0, f), 48u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 0, f), 160u);
+}

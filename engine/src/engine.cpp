@@ -440,9 +440,9 @@ Engine<T>::Engine(const EngineConfig& config) {
     for (std::size_t k = 0; k < st.n; ++k)
       for (std::size_t l = 0; l < st.n; ++l)
         comb[l + k * st.n] = detail::combination_weight(c, l, k);
-    // automatic: long filters, or one node with filters that are not short
-    // (the SoA layout would run 1 lane of 16; README, "The optimized paths").
-    const bool auto_taps = st.m1 + st.m2 >= kTapLanesMinTaps || (st.n == 1 && st.m1 + st.m2 >= kTapLanesMinTapsOneNode);
+    // automatic: filters long for the fraction of the lanes the nodes fill
+    // (README, "The optimized paths").
+    const bool auto_taps = st.m1 + st.m2 >= tap_lanes_min_taps(st.n, simd_vector_bytes(c.simd), sizeof(T));
     const bool tap_lanes = !c.bit_exact && c.strategy == Strategy::diffusion &&
                            (c.layout == EngineConfig::Layout::tap_lanes ||
                             (c.layout == EngineConfig::Layout::automatic && auto_taps));
@@ -460,6 +460,14 @@ Engine<T>::Engine(const EngineConfig& config) {
   }
   s_ = std::move(s);
   reset();
+}
+
+std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept {
+  switch (detail::resolve_simd(simd)) {
+    case EngineConfig::Simd::avx512: return 64;
+    case EngineConfig::Simd::avx2: return 32;
+    default: return 0;
+  }
 }
 
 EngineConfig::Layout parse_layout(const std::string& name) {

@@ -75,27 +75,33 @@ void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
   for (std::size_t k = 0; k < c.n; ++k) out[k] = a[k] + b[k];
 }
 
-template <class T>
-SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
+EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
+  using Simd = EngineConfig::Simd;
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
-  const bool has512 = __builtin_cpu_supports("avx512f");
-  const bool has2 = __builtin_cpu_supports("avx2");
-  if (want != EngineConfig::Simd::generic) {
-    if (has512 && want != EngineConfig::Simd::avx2) {
-      *name = exact ? "soa-avx512-exact" : "soa-avx512";
-      return exact ? &soa_block_avx512<T> : &soa_block_fast_avx512<T>;
-    }
-    if (has2) {
-      *name = exact ? "soa-avx2-exact" : "soa-avx2";
-      return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
-    }
+  if (want != Simd::generic) {
+    if (__builtin_cpu_supports("avx512f") && want != Simd::avx2) return Simd::avx512;
+    if (__builtin_cpu_supports("avx2")) return Simd::avx2;
   }
 #else
   (void)want;
 #endif
-  *name = exact ? "soa-generic-exact" : "soa-generic";
-  return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
+  return Simd::generic;
+}
+
+template <class T>
+SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
+  switch (resolve_simd(want)) {
+    case EngineConfig::Simd::avx512:
+      *name = exact ? "soa-avx512-exact" : "soa-avx512";
+      return exact ? &soa_block_avx512<T> : &soa_block_fast_avx512<T>;
+    case EngineConfig::Simd::avx2:
+      *name = exact ? "soa-avx2-exact" : "soa-avx2";
+      return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
+    default:
+      *name = exact ? "soa-generic-exact" : "soa-generic";
+      return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
+  }
 }
 
 template <class T>

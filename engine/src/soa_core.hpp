@@ -157,6 +157,8 @@ void soa_weights(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept
 /// The same for every node at once (out[k], k < n); uses the tmp rows.
 template <class T>
 void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
+/// `want` resolved against this CPU: avx512, avx2 or generic (never best).
+EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept;
 /// The fastest kernel this CPU runs, and its name ("soa-avx512", "soa-avx2",
 /// "soa-generic"; "-exact" appended for the reference-order variant).
 template <class T>

@@ -69,23 +69,17 @@ void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexce
 
 template <class T>
 TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept {
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-  __builtin_cpu_init();
-  if (want != EngineConfig::Simd::generic) {
-    if (__builtin_cpu_supports("avx512f") && want != EngineConfig::Simd::avx2) {
+  switch (resolve_simd(want)) {
+    case EngineConfig::Simd::avx512:
       *name = "taps-avx512";
       return &taps_block_avx512<T>;
-    }
-    if (__builtin_cpu_supports("avx2")) {
+    case EngineConfig::Simd::avx2:
       *name = "taps-avx2";
       return &taps_block_avx2<T>;
-    }
+    default:
+      *name = "taps-generic";
+      return &taps_block_generic<T>;
   }
-#else
-  (void)want;
-#endif
-  *name = "taps-generic";
-  return &taps_block_generic<T>;
 }
 
 template <class T>

@@ -109,9 +109,8 @@ void add_bench(CLI::App& app) {
   sub->add_flag("--exact", o->exact,
                 "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
   sub->add_option("--layout", o->layout,
-                  "Optimized path layout: auto (taps for M1 + M2 >= " + std::to_string(kTapLanesMinTaps) +
-                      ", or >= " + std::to_string(kTapLanesMinTapsOneNode) +
-                      " for one node), lanes (nodes in vector lanes), "
+                  "Optimized path layout: auto (taps from an M1 + M2 that grows with the fraction of the "
+                  "vector lanes the nodes fill; README, \"The optimized paths\"), lanes (nodes in vector lanes), "
                       "taps (node-major, taps in lanes; diffusion, fast variant)")
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();

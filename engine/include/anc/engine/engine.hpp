@@ -100,19 +100,36 @@ struct EngineConfig {
   /// Layout of the optimized path. node_lanes: structure of arrays, the
   /// vector lanes run nodes (soa-*); tap_lanes: node-major, the lanes run
   /// taps, sparse combine (taps-*; diffusion only, no bit-exact variant);
-  /// automatic: tap_lanes for long filters (fast_taps + slow_taps >=
-  /// kTapLanesMinTaps, or >= kTapLanesMinTapsOneNode for a single node),
-  /// where it supports the configuration, else node_lanes.
+  /// automatic: tap_lanes when fast_taps + slow_taps reaches
+  /// tap_lanes_min_taps() for the node count and the vector width the CPU
+  /// runs, where it supports the configuration, else node_lanes.
   enum class Layout : std::uint8_t { automatic, node_lanes, tap_lanes };
   Layout layout = Layout::automatic;
 };
 
-/// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes.
-inline constexpr std::size_t kTapLanesMinTaps = 160;
-/// The same for a network of one node (measured, f32, B = 64: at M1 + M2 =
-/// 64 the node-major layout takes 54 ns/sample against 106, at 24 it is
-/// 49-77 against 66).
-inline constexpr std::size_t kTapLanesMinTapsOneNode = 48;
+/// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes
+/// for `nodes` nodes with samples of `sample_bytes` in vectors of
+/// `vector_bytes` (64: AVX-512, 32: AVX2, 0: the generic kernels). The
+/// nodes-in-lanes layout costs about the same for any node count up to one
+/// vector of lanes and the node-major one grows with it, so the crossover
+/// rises with the fraction of the lanes in use (by eighths, rounded up);
+/// beyond one vector the nodes-in-lanes layout loses its one-vector paths
+/// and the crossover drops. Crossovers measured in f32, B = 64 (README,
+/// "The optimized paths"); the generic kernels keep the earlier rule (160,
+/// and 48 for one node).
+constexpr std::size_t tap_lanes_min_taps(std::size_t nodes, std::size_t vector_bytes,
+                                         std::size_t sample_bytes) noexcept {
+  constexpr std::size_t by_eighths_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
+  constexpr std::size_t by_eighths_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
+  if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0)
+    return nodes == 1 ? 48 : 160;
+  const std::size_t lanes = vector_bytes / sample_bytes;
+  const std::size_t row = nodes > lanes ? 8 : (8 * nodes + lanes - 1) / lanes - 1;
+  return vector_bytes == 64 ? by_eighths_64[row] : by_eighths_32[row];
+}
+/// The vector width in bytes (64, 32, or 0 for the generic kernels) that the
+/// optimized path runs for `simd` on this CPU.
+std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept;
 /// "auto", "lanes" or "taps" (filter.layout, anc bench --layout); throws
 /// std::invalid_argument for anything else.
 EngineConfig::Layout parse_layout(const std::string& name);
