@@ -91,6 +91,8 @@ EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
 
 template <class T>
 SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+  // the ISA kernels are built on x86 only
   switch (resolve_simd(want)) {
     case EngineConfig::Simd::avx512:
       *name = exact ? "soa-avx512-exact" : "soa-avx512";
@@ -98,10 +100,13 @@ SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name)
     case EngineConfig::Simd::avx2:
       *name = exact ? "soa-avx2-exact" : "soa-avx2";
       return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
-    default:
-      *name = exact ? "soa-generic-exact" : "soa-generic";
-      return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
+    default: break;
   }
+#else
+  (void)want;
+#endif
+  *name = exact ? "soa-generic-exact" : "soa-generic";
+  return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
 }
 
 template <class T>

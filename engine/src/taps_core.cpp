@@ -69,6 +69,8 @@ void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexce
 
 template <class T>
 TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept {
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+  // the ISA kernels are built on x86 only
   switch (resolve_simd(want)) {
     case EngineConfig::Simd::avx512:
       *name = "taps-avx512";
@@ -76,10 +78,13 @@ TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept 
     case EngineConfig::Simd::avx2:
       *name = "taps-avx2";
       return &taps_block_avx2<T>;
-    default:
-      *name = "taps-generic";
-      return &taps_block_generic<T>;
+    default: break;
   }
+#else
+  (void)want;
+#endif
+  *name = "taps-generic";
+  return &taps_block_generic<T>;
 }
 
 template <class T>

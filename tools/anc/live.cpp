@@ -143,6 +143,7 @@ void run_live(const LiveOptions& o) {
   std::vector<NodeAccum> ref(n), status_acc(n), csv_acc(n);
   std::vector<std::vector<double>> history;  // per csv row: node means (for the final summary)
   std::vector<double> history_t;
+  std::vector<std::uint64_t> history_xruns;  // stream.xruns() when the row was taken
   std::vector<float> weight_norm(n, 0.f);
   std::vector<std::uint32_t> resets(n, 0);
   float cb_max_interval = 0.f;
@@ -261,6 +262,7 @@ void run_live(const LiveOptions& o) {
       }
       history.push_back(std::move(row));
       history_t.push_back(t);
+      history_xruns.push_back(stream.xruns());
       cb_max_interval = 0.f;
       next_csv += lc.live.telemetry_interval;
     }
@@ -343,25 +345,45 @@ void run_live(const LiveOptions& o) {
   platform::CallbackRecord r;
   while (stream.records().try_pop(r)) callback_us.push_back(r.us);
 
-  // Summary over the last third of the ANC-on time.
+  // Summary over the last third of the ANC-on time: every row, and the rows
+  // no xrun touched. An xrun is counted by the callback after it, so a row is
+  // skipped when the count rose during it or during the next one.
   const double t_end = now_s();
   const double tail_from = on_at + (t_end - on_at) * 2.0 / 3.0;
-  std::vector<double> tail(n, 0.0), att(n, 0.0);
-  std::size_t rows = 0;
-  for (std::size_t i = 0; i < history.size(); ++i) {
-    if (history_t[i] < tail_from) continue;
-    for (std::size_t k = 0; k < n; ++k) tail[k] += history[i][k];
-    ++rows;
-  }
-  double num = 0.0, den = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    tail[k] = rows ? tail[k] / static_cast<double>(rows) : 0.0;
-    const double rm = ref[k].mean() > 0 ? ref[k].mean() : 1.0;
-    att[k] = power_db(tail[k]) - power_db(rm);
-    num += tail[k];
-    den += rm;
-  }
-  const double total = power_db(num) - power_db(den);
+  const auto xrun_near = [&](std::size_t i) {
+    const std::uint64_t before = i ? history_xruns[i - 1] : 0;
+    const std::uint64_t after = i + 1 < history.size() ? history_xruns[i + 1] : history_xruns[i];
+    return after != before;
+  };
+  struct Tail {
+    std::vector<double> att;
+    double total = 0.0;
+    std::size_t rows = 0;
+  };
+  const auto summarize = [&](bool skip_xruns) {
+    Tail out;
+    std::vector<double> mean(n, 0.0);
+    for (std::size_t i = 0; i < history.size(); ++i) {
+      if (history_t[i] < tail_from || (skip_xruns && xrun_near(i))) continue;
+      for (std::size_t k = 0; k < n; ++k) mean[k] += history[i][k];
+      ++out.rows;
+    }
+    double num = 0.0, den = 0.0;
+    out.att.assign(n, 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      mean[k] = out.rows ? mean[k] / static_cast<double>(out.rows) : 0.0;
+      const double rm = ref[k].mean() > 0 ? ref[k].mean() : 1.0;
+      out.att[k] = power_db(mean[k]) - power_db(rm);
+      num += mean[k];
+      den += rm;
+    }
+    out.total = power_db(num) - power_db(den);
+    return out;
+  };
+  const Tail all = summarize(false), clean = summarize(true);
+  const std::vector<double>& att = all.att;
+  const double total = all.total;
+  const double row_s = lc.live.telemetry_interval;
   const double period_us = rate > 0 && period ? 1e6 * static_cast<double>(period) / rate : 0.0;
   const double p50 = percentile(callback_us, 0.5), p99 = percentile(callback_us, 0.99);
   double mx = 0.0;
@@ -375,6 +397,16 @@ void run_live(const LiveOptions& o) {
   std::printf("  attenuation vs ANC off (last third, from %.1f s):", tail_from);
   for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, att[k]);
   std::printf(" | total %.1f dB\n", total);
+  if (clean.rows != all.rows) {
+    std::printf("  without the %.1f s near xruns (%.1f s left):", static_cast<double>(all.rows - clean.rows) * row_s,
+                static_cast<double>(clean.rows) * row_s);
+    if (clean.rows) {
+      for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, clean.att[k]);
+      std::printf(" | total %.1f dB\n", clean.total);
+    } else {
+      std::printf(" none\n");
+    }
+  }
   std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
               p50, p99, mx, period_us > 0 ? p50 / period_us : 0.0, period_us > 0 ? p99 / period_us : 0.0,
               period_us > 0 ? mx / period_us : 0.0, callback_us.size());
@@ -391,7 +423,10 @@ void run_live(const LiveOptions& o) {
     js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"seconds\": " << t_end
        << ",\n  \"sample_rate\": " << rate << ",\n  \"nodes\": " << n << ",\n  \"period\": " << period
        << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(att)
-       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"callback_us\": {\"p50\": " << p50
+       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"tail_seconds\": "
+       << static_cast<double>(all.rows) * row_s << ",\n  \"attenuation_xrun_free_db\": " << json_array(clean.att)
+       << ",\n  \"total_attenuation_xrun_free_db\": " << clean.total << ",\n  \"tail_seconds_xrun_free\": "
+       << static_cast<double>(clean.rows) * row_s << ",\n  \"callback_us\": {\"p50\": " << p50
        << ", \"p99\": " << p99 << ", \"max\": " << mx << ", \"count\": " << callback_us.size()
        << "},\n  \"xruns\": " << stream.xruns() << ",\n  \"watchdog_resets\": " << total_resets
        << ",\n  \"nonfinite_outputs\": " << processor.nonfinite_outputs() << ",\n  \"silent_events\": "
