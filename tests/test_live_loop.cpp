@@ -1,7 +1,8 @@
 // The live loop without audio hardware: anc plant's room (engine/room.hpp)
 // and anc live's engine (tools/live/live.toml) in the loop exactly as on the
 // JACK loopback (the plant hears y one period late), plus the divergence
-// supervisor of anc live (tools/anc/live_supervisor.hpp).
+// supervisor of anc live (tools/anc/live_supervisor.hpp), and its summary of
+// the last third with and without the rows an xrun touched (live_common.hpp).
 //
 // Why: a tonal FxNLMS loop diverges once the step is too large for the loop
 // delay and the phase error of the identified model at the tone (measured on
@@ -19,6 +20,7 @@
 #include "anc/engine/random.hpp"
 #include "anc/engine/room.hpp"
 #include "anc/engine/scenario.hpp"
+#include "live_common.hpp"
 #include "live_config.hpp"
 #include "live_supervisor.hpp"
 
@@ -266,3 +268,39 @@ TEST(LiveSupervisor, StateMachine) {
 
 }  // namespace
 }  // namespace anc
+
+// anc live's summary: rows before `from` never count; without skipping, the
+// plain mean of the rest; skipping, the row in which the xrun count rose and
+// the row before it go (the glitch sits in the row before: the callback after
+// an xrun reports it). Expected values by hand, in dB of the mean power.
+TEST(LiveSummary, TailWithAndWithoutTheXrunRows) {
+  // 10 rows, 2 nodes, ANC-off level 1 and 2; from t = 0.5 (rows 5..9).
+  std::vector<std::vector<double>> rows(10, std::vector<double>{0.01, 0.02});
+  std::vector<double> t(10);
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.1 * static_cast<double>(i);
+  rows[2] = {5.0, 5.0};     // before the tail: ignored
+  rows[7] = {1.0, 2.0};     // the glitch of an xrun ...
+  const std::vector<std::uint64_t> xruns = {1, 1, 1, 1, 1, 1, 1, 2, 3, 3};  // ... counted from row 7 and 8
+  const std::vector<double> ref = {1.0, 2.0};
+  const double from = 0.45;
+
+  const anc::cli::LiveTail all = anc::cli::summarize_tail(rows, t, xruns, ref, from, false);
+  ASSERT_EQ(all.rows, 5u);
+  const double mean_all = (4 * 0.01 + 1.0) / 5;  // node 1; node 2 is twice it against twice the level
+  EXPECT_NEAR(all.att[0], 10 * std::log10(mean_all), 1e-9);
+  EXPECT_NEAR(all.att[1], 10 * std::log10(mean_all), 1e-9);
+  EXPECT_NEAR(all.total, 10 * std::log10(3 * mean_all / 3.0), 1e-9);
+
+  // Count rose in rows 7 and 8: rows 6, 7 and 8 go, 5 and 9 stay.
+  const anc::cli::LiveTail clean = anc::cli::summarize_tail(rows, t, xruns, ref, from, true);
+  ASSERT_EQ(clean.rows, 2u);
+  EXPECT_NEAR(clean.att[0], -20.0, 1e-9);
+  EXPECT_NEAR(clean.att[1], -20.0, 1e-9);
+  EXPECT_NEAR(clean.total, -20.0, 1e-9);
+
+  // No xrun: both figures are the same rows.
+  const std::vector<std::uint64_t> none(10, 4);
+  EXPECT_EQ(anc::cli::summarize_tail(rows, t, none, ref, from, true).rows, 5u);
+  // An unknown ANC-off level (0) counts as 1.
+  EXPECT_NEAR(anc::cli::summarize_tail(rows, t, none, {0.0, 2.0}, from, true).att[0], 10 * std::log10(mean_all), 1e-9);
+}

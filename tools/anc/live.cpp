@@ -346,41 +346,13 @@ void run_live(const LiveOptions& o) {
   while (stream.records().try_pop(r)) callback_us.push_back(r.us);
 
   // Summary over the last third of the ANC-on time: every row, and the rows
-  // no xrun touched. An xrun is counted by the callback after it, so a row is
-  // skipped when the count rose during it or during the next one.
+  // no xrun touched.
   const double t_end = now_s();
   const double tail_from = on_at + (t_end - on_at) * 2.0 / 3.0;
-  const auto xrun_near = [&](std::size_t i) {
-    const std::uint64_t before = i ? history_xruns[i - 1] : 0;
-    const std::uint64_t after = i + 1 < history.size() ? history_xruns[i + 1] : history_xruns[i];
-    return after != before;
-  };
-  struct Tail {
-    std::vector<double> att;
-    double total = 0.0;
-    std::size_t rows = 0;
-  };
-  const auto summarize = [&](bool skip_xruns) {
-    Tail out;
-    std::vector<double> mean(n, 0.0);
-    for (std::size_t i = 0; i < history.size(); ++i) {
-      if (history_t[i] < tail_from || (skip_xruns && xrun_near(i))) continue;
-      for (std::size_t k = 0; k < n; ++k) mean[k] += history[i][k];
-      ++out.rows;
-    }
-    double num = 0.0, den = 0.0;
-    out.att.assign(n, 0.0);
-    for (std::size_t k = 0; k < n; ++k) {
-      mean[k] = out.rows ? mean[k] / static_cast<double>(out.rows) : 0.0;
-      const double rm = ref[k].mean() > 0 ? ref[k].mean() : 1.0;
-      out.att[k] = power_db(mean[k]) - power_db(rm);
-      num += mean[k];
-      den += rm;
-    }
-    out.total = power_db(num) - power_db(den);
-    return out;
-  };
-  const Tail all = summarize(false), clean = summarize(true);
+  std::vector<double> reference(n);
+  for (std::size_t k = 0; k < n; ++k) reference[k] = ref[k].mean();
+  const LiveTail all = summarize_tail(history, history_t, history_xruns, reference, tail_from, false);
+  const LiveTail clean = summarize_tail(history, history_t, history_xruns, reference, tail_from, true);
   const std::vector<double>& att = all.att;
   const double total = all.total;
   const double row_s = lc.live.telemetry_interval;

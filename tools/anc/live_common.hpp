@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -31,6 +32,47 @@ inline void install_stop_signals() {
 }
 
 inline double power_db(double p) { return 10.0 * std::log10(std::max(p, 1e-30)); }
+
+/// Attenuation of the telemetry rows taken at or after `from`: per node the
+/// mean residual power of the rows against the ANC-off level ref[k] (1 when
+/// unknown, i.e. not positive), and in total (powers summed over the nodes).
+struct LiveTail {
+  std::vector<double> att;  // dB per node
+  double total = 0.0;       // dB
+  std::size_t rows = 0;     // rows used
+};
+/// rows[i][k]: node k's mean power in row i, taken at t[i] with the stream's
+/// xrun count xruns[i]. skip_xruns leaves out the rows an xrun touched: an
+/// xrun is counted by the callback after it, so the row in which the count
+/// rose and the row before it.
+inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, const std::vector<double>& t,
+                               const std::vector<std::uint64_t>& xruns, const std::vector<double>& ref,
+                               double from, bool skip_xruns) {
+  const std::size_t n = ref.size(), m = rows.size();
+  const auto xrun_near = [&](std::size_t i) {
+    const std::uint64_t before = i ? xruns[i - 1] : 0;
+    const std::uint64_t after = i + 1 < m ? xruns[i + 1] : xruns[i];
+    return after != before;
+  };
+  LiveTail out;
+  std::vector<double> mean(n, 0.0);
+  for (std::size_t i = 0; i < m; ++i) {
+    if (t[i] < from || (skip_xruns && xrun_near(i))) continue;
+    for (std::size_t k = 0; k < n; ++k) mean[k] += rows[i][k];
+    ++out.rows;
+  }
+  double num = 0.0, den = 0.0;
+  out.att.assign(n, 0.0);
+  for (std::size_t k = 0; k < n; ++k) {
+    mean[k] = out.rows ? mean[k] / static_cast<double>(out.rows) : 0.0;
+    const double rm = ref[k] > 0 ? ref[k] : 1.0;
+    out.att[k] = power_db(mean[k]) - power_db(rm);
+    num += mean[k];
+    den += rm;
+  }
+  out.total = power_db(num) - power_db(den);
+  return out;
+}
 
 /// q in [0, 1] of an unsorted sample (copied); 0 for an empty one.
 inline double percentile(std::vector<float> v, double q) {
