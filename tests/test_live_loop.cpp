@@ -269,38 +269,45 @@ TEST(LiveSupervisor, StateMachine) {
 }  // namespace
 }  // namespace anc
 
-// anc live's summary: rows before `from` never count; without skipping, the
-// plain mean of the rest; skipping, the row in which the xrun count rose and
-// the row before it go (the glitch sits in the row before: the callback after
-// an xrun reports it). Expected values by hand, in dB of the mean power.
+// anc live's summary: rows before `from` never count (a row at `from` does);
+// without skipping, the plain mean of the rest; skipping, the row in which the
+// xrun count rose and the row before it go (the glitch sits in the row before:
+// the callback after an xrun reports it), the row after stays. Expected
+// values by hand, in dB of the mean power.
 TEST(LiveSummary, TailWithAndWithoutTheXrunRows) {
-  // 10 rows, 2 nodes, ANC-off level 1 and 2; from t = 0.5 (rows 5..9).
+  using anc::cli::summarize_tail;
+  // 10 rows at t = 0.0, 0.1, ..., 2 nodes, ANC-off level 1 and 2; the tail
+  // from t = 0.5 (rows 5..9).
   std::vector<std::vector<double>> rows(10, std::vector<double>{0.01, 0.02});
   std::vector<double> t(10);
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.1 * static_cast<double>(i);
-  rows[2] = {5.0, 5.0};     // before the tail: ignored
-  rows[7] = {1.0, 2.0};     // the glitch of an xrun ...
-  const std::vector<std::uint64_t> xruns = {1, 1, 1, 1, 1, 1, 1, 2, 3, 3};  // ... counted from row 7 and 8
+  const double from = t[5];
+  rows[2] = {5.0, 5.0};  // before the tail: ignored
+  rows[7] = {1.0, 2.0};  // the glitch of an xrun ...
+  rows[9] = {0.04, 0.08};  // after it: stays
+  const std::vector<std::uint64_t> xruns = {1, 1, 1, 1, 1, 1, 1, 1, 2, 2};  // ... counted in row 8
   const std::vector<double> ref = {1.0, 2.0};
-  const double from = 0.45;
 
-  const anc::cli::LiveTail all = anc::cli::summarize_tail(rows, t, xruns, ref, from, false);
+  const anc::cli::LiveTail all = summarize_tail(rows, t, xruns, 2, ref, from, false);
   ASSERT_EQ(all.rows, 5u);
-  const double mean_all = (4 * 0.01 + 1.0) / 5;  // node 1; node 2 is twice it against twice the level
+  const double mean_all = (3 * 0.01 + 1.0 + 0.04) / 5;  // node 1; node 2 is twice it against twice the level
   EXPECT_NEAR(all.att[0], 10 * std::log10(mean_all), 1e-9);
   EXPECT_NEAR(all.att[1], 10 * std::log10(mean_all), 1e-9);
   EXPECT_NEAR(all.total, 10 * std::log10(3 * mean_all / 3.0), 1e-9);
 
-  // Count rose in rows 7 and 8: rows 6, 7 and 8 go, 5 and 9 stay.
-  const anc::cli::LiveTail clean = anc::cli::summarize_tail(rows, t, xruns, ref, from, true);
-  ASSERT_EQ(clean.rows, 2u);
-  EXPECT_NEAR(clean.att[0], -20.0, 1e-9);
-  EXPECT_NEAR(clean.att[1], -20.0, 1e-9);
-  EXPECT_NEAR(clean.total, -20.0, 1e-9);
+  // The count rose in row 8: rows 7 and 8 go; 5, 6 and 9 stay.
+  const anc::cli::LiveTail clean = summarize_tail(rows, t, xruns, 2, ref, from, true);
+  ASSERT_EQ(clean.rows, 3u);
+  const double mean_clean = (2 * 0.01 + 0.04) / 3;
+  EXPECT_NEAR(clean.att[0], 10 * std::log10(mean_clean), 1e-9);
+  EXPECT_NEAR(clean.att[1], 10 * std::log10(mean_clean), 1e-9);
+  EXPECT_NEAR(clean.total, 10 * std::log10(mean_clean), 1e-9);
 
+  // An xrun counted only at the end of the run marks the last row.
+  EXPECT_EQ(summarize_tail(rows, t, xruns, 3, ref, from, true).rows, 2u);
   // No xrun: both figures are the same rows.
   const std::vector<std::uint64_t> none(10, 4);
-  EXPECT_EQ(anc::cli::summarize_tail(rows, t, none, ref, from, true).rows, 5u);
+  EXPECT_EQ(summarize_tail(rows, t, none, 4, ref, from, true).rows, 5u);
   // An unknown ANC-off level (0) counts as 1.
-  EXPECT_NEAR(anc::cli::summarize_tail(rows, t, none, {0.0, 2.0}, from, true).att[0], 10 * std::log10(mean_all), 1e-9);
+  EXPECT_NEAR(summarize_tail(rows, t, none, 4, {0.0, 2.0}, from, true).att[0], 10 * std::log10(mean_all), 1e-9);
 }

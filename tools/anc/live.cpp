@@ -251,18 +251,19 @@ void run_live(const LiveOptions& o) {
 
     if (warm_done && t >= on_at + next_csv) {
       std::vector<double> row(n);
+      const std::uint64_t xruns_now = stream.xruns();  // one reading for the CSV and the summary
       for (std::size_t k = 0; k < n; ++k) {
         row[k] = csv_acc[k].mean();
         char line[256];
         std::snprintf(line, sizeof line, "%.3f,%zu,%.2f,%.2f,%.5g,%u,%.1f,%llu\n", t, k + 1, power_db(row[k]),
                       power_db(row[k]) - power_db(ref_mean(k)), static_cast<double>(weight_norm[k]), resets[k],
-                      static_cast<double>(cb_max_interval), static_cast<unsigned long long>(stream.xruns()));
+                      static_cast<double>(cb_max_interval), static_cast<unsigned long long>(xruns_now));
         csv << line;
         csv_acc[k] = {};
       }
       history.push_back(std::move(row));
       history_t.push_back(t);
-      history_xruns.push_back(stream.xruns());
+      history_xruns.push_back(xruns_now);
       cb_max_interval = 0.f;
       next_csv += lc.live.telemetry_interval;
     }
@@ -351,8 +352,9 @@ void run_live(const LiveOptions& o) {
   const double tail_from = on_at + (t_end - on_at) * 2.0 / 3.0;
   std::vector<double> reference(n);
   for (std::size_t k = 0; k < n; ++k) reference[k] = ref[k].mean();
-  const LiveTail all = summarize_tail(history, history_t, history_xruns, reference, tail_from, false);
-  const LiveTail clean = summarize_tail(history, history_t, history_xruns, reference, tail_from, true);
+  const std::uint64_t xruns_end = stream.xruns();
+  const LiveTail all = summarize_tail(history, history_t, history_xruns, xruns_end, reference, tail_from, false);
+  const LiveTail clean = summarize_tail(history, history_t, history_xruns, xruns_end, reference, tail_from, true);
   const std::vector<double>& att = all.att;
   const double total = all.total;
   const double row_s = lc.live.telemetry_interval;
@@ -395,9 +397,11 @@ void run_live(const LiveOptions& o) {
     js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"seconds\": " << t_end
        << ",\n  \"sample_rate\": " << rate << ",\n  \"nodes\": " << n << ",\n  \"period\": " << period
        << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(att)
-       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"tail_seconds\": "
-       << static_cast<double>(all.rows) * row_s << ",\n  \"attenuation_xrun_free_db\": " << json_array(clean.att)
-       << ",\n  \"total_attenuation_xrun_free_db\": " << clean.total << ",\n  \"tail_seconds_xrun_free\": "
+       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"tail_seconds_all\": "
+       << static_cast<double>(all.rows) * row_s << ",\n  \"attenuation_xrun_free_db\": "
+       << (clean.rows ? json_array(clean.att) : std::string("null"))
+       << ",\n  \"total_attenuation_xrun_free_db\": " << (clean.rows ? std::to_string(clean.total) : "null")
+       << ",\n  \"tail_seconds_xrun_free\": "
        << static_cast<double>(clean.rows) * row_s << ",\n  \"callback_us\": {\"p50\": " << p50
        << ", \"p99\": " << p99 << ", \"max\": " << mx << ", \"count\": " << callback_us.size()
        << "},\n  \"xruns\": " << stream.xruns() << ",\n  \"watchdog_resets\": " << total_resets

@@ -42,16 +42,17 @@ struct LiveTail {
   std::size_t rows = 0;     // rows used
 };
 /// rows[i][k]: node k's mean power in row i, taken at t[i] with the stream's
-/// xrun count xruns[i]. skip_xruns leaves out the rows an xrun touched: an
-/// xrun is counted by the callback after it, so the row in which the count
-/// rose and the row before it.
+/// xrun count xruns[i]; xruns_end is the count at the end of the run.
+/// skip_xruns leaves out the rows an xrun touched: an xrun is counted by the
+/// callback after it, so the row in which the count rose and the row before
+/// it.
 inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, const std::vector<double>& t,
-                               const std::vector<std::uint64_t>& xruns, const std::vector<double>& ref,
-                               double from, bool skip_xruns) {
+                               const std::vector<std::uint64_t>& xruns, std::uint64_t xruns_end,
+                               const std::vector<double>& ref, double from, bool skip_xruns) {
   const std::size_t n = ref.size(), m = rows.size();
   const auto xrun_near = [&](std::size_t i) {
     const std::uint64_t before = i ? xruns[i - 1] : 0;
-    const std::uint64_t after = i + 1 < m ? xruns[i + 1] : xruns[i];
+    const std::uint64_t after = i + 1 < m ? xruns[i + 1] : xruns_end;
     return after != before;
   };
   LiveTail out;

@@ -59,6 +59,7 @@ def main(out):
         "attenuation_db": att, "total_attenuation_db": total, "median_interval_total_db": median,
         "attenuation_with_xruns_db": att_all, "total_with_xruns_db": total_all,
         "tail_seconds": len(tail) * 0.5, "tail_seconds_with_xruns": len(tail_all) * 0.5,
+        "xrun_free_seconds": sum(1 for e in tail_all if e.get("xruns", 0) == 0) * 0.5,
         "callback_us": cb, "period_us": live["period_us"], "live_xruns": live["xruns"],
         "plant_xruns": plant["xruns"], "watchdog_resets": live["watchdog_resets"],
         "recoveries": live.get("recoveries", 0), "mu_end": [live.get("mu_fast"), live.get("mu_slow")],

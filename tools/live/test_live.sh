@@ -64,8 +64,8 @@ echo "== 6: divergence supervisor: mu = 0.1 must be caught, lowered and still at
 # Its files take the names loopback_report.py reads, so the attenuation is
 # judged as in part 1: the plant's own e and d over the xrun-free intervals
 # of the last third (an xrun is a sandbox scheduling glitch; one 0.5 s
-# interval hit by one reads about -13 dB and pulls the last third of anc
-# live's own figure under 20 dB, which the report prints beside it).
+# interval hit by one reads about -13 dB and can pull anc live's own
+# last-third figure, printed above the report, under 20 dB).
 mu=$work/mu; mkdir -p "$mu"; cp "$work/tonal/secondary.txt" "$mu/secondary.txt"
 sed 's/^mu_fast = .*/mu_fast = 0.1/; s/^mu_slow = .*/mu_slow = 0.1/' "$here/tools/live/live.toml" >"$mu/live_mu.toml"
 "$anc" plant --config "$here/tools/live/plant_tonal.toml" --report "$mu/plant.json" >"$mu/plant.out" 2>&1 &
@@ -78,12 +78,14 @@ kill -TERM "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
 grep -E 'diverged|ANC on again|ANC stays off' "$mu/live.err"; cat "$mu/live.out"
 [ "$st" -eq 0 ] && echo "PASS: anc live with mu = 0.1 exits cleanly (0)" || { echo "FAIL: anc live (mu = 0.1) exit status $st"; fail=1; }
 check "the supervisor recovered and lowered the step" "r['recoveries'] >= 1 and not r['supervisor_gave_up'] and r['mu_fast'] < 0.1" "$mu/live.json"
-if [ -f "$mu/plant.json" ] && /usr/bin/python3 "$here/tools/live/loopback_report.py" "$mu" >"$mu/report.out"; then
+if [ ! -f "$mu/plant.json" ]; then
+  echo "FAIL: no plant report for the divergence run"; cat "$mu/plant.out"; fail=1
+elif /usr/bin/python3 "$here/tools/live/loopback_report.py" "$mu" >"$mu/report.out" 2>&1; then
   grep -E 'attenuation|including' "$mu/report.out"
   check "tonal attenuation >= 20 dB after the recovery (over >= 1 xrun-free s)" \
-    "r['tail_seconds'] >= 1.0 and r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$mu/loopback.json"
+    "r['xrun_free_seconds'] >= 1.0 and r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$mu/loopback.json"
 else
-  echo "FAIL: no plant report for the divergence run"; fail=1
+  echo "FAIL: loopback_report.py failed on the divergence run"; cat "$mu/report.out"; fail=1
 fi
 
 # Asynchronous server here: a killed client does not stall the graph, so
