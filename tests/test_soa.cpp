@@ -425,7 +425,7 @@ TEST(SoaWatchdog, UnstableStepSizeTripsTheSameNodes) {
 // kernels run (one tap below it: nodes in lanes), for both sample types and
 // every instruction set this CPU runs; and the rule's thresholds are the
 // crossovers README "The optimized paths" lists (f32: 16 lanes of 64 bytes,
-// 8 of 32).
+// 8 of 32; f64: 8 of 64).
 template <class T>
 void check_automatic_layout() {
   for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
@@ -468,7 +468,13 @@ TEST(SoaLayout, AutomaticFollowsTheLaneUtilizationRule) {
   EXPECT_EQ(tap_lanes_min_taps(4, 32, f), 24u);
   EXPECT_EQ(tap_lanes_min_taps(8, 32, f), 48u);
   EXPECT_EQ(tap_lanes_min_taps(10, 32, f), 64u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 64, sizeof(double)), 128u);
+  // f64 on AVX-512 (8 lanes, a row of its own): one node per eighth; 10 nodes are two vectors.
+  const std::size_t d = sizeof(double);
+  EXPECT_EQ(tap_lanes_min_taps(1, 64, d), 16u);
+  EXPECT_EQ(tap_lanes_min_taps(4, 64, d), 144u);
+  EXPECT_EQ(tap_lanes_min_taps(8, 64, d), 700u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 64, d), 80u);
+  EXPECT_EQ(tap_lanes_min_taps(4, 32, d), 48u);  // AVX2 f64: 4 lanes all in use, the 32-byte row
   // The generic kernels keep the earlier rule.
   EXPECT_EQ(tap_lanes_min_taps(1, 0, f), 48u);
   EXPECT_EQ(tap_lanes_min_taps(10, 0, f), 160u);

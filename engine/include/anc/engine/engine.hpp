@@ -114,18 +114,21 @@ struct EngineConfig {
 /// vector of lanes and the node-major one grows with it, so the crossover
 /// rises with the fraction of the lanes in use (by eighths, rounded up);
 /// beyond one vector the nodes-in-lanes layout loses its one-vector paths
-/// and the crossover drops. Crossovers measured in f32, B = 64 (README,
-/// "The optimized paths"); the generic kernels keep the earlier rule (160,
-/// and 48 for one node).
+/// and the crossover drops. Crossovers measured at B = 64 (README, "The
+/// optimized paths"): f32 on both widths, f64 on 64 bytes (f64 on 32 bytes
+/// uses the f32 row); the generic kernels keep the earlier rule (160, and
+/// 48 for one node).
 constexpr std::size_t tap_lanes_min_taps(std::size_t nodes, std::size_t vector_bytes,
                                          std::size_t sample_bytes) noexcept {
-  constexpr std::size_t by_eighths_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
-  constexpr std::size_t by_eighths_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
+  constexpr std::size_t f32_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
+  constexpr std::size_t f64_64[9] = {16, 72, 112, 144, 320, 480, 600, 700, 80};
+  constexpr std::size_t any_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
   if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0)
     return nodes == 1 ? 48 : 160;
   const std::size_t lanes = vector_bytes / sample_bytes;
   const std::size_t row = nodes > lanes ? 8 : (8 * nodes + lanes - 1) / lanes - 1;
-  return vector_bytes == 64 ? by_eighths_64[row] : by_eighths_32[row];
+  if (vector_bytes == 32) return any_32[row];
+  return sample_bytes == 8 ? f64_64[row] : f32_64[row];
 }
 /// The vector width in bytes (64, 32, or 0 for the generic kernels) that the
 /// optimized path runs for `simd` on this CPU.
