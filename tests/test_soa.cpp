@@ -471,9 +471,9 @@ TEST(SoaLayout, AutomaticFollowsTheLaneUtilizationRule) {
   // f64 on AVX-512 (8 lanes, a row of its own): one node per eighth; 10 nodes are two vectors.
   const std::size_t d = sizeof(double);
   EXPECT_EQ(tap_lanes_min_taps(1, 64, d), 16u);
-  EXPECT_EQ(tap_lanes_min_taps(4, 64, d), 144u);
+  EXPECT_EQ(tap_lanes_min_taps(4, 64, d), 112u);
   EXPECT_EQ(tap_lanes_min_taps(8, 64, d), 700u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 64, d), 80u);
+  EXPECT_EQ(tap_lanes_min_taps(10, 64, d), 96u);
   EXPECT_EQ(tap_lanes_min_taps(4, 32, d), 48u);  // AVX2 f64: 4 lanes all in use, the 32-byte row
   // The generic kernels keep the earlier rule.
   EXPECT_EQ(tap_lanes_min_taps(1, 0, f), 48u);

@@ -121,7 +121,7 @@ struct EngineConfig {
 constexpr std::size_t tap_lanes_min_taps(std::size_t nodes, std::size_t vector_bytes,
                                          std::size_t sample_bytes) noexcept {
   constexpr std::size_t f32_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
-  constexpr std::size_t f64_64[9] = {16, 72, 112, 144, 320, 480, 600, 700, 80};
+  constexpr std::size_t f64_64[9] = {16, 32, 104, 112, 320, 480, 600, 700, 96};
   constexpr std::size_t any_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
   if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0)
     return nodes == 1 ? 48 : 160;
