@@ -77,7 +77,7 @@ void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
 
 EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
   using Simd = EngineConfig::Simd;
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+#if ANC_ISA_KERNELS
   __builtin_cpu_init();
   if (want != Simd::generic) {
     if (__builtin_cpu_supports("avx512f") && want != Simd::avx2) return Simd::avx512;
@@ -91,8 +91,7 @@ EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
 
 template <class T>
 SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-  // the ISA kernels are built on x86 only
+#if ANC_ISA_KERNELS
   switch (resolve_simd(want)) {
     case EngineConfig::Simd::avx512:
       *name = exact ? "soa-avx512-exact" : "soa-avx512";

@@ -24,6 +24,14 @@
 
 #include "anc/engine/engine.hpp"
 
+// The ISA-specific kernels (AVX2, AVX-512) are built, and selected at run
+// time, on x86 with GCC or Clang only; elsewhere only the generic ones exist.
+#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
+#define ANC_ISA_KERNELS 1
+#else
+#define ANC_ISA_KERNELS 0
+#endif
+
 namespace anc::detail {
 
 template <class T>

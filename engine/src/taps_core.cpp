@@ -69,8 +69,7 @@ void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexce
 
 template <class T>
 TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept {
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-  // the ISA kernels are built on x86 only
+#if ANC_ISA_KERNELS
   switch (resolve_simd(want)) {
     case EngineConfig::Simd::avx512:
       *name = "taps-avx512";

@@ -355,8 +355,6 @@ void run_live(const LiveOptions& o) {
   const std::uint64_t xruns_end = stream.xruns();
   const LiveTail all = summarize_tail(history, history_t, history_xruns, xruns_end, reference, tail_from, false);
   const LiveTail clean = summarize_tail(history, history_t, history_xruns, xruns_end, reference, tail_from, true);
-  const std::vector<double>& att = all.att;
-  const double total = all.total;
   const double row_s = lc.live.telemetry_interval;
   const double period_us = rate > 0 && period ? 1e6 * static_cast<double>(period) / rate : 0.0;
   const double p50 = percentile(callback_us, 0.5), p99 = percentile(callback_us, 0.99);
@@ -368,18 +366,16 @@ void run_live(const LiveOptions& o) {
   std::printf("anc live: %s after %.2f s (%s), %zu nodes at %.0f Hz, period %llu frames (%.0f us)\n",
               exit_code ? "FAILED" : "done", t_end, stop_reason.c_str(), n, rate,
               static_cast<unsigned long long>(period), period_us);
+  const auto print_tail = [&](const LiveTail& tl) {
+    for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, tl.att[k]);
+    std::printf(" | total %.1f dB\n", tl.total);
+  };
   std::printf("  attenuation vs ANC off (last third, from %.1f s):", tail_from);
-  for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, att[k]);
-  std::printf(" | total %.1f dB\n", total);
+  print_tail(all);
   if (clean.rows != all.rows) {
     std::printf("  without the %.1f s near xruns (%.1f s left):", static_cast<double>(all.rows - clean.rows) * row_s,
                 static_cast<double>(clean.rows) * row_s);
-    if (clean.rows) {
-      for (std::size_t k = 0; k < n; ++k) std::printf(" node %zu %.1f dB", k + 1, clean.att[k]);
-      std::printf(" | total %.1f dB\n", clean.total);
-    } else {
-      std::printf(" none\n");
-    }
+    if (clean.rows) print_tail(clean); else std::printf(" none\n");
   }
   std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
               p50, p99, mx, period_us > 0 ? p50 / period_us : 0.0, period_us > 0 ? p99 / period_us : 0.0,
@@ -396,8 +392,8 @@ void run_live(const LiveOptions& o) {
     std::ostringstream js;
     js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"seconds\": " << t_end
        << ",\n  \"sample_rate\": " << rate << ",\n  \"nodes\": " << n << ",\n  \"period\": " << period
-       << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(att)
-       << ",\n  \"total_attenuation_db\": " << total << ",\n  \"tail_seconds_all\": "
+       << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(all.att)
+       << ",\n  \"total_attenuation_db\": " << all.total << ",\n  \"tail_seconds_all\": "
        << static_cast<double>(all.rows) * row_s << ",\n  \"attenuation_xrun_free_db\": "
        << (clean.rows ? json_array(clean.att) : std::string("null"))
        << ",\n  \"total_attenuation_xrun_free_db\": " << (clean.rows ? std::to_string(clean.total) : "null")
