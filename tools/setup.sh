@@ -5,7 +5,7 @@
 ANC_PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev
+  libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
   python3-matplotlib libliquid-dev
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
   jackd2 libjack-jackd2-dev
