@@ -1,10 +1,12 @@
 #include "anc/io/config.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <set>
+#include <span>
 #include <sstream>
+#include <string_view>
 #include <toml++/toml.h>
 
 #include "anc/dsp/q15.hpp"
@@ -14,6 +16,32 @@
 
 namespace anc::io {
 namespace {
+
+// The keys each table accepts. The parser reads exactly these (TomlSection
+// checks it both ways) and config_keys() publishes them, so a key added here
+// is a key that docs/configuration.md must document (test_config_docs).
+constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
+constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
+constexpr std::string_view kNetworkKeys[] = {"nodes", "topology", "radius", "seed", "edges", "combination",
+                                             "combine_every"};
+constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps", "slow_taps", "mu_fast",    "mu_slow", "normalized",
+                                            "epsilon", "leakage",   "update",    "post_shift", "layout"};
+constexpr std::string_view kPathsKeys[] = {"secondary",       "secondary_file", "secondary_model",
+                                           "secondary_model_file", "primary",    "primary_file"};
+
+struct TableKeys {
+  std::string_view table;
+  std::span<const std::string_view> keys;
+};
+constexpr TableKeys kTables[] = {
+    {"audio", kAudioKeys}, {"rates", kRatesKeys}, {"network", kNetworkKeys}, {"filter", kFilterKeys},
+    {"paths", kPathsKeys}};
+
+std::span<const std::string_view> keys_of(std::string_view table) {
+  for (const TableKeys& t : kTables)
+    if (t.table == table) return t.keys;
+  throw std::logic_error("config: no key list for table " + std::string(table));
+}
 
 void check_rows(TomlSection& s, const std::string& key, const std::vector<std::vector<double>>& rows, std::size_t nodes) {
   if (rows.empty()) return;
@@ -49,10 +77,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
     msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << e.description();
     throw ConfigError(msg.str());
   }
-  static const std::set<std::string> tables = {"audio", "rates", "network", "filter", "paths"};
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (!tables.count(key)) throw ConfigError(name + ": unknown key " + key);
+    if (std::none_of(std::begin(kTables), std::end(kTables), [&](const TableKeys& t) { return t.table == key; }))
+      throw ConfigError(name + ": unknown key " + key);
     if (!v.is_table()) throw ConfigError(name + ": " + key + " must be a table ([" + key + "])");
   }
   const auto table = [&](const char* t) { return root[t].as_table(); };
@@ -64,7 +92,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   c.mode = Mode::anc_offline;
 
   // [audio]
-  TomlSection audio(table("audio"), "audio", name);
+  TomlSection audio(table("audio"), "audio", name, keys_of("audio"));
   if (const auto sr = audio.number("sample_rate")) {
     if (!(*sr > 0.0)) audio.fail("sample_rate", "must be > 0");
     rc.sample_rate = *sr;
@@ -74,7 +102,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   audio.reject_unknown();
 
   // [rates]
-  TomlSection rates(table("rates"), "rates", name);
+  TomlSection rates(table("rates"), "rates", name, keys_of("rates"));
   c.decimation = rates.count("decimation", 2, 1);
   c.phase = rates.count("phase", 0, 0);
   if (c.phase >= c.decimation) rates.fail("phase", "must be < rates.decimation (" + std::to_string(c.decimation) + ")");
@@ -87,7 +115,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   rates.reject_unknown();
 
   // [network]
-  TomlSection net(table("network"), "network", name);
+  TomlSection net(table("network"), "network", name, keys_of("network"));
   {
     const auto nodes = net.integer("nodes");
     if (!nodes) throw ConfigError(name + ": network.nodes is required");
@@ -145,7 +173,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   c.combination = combination_matrix(rc.graph, rc.combination);
 
   // [filter]
-  TomlSection filter(table("filter"), "filter", name);
+  TomlSection filter(table("filter"), "filter", name, keys_of("filter"));
   try {
     rc.kernel = parse_kernel(filter.string("kernel").value_or("f32"));
   } catch (const std::invalid_argument&) {
@@ -193,7 +221,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   filter.reject_unknown();
 
   // [paths]
-  TomlSection paths(table("paths"), "paths", name);
+  TomlSection paths(table("paths"), "paths", name, keys_of("paths"));
   c.secondary = taps_entry(paths, "secondary", "secondary_file", base);
   c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base);
   rc.primary = taps_entry(paths, "primary", "primary_file", base);
@@ -230,6 +258,13 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
       }
   }
   return rc;
+}
+
+std::vector<std::string> config_keys() {
+  std::vector<std::string> out;
+  for (const TableKeys& t : kTables)
+    for (const std::string_view k : t.keys) out.push_back(std::string(t.table) + "." + std::string(k));
+  return out;
 }
 
 RunConfig load_config(const std::string& path) {

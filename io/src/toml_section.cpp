@@ -1,7 +1,9 @@
 #include "anc/io/toml_section.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <stdexcept>
 
 #include "anc/io/taps_file.hpp"
 
@@ -19,11 +21,20 @@ std::string fmt(double v) {
 TomlSection::TomlSection(const toml::table* t, std::string table, std::string file)
     : t_(t), table_(std::move(table)), file_(std::move(file)) {}
 
+TomlSection::TomlSection(const toml::table* t, std::string table, std::string file,
+                         std::span<const std::string_view> keys)
+    : t_(t), table_(std::move(table)), file_(std::move(file)), keys_(keys) {}
+
+bool TomlSection::declared(const std::string& key) const {
+  return !keys_ || std::find(keys_->begin(), keys_->end(), key) != keys_->end();
+}
+
 void TomlSection::fail(const std::string& key, const std::string& what) const {
   throw ConfigError(file_ + ": " + table_ + "." + key + " " + what);
 }
 
 const toml::node* TomlSection::get(const std::string& key) {
+  if (!declared(key)) throw std::logic_error("TomlSection: " + table_ + "." + key + " is read but not in the table's key list");
   seen_.insert(key);
   return t_ ? t_->get(key) : nullptr;
 }
@@ -130,6 +141,10 @@ std::optional<std::vector<std::vector<double>>> TomlSection::rows(const std::str
 }
 
 void TomlSection::reject_unknown() const {
+  if (keys_)
+    for (const std::string_view k : *keys_)
+      if (!seen_.count(std::string(k)))
+        throw std::logic_error("TomlSection: " + table_ + "." + std::string(k) + " is in the key list but never read");
   if (!t_) return;
   for (const auto& [k, v] : *t_) {
     const std::string key(k.str());

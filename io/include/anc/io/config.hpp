@@ -3,7 +3,7 @@
 // Maps the tables [audio], [rates], [network], [filter], [paths] onto
 // anc::EngineConfig plus the settings the engine does not own (kernel, block
 // size, expected sample rate, primary path, the graph). Every key, its
-// default and its range are documented in README.offline.md.
+// default and its range are documented in docs/configuration.md.
 //
 // Set-up time only: parsing allocates and throws ConfigError. Unknown keys,
 // wrong types and out-of-range values are errors whose message starts with
@@ -58,5 +58,9 @@ RunConfig parse_config(std::string_view toml_text, const std::string& name);
 
 /// Reads and parses a file; a missing or unreadable file is a ConfigError.
 RunConfig load_config(const std::string& path);
+
+/// Every key parse_config accepts, as "table.key" ("filter.mu_fast", ...), in
+/// table order: the same lists the parser validates against.
+std::vector<std::string> config_keys();
 
 }  // namespace anc::io

@@ -3,6 +3,10 @@
 // file): every key read is remembered and whatever is left over is an
 // "unknown key" error; wrong types and out-of-range values throw ConfigError
 // with a message that starts with the file name and names table.key.
+// A section built with its list of accepted keys checks that list both ways:
+// reading a key not in it, or never reading one that is, is a std::logic_error
+// (a programming error, caught by any test that parses a file), so the list
+// is exactly what the parser accepts and can be published (io::config_keys).
 // Set-up code only (allocates, throws); never on the audio path.
 #pragma once
 
@@ -11,7 +15,9 @@
 #include <filesystem>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
+#include <string_view>
 #include <toml++/toml.h>
 #include <vector>
 
@@ -23,6 +29,8 @@ class TomlSection {
  public:
   /// `t` may be null (the table is absent: every key takes its default).
   TomlSection(const toml::table* t, std::string table, std::string file);
+  /// As above, accepting exactly `keys` (which must outlive the section).
+  TomlSection(const toml::table* t, std::string table, std::string file, std::span<const std::string_view> keys);
 
   [[noreturn]] void fail(const std::string& key, const std::string& what) const;
 
@@ -53,14 +61,18 @@ class TomlSection {
   /// [...] (one row) or [[...], ...] (one row per node); nullopt if absent.
   std::optional<std::vector<std::vector<double>>> rows(const std::string& key);
 
-  /// Throws "file: unknown key table.key" for the first key never read.
+  /// Throws "file: unknown key table.key" for the first key never read (or,
+  /// with a key list, not in it).
   void reject_unknown() const;
 
  private:
+  bool declared(const std::string& key) const;
+
   const toml::table* t_;
   std::string table_;
   std::string file_;
   std::set<std::string> seen_;
+  std::optional<std::span<const std::string_view>> keys_;
 };
 
 /// Filter taps given inline (`key`, one row or one per node) or as a taps
