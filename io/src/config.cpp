@@ -68,7 +68,10 @@ const char* to_string(Kernel k) {
   return "?";
 }
 
-RunConfig parse_config(std::string_view text, const std::string& name) {
+namespace {
+
+/// The document, with only known tables at the top level.
+toml::table parse_root(std::string_view text, const std::string& name) {
   toml::table root;
   try {
     root = toml::parse(text, name);
@@ -83,16 +86,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
       throw ConfigError(name + ": unknown key " + key);
     if (!v.is_table()) throw ConfigError(name + ": " + key + " must be a table ([" + key + "])");
   }
-  const auto table = [&](const char* t) { return root[t].as_table(); };
-  const std::filesystem::path base = std::filesystem::path(name).parent_path();
+  return root;
+}
 
-  RunConfig rc;
-  rc.source = name;
-  EngineConfig& c = rc.engine;
-  c.mode = Mode::anc_offline;
-
-  // [audio]
-  TomlSection audio(table("audio"), "audio", name, keys_of("audio"));
+void read_audio(TomlSection& audio, RunConfig& rc) {
   if (const auto sr = audio.number("sample_rate")) {
     if (!(*sr > 0.0)) audio.fail("sample_rate", "must be > 0");
     rc.sample_rate = *sr;
@@ -100,9 +97,9 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   rc.block_size = audio.count("block_size", 64, 1);
   if (rc.block_size > (std::size_t{1} << 20)) audio.fail("block_size", "must be <= 1048576");
   audio.reject_unknown();
+}
 
-  // [rates]
-  TomlSection rates(table("rates"), "rates", name, keys_of("rates"));
+void read_rates(TomlSection& rates, EngineConfig& c) {
   c.decimation = rates.count("decimation", 2, 1);
   c.phase = rates.count("phase", 0, 0);
   if (c.phase >= c.decimation) rates.fail("phase", "must be < rates.decimation (" + std::to_string(c.decimation) + ")");
@@ -113,26 +110,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
     if (rates.has("decimator_taps")) rates.fail("decimator_taps", "and rates.decimator_coeffs are both given; use one");
   }
   rates.reject_unknown();
+}
 
-  // [network]
-  TomlSection net(table("network"), "network", name, keys_of("network"));
-  {
-    const auto nodes = net.integer("nodes");
-    if (!nodes) throw ConfigError(name + ": network.nodes is required");
-    if (*nodes < 1) net.fail("nodes", "must be >= 1");
-    if (*nodes > 4096) net.fail("nodes", "must be <= 4096");
-    c.nodes = static_cast<std::size_t>(*nodes);
-  }
-  const std::size_t n = c.nodes;
-  try {
-    rc.topology = parse_topology(net.string("topology").value_or("ring"));
-  } catch (const std::invalid_argument&) {
-    net.fail("topology", "must be one of ring, line, star, full, geometric, explicit");
-  }
-  const double radius = net.number("radius").value_or(0.45);
-  if (!(radius > 0.0)) net.fail("radius", "must be > 0");
-  const auto seed = net.integer("seed").value_or(1);
-  if (seed < 0) net.fail("seed", "must be >= 0");
+/// network.edges: [a, b] pairs of node indices (only with topology = "explicit").
+std::vector<std::pair<std::uint32_t, std::uint32_t>> read_edges(TomlSection& net, std::size_t n, Topology topology) {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
   if (const toml::node* en = net.get("edges")) {
     const toml::array* a = en->as_array();
@@ -147,10 +128,32 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
       if (i == j) net.fail("edges", "has a self-loop [" + std::to_string(i) + ", " + std::to_string(j) + "]");
       edges.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
     }
-    if (rc.topology != Topology::explicit_edges) net.fail("edges", "is only used with topology = \"explicit\"");
-  } else if (rc.topology == Topology::explicit_edges && n > 1) {
+    if (topology != Topology::explicit_edges) net.fail("edges", "is only used with topology = \"explicit\"");
+  } else if (topology == Topology::explicit_edges && n > 1) {
     net.fail("edges", "is required with topology = \"explicit\"");
   }
+  return edges;
+}
+
+/// [network]: the node count, the graph and its combination matrix.
+void read_network(TomlSection& net, const std::string& name, RunConfig& rc) {
+  EngineConfig& c = rc.engine;
+  const auto nodes = net.integer("nodes");
+  if (!nodes) throw ConfigError(name + ": network.nodes is required");
+  if (*nodes < 1) net.fail("nodes", "must be >= 1");
+  if (*nodes > 4096) net.fail("nodes", "must be <= 4096");
+  c.nodes = static_cast<std::size_t>(*nodes);
+  const std::size_t n = c.nodes;
+  try {
+    rc.topology = parse_topology(net.string("topology").value_or("ring"));
+  } catch (const std::invalid_argument&) {
+    net.fail("topology", "must be one of ring, line, star, full, geometric, explicit");
+  }
+  const double radius = net.number("radius").value_or(0.45);
+  if (!(radius > 0.0)) net.fail("radius", "must be > 0");
+  const auto seed = net.integer("seed").value_or(1);
+  if (seed < 0) net.fail("seed", "must be >= 0");
+  const auto edges = read_edges(net, n, rc.topology);
   try {
     rc.combination = parse_combination(net.string("combination").value_or("metropolis"));
   } catch (const std::invalid_argument&) {
@@ -171,9 +174,34 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
     throw ConfigError(name + ": " + e.what());  // the messages name their network.* key
   }
   c.combination = combination_matrix(rc.graph, rc.combination);
+}
 
-  // [filter]
-  TomlSection filter(table("filter"), "filter", name, keys_of("filter"));
+/// filter.update, filter.post_shift and filter.layout (the choices).
+void read_filter_modes(TomlSection& filter, RunConfig& rc) {
+  EngineConfig& c = rc.engine;
+  const std::string u = filter.string("update").value_or("every_sample");
+  if (u == "every_sample") {
+    c.update = Update::every_sample;
+  } else if (u == "slow_rate") {
+    c.update = Update::slow_rate;
+  } else {
+    filter.fail("update", "must be every_sample or slow_rate");
+  }
+  // One range, the Q15 engine's (the same message as EngineQ15's check).
+  const auto ps = filter.integer("post_shift").value_or(0);
+  if (ps < 0 || ps > dsp::kQ15MaxPostShift)
+    filter.fail("post_shift", "must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
+  rc.post_shift = static_cast<int>(ps);
+  c.q15_post_shift = rc.post_shift;
+  try {  // the optimized path's layout (f32, f64; the Q15 engine has one)
+    c.layout = parse_layout(filter.string("layout").value_or("auto"));
+  } catch (const std::invalid_argument&) {
+    filter.fail("layout", "must be auto, lanes or taps");
+  }
+}
+
+void read_filter(TomlSection& filter, RunConfig& rc) {
+  EngineConfig& c = rc.engine;
   try {
     rc.kernel = parse_kernel(filter.string("kernel").value_or("f32"));
   } catch (const std::invalid_argument&) {
@@ -195,44 +223,27 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   if (!(c.leakage >= 0.0)) filter.fail("leakage", "must be >= 0");
   if (c.leakage * std::max(c.mu_fast, c.mu_slow) >= 1.0)
     filter.fail("leakage", "times the step size must be < 1 (the weights would be flipped each update)");
-  {
-    const std::string u = filter.string("update").value_or("every_sample");
-    if (u == "every_sample") {
-      c.update = Update::every_sample;
-    } else if (u == "slow_rate") {
-      c.update = Update::slow_rate;
-    } else {
-      filter.fail("update", "must be every_sample or slow_rate");
-    }
-  }
-  {
-    // One range, the Q15 engine's (the same message as EngineQ15's check).
-    const auto ps = filter.integer("post_shift").value_or(0);
-    if (ps < 0 || ps > dsp::kQ15MaxPostShift)
-      filter.fail("post_shift", "must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
-    rc.post_shift = static_cast<int>(ps);
-    c.q15_post_shift = rc.post_shift;
-  }
-  try {  // the optimized path's layout (f32, f64; the Q15 engine has one)
-    c.layout = parse_layout(filter.string("layout").value_or("auto"));
-  } catch (const std::invalid_argument&) {
-    filter.fail("layout", "must be auto, lanes or taps");
-  }
+  read_filter_modes(filter, rc);
   filter.reject_unknown();
+}
 
-  // [paths]
-  TomlSection paths(table("paths"), "paths", name, keys_of("paths"));
+void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
+  EngineConfig& c = rc.engine;
+  const std::filesystem::path base = std::filesystem::path(name).parent_path();
   c.secondary = taps_entry(paths, "secondary", "secondary_file", base);
   c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base);
   rc.primary = taps_entry(paths, "primary", "primary_file", base);
   paths.reject_unknown();
   if (c.secondary.empty()) throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
-  check_rows(paths, "secondary", c.secondary, n);
-  check_rows(paths, "secondary_model", c.secondary_model, n);
-  check_rows(paths, "primary", rc.primary, n);
+  check_rows(paths, "secondary", c.secondary, c.nodes);
+  check_rows(paths, "secondary_model", c.secondary_model, c.nodes);
+  check_rows(paths, "primary", rc.primary, c.nodes);
+}
 
-  // The engine validates again (same key names); report its verdict here, at
-  // load time, rather than when the pipeline starts.
+/// The engine validates again (same key names); report its verdict here, at
+/// load time, rather than when the pipeline starts.
+void check_with_engine(const RunConfig& rc, const std::string& name) {
+  const EngineConfig& c = rc.engine;
   try {
     if (rc.kernel == Kernel::f64) {
       Engine<double> probe(c);
@@ -246,17 +257,43 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   } catch (const std::invalid_argument& e) {
     throw ConfigError(name + ": " + e.what());
   }
-  if (rc.kernel == Kernel::q15) {
-    for (std::size_t r = 0; r < rc.primary.size(); ++r)
-      for (std::size_t i = 0; i < rc.primary[r].size(); ++i) {
-        bool ok = true;
-        (void)dsp::to_q15(rc.primary[r][i], ok);
-        if (!ok)
-          paths.fail("primary", std::string(rc.primary.size() > 1 ? "(node " + std::to_string(r) + ") " : "") +
-                                    "tap " + std::to_string(i) + " (" + std::to_string(rc.primary[r][i]) +
-                                    ") does not fit Q15 [-1, 1) for filter.kernel = \"q15\"; scale the path");
-      }
-  }
+}
+
+/// q15: every paths.primary tap must fit Q15 (the primary FIR runs in Q15).
+void check_primary_q15(const TomlSection& paths, const RunConfig& rc) {
+  if (rc.kernel != Kernel::q15) return;
+  for (std::size_t r = 0; r < rc.primary.size(); ++r)
+    for (std::size_t i = 0; i < rc.primary[r].size(); ++i) {
+      bool ok = true;
+      (void)dsp::to_q15(rc.primary[r][i], ok);
+      if (!ok)
+        paths.fail("primary", std::string(rc.primary.size() > 1 ? "(node " + std::to_string(r) + ") " : "") + "tap " +
+                                  std::to_string(i) + " (" + std::to_string(rc.primary[r][i]) +
+                                  ") does not fit Q15 [-1, 1) for filter.kernel = \"q15\"; scale the path");
+    }
+}
+
+}  // namespace
+
+RunConfig parse_config(std::string_view text, const std::string& name) {
+  const toml::table root = parse_root(text, name);
+  const auto section = [&](const char* t) { return TomlSection(root[t].as_table(), t, name, keys_of(t)); };
+
+  RunConfig rc;
+  rc.source = name;
+  rc.engine.mode = Mode::anc_offline;
+  TomlSection audio = section("audio");
+  read_audio(audio, rc);
+  TomlSection rates = section("rates");
+  read_rates(rates, rc.engine);
+  TomlSection net = section("network");
+  read_network(net, name, rc);
+  TomlSection filter = section("filter");
+  read_filter(filter, rc);
+  TomlSection paths = section("paths");
+  read_paths(paths, name, rc);
+  check_with_engine(rc, name);
+  check_primary_q15(paths, rc);
   return rc;
 }
 
