@@ -37,6 +37,9 @@ endif()
 
 # Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
 anc_add_test(test_config test_config.cpp LIBS anc::io)
+# docs/configuration.md documents exactly the keys the parser accepts.
+anc_add_test(test_config_docs test_config_docs.cpp LIBS anc::io)
+target_compile_definitions(test_config_docs PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ANC_TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 if(TARGET anc)
