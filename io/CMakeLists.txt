@@ -5,6 +5,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 find_package(Threads REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 add_library(anc_io
   src/taps_file.cpp
   src/config.cpp
@@ -15,4 +16,4 @@ add_library(anc::io ALIAS anc_io)
 target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # toml++ is public: anc/io/toml_section.hpp hands out toml::table.
 target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads tomlplusplus::tomlplusplus
-  PRIVATE anc::options PkgConfig::SNDFILE)
+  PRIVATE anc::options PkgConfig::SNDFILE nlohmann_json::nlohmann_json)

@@ -55,6 +55,14 @@ if(TARGET anc)
   target_compile_definitions(test_memory PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
   add_dependencies(test_memory anc)
 endif()
+# Every JSON output parses with Python's json module and has "schema" and its
+# fields (json_reports.py); the live ones are checked in tools/live/test_live.sh.
+find_package(Python3 COMPONENTS Interpreter)
+if(TARGET anc AND Python3_Interpreter_FOUND)
+  add_test(NAME json_outputs
+    COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_json_outputs.py $<TARGET_FILE:anc>)
+  set_tests_properties(json_outputs PROPERTIES TIMEOUT 300)
+endif()
 
 # The optimized (SoA) engine path against the scalar reference path.
 anc_add_test(test_soa test_soa.cpp LIBS anc::engine)

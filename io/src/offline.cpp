@@ -3,11 +3,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <sstream>
 #include <type_traits>
+
+#include <nlohmann/json.hpp>
 
 #include "anc/dsp/fir.hpp"
 #include "anc/dsp/q15_fir.hpp"
@@ -17,6 +20,9 @@
 
 namespace anc::io {
 namespace {
+
+using Json = nlohmann::ordered_json;  // keys in the order written
+constexpr int kSummarySchema = 1;     // "schema" of summary_json; raise it when a field changes meaning
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
 
@@ -236,30 +242,13 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   return s;
 }
 
-std::string json_string(const std::string& v) {
-  std::string out = "\"";
-  for (const char ch : v) {
-    const auto u = static_cast<unsigned char>(ch);
-    if (ch == '"' || ch == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (u < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", u);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
-}
-
 /// JSON has no Inf/NaN: an undefined value (e.g. 0 dB of silence) is null.
-std::string json_number(double v) {
-  if (!std::isfinite(v)) return "null";
+/// Finite values keep 10 significant digits.
+Json json_number(double v) {
+  if (!std::isfinite(v)) return nullptr;
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.10g", v);
-  return buf;
+  return std::strtod(buf, nullptr);
 }
 
 std::string fmt_db(double v) {
@@ -359,39 +348,44 @@ std::string summary_table(const OfflineSummary& s) {
 }
 
 std::string summary_json(const OfflineSummary& s) {
-  std::ostringstream o;
-  o << "{\n";
-  o << "  \"input\": " << json_string(s.input) << ",\n";
-  o << "  \"output\": " << json_string(s.output) << ",\n";
-  o << "  \"anti_noise\": " << (s.anti_noise.empty() ? "null" : json_string(s.anti_noise)) << ",\n";
-  o << "  \"kernel\": " << json_string(s.kernel) << ",\n";
-  o << "  \"output_format\": " << json_string(s.output_format) << ",\n";
-  o << "  \"nodes\": " << s.nodes << ",\n";
-  o << "  \"block_size\": " << s.block_size << ",\n";
-  o << "  \"sample_rate\": " << json_number(s.sample_rate) << ",\n";
-  o << "  \"frames\": " << s.frames << ",\n";
-  o << "  \"tail_frames\": " << s.tail_frames << ",\n";
-  o << "  \"elapsed_s\": " << json_number(s.elapsed_s) << ",\n";
-  o << "  \"realtime_factor\": " << json_number(s.realtime_factor) << ",\n";
-  o << "  \"attenuation_db\": " << json_number(s.attenuation_db()) << ",\n";
-  o << "  \"attenuation_tail_db\": " << json_number(s.attenuation_tail_db()) << ",\n";
-  o << "  \"watchdog_resets\": " << s.watchdog_resets() << ",\n";
-  o << "  \"clipped\": " << s.clipped() << ",\n";
-  o << "  \"clipped_input\": " << s.clipped_input() << ",\n";
-  o << "  \"saturated\": " << s.saturated() << ",\n";
-  o << "  \"node\": [\n";
+  Json j;
+  j["schema"] = kSummarySchema;
+  j["input"] = s.input;
+  j["output"] = s.output;
+  j["anti_noise"] = s.anti_noise.empty() ? Json(nullptr) : Json(s.anti_noise);
+  j["kernel"] = s.kernel;
+  j["output_format"] = s.output_format;
+  j["nodes"] = s.nodes;
+  j["block_size"] = s.block_size;
+  j["sample_rate"] = json_number(s.sample_rate);
+  j["frames"] = s.frames;
+  j["tail_frames"] = s.tail_frames;
+  j["elapsed_s"] = json_number(s.elapsed_s);
+  j["realtime_factor"] = json_number(s.realtime_factor);
+  j["attenuation_db"] = json_number(s.attenuation_db());
+  j["attenuation_tail_db"] = json_number(s.attenuation_tail_db());
+  j["watchdog_resets"] = s.watchdog_resets();
+  j["clipped"] = s.clipped();
+  j["clipped_input"] = s.clipped_input();
+  j["saturated"] = s.saturated();
+  Json nodes = Json::array();
   for (std::size_t k = 0; k < s.node.size(); ++k) {
     const auto& n = s.node[k];
-    o << "    {\"node\": " << k + 1 << ", \"d_power\": " << json_number(n.d_power)
-      << ", \"e_power\": " << json_number(n.e_power) << ", \"attenuation_db\": " << json_number(n.attenuation_db())
-      << ", \"d_power_tail\": " << json_number(n.d_power_tail) << ", \"e_power_tail\": " << json_number(n.e_power_tail)
-      << ", \"attenuation_tail_db\": " << json_number(n.attenuation_tail_db())
-      << ", \"watchdog_resets\": " << n.watchdog_resets << ", \"clipped_e\": " << n.clipped_e
-      << ", \"clipped_y\": " << n.clipped_y << ", \"clipped_in\": " << n.clipped_in
-      << ", \"saturated\": " << n.saturated << "}" << (k + 1 < s.node.size() ? "," : "") << "\n";
+    nodes.push_back({{"node", k + 1},
+                     {"d_power", json_number(n.d_power)},
+                     {"e_power", json_number(n.e_power)},
+                     {"attenuation_db", json_number(n.attenuation_db())},
+                     {"d_power_tail", json_number(n.d_power_tail)},
+                     {"e_power_tail", json_number(n.e_power_tail)},
+                     {"attenuation_tail_db", json_number(n.attenuation_tail_db())},
+                     {"watchdog_resets", n.watchdog_resets},
+                     {"clipped_e", n.clipped_e},
+                     {"clipped_y", n.clipped_y},
+                     {"clipped_in", n.clipped_in},
+                     {"saturated", n.saturated}});
   }
-  o << "  ]\n}\n";
-  return o.str();
+  j["node"] = std::move(nodes);
+  return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";  // a non-UTF-8 path: U+FFFD
 }
 
 }  // namespace anc::io

@@ -21,6 +21,7 @@
 
 #include "anc/platform/audio_stream.hpp"
 #include "commands.hpp"
+#include "json_report.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
 #include "live_supervisor.hpp"
@@ -389,24 +390,35 @@ void run_live(const LiveOptions& o) {
 
   if (!o.telemetry.empty()) write_file_atomically(o.telemetry, csv.str());
   if (!o.summary.empty()) {
-    std::ostringstream js;
-    js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"seconds\": " << t_end
-       << ",\n  \"sample_rate\": " << rate << ",\n  \"nodes\": " << n << ",\n  \"period\": " << period
-       << ",\n  \"period_us\": " << period_us << ",\n  \"attenuation_db\": " << json_array(all.att)
-       << ",\n  \"total_attenuation_db\": " << all.total << ",\n  \"tail_seconds_all\": "
-       << static_cast<double>(all.rows) * row_s << ",\n  \"attenuation_xrun_free_db\": "
-       << (clean.rows ? json_array(clean.att) : std::string("null"))
-       << ",\n  \"total_attenuation_xrun_free_db\": " << (clean.rows ? std::to_string(clean.total) : "null")
-       << ",\n  \"tail_seconds_xrun_free\": "
-       << static_cast<double>(clean.rows) * row_s << ",\n  \"callback_us\": {\"p50\": " << p50
-       << ", \"p99\": " << p99 << ", \"max\": " << mx << ", \"count\": " << callback_us.size()
-       << "},\n  \"xruns\": " << stream.xruns() << ",\n  \"watchdog_resets\": " << total_resets
-       << ",\n  \"nonfinite_outputs\": " << processor.nonfinite_outputs() << ",\n  \"silent_events\": "
-       << silent_events << ",\n  \"divergence_records\": " << divergences << ",\n  \"recoveries\": "
-       << supervisor.recoveries() << ",\n  \"supervisor_gave_up\": " << (gave_up ? "true" : "false")
-       << ",\n  \"mu_fast\": " << mu1 << ",\n  \"mu_slow\": " << mu2 << ",\n  \"loop_delay\": " << loop_delay
-       << "\n}\n";
-    write_file_atomically(o.summary, js.str());
+    Json js;
+    js["schema"] = kReportSchema;
+    js["ok"] = exit_code == 0;
+    js["seconds"] = json_number(t_end);
+    js["sample_rate"] = json_number(rate);
+    js["nodes"] = n;
+    js["period"] = period;
+    js["period_us"] = json_number(period_us);
+    js["attenuation_db"] = json_array(all.att);
+    js["total_attenuation_db"] = json_number(all.total);
+    js["tail_seconds_all"] = json_number(static_cast<double>(all.rows) * row_s);
+    js["attenuation_xrun_free_db"] = clean.rows ? json_array(clean.att) : Json(nullptr);
+    js["total_attenuation_xrun_free_db"] = clean.rows ? json_number(clean.total, "%f") : Json(nullptr);
+    js["tail_seconds_xrun_free"] = json_number(static_cast<double>(clean.rows) * row_s);
+    js["callback_us"] = {{"p50", json_number(p50)},
+                         {"p99", json_number(p99)},
+                         {"max", json_number(mx)},
+                         {"count", callback_us.size()}};
+    js["xruns"] = stream.xruns();
+    js["watchdog_resets"] = total_resets;
+    js["nonfinite_outputs"] = processor.nonfinite_outputs();
+    js["silent_events"] = silent_events;
+    js["divergence_records"] = divergences;
+    js["recoveries"] = supervisor.recoveries();
+    js["supervisor_gave_up"] = gave_up;
+    js["mu_fast"] = json_number(mu1);
+    js["mu_slow"] = json_number(mu2);
+    js["loop_delay"] = loop_delay;
+    write_file_atomically(o.summary, json_text(js));
   }
   if (exit_code) throw std::runtime_error("anc live: " + stop_reason);
 }

@@ -103,17 +103,6 @@ inline void write_file_atomically(const std::string& path, const std::string& te
   }
 }
 
-inline std::string json_array(const std::vector<double>& v, const char* fmt = "%.6g") {
-  std::string s = "[";
-  char buf[64];
-  for (std::size_t i = 0; i < v.size(); ++i) {
-    std::snprintf(buf, sizeof buf, fmt, v[i]);
-    if (i) s += ", ";
-    s += buf;
-  }
-  return s + "]";
-}
-
 /// First tap at or above half the largest magnitude: the bulk delay of a
 /// measured or known response (the same rule on both sides of a comparison).
 inline std::size_t bulk_delay(const std::vector<double>& h) {

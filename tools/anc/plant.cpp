@@ -20,7 +20,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -34,6 +33,7 @@
 #include "anc/platform/jack_client.hpp"
 #include "anc/platform/spsc_queue.hpp"
 #include "commands.hpp"
+#include "json_report.hpp"
 #include "live_common.hpp"
 
 namespace anc::cli {
@@ -298,16 +298,26 @@ void run_plant(const PlantOptions& o) {
   std::vector<double> off_db(n);
   const std::vector<double> off_d2 = stats.anc_off_d2();
   for (std::size_t k = 0; k < n; ++k) off_db[k] = stats.anc_off_samples() ? power_db(off_d2[k]) : 0.0;
-  std::ostringstream js;
-  js << "{\n  \"ok\": " << (exit_code ? "false" : "true") << ",\n  \"stop_reason\": \"" << stop_reason
-     << "\",\n  \"sample_rate\": " << rate << ",\n  \"period\": " << period << ",\n  \"nodes\": " << n
-     << ",\n  \"source\": \"" << c.source_name << "\",\n  \"level\": " << c.room.level
-     << ",\n  \"primary_delay\": " << c.room.primary_delay << ",\n  \"secondary_delay\": " << c.room.secondary_delay
-     << ",\n  \"secondary_bulk_delay\": " << bulk_delay(room.secondary_response(0)) << ",\n  \"secondary\": [";
-  for (std::size_t k = 0; k < n; ++k) js << (k ? ", " : "") << json_array(room.secondary_response(k), "%.17g");
-  js << "],\n  \"anc_off\": {\"seconds\": " << c.anc_off_seconds << ", \"d_power_db\": " << json_array(off_db, "%.2f")
-     << "},\n  \"xruns\": " << jc->xruns() << ",\n  \"nan_blocks\": " << stats.nan_blocks()
-     << ",\n  \"nonfinite_y\": " << stats.nonfinite_y() << ",\n  \"timeline\": [";
+  Json js;
+  js["schema"] = kReportSchema;
+  js["ok"] = exit_code == 0;
+  js["stop_reason"] = stop_reason;
+  js["sample_rate"] = json_number(rate);
+  js["period"] = period;
+  js["nodes"] = n;
+  js["source"] = c.source_name;
+  js["level"] = json_number(c.room.level);
+  js["primary_delay"] = c.room.primary_delay;
+  js["secondary_delay"] = c.room.secondary_delay;
+  js["secondary_bulk_delay"] = bulk_delay(room.secondary_response(0));
+  Json secondary = Json::array();
+  for (std::size_t k = 0; k < n; ++k) secondary.push_back(json_array(room.secondary_response(k), "%.17g"));
+  js["secondary"] = std::move(secondary);
+  js["anc_off"] = {{"seconds", json_number(c.anc_off_seconds)}, {"d_power_db", json_array(off_db, "%.2f")}};
+  js["xruns"] = jc->xruns();
+  js["nan_blocks"] = stats.nan_blocks();
+  js["nonfinite_y"] = stats.nonfinite_y();
+  Json timeline = Json::array();
   for (std::size_t i = 0; i < stats.timeline().size(); ++i) {
     const RoomInterval& iv = stats.timeline()[i];
     std::vector<double> att(n), d_db(n), e_db(n), y_db(n);
@@ -320,13 +330,17 @@ void run_plant(const PlantOptions& o) {
       sd += iv.d2[k];
       se += iv.e2[k];
     }
-    js << (i ? ",\n    " : "\n    ") << "{\"t\": " << iv.t << ", \"client\": \"" << interval_client[i]
-       << "\", \"xruns\": " << interval_xruns[i] << ", \"attenuation_db\": " << json_array(att, "%.2f")
-       << ", \"total_db\": " << power_db(se) - power_db(sd) << ", \"d_db\": " << json_array(d_db, "%.2f")
-       << ", \"e_db\": " << json_array(e_db, "%.2f") << ", \"y_db\": " << json_array(y_db, "%.2f") << "}";
+    timeline.push_back({{"t", json_number(iv.t)},
+                        {"client", interval_client[i]},
+                        {"xruns", interval_xruns[i]},
+                        {"attenuation_db", json_array(att, "%.2f")},
+                        {"total_db", json_number(power_db(se) - power_db(sd))},
+                        {"d_db", json_array(d_db, "%.2f")},
+                        {"e_db", json_array(e_db, "%.2f")},
+                        {"y_db", json_array(y_db, "%.2f")}});
   }
-  js << "\n  ]\n}\n";
-  if (!o.report.empty()) write_file_atomically(o.report, js.str());
+  js["timeline"] = std::move(timeline);
+  if (!o.report.empty()) write_file_atomically(o.report, json_text(js));
   std::printf("anc plant: %s after %.2f s (%s); xruns %llu, NaN blocks injected %llu, non-finite y %llu\n",
               exit_code ? "FAILED" : "done", stats.seconds(), stop_reason.c_str(),
               static_cast<unsigned long long>(jc->xruns()), static_cast<unsigned long long>(stats.nan_blocks()),

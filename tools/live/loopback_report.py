@@ -53,6 +53,7 @@ def main(out):
     median = sorted(e["total_db"] for e in tail_all)[len(tail_all) // 2] if tail_all else 0.0
     cb = live["callback_us"]
     res = {
+        "schema": 1,  # tests/json_reports.py lists the fields
         "source": plant["source"], "sample_rate": plant["sample_rate"], "period": period, "nodes": n,
         "identified_delay": delays, "expected_delay": expected, "model_error_db": errors,
         "latency_samples": [d - plant["secondary_bulk_delay"] for d in delays],

@@ -14,6 +14,8 @@
 #     caught by anc live's divergence supervisor (it must recover, lower the
 #     step and still attenuate the tone by 20 dB, judged like 1. on the
 #     xrun-free intervals of the last third).
+#  7. a JSON report (anc plant's, anc live's, the loopback report's) that
+#     does not parse or lacks "schema" or one of its fields (tests/json_reports.py).
 set -uo pipefail
 anc=$1 rtcheck=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -26,6 +28,10 @@ check() {  # check "what" python-expression-on-r (r = loopback.json)
     echo "FAIL: $1"; fail=1
   fi
 }
+json_ok() {  # json_ok KIND FILE...: parses, "schema": 1, exactly the fields of tests/json_reports.py
+  if /usr/bin/python3 "$here/tests/json_reports.py" "$@" >/dev/null; then echo "PASS: $1 JSON parses, schema 1, its fields"
+  else echo "FAIL: $1 JSON (${*:2})"; fail=1; fi
+}
 
 echo "== 1-3, 5: tonal loopback, rt-check build"
 if timeout 150 "$here/tools/loopback" --duration 12 --noise tonal --anc "$rtcheck" --out "$work/tonal" \
@@ -35,6 +41,7 @@ if timeout 150 "$here/tools/loopback" --duration 12 --noise tonal --anc "$rtchec
   check "identified delay within 1 sample" "all(abs(d - r['expected_delay']) <= 1 for d in r['identified_delay'])" "$work/tonal/loopback.json"
   check "model error < -20 dB" "max(r['model_error_db']) < -20" "$work/tonal/loopback.json"
   check "latency measured" "len(r['latency_samples']) == r['nodes']" "$work/tonal/loopback.json"
+  json_ok plant "$work/tonal/plant.json"; json_ok live "$work/tonal/live.json"; json_ok loopback "$work/tonal/loopback.json"
   if grep -q 'rt-check: [1-9][0-9]* callbacks checked: 0 allocations, 0 frees, 0 lock operations' "$work/tonal/live.err"; then
     echo "PASS: no allocation or lock in the live callback"; else echo "FAIL: rt-check"; fail=1; fi
 else
@@ -42,9 +49,10 @@ else
 fi
 
 echo "== 1: white loopback (primary delay 96 samples)"
-if timeout 150 "$here/tools/loopback" --duration 15 --noise white --out "$work/white" \
+if timeout 150 "$here/tools/loopback" --duration 15 --noise white --anc "$anc" --out "$work/white" \
     --server "anc_test_white_$$" 2>"$work/white.err"; then
   check "white attenuation >= 10 dB" "r['total_attenuation_db'] <= -10 and max(r['attenuation_db']) <= -10" "$work/white/loopback.json"
+  json_ok plant "$work/white/plant.json"; json_ok live "$work/white/live.json"; json_ok loopback "$work/white/loopback.json"
 else
   echo "FAIL: white loopback run"; cat "$work/white.err"; fail=1
 fi
@@ -78,12 +86,14 @@ kill -TERM "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
 grep -E 'diverged|ANC on again|ANC stays off' "$mu/live.err"; cat "$mu/live.out"
 [ "$st" -eq 0 ] && echo "PASS: anc live with mu = 0.1 exits cleanly (0)" || { echo "FAIL: anc live (mu = 0.1) exit status $st"; fail=1; }
 check "the supervisor recovered and lowered the step" "r['recoveries'] >= 1 and not r['supervisor_gave_up'] and r['mu_fast'] < 0.1" "$mu/live.json"
+json_ok live "$mu/live.json"
 if [ ! -f "$mu/plant.json" ]; then
   echo "FAIL: no plant report for the divergence run"; cat "$mu/plant.out"; fail=1
 elif /usr/bin/python3 "$here/tools/live/loopback_report.py" "$mu" >"$mu/report.out" 2>&1; then
   grep -E 'attenuation|including' "$mu/report.out"
   check "tonal attenuation >= 20 dB after the recovery (over >= 1 xrun-free s)" \
     "r['xrun_free_seconds'] >= 1.0 and r['total_attenuation_db'] <= -20 and max(r['attenuation_db']) <= -20" "$mu/loopback.json"
+  json_ok plant "$mu/plant.json"; json_ok loopback "$mu/loopback.json"
 else
   echo "FAIL: loopback_report.py failed on the divergence run"; cat "$mu/report.out"; fail=1
 fi
@@ -106,6 +116,7 @@ cat "$work/rob.err" | grep -v ' s att dB' ; cat "$work/rob.out"
 check "outputs stayed finite" "r['nonfinite_outputs'] == 0" "$work/rob.json"
 check "the watchdog reported the NaN" "r['watchdog_resets'] >= 1 and r['divergence_records'] >= 1" "$work/rob.json"
 check "the lost plant was reported" "r['silent_events'] >= 1" "$work/rob.json"
+json_ok live "$work/rob.json"
 kill -TERM "$jack" 2>/dev/null; wait "$jack" 2>/dev/null
 
 for f in tonal white; do [ -f "$work/$f/loopback.json" ] && /usr/bin/python3 "$here/tools/live/loopback_report.py" "$work/$f"; done

@@ -80,7 +80,8 @@ OfflineSummary process_offline(const RunConfig& config, const OfflineJob& job);
 
 /// The per-node table printed on stdout.
 std::string summary_table(const OfflineSummary& s);
-/// The same as a JSON document.
+/// The same as a JSON document (nlohmann::json; "schema": 1, non-finite
+/// numbers as null).
 std::string summary_json(const OfflineSummary& s);
 
 }  // namespace anc::io
