@@ -69,6 +69,148 @@ std::vector<std::int16_t> primary_taps_q15(const RunConfig& rc, std::size_t k) {
   return q;
 }
 
+/// Primary path d = P ∗ x per node, synthesized into the d rows of a block
+/// when the configuration has paths.primary (set-up allocates the taps and
+/// states). Float kernels: dsp::Fir<S>; Q15: the Q15 FIR (taps checked to
+/// fit Q15). The FIRs point into the vectors: not copyable or movable.
+template <class S>
+struct PrimaryPaths {
+  using PrimaryFir = std::conditional_t<std::is_floating_point_v<S>, dsp::Fir<S>, dsp::FirQ15>;
+
+  explicit PrimaryPaths(const RunConfig& rc) : n(rc.engine.nodes) {
+    if (rc.primary.empty()) return;
+    for (std::size_t k = 0; k < n; ++k) {
+      const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
+      if constexpr (std::is_floating_point_v<S>) {
+        taps.emplace_back(row.begin(), row.end());
+      } else {
+        taps.push_back(primary_taps_q15(rc, k));
+      }
+      state.emplace_back(PrimaryFir::state_size(row.size()), S{});
+    }
+    for (std::size_t k = 0; k < n; ++k) fir.emplace_back(taps[k], state[k]);
+  }
+  PrimaryPaths(const PrimaryPaths&) = delete;
+  PrimaryPaths& operator=(const PrimaryPaths&) = delete;
+
+  /// d_k = P_k ∗ x_k into rows n..2n-1 of the block's input (no-op without paths.primary).
+  void synthesize(PipelineBlock<S>& b) {
+    for (std::size_t k = 0; k < fir.size(); ++k)
+      fir[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
+  }
+
+  std::size_t n;
+  std::vector<std::vector<S>> taps, state;
+  std::vector<PrimaryFir> fir;
+};
+
+/// Σd², Σe² of one node's block, whole and from frame `tail_from` on, with
+/// full scale = 1. int16: exact integer sums per block, scaled once.
+struct BlockPower {
+  double d = 0.0, e = 0.0, tail_d = 0.0, tail_e = 0.0;
+};
+template <class S>
+BlockPower block_power(const S* d, const S* e, std::size_t frames, std::size_t tail_from) {
+  BlockPower p;
+  if constexpr (std::is_floating_point_v<S>) {
+    for (std::size_t i = 0; i < frames; ++i) {
+      const auto dv = static_cast<double>(d[i]), ev = static_cast<double>(e[i]);
+      p.d += dv * dv;
+      p.e += ev * ev;
+      if (i >= tail_from) {
+        p.tail_d += dv * dv;
+        p.tail_e += ev * ev;
+      }
+    }
+  } else {
+    std::int64_t sd = 0, se = 0, td = 0, te = 0;
+    for (std::size_t i = 0; i < frames; ++i) {
+      const std::int64_t dv = d[i] * d[i], ev = e[i] * e[i];
+      sd += dv;
+      se += ev;
+      if (i >= tail_from) {
+        td += dv;
+        te += ev;
+      }
+    }
+    constexpr double q30 = 1.0 / 1073741824.0;
+    p.d = static_cast<double>(sd) * q30;
+    p.e = static_cast<double>(se) * q30;
+    p.tail_d = static_cast<double>(td) * q30;
+    p.tail_e = static_cast<double>(te) * q30;
+  }
+  return p;
+}
+
+/// The d and e power sums per node over the file and its last 10 % (the
+/// writer thread's statistics).
+struct PowerSums {
+  PowerSums(std::size_t nodes, std::uint64_t total)
+      : n(nodes), d(nodes, 0.0), e(nodes, 0.0), tail_d(nodes, 0.0), tail_e(nodes, 0.0) {
+    const std::uint64_t tail_len = std::max<std::uint64_t>(1, (total + 5) / 10);
+    tail_start = total - std::min(total, tail_len);
+  }
+
+  template <class S>
+  void add(const PipelineBlock<S>& b) {
+    const std::size_t tail_from =
+        position >= tail_start ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(b.frames, tail_start - position));
+    for (std::size_t k = 0; k < n; ++k) {
+      const BlockPower p = block_power(b.in + (n + k) * b.stride, b.out + k * b.stride, b.frames, tail_from);
+      d[k] += p.d;
+      e[k] += p.e;
+      tail_d[k] += p.tail_d;
+      tail_e[k] += p.tail_e;
+    }
+    tail_count += b.frames - tail_from;
+    position += b.frames;
+  }
+
+  std::size_t n;
+  std::vector<double> d, e, tail_d, tail_e;
+  std::uint64_t tail_start = 0, position = 0, tail_count = 0;
+};
+
+/// The summary of a finished run: the job, the sums, the engine's and the
+/// writers' counters.
+template <class EngineT>
+OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const PowerSums& sums, double wall,
+                            const SoundReader& reader, const SoundWriter& out_e, const SoundWriter* out_y,
+                            const EngineT& engine) {
+  const std::size_t n = rc.engine.nodes;
+  OfflineSummary s;
+  s.input = job.input;
+  s.output = job.output;
+  s.anti_noise = job.anti_noise;
+  s.kernel = to_string(rc.kernel);
+  s.output_format = to_string(job.format);
+  s.frames = sums.position;
+  s.tail_frames = sums.tail_count;
+  s.sample_rate = reader.sample_rate();
+  s.nodes = n;
+  s.block_size = rc.block_size;
+  s.elapsed_s = wall;
+  s.realtime_factor = wall > 0.0 ? (static_cast<double>(sums.position) / s.sample_rate) / wall : 0.0;
+  const double inv = sums.position ? 1.0 / static_cast<double>(sums.position) : 0.0;
+  const double inv_tail = sums.tail_count ? 1.0 / static_cast<double>(sums.tail_count) : 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    NodeSummary ns;
+    ns.d_power = sums.d[k] * inv;
+    ns.e_power = sums.e[k] * inv;
+    ns.d_power_tail = sums.tail_d[k] * inv_tail;
+    ns.e_power_tail = sums.tail_e[k] * inv_tail;
+    ns.watchdog_resets = engine.watchdog_resets(k);
+    ns.clipped_e = out_e.clipped(k);
+    ns.clipped_y = out_y ? out_y->clipped(k) : 0;
+    if constexpr (std::is_same_v<EngineT, EngineQ15>) {
+      ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);
+      ns.saturated = engine.saturations(k);
+    }
+    s.node.push_back(ns);
+  }
+  return s;
+}
+
 /// One kernel's run: S is the I/O sample type, EngineT the engine on it:
 /// <float, Engine<float>>, <double, Engine<double>>, <int16_t, EngineQ15>.
 /// With int16 nothing on the per-sample path is floating point: the reader
@@ -99,25 +241,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
     out_y.emplace(job.anti_noise, n, reader.sample_rate(), yf);
     out_y->reserve(rc.block_size);
   }
-
-  // Primary path d = P ∗ x per node (set-up allocates the taps and states).
-  // Float kernels: dsp::Fir<S>; Q15: the Q15 FIR (taps checked to fit Q15).
-  using PrimaryFir = std::conditional_t<std::is_floating_point_v<S>, dsp::Fir<S>, dsp::FirQ15>;
-  std::vector<std::vector<S>> p_taps;
-  std::vector<std::vector<S>> p_state;
-  std::vector<PrimaryFir> primary;
-  if (synth_d) {
-    for (std::size_t k = 0; k < n; ++k) {
-      const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
-      if constexpr (std::is_floating_point_v<S>) {
-        p_taps.emplace_back(row.begin(), row.end());
-      } else {
-        p_taps.push_back(primary_taps_q15(rc, k));
-      }
-      p_state.emplace_back(PrimaryFir::state_size(row.size()), S{});
-    }
-    for (std::size_t k = 0; k < n; ++k) primary.emplace_back(p_taps[k], p_state[k]);
-  }
+  PrimaryPaths<S> primary(rc);
 
   PipelineShape shape;
   shape.in_channels = 2 * n;  // d rows are filled by the reader or synthesized
@@ -127,17 +251,10 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   StreamPipeline<S> pipe(shape);
 
   const auto total = static_cast<std::uint64_t>(reader.frames());
-  const std::uint64_t tail_len = std::max<std::uint64_t>(1, (total + 5) / 10);
-  const std::uint64_t tail_start = total - std::min(total, tail_len);
-  std::vector<double> sum_d(n, 0.0), sum_e(n, 0.0), tail_d(n, 0.0), tail_e(n, 0.0);
-  std::uint64_t position = 0, tail_count = 0;
-
+  PowerSums sums(n, total);
   const auto read = [&](PipelineBlock<S>& b) { return reader.read(b.in, b.stride, b.stride); };
   const auto process = [&](PipelineBlock<S>& b) {
-    if (synth_d) {
-      for (std::size_t k = 0; k < n; ++k)
-        primary[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
-    }
+    primary.synthesize(b);
     BlockIo<S> io;
     io.frames = b.frames;
     io.x = {b.in, b.stride};
@@ -147,47 +264,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
     engine->process(io);
   };
   const auto write = [&](const PipelineBlock<S>& b) {
-    const std::size_t tail_from =
-        position >= tail_start ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(b.frames, tail_start - position));
-    for (std::size_t k = 0; k < n; ++k) {
-      const S* d = b.in + (n + k) * b.stride;
-      const S* e = b.out + k * b.stride;
-      if constexpr (std::is_floating_point_v<S>) {
-        double sd = 0.0, se = 0.0, td = 0.0, te = 0.0;
-        for (std::size_t i = 0; i < b.frames; ++i) {
-          const auto dv = static_cast<double>(d[i]), ev = static_cast<double>(e[i]);
-          sd += dv * dv;
-          se += ev * ev;
-          if (i >= tail_from) {
-            td += dv * dv;
-            te += ev * ev;
-          }
-        }
-        sum_d[k] += sd;
-        sum_e[k] += se;
-        tail_d[k] += td;
-        tail_e[k] += te;
-      } else {
-        // int16: exact integer sums per block, scaled to full scale = 1 once.
-        std::int64_t sd = 0, se = 0, td = 0, te = 0;
-        for (std::size_t i = 0; i < b.frames; ++i) {
-          const std::int64_t dv = d[i] * d[i], ev = e[i] * e[i];
-          sd += dv;
-          se += ev;
-          if (i >= tail_from) {
-            td += dv;
-            te += ev;
-          }
-        }
-        constexpr double q30 = 1.0 / 1073741824.0;
-        sum_d[k] += static_cast<double>(sd) * q30;
-        sum_e[k] += static_cast<double>(se) * q30;
-        tail_d[k] += static_cast<double>(td) * q30;
-        tail_e[k] += static_cast<double>(te) * q30;
-      }
-    }
-    tail_count += b.frames - tail_from;
-    position += b.frames;
+    sums.add(b);
     out_e.write(b.out, b.stride, b.frames);
     if (want_y) out_y->write(b.out + n * b.stride, b.stride, b.frames);
   };
@@ -208,38 +285,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
 
   out_e.commit();
   if (out_y) out_y->commit();
-
-  OfflineSummary s;
-  s.input = job.input;
-  s.output = job.output;
-  s.anti_noise = job.anti_noise;
-  s.kernel = to_string(rc.kernel);
-  s.output_format = to_string(job.format);
-  s.frames = position;
-  s.tail_frames = tail_count;
-  s.sample_rate = reader.sample_rate();
-  s.nodes = n;
-  s.block_size = rc.block_size;
-  s.elapsed_s = wall;
-  s.realtime_factor = wall > 0.0 ? (static_cast<double>(position) / s.sample_rate) / wall : 0.0;
-  const double inv = position ? 1.0 / static_cast<double>(position) : 0.0;
-  const double inv_tail = tail_count ? 1.0 / static_cast<double>(tail_count) : 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    NodeSummary ns;
-    ns.d_power = sum_d[k] * inv;
-    ns.e_power = sum_e[k] * inv;
-    ns.d_power_tail = tail_d[k] * inv_tail;
-    ns.e_power_tail = tail_e[k] * inv_tail;
-    ns.watchdog_resets = engine->watchdog_resets(k);
-    ns.clipped_e = out_e.clipped(k);
-    ns.clipped_y = out_y ? out_y->clipped(k) : 0;
-    if constexpr (std::is_same_v<EngineT, EngineQ15>) {
-      ns.clipped_in = reader.clipped(k) + (synth_d ? 0 : reader.clipped(n + k));
-      ns.saturated = engine->saturations(k);
-    }
-    s.node.push_back(ns);
-  }
-  return s;
+  return make_summary(rc, job, sums, wall, reader, out_e, out_y ? &*out_y : nullptr, *engine);
 }
 
 /// JSON has no Inf/NaN: an undefined value (e.g. 0 dB of silence) is null.

@@ -13,7 +13,7 @@ target_include_directories(anc PRIVATE ${PROJECT_SOURCE_DIR}/bench)
 # through anc::platform_audio).
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-target_sources(anc PRIVATE devices.cpp live.cpp identify.cpp plant.cpp live_config.cpp)
+target_sources(anc PRIVATE devices.cpp live.cpp live_report.cpp identify.cpp plant.cpp live_config.cpp)
 target_link_libraries(anc PRIVATE anc::platform_audio tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json)
 # Test build of the same tool with allocation/lock counting in the callback.
 get_target_property(ANC_TOOL_SOURCES anc SOURCES)

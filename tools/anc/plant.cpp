@@ -175,23 +175,24 @@ struct PlantOptions {
   double duration = 0.0;
 };
 
-void run_plant(const PlantOptions& o) {
-  PlantConfig c = load_plant_config(o.config);
-  const std::size_t n = c.room.nodes;
-  int file_rate = 0;
-  if (c.room.source == RoomSource::file) {
-    io::SoundReader r(c.file);
-    file_rate = r.sample_rate();
-    const std::size_t ch = r.channels();
-    std::vector<float> block(ch * 4096);
-    for (;;) {
-      const std::size_t got = r.read(block.data(), 4096, 4096);
-      if (!got) break;
-      for (std::size_t i = 0; i < got; ++i) c.room.file_samples.push_back(block[i]);  // first channel
-    }
-    if (c.room.file_samples.empty()) throw std::runtime_error(c.file + ": empty sound file");
+/// [source] type = "file": the file's first channel becomes the source
+/// signal; returns the file's rate (0 for the other sources).
+int load_source_file(PlantConfig& c) {
+  if (c.room.source != RoomSource::file) return 0;
+  io::SoundReader r(c.file);
+  const std::size_t ch = r.channels();
+  std::vector<float> block(ch * 4096);
+  for (;;) {
+    const std::size_t got = r.read(block.data(), 4096, 4096);
+    if (!got) break;
+    for (std::size_t i = 0; i < got; ++i) c.room.file_samples.push_back(block[i]);  // first channel
   }
+  if (c.room.file_samples.empty()) throw std::runtime_error(c.file + ": empty sound file");
+  return r.sample_rate();
+}
 
+/// The JACK client, its rate checked against plant.sample_rate and the file's.
+std::unique_ptr<platform::JackClient> open_client(const PlantConfig& c, const std::string& config_path, int file_rate) {
   std::unique_ptr<platform::JackClient> jc;
   try {
     jc = std::make_unique<platform::JackClient>(c.client_name);
@@ -199,130 +200,147 @@ void run_plant(const PlantOptions& o) {
     throw std::runtime_error(std::string("anc plant: ") + e.what());
   }
   const double rate = jc->sample_rate();
-  const std::size_t period = jc->period();
   if (c.sample_rate > 0 && std::abs(c.sample_rate - rate) > 0.5)
-    throw std::runtime_error(o.config + ": plant.sample_rate = " + std::to_string(c.sample_rate) +
+    throw std::runtime_error(config_path + ": plant.sample_rate = " + std::to_string(c.sample_rate) +
                              " but the JACK server runs at " + std::to_string(rate) + " Hz");
   if (file_rate && std::abs(file_rate - rate) > 0.5)
     throw std::runtime_error(c.file + ": sample rate " + std::to_string(file_rate) + " Hz differs from the JACK server's " +
                              std::to_string(rate) + " Hz");
-  c.room.sample_rate = rate;
-  c.room.nan_block = c.nan_at_seconds > 0
-                         ? static_cast<std::uint64_t>(c.nan_at_seconds * rate / static_cast<double>(period))
-                         : UINT64_MAX;
-  Room room(c.room);
-  RoomProcessor proc(room);
+  return jc;
+}
+
+/// Registers x_k, e_k (outputs) and y_k (inputs) per node and starts the callback.
+void activate_ports(platform::JackClient& jc, std::size_t n, RoomProcessor& proc) {
   try {
     for (std::size_t k = 0; k < n; ++k) {
       const std::string i = std::to_string(k + 1);
-      jc->add_output("x_" + i);
-      jc->add_output("e_" + i);
-      jc->add_input("y_" + i);
+      jc.add_output("x_" + i);
+      jc.add_output("e_" + i);
+      jc.add_input("y_" + i);
     }
-    jc->activate(proc);
+    jc.activate(proc);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string("anc plant: ") + e.what());
   }
-  install_stop_signals();
-  const std::string self = jc->name();
-  std::fprintf(stderr, "anc plant: %s, %zu nodes, %s source (RMS %.3g), %.0f Hz, period %zu; ANC off for %.1f s\n",
-               self.c_str(), n, c.source_name.c_str(), c.room.level, rate, period, c.anc_off_seconds);
+}
 
-  RoomStatistics stats(n, rate, c.report_interval, c.anc_off_seconds);
-  std::vector<std::string> interval_client;      // per timeline entry
-  std::vector<std::uint64_t> interval_xruns;     // JACK xruns during the interval
-  std::string connected, problem_shown;
-  std::uint64_t xruns_seen = 0;
-  auto last_scan = std::chrono::steady_clock::now() - std::chrono::seconds(1);
-  int exit_code = 0;
-  std::string stop_reason = "end of --duration";
-  const auto wall0 = std::chrono::steady_clock::now();
+/// The report thread while the plant runs: the callback's blocks into the
+/// statistics and the timeline, the engines found and wired, the stop
+/// conditions. Only this thread touches it.
+class PlantLoop {
+ public:
+  PlantLoop(const PlantConfig& c, platform::JackClient& jc, RoomProcessor& proc, double rate, std::size_t period)
+      : c_(c), jc_(jc), proc_(proc), n_(c.room.nodes), rate_(rate), period_(period), self_(jc.name()),
+        stats_(n_, rate, c.report_interval, c.anc_off_seconds) {}
 
-  for (;;) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    RoomBlock b;
-    while (proc.blocks().try_pop(b)) {
-      if (b.nan_injected) std::fprintf(stderr, "anc plant: injected NaN into x and e at %.2f s\n", stats.seconds());
-      if (stats.add(b)) {
-        const std::uint64_t xr = jc->xruns();
-        interval_client.push_back(connected);
-        interval_xruns.push_back(xr - xruns_seen);
-        xruns_seen = xr;
+  /// Until --duration (0: none), a signal, the server's end or a stall.
+  void run(double duration) {
+    last_scan_ = std::chrono::steady_clock::now() - std::chrono::seconds(1);
+    const auto wall0 = std::chrono::steady_clock::now();
+    for (;;) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      drain_blocks();
+      const double t = stats_.seconds();
+      const auto now = std::chrono::steady_clock::now();
+      if (t >= c_.anc_off_seconds && now - last_scan_ > std::chrono::milliseconds(50)) {
+        last_scan_ = now;
+        connect_engines(t);
       }
-    }
-    const double t = stats.seconds();
-    const auto now = std::chrono::steady_clock::now();
-    if (t >= c.anc_off_seconds && now - last_scan > std::chrono::milliseconds(50)) {
-      last_scan = now;
-      std::string found;
-      for (const auto& prefix : c.engines) {
-        for (const auto& port : jc->find_ports("^" + prefix + "[^:]*:in_0$", true)) {
-          const std::string client = port.substr(0, port.find(':'));
-          if (client == self) continue;
-          std::string problem;
-          if (wire_engine(*jc, client, n, problem)) {
-            found = client;
-          } else if (problem != problem_shown) {
-            std::fprintf(stderr, "anc plant: %s\n", problem.c_str());
-            problem_shown = problem;
-          }
-        }
-        if (!found.empty()) break;
-      }
-      if (found != connected) {
-        if (!found.empty()) std::fprintf(stderr, "anc plant: connected to %s at %.2f s\n", found.c_str(), t);
-        else std::fprintf(stderr, "anc plant: %s left at %.2f s\n", connected.c_str(), t);
-        connected = found;
-      }
-    }
-    if (g_stop_requested.load()) {
-      stop_reason = "stopped by a signal";
-      break;
-    }
-    if (jc->server_shut_down()) {
-      stop_reason = "the JACK server shut down";
-      exit_code = 1;
-      break;
-    }
-    if (o.duration > 0 && t >= o.duration) break;
-    const double wall = std::chrono::duration<double>(now - wall0).count();
-    if (wall > 2.0 && wall > t + 3.0) {
-      stop_reason = "JACK stopped calling the plant (3 s)";
-      exit_code = 1;
-      break;
+      if (should_stop(t, std::chrono::duration<double>(now - wall0).count(), duration)) break;
     }
   }
-  jc->deactivate();
 
-  // Report.
-  std::vector<double> off_db(n);
-  const std::vector<double> off_d2 = stats.anc_off_d2();
-  for (std::size_t k = 0; k < n; ++k) off_db[k] = stats.anc_off_samples() ? power_db(off_d2[k]) : 0.0;
-  Json js;
-  js["schema"] = kReportSchema;
-  js["ok"] = exit_code == 0;
-  js["stop_reason"] = stop_reason;
-  js["sample_rate"] = json_number(rate);
-  js["period"] = period;
-  js["nodes"] = n;
-  js["source"] = c.source_name;
-  js["level"] = json_number(c.room.level);
-  js["primary_delay"] = c.room.primary_delay;
-  js["secondary_delay"] = c.room.secondary_delay;
-  js["secondary_bulk_delay"] = bulk_delay(room.secondary_response(0));
-  Json secondary = Json::array();
-  for (std::size_t k = 0; k < n; ++k) secondary.push_back(json_array(room.secondary_response(k), "%.17g"));
-  js["secondary"] = std::move(secondary);
-  js["anc_off"] = {{"seconds", json_number(c.anc_off_seconds)}, {"d_power_db", json_array(off_db, "%.2f")}};
-  js["xruns"] = jc->xruns();
-  js["nan_blocks"] = stats.nan_blocks();
-  js["nonfinite_y"] = stats.nonfinite_y();
+  /// --report (tests/json_reports.py lists the fields).
+  std::string report_json(const Room& room) const;
+
+  const RoomStatistics& stats() const { return stats_; }
+  int exit_code() const { return exit_code_; }
+  const std::string& stop_reason() const { return stop_reason_; }
+
+ private:
+  void drain_blocks() {
+    RoomBlock b;
+    while (proc_.blocks().try_pop(b)) {
+      if (b.nan_injected) std::fprintf(stderr, "anc plant: injected NaN into x and e at %.2f s\n", stats_.seconds());
+      if (stats_.add(b)) {
+        const std::uint64_t xr = jc_.xruns();
+        interval_client_.push_back(connected_);
+        interval_xruns_.push_back(xr - xruns_seen_);
+        xruns_seen_ = xr;
+      }
+    }
+  }
+
+  /// Wires the first engine client found (by [plant] engines prefix) and
+  /// reports engines arriving and leaving.
+  void connect_engines(double t) {
+    std::string found;
+    for (const auto& prefix : c_.engines) {
+      for (const auto& port : jc_.find_ports("^" + prefix + "[^:]*:in_0$", true)) {
+        const std::string client = port.substr(0, port.find(':'));
+        if (client == self_) continue;
+        std::string problem;
+        if (wire_engine(jc_, client, n_, problem)) {
+          found = client;
+        } else if (problem != problem_shown_) {
+          std::fprintf(stderr, "anc plant: %s\n", problem.c_str());
+          problem_shown_ = problem;
+        }
+      }
+      if (!found.empty()) break;
+    }
+    if (found != connected_) {
+      if (!found.empty()) std::fprintf(stderr, "anc plant: connected to %s at %.2f s\n", found.c_str(), t);
+      else std::fprintf(stderr, "anc plant: %s left at %.2f s\n", connected_.c_str(), t);
+      connected_ = found;
+    }
+  }
+
+  bool should_stop(double t, double wall, double duration) {
+    if (g_stop_requested.load()) {
+      stop_reason_ = "stopped by a signal";
+      return true;
+    }
+    if (jc_.server_shut_down()) {
+      stop_reason_ = "the JACK server shut down";
+      exit_code_ = 1;
+      return true;
+    }
+    if (duration > 0 && t >= duration) return true;
+    if (wall > 2.0 && wall > t + 3.0) {
+      stop_reason_ = "JACK stopped calling the plant (3 s)";
+      exit_code_ = 1;
+      return true;
+    }
+    return false;
+  }
+
+  Json timeline_json() const;
+
+  const PlantConfig& c_;
+  platform::JackClient& jc_;
+  RoomProcessor& proc_;
+  std::size_t n_;
+  double rate_;         // the server's, read at the start
+  std::size_t period_;  // frames
+  std::string self_;
+  RoomStatistics stats_;
+  std::vector<std::string> interval_client_;   // per timeline entry
+  std::vector<std::uint64_t> interval_xruns_;  // JACK xruns during the interval
+  std::string connected_, problem_shown_;
+  std::uint64_t xruns_seen_ = 0;
+  std::chrono::steady_clock::time_point last_scan_;
+  int exit_code_ = 0;
+  std::string stop_reason_ = "end of --duration";
+};
+
+Json PlantLoop::timeline_json() const {
   Json timeline = Json::array();
-  for (std::size_t i = 0; i < stats.timeline().size(); ++i) {
-    const RoomInterval& iv = stats.timeline()[i];
-    std::vector<double> att(n), d_db(n), e_db(n), y_db(n);
+  for (std::size_t i = 0; i < stats_.timeline().size(); ++i) {
+    const RoomInterval& iv = stats_.timeline()[i];
+    std::vector<double> att(n_), d_db(n_), e_db(n_), y_db(n_);
     double sd = 0, se = 0;
-    for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t k = 0; k < n_; ++k) {
       d_db[k] = power_db(iv.d2[k]);
       e_db[k] = power_db(iv.e2[k]);
       y_db[k] = power_db(iv.y2[k]);
@@ -331,21 +349,72 @@ void run_plant(const PlantOptions& o) {
       se += iv.e2[k];
     }
     timeline.push_back({{"t", json_number(iv.t)},
-                        {"client", interval_client[i]},
-                        {"xruns", interval_xruns[i]},
+                        {"client", interval_client_[i]},
+                        {"xruns", interval_xruns_[i]},
                         {"attenuation_db", json_array(att, "%.2f")},
                         {"total_db", json_number(power_db(se) - power_db(sd))},
                         {"d_db", json_array(d_db, "%.2f")},
                         {"e_db", json_array(e_db, "%.2f")},
                         {"y_db", json_array(y_db, "%.2f")}});
   }
-  js["timeline"] = std::move(timeline);
-  if (!o.report.empty()) write_file_atomically(o.report, json_text(js));
+  return timeline;
+}
+
+std::string PlantLoop::report_json(const Room& room) const {
+  std::vector<double> off_db(n_);
+  const std::vector<double> off_d2 = stats_.anc_off_d2();
+  for (std::size_t k = 0; k < n_; ++k) off_db[k] = stats_.anc_off_samples() ? power_db(off_d2[k]) : 0.0;
+  Json js;
+  js["schema"] = kReportSchema;
+  js["ok"] = exit_code_ == 0;
+  js["stop_reason"] = stop_reason_;
+  js["sample_rate"] = json_number(rate_);
+  js["period"] = period_;
+  js["nodes"] = n_;
+  js["source"] = c_.source_name;
+  js["level"] = json_number(c_.room.level);
+  js["primary_delay"] = c_.room.primary_delay;
+  js["secondary_delay"] = c_.room.secondary_delay;
+  js["secondary_bulk_delay"] = bulk_delay(room.secondary_response(0));
+  Json secondary = Json::array();
+  for (std::size_t k = 0; k < n_; ++k) secondary.push_back(json_array(room.secondary_response(k), "%.17g"));
+  js["secondary"] = std::move(secondary);
+  js["anc_off"] = {{"seconds", json_number(c_.anc_off_seconds)}, {"d_power_db", json_array(off_db, "%.2f")}};
+  js["xruns"] = jc_.xruns();
+  js["nan_blocks"] = stats_.nan_blocks();
+  js["nonfinite_y"] = stats_.nonfinite_y();
+  js["timeline"] = timeline_json();
+  return json_text(js);
+}
+
+void run_plant(const PlantOptions& o) {
+  PlantConfig c = load_plant_config(o.config);
+  const std::size_t n = c.room.nodes;
+  const int file_rate = load_source_file(c);
+  const std::unique_ptr<platform::JackClient> jc = open_client(c, o.config, file_rate);
+  const double rate = jc->sample_rate();
+  const std::size_t period = jc->period();
+  c.room.sample_rate = rate;
+  c.room.nan_block = c.nan_at_seconds > 0
+                         ? static_cast<std::uint64_t>(c.nan_at_seconds * rate / static_cast<double>(period))
+                         : UINT64_MAX;
+  Room room(c.room);
+  RoomProcessor proc(room);
+  activate_ports(*jc, n, proc);
+  install_stop_signals();
+  std::fprintf(stderr, "anc plant: %s, %zu nodes, %s source (RMS %.3g), %.0f Hz, period %zu; ANC off for %.1f s\n",
+               jc->name().c_str(), n, c.source_name.c_str(), c.room.level, rate, period, c.anc_off_seconds);
+
+  PlantLoop loop(c, *jc, proc, rate, period);
+  loop.run(o.duration);
+  jc->deactivate();
+
+  if (!o.report.empty()) write_file_atomically(o.report, loop.report_json(room));
   std::printf("anc plant: %s after %.2f s (%s); xruns %llu, NaN blocks injected %llu, non-finite y %llu\n",
-              exit_code ? "FAILED" : "done", stats.seconds(), stop_reason.c_str(),
-              static_cast<unsigned long long>(jc->xruns()), static_cast<unsigned long long>(stats.nan_blocks()),
-              static_cast<unsigned long long>(stats.nonfinite_y()));
-  if (exit_code) throw std::runtime_error("anc plant: " + stop_reason);
+              loop.exit_code() ? "FAILED" : "done", loop.stats().seconds(), loop.stop_reason().c_str(),
+              static_cast<unsigned long long>(jc->xruns()), static_cast<unsigned long long>(loop.stats().nan_blocks()),
+              static_cast<unsigned long long>(loop.stats().nonfinite_y()));
+  if (loop.exit_code()) throw std::runtime_error("anc plant: " + loop.stop_reason());
 }
 
 }  // namespace

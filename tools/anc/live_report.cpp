@@ -1,0 +1,94 @@
+#include "live_report.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "json_report.hpp"
+#include "live_common.hpp"
+
+namespace anc::cli {
+namespace {
+
+/// The figures both outputs show.
+struct LiveTotals {
+  double tail_from = 0.0, period_us = 0.0;
+  LiveTail all, clean;
+  double p50 = 0.0, p99 = 0.0, max_us = 0.0;
+};
+
+LiveTotals totals(const LiveResult& r) {
+  LiveTotals tl;
+  tl.tail_from = r.on_at + (r.t_end - r.on_at) * 2.0 / 3.0;
+  tl.all = summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, false);
+  tl.clean = summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, true);
+  tl.period_us = r.rate > 0 && r.period ? 1e6 * static_cast<double>(r.period) / r.rate : 0.0;
+  tl.p50 = percentile(r.callback_us, 0.5);
+  tl.p99 = percentile(r.callback_us, 0.99);
+  for (float v : r.callback_us) tl.max_us = std::max(tl.max_us, static_cast<double>(v));
+  return tl;
+}
+
+}  // namespace
+
+void print_live_summary(const LiveResult& r) {
+  const LiveTotals tl = totals(r);
+  const double pus = tl.period_us;
+  std::printf("anc live: %s after %.2f s (%s), %zu nodes at %.0f Hz, period %llu frames (%.0f us)\n",
+              r.exit_code ? "FAILED" : "done", r.t_end, r.stop_reason.c_str(), r.nodes, r.rate,
+              static_cast<unsigned long long>(r.period), pus);
+  const auto print_tail = [&](const LiveTail& tail) {
+    for (std::size_t k = 0; k < r.nodes; ++k) std::printf(" node %zu %.1f dB", k + 1, tail.att[k]);
+    std::printf(" | total %.1f dB\n", tail.total);
+  };
+  std::printf("  attenuation vs ANC off (last third, from %.1f s):", tl.tail_from);
+  print_tail(tl.all);
+  if (tl.clean.rows != tl.all.rows) {
+    std::printf("  without the %.1f s near xruns (%.1f s left):", static_cast<double>(tl.all.rows - tl.clean.rows) * r.row_s,
+                static_cast<double>(tl.clean.rows) * r.row_s);
+    if (tl.clean.rows) print_tail(tl.clean); else std::printf(" none\n");
+  }
+  std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
+              tl.p50, tl.p99, tl.max_us, pus > 0 ? tl.p50 / pus : 0.0, pus > 0 ? tl.p99 / pus : 0.0,
+              pus > 0 ? tl.max_us / pus : 0.0, r.callback_us.size());
+  std::printf("  xruns %llu, watchdog resets %u, non-finite outputs %llu, silent-input events %llu, dropped records %llu\n",
+              static_cast<unsigned long long>(r.xruns), r.watchdog_resets,
+              static_cast<unsigned long long>(r.nonfinite_outputs), static_cast<unsigned long long>(r.silent_events),
+              static_cast<unsigned long long>(r.dropped_records));
+  std::printf("  divergence recoveries %zu%s; steps at the end: mu_fast %.4g, mu_slow %.4g (loop delay %zu samples)\n",
+              r.recoveries, r.gave_up ? " (then ANC left off)" : "", r.mu_fast, r.mu_slow, r.loop_delay);
+}
+
+std::string live_summary_json(const LiveResult& r) {
+  const LiveTotals tl = totals(r);
+  Json js;
+  js["schema"] = kReportSchema;
+  js["ok"] = r.exit_code == 0;
+  js["seconds"] = json_number(r.t_end);
+  js["sample_rate"] = json_number(r.rate);
+  js["nodes"] = r.nodes;
+  js["period"] = r.period;
+  js["period_us"] = json_number(tl.period_us);
+  js["attenuation_db"] = json_array(tl.all.att);
+  js["total_attenuation_db"] = json_number(tl.all.total);
+  js["tail_seconds_all"] = json_number(static_cast<double>(tl.all.rows) * r.row_s);
+  js["attenuation_xrun_free_db"] = tl.clean.rows ? json_array(tl.clean.att) : Json(nullptr);
+  js["total_attenuation_xrun_free_db"] = tl.clean.rows ? json_number(tl.clean.total, "%f") : Json(nullptr);
+  js["tail_seconds_xrun_free"] = json_number(static_cast<double>(tl.clean.rows) * r.row_s);
+  js["callback_us"] = {{"p50", json_number(tl.p50)},
+                       {"p99", json_number(tl.p99)},
+                       {"max", json_number(tl.max_us)},
+                       {"count", r.callback_us.size()}};
+  js["xruns"] = r.xruns;
+  js["watchdog_resets"] = r.watchdog_resets;
+  js["nonfinite_outputs"] = r.nonfinite_outputs;
+  js["silent_events"] = r.silent_events;
+  js["divergence_records"] = r.divergences;
+  js["recoveries"] = r.recoveries;
+  js["supervisor_gave_up"] = r.gave_up;
+  js["mu_fast"] = json_number(r.mu_fast);
+  js["mu_slow"] = json_number(r.mu_slow);
+  js["loop_delay"] = r.loop_delay;
+  return json_text(js);
+}
+
+}  // namespace anc::cli
