@@ -2,8 +2,10 @@ cmake_minimum_required(VERSION 3.25)
 project(anc VERSION 0.1.0 LANGUAGES CXX)
 
 # Active noise control over acoustic sensor networks: diffusion multi-rate LMS.
-# One target per layer (anc::dsp, anc::platform, anc::engine, anc::io); tests,
-# benchmarks and the CLI behind options. Warnings are set per target.
+# One target per layer, pointing one way: anc::dsp <- anc::platform <-
+# anc::engine <- {anc::sim, anc::io} <- anc::audio, tools (tests/layering
+# checks it). Tests, benchmarks and the CLI behind options. Warnings are set
+# per target.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,19 +19,30 @@ option(ANC_BUILD_TESTS "Build the unit tests" ON)
 option(ANC_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(ANC_BUILD_TOOLS "Build the anc command-line tool" ON)
 option(ANC_NATIVE "Optimise for the build machine (-march=native); default is portable x86-64" OFF)
-set(ANC_SANITIZE "" CACHE STRING "Sanitizer for every target: '', 'address', 'thread', 'undefined'")
+set(ANC_SANITIZE "" CACHE STRING
+  "Sanitizers for every target, a list as -fsanitize= takes it: '', 'address', 'thread', 'undefined', 'address,undefined'")
+option(ANC_WERROR "Warnings are errors in the project's own targets (tools/test turns it on)" OFF)
 
 # Common settings, applied target by target (never through CMAKE_CXX_FLAGS).
 add_library(anc_options INTERFACE)
 add_library(anc::options ALIAS anc_options)
 target_compile_options(anc_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
   -Wno-sign-conversion -Wnon-virtual-dtor -Wold-style-cast)
+if(ANC_WERROR)
+  target_compile_options(anc_options INTERFACE -Werror)
+endif()
 if(ANC_NATIVE)
   target_compile_options(anc_options INTERFACE -march=native)
 endif()
 if(ANC_SANITIZE)
-  target_compile_options(anc_options INTERFACE -fsanitize=${ANC_SANITIZE} -fno-omit-frame-pointer -g)
-  target_link_options(anc_options INTERFACE -fsanitize=${ANC_SANITIZE})
+  string(REPLACE ";" "," anc_sanitize "${ANC_SANITIZE}")  # a CMake list works too
+  target_compile_options(anc_options INTERFACE -fsanitize=${anc_sanitize} -fno-omit-frame-pointer -g)
+  target_link_options(anc_options INTERFACE -fsanitize=${anc_sanitize})
+  if(anc_sanitize MATCHES "undefined")
+    # Undefined behaviour stops the program (and fails its test) instead of
+    # printing a line and going on.
+    target_compile_options(anc_options INTERFACE -fno-sanitize-recover=undefined)
+  endif()
 endif()
 
 add_subdirectory(dsp)
@@ -44,6 +57,6 @@ if(ANC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
-if(ANC_BUILD_BENCH)
+if(ANC_BUILD_BENCH OR ANC_BUILD_TOOLS)
   add_subdirectory(bench)
 endif()

@@ -1,16 +1,21 @@
-# Google Benchmark suite (performance issue). Run it with tools/bench.
+# Shared with `anc bench`: set-up, flop count, latency, peak FMA. Built
+# whenever the tool or the suite is.
+add_library(anc_bench_support STATIC peak_fma.cpp)
+add_library(anc::bench_support ALIAS anc_bench_support)
+target_include_directories(anc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(anc_bench_support PUBLIC anc::sim PRIVATE anc::options)
+
+if(NOT ANC_BUILD_BENCH)
+  return()
+endif()
+
+# Google Benchmark suite. Run it with tools/bench.
 find_package(benchmark REQUIRED)
 find_path(LIQUID_INCLUDE_DIR liquid/liquid.h)
 find_library(LIQUID_LIBRARY liquid)
 
-# Shared with `anc bench`: set-up, flop count, latency, peak FMA.
-add_library(anc_bench_support STATIC peak_fma.cpp)
-add_library(anc::bench_support ALIAS anc_bench_support)
-target_include_directories(anc_bench_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(anc_bench_support PUBLIC anc::engine PRIVATE anc::options)
-
 add_executable(anc_bench bench_main.cpp)
-target_link_libraries(anc_bench PRIVATE anc::bench_support anc::engine anc::options benchmark::benchmark)
+target_link_libraries(anc_bench PRIVATE anc::bench_support anc::options benchmark::benchmark)
 if(LIQUID_INCLUDE_DIR AND LIQUID_LIBRARY)
   target_sources(anc_bench PRIVATE peer_liquid.cpp)
   target_include_directories(anc_bench PRIVATE ${LIQUID_INCLUDE_DIR})

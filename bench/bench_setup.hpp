@@ -26,8 +26,8 @@
 #include <vector>
 
 #include "anc/engine/engine.hpp"
-#include "anc/engine/random.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/scenario.hpp"
 
 namespace anc::bench {
 

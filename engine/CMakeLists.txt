@@ -1,9 +1,13 @@
-# anc::engine — network, engine, Wiener bound, scenarios. No files, no devices.
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# anc::engine — the real-time runtime: network and combination rules, the
+# engines (f32/f64, Q15), control, telemetry and the SIMD kernels. No files, no
+# devices, no Eigen, no threads (tests/layering checks it); the simulator
+# that needs those is anc::sim in sim/.
 add_library(anc_engine
   src/engine.cpp
   src/engine_q15.cpp
-  src/experiment.cpp
+  src/reference_backend.cpp
+  src/optimized_backends.cpp
+  src/validate.cpp
   src/soa_core.cpp
   src/soa_kernel_generic.cpp
   src/soa_kernel_avx2.cpp
@@ -15,14 +19,10 @@ add_library(anc_engine
   src/taps_kernel_generic.cpp
   src/taps_kernel_avx2.cpp
   src/taps_kernel_avx512.cpp
-  src/network.cpp
-  src/path_identifier.cpp
-  src/room.cpp
-  src/scenario.cpp
-  src/wiener.cpp)
+  src/network.cpp)
 add_library(anc::engine ALIAS anc_engine)
 target_include_directories(anc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE Eigen3::Eigen anc::options)
+target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE anc::options)
 
 # The SoA kernels: one translation unit per instruction set and variant,
 # dispatched at run time (soa_select). The exact variants have no FP
@@ -32,8 +32,8 @@ set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp s
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
   src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
-# The node-major kernels loop over runtime tap counts (measured: -funroll-loops
-# ~5 % faster at M1 = 256, M2 = 64, Ls = 128, N = 10).
+# The node-major kernels loop over runtime tap counts; unrolled they are
+# faster at large sizes (docs/performance.md).
 set_property(SOURCE src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp
   APPEND PROPERTY COMPILE_OPTIONS -funroll-loops)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
@@ -43,8 +43,5 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
       -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
   endforeach()
 endif()
-# GCC 12 reports false -Wmaybe-uninitialized inside its AVX-512 intrinsic
-# headers when Eigen is built with -march=native (ANC_NATIVE) on AVX-512 hosts.
-if(ANC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_property(SOURCE src/wiener.cpp src/experiment.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
-endif()
+add_subdirectory(sim)
+add_subdirectory(umbrella)

@@ -1,6 +1,7 @@
 # anc::io — files: taps files, the TOML configuration, sound files
-# (libsndfile) and the offline streaming pipeline. Adapts the outside world to
-# the engine.
+# (libsndfile) and the offline streaming pipeline (reader, engine and writer
+# threads). Adapts the outside world to the engine; the audio devices are
+# anc::audio in audio/.
 find_package(tomlplusplus REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
@@ -17,3 +18,4 @@ target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # toml++ is public: anc/io/toml_section.hpp hands out toml::table.
 target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads tomlplusplus::tomlplusplus
   PRIVATE anc::options PkgConfig::SNDFILE nlohmann_json::nlohmann_json)
+add_subdirectory(audio)

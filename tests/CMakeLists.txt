@@ -1,26 +1,37 @@
 # Unit and integration tests. One gtest executable per area; each is
 # registered with ctest through gtest_discover_tests. Add a test with
-#   anc_add_test(NAME source.cpp... LIBS lib...)
+#   anc_add_test(NAME source.cpp... LIBS lib... [LABEL label])
+# Labels, which tools/test selects by (ctest -LE):
+#   timing              bound to wall-clock deadlines or to several processes
+#                       in step (the live loopback); the sanitizer build's
+#                       slowdown breaks them, so it leaves them out.
+#   replaces_allocator  defines its own malloc / operator new (counting
+#                       allocations); AddressSanitizer must own those, so the
+#                       sanitizer build leaves it out.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
 function(anc_add_test name)
-  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL" "LIBS" ${ARGN})
   add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE anc::options GTest::gtest GTest::gtest_main ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(props TIMEOUT 600)
+  if(ARG_LABEL)
+    list(APPEND props LABELS ${ARG_LABEL})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
 anc_add_test(test_dsp test_decimator.cpp test_fir.cpp LIBS anc::engine)
 anc_add_test(test_network test_network.cpp LIBS anc::engine)
-anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::engine)
+anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::sim)
 # Replaces global operator new/malloc: its own executable, nothing else linked in.
-anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine)
+anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine LABEL replaces_allocator)
 
 # Q15 fixed-point path (issue 5).
 anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
-anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::engine)
+anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::sim)
 # Self-contained Q15 checker (no gtest): also cross-built for armhf and run
 # under qemu-user by tools/cross-check, which compares its hashes with this build's.
 add_executable(q15_crosscheck q15_crosscheck.cpp)
@@ -28,7 +39,7 @@ target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
 add_test(NAME q15_crosscheck COMMAND q15_crosscheck)
 # Paper experiments (issue 4): the science on few trials, and the CLI's
 # thread-count invariance.
-anc_add_test(experiment_test experiment_test.cpp LIBS anc::engine)
+anc_add_test(experiment_test experiment_test.cpp LIBS anc::sim)
 if(TARGET anc)
   anc_add_test(experiment_cli_test experiment_cli_test.cpp)
   target_compile_definitions(experiment_cli_test PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
@@ -48,7 +59,7 @@ if(TARGET anc)
   target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
   add_dependencies(test_process anc)
 endif()
-anc_add_test(test_spsc_pipeline test_spsc_pipeline.cpp LIBS anc::engine)
+anc_add_test(test_spsc_pipeline test_spsc_pipeline.cpp LIBS anc::io)
 anc_add_test(test_offline_inproc test_offline_inproc.cpp LIBS anc::io)
 if(TARGET anc)
   anc_add_test(test_memory test_memory.cpp LIBS PkgConfig::ANC_TEST_SNDFILE)
@@ -66,6 +77,7 @@ endif()
 
 # The optimized (SoA) engine path against the scalar reference path.
 anc_add_test(test_soa test_soa.cpp LIBS anc::engine)
+target_include_directories(test_soa PRIVATE ${PROJECT_SOURCE_DIR}/engine/src)  # layout_policy.hpp
 if(NOT ANC_NATIVE)
   target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
 endif()
@@ -74,25 +86,34 @@ endif()
 if(ANC_BUILD_TOOLS)
   add_test(NAME live_loopback
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
-  set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+  # Real-time JACK runs, and anc_rtcheck wraps malloc and the pthread locks.
+  set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
 endif()
 
 # `anc process` with kernel = "q15" on PCM16 files (q15cli).
 if(TARGET anc)
-  anc_add_test(test_process_q15 test_process_q15.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
+  anc_add_test(test_process_q15 test_process_q15.cpp LIBS anc::io anc::sim PkgConfig::ANC_TEST_SNDFILE)
   target_compile_definitions(test_process_q15 PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
   add_dependencies(test_process_q15 anc)
 endif()
 
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
-anc_add_test(test_room test_room.cpp LIBS anc::engine)
+anc_add_test(test_room test_room.cpp LIBS anc::sim)
 
 # The live loop without JACK: room + engine with one period of loop delay, the
 # default step's margin against model phase errors, anc live's divergence supervisor.
 if(TARGET anc)
-  find_package(tomlplusplus REQUIRED)
-  anc_add_test(test_live_loop test_live_loop.cpp ${PROJECT_SOURCE_DIR}/tools/anc/live_config.cpp
-    LIBS anc::engine anc::io tomlplusplus::tomlplusplus)
-  target_include_directories(test_live_loop PRIVATE ${PROJECT_SOURCE_DIR}/tools/anc)
+  anc_add_test(test_live_loop test_live_loop.cpp LIBS anc_cli)
   target_compile_definitions(test_live_loop PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
+
+# Layers point one way and the runtime stays free of Eigen and threads
+# (tests/layering/check_layers.cmake); the fixture proves the check fails.
+include(layering/layering.cmake)
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR}
+  CALL anc_write_layering_facts "${PROJECT_BINARY_DIR}/layering_facts.cmake")
+add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+  -DFACTS=${PROJECT_BINARY_DIR}/layering_facts.cmake -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
+add_test(NAME layering_detects_violations COMMAND ${CMAKE_COMMAND}
+  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
+set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 3 violation")

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "anc/engine/engine.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace anc::test {
 

@@ -11,8 +11,8 @@
 
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
-#include "anc/engine/experiment.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/sim/experiment.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace ex = anc::experiment;
 

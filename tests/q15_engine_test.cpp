@@ -15,8 +15,8 @@
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/engine/random.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/scenario.hpp"
 #include "q15_reference.hpp"
 
 namespace {

@@ -15,7 +15,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/dsp/q15_two_rate_regressor.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 #include "q15_reference.hpp"
 
 namespace {

@@ -7,8 +7,8 @@
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/engine/scenario.hpp"
-#include "anc/engine/wiener.hpp"
+#include "anc/sim/scenario.hpp"
+#include "anc/sim/wiener.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;

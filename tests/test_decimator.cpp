@@ -7,7 +7,7 @@
 
 #include "anc/dsp/decimator.hpp"
 #include "anc/dsp/design.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;

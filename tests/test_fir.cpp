@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "anc/dsp/fir.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "anc/dsp/two_rate_regressor.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;

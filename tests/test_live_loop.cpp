@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "anc/engine/engine.hpp"
-#include "anc/engine/random.hpp"
-#include "anc/engine/room.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/room.hpp"
+#include "anc/sim/scenario.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
 #include "live_supervisor.hpp"

@@ -23,8 +23,8 @@
 
 #include "anc/dsp/q15.hpp"
 #include "anc/engine/engine_q15.hpp"
-#include "anc/engine/random.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/scenario.hpp"
 #include "anc/io/config.hpp"
 #include "anc_cli.hpp"
 

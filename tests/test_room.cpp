@@ -8,8 +8,8 @@
 #include <cmath>
 #include <vector>
 
-#include "anc/engine/random.hpp"
-#include "anc/engine/room.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/room.hpp"
 
 namespace {
 
@@ -243,7 +243,7 @@ TEST(Room, InvalidSetupsAreRejected) {
 // anc::PathIdentifier (`anc identify`'s NLMS) against a known plant: the
 // error input answers the probe one block late, e = −(s ∗ y) delayed by B,
 // so the model must converge to s shifted by B samples.
-#include "anc/engine/path_identifier.hpp"
+#include "anc/sim/path_identifier.hpp"
 
 namespace {
 

@@ -37,7 +37,8 @@
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
+#include "layout_policy.hpp"  // engine/src: the internal layout policy
 
 using namespace anc;
 
@@ -421,16 +422,16 @@ TEST(SoaWatchdog, UnstableStepSizeTripsTheSameNodes) {
 }
 
 // Layout::automatic picks the node-major layout exactly from the filter length
-// tap_lanes_min_taps() gives for the node count and the vector width the
+// detail::tap_lanes_min_taps() gives for the node count and the vector width the
 // kernels run (one tap below it: nodes in lanes), for both sample types and
 // every instruction set this CPU runs; and the rule's thresholds are the
-// crossovers README "The optimized paths" lists (f32: 16 lanes of 64 bytes,
+// crossovers docs/performance.md lists (f32: 16 lanes of 64 bytes,
 // 8 of 32; f64: 8 of 64).
 template <class T>
 void check_automatic_layout() {
   for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
     for (std::size_t nodes : {1, 2, 3, 4, 6, 8, 10, 13, 16, 17, 24}) {
-      const std::size_t taps = tap_lanes_min_taps(nodes, simd_vector_bytes(simd), sizeof(T));
+      const std::size_t taps = detail::tap_lanes_min_taps(nodes, simd_vector_bytes(simd), sizeof(T));
       for (std::size_t total : {taps - 1, taps}) {
         EngineConfig c;
         c.mode = Mode::anc_offline;
@@ -457,25 +458,25 @@ TEST(SoaLayout, AutomaticFollowsTheLaneUtilizationRule) {
   check_automatic_layout<double>();
   // f32, AVX-512 (16 lanes): 1, 2, 4, 8, 10, 16 nodes fill 1/8, 2/8, 4/8, 4/8, 5/8, 8/8; 17 nodes need two vectors.
   const std::size_t f = sizeof(float);
-  EXPECT_EQ(tap_lanes_min_taps(1, 64, f), 48u);
-  EXPECT_EQ(tap_lanes_min_taps(2, 64, f), 48u);
-  EXPECT_EQ(tap_lanes_min_taps(4, 64, f), 56u);
-  EXPECT_EQ(tap_lanes_min_taps(8, 64, f), 160u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 64, f), 280u);
-  EXPECT_EQ(tap_lanes_min_taps(16, 64, f), 700u);
-  EXPECT_EQ(tap_lanes_min_taps(17, 64, f), 128u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(1, 64, f), 48u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(2, 64, f), 48u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(4, 64, f), 56u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(8, 64, f), 160u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(10, 64, f), 280u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(16, 64, f), 700u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(17, 64, f), 128u);
   // AVX2 (8 f32 lanes), and f64 on AVX-512 (8 lanes): 10 nodes are more than one vector.
-  EXPECT_EQ(tap_lanes_min_taps(4, 32, f), 24u);
-  EXPECT_EQ(tap_lanes_min_taps(8, 32, f), 48u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 32, f), 64u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(4, 32, f), 24u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(8, 32, f), 48u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(10, 32, f), 64u);
   // f64 on AVX-512 (8 lanes, a row of its own): one node per eighth; 10 nodes are two vectors.
   const std::size_t d = sizeof(double);
-  EXPECT_EQ(tap_lanes_min_taps(1, 64, d), 16u);
-  EXPECT_EQ(tap_lanes_min_taps(4, 64, d), 112u);
-  EXPECT_EQ(tap_lanes_min_taps(8, 64, d), 700u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 64, d), 96u);
-  EXPECT_EQ(tap_lanes_min_taps(4, 32, d), 48u);  // AVX2 f64: 4 lanes all in use, the 32-byte row
+  EXPECT_EQ(detail::tap_lanes_min_taps(1, 64, d), 16u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(4, 64, d), 112u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(8, 64, d), 700u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(10, 64, d), 96u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(4, 32, d), 48u);  // AVX2 f64: 4 lanes all in use, the 32-byte row
   // The generic kernels keep the earlier rule.
-  EXPECT_EQ(tap_lanes_min_taps(1, 0, f), 48u);
-  EXPECT_EQ(tap_lanes_min_taps(10, 0, f), 160u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(1, 0, f), 48u);
+  EXPECT_EQ(detail::tap_lanes_min_taps(10, 0, f), 160u);
 }

@@ -9,7 +9,7 @@
 #include <thread>
 #include <vector>
 
-#include "anc/engine/stream_pipeline.hpp"
+#include "anc/io/stream_pipeline.hpp"
 #include "anc/platform/spsc_queue.hpp"
 
 namespace {

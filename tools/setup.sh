@@ -1,20 +1,37 @@
-# Shared by tools/test and tools/demo: package installation and the build.
-# Sourced, not run.
+# Shared by tools/test, tools/demo and the other tools: package installation
+# and the build. Sourced, not run.
 
-# Debian packages the project needs (build, tests, benchmarks, plots).
-ANC_PACKAGES=(
+# Debian packages, in two sets.
+# The demo set builds and runs the `anc` binary (tools/demo): the compiler,
+# CMake, pkg-config and the libraries anc links (Eigen, libsndfile, PortAudio,
+# the JACK client library, toml++, CLI11, nlohmann-json).
+ANC_DEMO_PACKAGES=(
   build-essential cmake pkg-config
-  libeigen3-dev libgtest-dev libgmock-dev libbenchmark-dev
-  libsndfile1-dev portaudio19-dev libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
-  python3-matplotlib libliquid-dev
-  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
-  jackd2 libjack-jackd2-dev
+  libeigen3-dev libsndfile1-dev portaudio19-dev libjack-jackd2-dev
+  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
 )
+# The test set is what only tools/test (and the benchmark tools) use: the test
+# and benchmark libraries, liquid-dsp for the benchmark's peer row, matplotlib
+# for `anc experiment`'s figures, the cross compilers and qemu of
+# tools/cross-check, the JACK server of the live loopback test, and Clang 19
+# with its sanitizer runtimes, llvm-symbolizer (llvm-19) and format/tidy tools.
+ANC_TEST_PACKAGES=(
+  libgtest-dev libgmock-dev libbenchmark-dev libliquid-dev python3-matplotlib
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
+  jackd2
+  clang-19 libclang-rt-19-dev llvm-19 clang-format-19 clang-tidy-19
+)
+ANC_PACKAGES=("${ANC_DEMO_PACKAGES[@]}" "${ANC_TEST_PACKAGES[@]}")
 
+# anc_install_packages [PACKAGE...]: installs those of the packages (default:
+# both sets) that are missing. Recommended packages are left out: nothing here
+# needs them, and they are most of the download.
 anc_install_packages() {
+  local want=("$@")
+  ((${#want[@]})) || want=("${ANC_PACKAGES[@]}")
   local missing=()
   local p
-  for p in "${ANC_PACKAGES[@]}"; do
+  for p in "${want[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
   done
   if ((${#missing[@]})); then
@@ -22,13 +39,20 @@ anc_install_packages() {
     local sudo=()
     [ "$(id -u)" -eq 0 ] || sudo=(sudo)
     "${sudo[@]}" apt-get update -qq
-    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq "${missing[@]}" >&2
+    DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >&2
   fi
 }
 
-# anc_build BUILD_DIR [cmake args...]
-anc_build() {
+# anc_configure BUILD_DIR [cmake args...]: a Release build unless the args
+# say otherwise.
+anc_configure() {
   local dir=$1; shift
   cmake -S "$here" -B "$dir" -DCMAKE_BUILD_TYPE=Release "$@" >/dev/null
+}
+
+# anc_build BUILD_DIR [cmake args...]: configures and builds every target.
+anc_build() {
+  local dir=$1; shift
+  anc_configure "$dir" "$@"
   cmake --build "$dir" -j "$(nproc)"
 }

@@ -28,10 +28,10 @@ inline double combination_weight(const EngineConfig& c, std::size_t l, std::size
   return c.combination.nodes ? c.combination(l, k) : (l == k ? 1.0 : 0.0);
 }
 
-/// The per-node units of the scalar state `st` of either engine (Engine<T>
-/// and EngineQ15 keep the same members): the two-rate regressors over one
+/// The per-node units of the scalar state `st` (the reference backend of
+/// Engine<T> and EngineQ15 keep the same members): the two-rate regressors over one
 /// storage, the simulated plants (anc_offline), the double-buffered weights
-/// w/φ and h/ψ, e_k and the reset counters, all zero. Set-up only.
+/// w/φ and h/ψ and e_k, all zero. Set-up only.
 template <class State>
 void build_node_units(State& st, const EngineConfig& c) {
   using Reg = typename decltype(st.reg)::value_type;
@@ -70,7 +70,6 @@ void build_node_units(State& st, const EngineConfig& c) {
   st.h = st.hbuf[0].data();
   st.psi = st.hbuf[1].data();
   st.err.assign(st.n, S{});
-  st.resets.assign(st.n, 0);
 }
 
 /// The combine_every schedule, called once per adaptation: true when this

@@ -12,6 +12,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/dsp/q15_two_rate_regressor.hpp"
+#include "anc/engine/validate.hpp"
 #include "engine_common.hpp"
 
 #if defined(__SSE2__)
@@ -84,39 +85,6 @@ ANC_REALTIME void combine_columns_q15(q15_t* out, std::size_t n, const q15_t* ph
     for (std::size_t i = 0; i < len; ++i)
       out[i0 + i] = dsp::sat16(static_cast<std::int64_t>((acc[i] + (std::int32_t{1} << 14)) >> 15));
   }
-}
-
-void check_rows(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
-  if (rows.size() != 1 && rows.size() != nodes)
-    bad(std::string(key) + ": expected 1 row or one per node (" + std::to_string(nodes) + "), got " +
-        std::to_string(rows.size()));
-  for (const auto& r : rows)
-    if (r.empty()) bad(std::string(key) + ": a path needs at least one tap");
-}
-
-/// The configuration checks of Engine<T> that also apply here, plus the Q15 ones.
-void validate_q15(const EngineConfig& c) {
-  if (c.nodes < 1) bad("network.nodes must be >= 1");
-  if (c.fast_taps < 1) bad("filter.fast_taps must be >= 1");
-  if (!(c.mu_fast >= 0.0 && c.mu_fast < 1.0)) bad("filter.mu_fast must be in [0, 1) for kernel q15");
-  if (!(c.mu_slow >= 0.0 && c.mu_slow < 1.0)) bad("filter.mu_slow must be in [0, 1) for kernel q15");
-  if (!(c.epsilon > 0.0 && c.epsilon < 1e6)) bad("filter.epsilon must be in (0, 1e6) for kernel q15");
-  if (!(c.leakage >= 0.0 && c.leakage < 1.0)) bad("filter.leakage must be in [0, 1) for kernel q15");
-  if (c.combine_every < 1) bad("network.combine_every must be >= 1");
-  if (c.decimation < 1) bad("rates.decimation must be >= 1");
-  if (c.phase >= c.decimation) bad("rates.phase must be < rates.decimation");
-  if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
-    bad("filter.post_shift must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
-  if (c.strategy != Strategy::diffusion) bad("network.strategy: only diffusion is supported by kernel q15");
-  if (c.combination.nodes != 0 && c.combination.nodes != c.nodes)
-    bad("network: combination matrix size differs from network.nodes");
-  if (c.mode == Mode::anc_offline && c.secondary.empty())
-    bad("paths.secondary is required for ANC with a simulated plant");
-  if (!c.secondary.empty()) check_rows(c.secondary, c.nodes, "paths.secondary");
-  if (!c.secondary_model.empty()) check_rows(c.secondary_model, c.nodes, "paths.secondary_model");
-  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
-    bad("paths.secondary_model is required for live ANC");
-  if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0)) bad("watchdog limits must be > 0");
 }
 
 /// Converts taps to Q15, naming the key, node and tap of a value that does not fit.
@@ -329,7 +297,7 @@ struct EngineQ15::State {
 };
 
 EngineQ15::EngineQ15(const EngineConfig& config) {
-  validate_q15(config);
+  validate_config(config, SampleFormat::q15);
   auto s = std::make_unique<State>(config);
   State& st = *s;
   const EngineConfig& c = st.cfg;
@@ -375,6 +343,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   }
 
   detail::build_node_units(st, c);
+  st.resets.assign(st.n, 0);
   st.sat.assign(st.n, 0);
   st.acc_e.assign(st.n, 0);
   st.acc_d.assign(st.n, 0);

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace anc {
 namespace {

@@ -83,17 +83,16 @@ constexpr bool kPermuteCombine = false;
 /// Otherwise the fused adapt-combine runs in two phases: all φ rows to
 /// scratch, then the combine broadcasts φ lanes from scratch, whose stores
 /// have retired by then. (The permute paths are used at every filter length:
-/// with the helper-lane slot combine they measured faster at N = 1..16,
-/// M1 + M2 = 96..320.)
+/// with the helper-lane slot combine they are the faster ones at N = 1..16,
+/// M1 + M2 = 96..320; docs/performance.md.)
 /// With permutes, the φ rows still go to scratch first, and of each group of 8
 /// rows kPermuteRows broadcast lane l by a permute, the rest by a broadcast
 /// load (combine_rows_mixed): that splits the work between the shuffle and the
-/// load ports (measured on Zen 5, paper sizes N = 10: 4 of 8 is best, ~4 %
-/// faster than all-permute; 2 or 6 are slower).
+/// load ports (4 of 8 is the best split on Zen 5; docs/performance.md).
 /// The broadcast loads of a row just stored wait for the store to commit (a
 /// wide store does not forward to a narrow load): a fixed latency on the
-/// sample-to-sample chain, which only pays off for longer neighbour lists
-/// (N = 1: 63 → 78 ns/sample with it); below this many, all-permute.
+/// sample-to-sample chain, which only pays off for longer neighbour lists;
+/// below this many, all-permute.
 constexpr bool kMixedCombine = true;
 #ifndef ANC_SOA_MIXED_MIN
 #  define ANC_SOA_MIXED_MIN 6
@@ -563,9 +562,8 @@ struct Kernel {
     std::size_t f0 = 0;
     // Transposed back W frames at a time and stored in 16-byte pieces: the
     // planar rows are only 16-byte aligned, and whole-vector stores across
-    // cache lines measured slower than the scalar copies (130–146 against
-    // 118 ns/sample, paper sizes, N = 10); the pieces are faster than both
-    // (same-round A/B: 110.8 → 107.5 ns/sample).
+    // cache lines are slower than the scalar copies; the pieces are faster
+    // than both (docs/performance.md).
     if constexpr (kVectorTranspose) {
       auto group = [&](const T* src, T* data, std::size_t stride, std::size_t fg) {
         V<T> r[W];

@@ -111,8 +111,7 @@ inline bool finite(T v) noexcept {
 /// history windows move by one entry per frame), read by aligned loads and
 /// one two-source permute per vector (AVX-512: vpermt2ps/pd), instead of a
 /// 64-byte load across two cache lines, which costs about two loads
-/// (measured on this VM: a dot product with one such operand streams 4.0
-/// loads/ns, with both aligned 6.3). The vectors are the values the unaligned
+/// (docs/performance.md). The vectors are the values the unaligned
 /// load gives (the dot products are bit for bit those of dot_acc). Reads up to one vector past the
 /// window (every line has a pad unit of slack after its room). Other builds:
 /// unaligned loads (AVX2 has no two-source variable permute).
@@ -579,8 +578,7 @@ struct TapsKernel {
   /// in reverse, and the next frame's plant history is summed at the end
   /// where the next frame starts: a frame begins with what the previous one
   /// touched last. The chunks are independent and the y partial sums are kept
-  /// per chunk and added in order, so the order changes no bit. Large sizes:
-  /// 890 → 815 ns/sample.
+  /// per chunk and added in order, so the order changes no bit.
   ///
   /// Everything is hoisted into locals: the vector stores are memcpys, which
   /// the compiler must assume may alias the core.

@@ -16,7 +16,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
-#include "anc/engine/stream_pipeline.hpp"
+#include "anc/io/stream_pipeline.hpp"
 
 namespace anc::io {
 namespace {

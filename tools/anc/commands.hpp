@@ -6,6 +6,9 @@
 
 namespace anc::cli {
 
+/// Parses argv, runs the chosen subcommand and returns the exit status.
+int run(int argc, char** argv);
+
 void add_demo(CLI::App& app);
 void add_experiment(CLI::App& app);
 void add_devices(CLI::App& app);

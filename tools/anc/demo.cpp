@@ -21,8 +21,8 @@
 #include <vector>
 
 #include "anc/engine/engine.hpp"
-#include "anc/engine/scenario.hpp"
-#include "anc/engine/wiener.hpp"
+#include "anc/sim/scenario.hpp"
+#include "anc/sim/wiener.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
 #include "anc/io/sound_file.hpp"

@@ -2,7 +2,7 @@
 // default rate), for choosing `anc live --device`.
 #include <cstdio>
 
-#include "anc/platform/audio_stream.hpp"
+#include "anc/audio/audio_stream.hpp"
 #include "commands.hpp"
 
 namespace anc::cli {
@@ -10,7 +10,7 @@ namespace anc::cli {
 void add_devices(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("devices", "List audio host APIs and devices (PortAudio)");
   cmd->callback([] {
-    platform::AudioSystem system;
+    audio::AudioSystem system;
     std::printf("host APIs:\n");
     for (const auto& h : system.host_apis())
       std::printf("  %d  %-28s %d device(s), default in %d, out %d\n", h.index, h.name.c_str(), h.device_count,

@@ -23,7 +23,7 @@
 #include <thread>
 #include <vector>
 
-#include "anc/engine/experiment.hpp"
+#include "anc/sim/experiment.hpp"
 #include "commands.hpp"
 
 #ifndef ANC_SOURCE_DIR

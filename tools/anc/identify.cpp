@@ -13,9 +13,9 @@
 #include <thread>
 #include <vector>
 
-#include "anc/engine/path_identifier.hpp"
+#include "anc/sim/path_identifier.hpp"
 #include "anc/io/taps_file.hpp"
-#include "anc/platform/audio_stream.hpp"
+#include "anc/audio/audio_stream.hpp"
 #include "commands.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
@@ -30,12 +30,12 @@ struct IdentifyOptions {
 
 /// Runs the identifier in the PortAudio callback: inputs x_1…x_N (unused)
 /// then e_1…e_N, outputs y_1…y_N.
-class IdentifyProcessor final : public platform::BlockProcessor {
+class IdentifyProcessor final : public audio::BlockProcessor {
  public:
   IdentifyProcessor(std::size_t nodes, const IdentifySettings& s, std::uint64_t samples)
       : id_({nodes, s.taps, s.level, s.mu, s.mu_final, s.seed, samples}), n_(nodes), e_(nodes), y_(nodes) {}
 
-  ANC_REALTIME void process(platform::PlanarIn in, platform::PlanarOut out, std::size_t frames) noexcept override {
+  ANC_REALTIME void process(audio::PlanarIn in, audio::PlanarOut out, std::size_t frames) noexcept override {
     for (std::size_t k = 0; k < n_; ++k) {
       e_[k] = in.data + (n_ + k) * in.stride;
       y_[k] = out.data + k * out.stride;
@@ -56,7 +56,7 @@ void run_identify(const IdentifyOptions& o) {
   const IdentifySettings& s = lc.identify;
   const std::size_t n = lc.run.engine.nodes;
   const double seconds = o.seconds > 0 ? o.seconds : s.seconds;
-  platform::AudioSystem audio(s.client_name);
+  audio::AudioSystem audio(s.client_name);
   const std::string dev_spec = o.device.empty() ? lc.live.device : o.device;
   const int device = audio.find_device(dev_spec, static_cast<int>(2 * n), static_cast<int>(n));
   double rate = lc.sample_rate;
@@ -64,13 +64,13 @@ void run_identify(const IdentifyOptions& o) {
     if (d.index == device && rate <= 0.0) rate = d.default_rate;
   const auto total = static_cast<std::uint64_t>(seconds * rate);
   IdentifyProcessor proc(n, s, total);
-  platform::StreamOptions so;
+  audio::StreamOptions so;
   so.device = device;
   so.sample_rate = rate;
   so.inputs = static_cast<int>(2 * n);
   so.outputs = static_cast<int>(n);
   so.frames_per_block = lc.live.frames_per_block;
-  platform::DuplexStream stream(audio, so, proc);
+  audio::DuplexStream stream(audio, so, proc);
   install_stop_signals();
   std::fprintf(stderr, "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz; waiting for signal on the error inputs\n",
                n, s.level, s.taps, seconds, rate);
@@ -79,7 +79,7 @@ void run_identify(const IdentifyOptions& o) {
   bool announced = false;
   while (!proc.identifier().finished()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    platform::CallbackRecord r;
+    audio::CallbackRecord r;
     while (stream.records().try_pop(r)) {
     }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -19,8 +19,9 @@
 #include <thread>
 #include <vector>
 
-#include "anc/platform/audio_stream.hpp"
+#include "anc/audio/audio_stream.hpp"
 #include "commands.hpp"
+#include "engine_processor.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
 #include "live_report.hpp"
@@ -86,7 +87,7 @@ struct DeviceChoice {
   std::string name;
 };
 
-DeviceChoice choose_device(platform::AudioSystem& audio, const LiveConfig& lc, std::size_t n) {
+DeviceChoice choose_device(audio::AudioSystem& audio, const LiveConfig& lc, std::size_t n) {
   DeviceChoice d;
   d.device = audio.find_device(lc.live.device, static_cast<int>(2 * n), static_cast<int>(n));
   d.rate = lc.sample_rate;
@@ -98,8 +99,8 @@ DeviceChoice choose_device(platform::AudioSystem& audio, const LiveConfig& lc, s
   return d;
 }
 
-platform::StreamOptions stream_options(const LiveConfig& lc, const DeviceChoice& d, std::size_t n) {
-  platform::StreamOptions so;
+audio::StreamOptions stream_options(const LiveConfig& lc, const DeviceChoice& d, std::size_t n) {
+  audio::StreamOptions so;
   so.device = d.device;
   so.sample_rate = d.rate;
   so.inputs = static_cast<int>(2 * n);
@@ -173,7 +174,7 @@ class LiveSession {
       stop_reason_ = "the adaptation diverged " + std::to_string(supervisor_.recoveries()) + " times and ANC was left off";
       exit_code_ = 1;
     }
-    platform::CallbackRecord r;
+    audio::CallbackRecord r;
     while (stream_.records().try_pop(r)) callback_us_.push_back(r.us);
     return result();
   }
@@ -190,7 +191,7 @@ class LiveSession {
   }
 
   void drain_callbacks() {
-    platform::CallbackRecord r;
+    audio::CallbackRecord r;
     while (stream_.records().try_pop(r)) {
       frames_ += r.frames;
       period_ = r.frames;
@@ -424,10 +425,10 @@ class LiveSession {
   EngineConfig& c_;
   std::size_t n_;
   Engine<float> engine_;
-  platform::AudioSystem audio_;
+  audio::AudioSystem audio_;
   DeviceChoice dev_;
-  platform::EngineProcessor processor_;
-  platform::DuplexStream stream_;
+  EngineProcessor processor_;
+  audio::DuplexStream stream_;
   LiveSupervisor supervisor_;
 
   std::ostringstream csv_;

@@ -1,5 +1,5 @@
 // `anc plant`: the virtual acoustic room (anc::Room, engine/room.hpp) as a
-// JACK client (platform::JackClient). Ports: x_1…x_N, e_1…e_N (outputs),
+// JACK client (audio::JackClient). Ports: x_1…x_N, e_1…e_N (outputs),
 // y_1…y_N (inputs).
 //
 // The plant first runs alone for [plant] anc_off_seconds (ANC off: e = d, the
@@ -25,12 +25,12 @@
 #include <thread>
 #include <vector>
 
-#include "anc/engine/random.hpp"
-#include "anc/engine/room.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/room.hpp"
+#include "anc/sim/scenario.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/toml_section.hpp"
-#include "anc/platform/jack_client.hpp"
+#include "anc/audio/jack_client.hpp"
 #include "anc/platform/spsc_queue.hpp"
 #include "commands.hpp"
 #include "json_report.hpp"
@@ -120,7 +120,7 @@ PlantConfig load_plant_config(const std::string& path) {
 
 /// The JACK callback's work: outputs x_1, e_1, x_2, e_2, … (registration
 /// order), inputs y_1…y_N; one RoomBlock per period to the report thread.
-class RoomProcessor final : public platform::JackProcessor {
+class RoomProcessor final : public audio::JackProcessor {
  public:
   explicit RoomProcessor(Room& room) : room_(room), blocks_(1 << 14) {}
   ANC_REALTIME void process(std::span<const float* const> in, std::span<float* const> out,
@@ -144,7 +144,7 @@ class RoomProcessor final : public platform::JackProcessor {
 
 /// Connects the plant to the engine client `engine` (idempotent); returns
 /// false if the engine lacks ports.
-bool wire_engine(platform::JackClient& jc, const std::string& engine, std::size_t n, std::string& problem) {
+bool wire_engine(audio::JackClient& jc, const std::string& engine, std::size_t n, std::string& problem) {
   // PortAudio's JACK ports are numbered from 0.
   const auto in_name = [&](std::size_t j) { return engine + ":in_" + std::to_string(j); };
   const auto out_name = [&](std::size_t j) { return engine + ":out_" + std::to_string(j); };
@@ -192,10 +192,10 @@ int load_source_file(PlantConfig& c) {
 }
 
 /// The JACK client, its rate checked against plant.sample_rate and the file's.
-std::unique_ptr<platform::JackClient> open_client(const PlantConfig& c, const std::string& config_path, int file_rate) {
-  std::unique_ptr<platform::JackClient> jc;
+std::unique_ptr<audio::JackClient> open_client(const PlantConfig& c, const std::string& config_path, int file_rate) {
+  std::unique_ptr<audio::JackClient> jc;
   try {
-    jc = std::make_unique<platform::JackClient>(c.client_name);
+    jc = std::make_unique<audio::JackClient>(c.client_name);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(std::string("anc plant: ") + e.what());
   }
@@ -210,7 +210,7 @@ std::unique_ptr<platform::JackClient> open_client(const PlantConfig& c, const st
 }
 
 /// Registers x_k, e_k (outputs) and y_k (inputs) per node and starts the callback.
-void activate_ports(platform::JackClient& jc, std::size_t n, RoomProcessor& proc) {
+void activate_ports(audio::JackClient& jc, std::size_t n, RoomProcessor& proc) {
   try {
     for (std::size_t k = 0; k < n; ++k) {
       const std::string i = std::to_string(k + 1);
@@ -229,7 +229,7 @@ void activate_ports(platform::JackClient& jc, std::size_t n, RoomProcessor& proc
 /// conditions. Only this thread touches it.
 class PlantLoop {
  public:
-  PlantLoop(const PlantConfig& c, platform::JackClient& jc, RoomProcessor& proc, double rate, std::size_t period)
+  PlantLoop(const PlantConfig& c, audio::JackClient& jc, RoomProcessor& proc, double rate, std::size_t period)
       : c_(c), jc_(jc), proc_(proc), n_(c.room.nodes), rate_(rate), period_(period), self_(jc.name()),
         stats_(n_, rate, c.report_interval, c.anc_off_seconds) {}
 
@@ -318,7 +318,7 @@ class PlantLoop {
   Json timeline_json() const;
 
   const PlantConfig& c_;
-  platform::JackClient& jc_;
+  audio::JackClient& jc_;
   RoomProcessor& proc_;
   std::size_t n_;
   double rate_;         // the server's, read at the start
@@ -391,7 +391,7 @@ void run_plant(const PlantOptions& o) {
   PlantConfig c = load_plant_config(o.config);
   const std::size_t n = c.room.nodes;
   const int file_rate = load_source_file(c);
-  const std::unique_ptr<platform::JackClient> jc = open_client(c, o.config, file_rate);
+  const std::unique_ptr<audio::JackClient> jc = open_client(c, o.config, file_rate);
   const double rate = jc->sample_rate();
   const std::size_t period = jc->period();
   c.room.sample_rate = rate;

@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "anc/engine/stream_pipeline.hpp"
+#include "anc/io/stream_pipeline.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
 #include "commands.hpp"

@@ -18,6 +18,7 @@
 #include <cstring>
 
 #include "anc/platform/rt_check.hpp"
+#include "commands.hpp"
 
 extern "C" {
 void* __libc_malloc(size_t);
@@ -117,3 +118,6 @@ int __wrap_pthread_cond_wait(pthread_cond_t* c, pthread_mutex_t* m) {
   return __real_pthread_cond_wait(c, m);
 }
 }
+
+// The checked build of the tool: the same subcommands, with the hooks above.
+int main(int argc, char** argv) { return anc::cli::run(argc, argv); }

@@ -84,7 +84,7 @@ struct EngineConfig {
   // (arm_lms_q15's postShift), 0 <= p <= 7.
   int q15_post_shift = 2;
   // Implementation (internal; the paths give the same outputs within rounding,
-  // see README.md, "Performance").
+  // see docs/performance.md).
   /// true: the scalar reference path (one node after the other), kept as the
   /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
   bool reference = false;
@@ -100,36 +100,14 @@ struct EngineConfig {
   /// Layout of the optimized path. node_lanes: structure of arrays, the
   /// vector lanes run nodes (soa-*); tap_lanes: node-major, the lanes run
   /// taps, sparse combine (taps-*; diffusion only, no bit-exact variant);
-  /// automatic: tap_lanes when fast_taps + slow_taps reaches
-  /// tap_lanes_min_taps() for the node count and the vector width the CPU
-  /// runs, where it supports the configuration, else node_lanes.
+  /// automatic: tap_lanes from a filter length (M1 + M2) that depends on the
+  /// node count and the vector width the CPU runs (an internal, measured
+  /// policy: docs/performance.md), where it supports the configuration, else
+  /// node_lanes.
   enum class Layout : std::uint8_t { automatic, node_lanes, tap_lanes };
   Layout layout = Layout::automatic;
 };
 
-/// The filter length (M1 + M2) from which Layout::automatic picks tap_lanes
-/// for `nodes` nodes with samples of `sample_bytes` in vectors of
-/// `vector_bytes` (64: AVX-512, 32: AVX2, 0: the generic kernels). The
-/// nodes-in-lanes layout costs about the same for any node count up to one
-/// vector of lanes and the node-major one grows with it, so the crossover
-/// rises with the fraction of the lanes in use (by eighths, rounded up);
-/// beyond one vector the nodes-in-lanes layout loses its one-vector paths
-/// and the crossover drops. Crossovers measured at B = 64 (README, "The
-/// optimized paths"): f32 on both widths, f64 on 64 bytes (f64 on 32 bytes
-/// uses the f32 row); the generic kernels keep the earlier rule (160, and
-/// 48 for one node).
-constexpr std::size_t tap_lanes_min_taps(std::size_t nodes, std::size_t vector_bytes,
-                                         std::size_t sample_bytes) noexcept {
-  constexpr std::size_t f32_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
-  constexpr std::size_t f64_64[9] = {16, 32, 104, 112, 320, 480, 600, 700, 96};
-  constexpr std::size_t any_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
-  if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0)
-    return nodes == 1 ? 48 : 160;
-  const std::size_t lanes = vector_bytes / sample_bytes;
-  const std::size_t row = nodes > lanes ? 8 : (8 * nodes + lanes - 1) / lanes - 1;
-  if (vector_bytes == 32) return any_32[row];
-  return sample_bytes == 8 ? f64_64[row] : f32_64[row];
-}
 /// The vector width in bytes (64, 32, or 0 for the generic kernels) that the
 /// optimized path runs for `simd` on this CPU.
 std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept;

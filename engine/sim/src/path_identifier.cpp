@@ -1,4 +1,4 @@
-#include "anc/engine/path_identifier.hpp"
+#include "anc/sim/path_identifier.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -27,7 +27,7 @@
 #include "anc/dsp/delay_line.hpp"
 #include "anc/dsp/fir.hpp"
 #include "anc/dsp/realtime.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace anc {
 

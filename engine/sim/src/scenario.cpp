@@ -1,4 +1,4 @@
-#include "anc/engine/scenario.hpp"
+#include "anc/sim/scenario.hpp"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "anc/engine/room.hpp"
+#include "anc/sim/room.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "anc/engine/experiment.hpp"
+#include "anc/sim/experiment.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -13,8 +13,8 @@
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/engine/engine_q15.hpp"
-#include "anc/engine/random.hpp"
-#include "anc/engine/wiener.hpp"
+#include "anc/dsp/random.hpp"
+#include "anc/sim/wiener.hpp"
 
 namespace anc::experiment {
 namespace {

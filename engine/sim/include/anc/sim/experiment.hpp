@@ -22,7 +22,7 @@
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/engine/scenario.hpp"
+#include "anc/sim/scenario.hpp"
 
 namespace anc::experiment {
 

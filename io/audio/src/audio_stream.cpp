@@ -1,4 +1,4 @@
-#include "anc/platform/audio_stream.hpp"
+#include "anc/audio/audio_stream.hpp"
 
 #include <portaudio.h>
 #if __has_include(<pa_jack.h>)
@@ -18,7 +18,7 @@
 #include "anc/platform/denormals.hpp"
 #include "anc/platform/rt_check.hpp"
 
-namespace anc::platform {
+namespace anc::audio {
 namespace {
 
 void check(PaError err, const std::string& what) {
@@ -122,29 +122,6 @@ int AudioSystem::find_device(const std::string& spec, int inputs, int outputs) c
   return found->index;
 }
 
-EngineProcessor::EngineProcessor(Engine<float>& engine) noexcept
-    : engine_(engine), nodes_(engine.config().nodes) {}
-
-void EngineProcessor::process(PlanarIn in, PlanarOut out, std::size_t frames) noexcept {
-  BlockIo<float> io;
-  io.frames = frames;
-  io.x = {in.data, in.stride};
-  io.d = {in.data + nodes_ * in.stride, in.stride};  // anc_live: d carries the measured e
-  io.y = {out.data, out.stride};
-  engine_.process(io);
-  std::uint64_t bad = 0;
-  for (std::size_t k = 0; k < nodes_; ++k) {
-    float* y = out.data + k * out.stride;
-    for (std::size_t i = 0; i < frames; ++i) {
-      if (!std::isfinite(y[i])) {
-        y[i] = 0.f;
-        ++bad;
-      }
-    }
-  }
-  if (bad) nonfinite_.fetch_add(bad, std::memory_order_relaxed);
-}
-
 DuplexStream::DuplexStream(const AudioSystem&, const StreamOptions& options, BlockProcessor& processor)
     : options_(options),
       processor_(processor),
@@ -194,10 +171,10 @@ void DuplexStream::stop() {
 bool DuplexStream::active() const { return Pa_IsStreamActive(static_cast<PaStream*>(stream_)) == 1; }
 
 int DuplexStream::callback(const float* in, float* out, unsigned long frames, unsigned long status) noexcept {
-  rt_enter();
+  platform::rt_enter();
   const auto t0 = std::chrono::steady_clock::now();
   {
-    ScopedNoDenormals no_denormals;
+    platform::ScopedNoDenormals no_denormals;
     const std::size_t ni = static_cast<std::size_t>(options_.inputs);
     const std::size_t no = static_cast<std::size_t>(options_.outputs);
     const std::size_t stride = options_.max_frames;
@@ -224,8 +201,8 @@ int DuplexStream::callback(const float* in, float* out, unsigned long frames, un
   r.status = static_cast<std::uint32_t>(status);
   r.us = std::chrono::duration<float, std::micro>(std::chrono::steady_clock::now() - t0).count();
   if (!records_.try_push(r)) dropped_.fetch_add(1, std::memory_order_relaxed);
-  rt_exit();
+  platform::rt_exit();
   return paContinue;
 }
 
-}  // namespace anc::platform
+}  // namespace anc::audio

@@ -8,7 +8,7 @@
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace anc {
 

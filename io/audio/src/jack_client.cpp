@@ -1,4 +1,4 @@
-#include "anc/platform/jack_client.hpp"
+#include "anc/audio/jack_client.hpp"
 
 #include <jack/jack.h>
 
@@ -7,7 +7,7 @@
 
 #include "anc/platform/denormals.hpp"
 
-namespace anc::platform {
+namespace anc::audio {
 namespace {
 
 jack_client_t* jc(void* c) { return static_cast<jack_client_t*>(c); }
@@ -79,7 +79,7 @@ void JackClient::deactivate() {
 }
 
 int JackClient::on_process(std::uint32_t frames) noexcept {
-  ScopedNoDenormals no_denormals;
+  platform::ScopedNoDenormals no_denormals;
   for (std::size_t i = 0; i < in_ports_.size(); ++i)
     in_buf_[i] = static_cast<const float*>(jack_port_get_buffer(jp(in_ports_[i]), frames));
   for (std::size_t i = 0; i < out_ports_.size(); ++i)
@@ -127,4 +127,4 @@ bool JackClient::connect_only_destination(const std::string& src, const std::str
   return true;
 }
 
-}  // namespace anc::platform
+}  // namespace anc::audio

@@ -1,4 +1,4 @@
-#include "anc/engine/wiener.hpp"
+#include "anc/sim/wiener.hpp"
 
 #include <Eigen/Dense>
 #include <stdexcept>

@@ -18,7 +18,7 @@
 #include <vector>
 
 #include "anc/dsp/realtime.hpp"
-#include "anc/engine/random.hpp"
+#include "anc/dsp/random.hpp"
 
 namespace anc {
 

@@ -1,5 +1,5 @@
 // A JACK client with planar float ports that runs a JackProcessor in its
-// process callback (target anc::platform_audio, which links libjack). Used by
+// process callback (target anc::audio, which links libjack). Used by
 // `anc plant`; the PortAudio stream (audio_stream.hpp) is the engine's side.
 //
 // Real-time contract of the callback: it flushes denormals, fetches each
@@ -20,7 +20,7 @@
 
 #include "anc/dsp/realtime.hpp"
 
-namespace anc::platform {
+namespace anc::audio {
 
 /// What the JACK callback runs: `in` and `out` are the registered input and
 /// output ports' buffers, in registration order, `frames` samples each.
@@ -82,4 +82,4 @@ class JackClient {
   std::atomic<bool> shutdown_{false};
 };
 
-}  // namespace anc::platform
+}  // namespace anc::audio

@@ -1,6 +1,7 @@
-// PortAudio duplex stream that runs a block processor (normally the ANC
-// engine) in the audio callback. Target anc::platform_audio (links PortAudio);
-// the rest of anc::platform stays header-only.
+// PortAudio duplex stream that runs a block processor in the audio callback.
+// Target anc::audio (links PortAudio). It knows nothing of the engine: the
+// caller hands it a BlockProcessor (tools/anc/engine_processor.hpp adapts the
+// engine to it).
 //
 // Real-time contract of the callback: it flushes denormals
 // (ScopedNoDenormals), deinterleaves the device's input into preallocated
@@ -21,10 +22,9 @@
 #include <vector>
 
 #include "anc/dsp/realtime.hpp"
-#include "anc/engine/engine.hpp"
 #include "anc/platform/spsc_queue.hpp"
 
-namespace anc::platform {
+namespace anc::audio {
 
 struct HostApiInfo {
   int index = 0;
@@ -79,20 +79,6 @@ class BlockProcessor {
   ANC_REALTIME virtual void process(PlanarIn in, PlanarOut out, std::size_t frames) noexcept = 0;
 };
 
-/// Runs Engine<float> in anc_live mode: inputs x_1…x_N then e_1…e_N, outputs
-/// y_1…y_N. Counts non-finite output samples (the engine promises none).
-class EngineProcessor final : public BlockProcessor {
- public:
-  explicit EngineProcessor(Engine<float>& engine) noexcept;
-  ANC_REALTIME void process(PlanarIn in, PlanarOut out, std::size_t frames) noexcept override;
-  std::uint64_t nonfinite_outputs() const noexcept { return nonfinite_.load(std::memory_order_relaxed); }
-
- private:
-  Engine<float>& engine_;
-  std::size_t nodes_;
-  std::atomic<std::uint64_t> nonfinite_{0};
-};
-
 /// One record per callback, for the non-real-time side.
 struct CallbackRecord {
   std::uint64_t index = 0;  // callback number
@@ -122,7 +108,7 @@ class DuplexStream {
   void stop();  // idempotent; waits for the last callback
   bool active() const;
 
-  SpscQueue<CallbackRecord>& records() noexcept { return records_; }
+  platform::SpscQueue<CallbackRecord>& records() noexcept { return records_; }
   std::uint64_t callbacks() const noexcept { return callbacks_.load(std::memory_order_relaxed); }
   std::uint64_t xruns() const noexcept { return xruns_.load(std::memory_order_relaxed); }
   std::uint64_t oversize() const noexcept { return oversize_.load(std::memory_order_relaxed); }
@@ -138,10 +124,10 @@ class DuplexStream {
   StreamOptions options_;
   BlockProcessor& processor_;
   std::vector<float> in_planar_, out_planar_;
-  SpscQueue<CallbackRecord> records_;
+  platform::SpscQueue<CallbackRecord> records_;
   std::atomic<std::uint64_t> callbacks_{0}, xruns_{0}, oversize_{0}, dropped_{0};
   void* stream_ = nullptr;
   double input_latency_ = 0.0, output_latency_ = 0.0;
 };
 
-}  // namespace anc::platform
+}  // namespace anc::audio

@@ -1,0 +1,102 @@
+#include "anc/engine/validate.hpp"
+
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "anc/dsp/q15_lms.hpp"  // kQ15MaxPostShift
+
+namespace anc {
+namespace {
+
+using Issue = std::optional<ConfigIssue>;
+
+Issue issue(std::string key, std::string message) { return ConfigIssue{std::move(key), std::move(message)}; }
+
+Issue check_paths(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
+  if (rows.size() != 1 && rows.size() != nodes)
+    return issue(key, std::string(key) + ": expected 1 row or one per node (" + std::to_string(nodes) + "), got " +
+                          std::to_string(rows.size()));
+  for (const auto& r : rows) {
+    if (r.empty()) return issue(key, std::string(key) + ": a path needs at least one tap");
+    for (double v : r)
+      if (!std::isfinite(v)) return issue(key, std::string(key) + ": taps must be finite");
+  }
+  return {};
+}
+
+Issue check_combination(const EngineConfig& c) {
+  if (c.combination.nodes == 0) return {};
+  if (c.combination.nodes != c.nodes)
+    return issue("network.combination", "network: combination matrix size differs from network.nodes");
+  for (std::size_t k = 0; k < c.nodes; ++k) {
+    double sum = 0.0;
+    for (std::size_t l = 0; l < c.nodes; ++l) {
+      if (c.combination(l, k) < 0.0)
+        return issue("network.combination", "network: combination weights must be non-negative");
+      sum += c.combination(l, k);
+    }
+    if (std::abs(sum - 1.0) > 1e-9)
+      return issue("network.combination", "network: combination matrix columns must sum to 1");
+  }
+  return {};
+}
+
+/// Steps, ε and leakage: any finite non-negative value in floating point;
+/// what Q15 can hold for the fixed-point engine.
+Issue check_steps(const EngineConfig& c, SampleFormat f) {
+  if (f == SampleFormat::q15) {
+    if (!(c.mu_fast >= 0.0 && c.mu_fast < 1.0))
+      return issue("filter.mu_fast", "filter.mu_fast must be in [0, 1) for kernel q15");
+    if (!(c.mu_slow >= 0.0 && c.mu_slow < 1.0))
+      return issue("filter.mu_slow", "filter.mu_slow must be in [0, 1) for kernel q15");
+    if (!(c.epsilon > 0.0 && c.epsilon < 1e6))
+      return issue("filter.epsilon", "filter.epsilon must be in (0, 1e6) for kernel q15");
+    if (!(c.leakage >= 0.0 && c.leakage < 1.0))
+      return issue("filter.leakage", "filter.leakage must be in [0, 1) for kernel q15");
+    if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
+      return issue("filter.post_shift", "filter.post_shift must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
+    if (c.strategy != Strategy::diffusion)
+      return issue("network.strategy", "network.strategy: only diffusion is supported by kernel q15");
+    return {};
+  }
+  if (!(c.mu_fast >= 0.0) || !std::isfinite(c.mu_fast))
+    return issue("filter.mu_fast", "filter.mu_fast must be finite and >= 0");
+  if (!(c.mu_slow >= 0.0) || !std::isfinite(c.mu_slow))
+    return issue("filter.mu_slow", "filter.mu_slow must be finite and >= 0");
+  if (!(c.epsilon > 0.0)) return issue("filter.epsilon", "filter.epsilon must be > 0");
+  if (!(c.leakage >= 0.0) || !std::isfinite(c.leakage))
+    return issue("filter.leakage", "filter.leakage must be finite and >= 0");
+  return {};
+}
+
+}  // namespace
+
+std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat f) {
+  if (c.nodes < 1) return issue("network.nodes", "network.nodes must be >= 1");
+  if (c.fast_taps < 1) return issue("filter.fast_taps", "filter.fast_taps must be >= 1");
+  if (Issue i = check_steps(c, f)) return i;
+  if (c.combine_every < 1) return issue("network.combine_every", "network.combine_every must be >= 1");
+  if (c.decimation < 1) return issue("rates.decimation", "rates.decimation must be >= 1");
+  if (c.phase >= c.decimation) return issue("rates.phase", "rates.phase must be < rates.decimation");
+  for (double v : c.decimator_coeffs)
+    if (!std::isfinite(v)) return issue("rates.decimator_coeffs", "rates.decimator_coeffs must be finite");
+  if (Issue i = check_combination(c)) return i;
+  if (c.mode == Mode::anc_offline && c.secondary.empty())
+    return issue("paths.secondary", "paths.secondary is required for ANC with a simulated plant");
+  if (!c.secondary.empty())
+    if (Issue i = check_paths(c.secondary, c.nodes, "paths.secondary")) return i;
+  if (!c.secondary_model.empty())
+    if (Issue i = check_paths(c.secondary_model, c.nodes, "paths.secondary_model")) return i;
+  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
+    return issue("paths.secondary_model", "paths.secondary_model is required for live ANC");
+  if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0))
+    return issue("", "watchdog limits must be > 0");
+  return {};
+}
+
+void validate_config(const EngineConfig& c, SampleFormat f) {
+  if (auto i = find_config_issue(c, f)) throw std::invalid_argument(i->message);
+}
+
+}  // namespace anc

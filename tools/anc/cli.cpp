@@ -1,0 +1,40 @@
+// The `anc` command line: registers every subcommand and maps errors to exit
+// statuses (2 = usage, 1 = anything else, each reported as one line).
+#include <cstdio>
+#include <exception>
+
+#include "commands.hpp"
+
+namespace anc::cli {
+
+int run(int argc, char** argv) {
+  CLI::App app{"anc: diffusion multi-rate LMS active noise control over acoustic sensor networks"};
+  app.require_subcommand(1);
+  add_demo(app);
+  add_experiment(app);
+  add_devices(app);
+  add_live(app);
+  add_identify(app);
+  add_plant(app);
+  add_process(app);
+  add_bench(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::RuntimeError& e) {  // a subcommand's own exit status
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    // A usage error: one line, like every other error of the tool.
+    std::fprintf(stderr, "anc: error: %s (see 'anc --help')\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "anc: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace anc::cli
