@@ -5,6 +5,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 add_library(anc_sim
   src/experiment.cpp
+  src/experiment_e1.cpp
+  src/experiment_e3.cpp
   src/path_identifier.cpp
   src/room.cpp
   src/scenario.cpp
@@ -15,5 +17,5 @@ target_link_libraries(anc_sim PUBLIC anc::engine PRIVATE Eigen3::Eigen Threads::
 # GCC 12 reports false -Wmaybe-uninitialized inside its AVX-512 intrinsic
 # headers when Eigen is built with -march=native (ANC_NATIVE) on AVX-512 hosts.
 if(ANC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_property(SOURCE src/wiener.cpp src/experiment.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  set_property(SOURCE src/wiener.cpp src/experiment.cpp src/experiment_e1.cpp src/experiment_e3.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()

@@ -55,6 +55,17 @@ void fill_options(CoreOptions<T>& c, const SoaShape& sh, double* acc_e, double* 
   c.acc_d = acc_d;
 }
 
+/// One history line of the core to size: its window length and whether the
+/// configuration uses it.
+template <class T>
+struct SoaWant {
+  SoaLine<T>* line;
+  std::size_t len;
+  bool used;
+};
+
+struct SlotPlan;  // soa_core.cpp
+
 template <class T>
 class SoaStore {
  public:
@@ -73,7 +84,13 @@ class SoaStore {
   std::vector<unsigned char> slot_idx_, fold_idx_, fold_keep_;
   std::vector<T> slot_coef_, extra_coef_;
   std::vector<std::uint32_t> extra_l_;
+  void carve(const SoaWant<T>* lines, std::size_t nlines, bool own_s);
+  void load_coefficients(const std::vector<T>& dec, const std::vector<T>& model, const std::vector<T>& plant,
+                         const std::vector<double>& comb);
+  void build_chunk_lists();
   void plan_slots(std::size_t lanes);
+  void write_slot_tables(const SlotPlan& plan, const std::vector<std::vector<std::uint32_t>>& others,
+                         std::size_t lanes);
 };
 
 extern template class SoaStore<float>;

@@ -1,6 +1,8 @@
 // Set-up and the non-hot helpers of the SoA engine path (portable code).
 #include <algorithm>
 #include <cstring>
+#include <iterator>
+#include <span>
 
 #include "soa_build.hpp"
 
@@ -108,46 +110,15 @@ SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name)
   return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
 }
 
+/// Sizes every line and scratch row of the core and carves them out of one
+/// 64-byte aligned buffer (rows are whole vectors of P lanes).
 template <class T>
-void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
-                        const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
-                        EngineConfig::Simd simd, bool exact) {
+void SoaStore<T>::carve(const SoaWant<T>* lines, std::size_t nlines, bool own_s) {
   constexpr std::size_t W = lanes_per_vector<T>();
   SoaCore<T>& c = core;
-  c = SoaCore<T>{};
-  c.n = sh.nodes;
-  c.lanes = (sh.nodes + W - 1) / W * W;
   const std::size_t P = c.lanes;
-  c.m1 = sh.m1;
-  c.m2 = sh.m2;
-  c.factor = sh.factor;
-  c.ld = sh.m2 > 0 ? sh.ld : 0;
-  c.ls = sh.ls;
-  c.lp = sh.mode == Mode::anc_offline ? sh.lp : 0;
-  fill_options(c, sh, acc_e, acc_d);
-  c.centralized = sh.centralized;
-  const bool slow = c.m2 > 0;
-  const bool own_s = slow && c.separate_slow;
-
-  // Line lengths (window), then one spare slot each.
-  std::size_t xlen = std::max(c.m1, c.ls);
-  if (slow && !own_s) xlen = std::max(xlen, c.ld);
-  struct Want {
-    SoaLine<T>* line;
-    std::size_t len;
-    bool used;
-  };
-  const Want lines[] = {
-      {&c.x, xlen, true},
-      {&c.s, c.ld, own_s},
-      {&c.u, c.m2, true},
-      {&c.xf, c.m1, c.filtered},
-      {&c.ub, c.ls, c.filtered && slow},
-      {&c.f, slow ? (c.m2 - 1) * c.factor + 1 : 0, c.filtered && slow},
-      {&c.pl, c.lp, c.lp > 0},
-  };
   std::size_t rows = 0;
-  for (const Want& l : lines)
+  for (const SoaWant<T>& l : std::span(lines, nlines))
     if (l.used) rows += 2 * (l.len + 1);
   // The five sub-block scratch arrays are staggered by 3 rows so that row f
   // of one and of another never share an address modulo 4 KiB (4K aliasing
@@ -165,7 +136,7 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   // 64-byte alignment of every row (rows are whole vectors).
   AlignedCarver<T> carver(storage_, rows * P + scalars + W);
   auto take = [&](std::size_t count) { return carver.take(count); };
-  for (const Want& l : lines) {
+  for (const SoaWant<T>& l : std::span(lines, nlines)) {
     l.line->len = l.len;
     l.line->cap = l.len + 1;
     l.line->pos = 0;
@@ -193,14 +164,29 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   c.upre = take(kSoaSubBlock * P);
   c.fpre = take(kSoaSubBlock * P);
   c.dec = take(scalars);
+}
 
+/// The decimator, model, plant and combination coefficients in lane order.
+template <class T>
+void SoaStore<T>::load_coefficients(const std::vector<T>& dec, const std::vector<T>& model,
+                                    const std::vector<T>& plant, const std::vector<double>& comb) {
+  SoaCore<T>& c = core;
+  const std::size_t P = c.lanes;
   for (std::size_t j = 0; j < c.ld; ++j) c.dec[j] = dec[j];
   for (std::size_t k = 0; k < c.n; ++k) {
     for (std::size_t j = 0; j < c.ls; ++j) c.model[j * P + k] = model[k * c.ls + j];
     for (std::size_t j = 0; j < c.lp; ++j) c.plant[j * P + k] = plant[k * c.lp + j];
     for (std::size_t l = 0; l < c.n; ++l) c.comb[l * P + k] = static_cast<T>(comb[l + k * c.n]);
   }
-  // Block-sparse combine lists: neighbours with a non-zero weight in each chunk.
+}
+
+/// Block-sparse combine lists: neighbours with a non-zero weight in each
+/// chunk of W lanes.
+template <class T>
+void SoaStore<T>::build_chunk_lists() {
+  constexpr std::size_t W = lanes_per_vector<T>();
+  SoaCore<T>& c = core;
+  const std::size_t P = c.lanes;
   const std::size_t chunks = P / W;
   chunk_row_.assign(chunks + 1, 0);
   chunk_l_.clear();
@@ -214,6 +200,44 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   }
   c.chunk_row = chunk_row_.data();
   c.chunk_l = chunk_l_.data();
+}
+
+template <class T>
+void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
+                        const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
+                        EngineConfig::Simd simd, bool exact) {
+  constexpr std::size_t W = lanes_per_vector<T>();
+  SoaCore<T>& c = core;
+  c = SoaCore<T>{};
+  c.n = sh.nodes;
+  c.lanes = (sh.nodes + W - 1) / W * W;
+  const std::size_t P = c.lanes;
+  c.m1 = sh.m1;
+  c.m2 = sh.m2;
+  c.factor = sh.factor;
+  c.ld = sh.m2 > 0 ? sh.ld : 0;
+  c.ls = sh.ls;
+  c.lp = sh.mode == Mode::anc_offline ? sh.lp : 0;
+  fill_options(c, sh, acc_e, acc_d);
+  c.centralized = sh.centralized;
+  const bool slow = c.m2 > 0;
+  const bool own_s = slow && c.separate_slow;
+
+  // Line lengths (window), then one spare slot each.
+  std::size_t xlen = std::max(c.m1, c.ls);
+  if (slow && !own_s) xlen = std::max(xlen, c.ld);
+  const SoaWant<T> lines[] = {
+      {&c.x, xlen, true},
+      {&c.s, c.ld, own_s},
+      {&c.u, c.m2, true},
+      {&c.xf, c.m1, c.filtered},
+      {&c.ub, c.ls, c.filtered && slow},
+      {&c.f, slow ? (c.m2 - 1) * c.factor + 1 : 0, c.filtered && slow},
+      {&c.pl, c.lp, c.lp > 0},
+  };
+  carve(lines, std::size(lines), own_s);
+  load_coefficients(dec, model, plant, comb);
+  build_chunk_lists();
   if (P == W && !exact) plan_slots(P);
   fn = soa_select<T>(simd, exact, &isa);
 }
@@ -231,10 +255,70 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
 /// lane: itself, its other neighbours ascending (slots), the extras
 /// ascending, then the helper lane's sum; the fast variant's tolerance covers
 /// the reordering.
+inline constexpr std::size_t kNoLane = ~std::size_t{0};
+
+/// One candidate slot combine (see plan_slots).
+struct SlotPlan {
+  std::size_t slots = 0;
+  std::vector<std::size_t> helper;   // per node: its helper lane, or kNoLane
+  std::vector<std::size_t> covered;  // per node: others covered by slots and helper
+  std::vector<std::uint32_t> extra;  // distinct l beyond the covered ones
+  std::size_t nhelp = 0;
+  double cost = 0.0;
+};
+
+namespace {
+
+/// The plan with `slots` slots, with or without helper lanes, for nodes
+/// whose other neighbours (ascending) are `others`, in `lanes` lanes.
+SlotPlan make_slot_plan(const std::vector<std::vector<std::uint32_t>>& others, std::size_t n, std::size_t lanes,
+                        std::size_t slots, bool helpers) {
+  SlotPlan p;
+  p.slots = slots;
+  p.helper.assign(n, kNoLane);
+  p.covered.assign(n, slots - 1);
+  if (helpers && slots > 1) {
+    std::vector<std::size_t> order;
+    for (std::size_t k = 0; k < n; ++k)
+      if (others[k].size() > slots - 1) order.push_back(k);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](std::size_t a, std::size_t b) { return others[a].size() > others[b].size(); });
+    std::size_t lane = n;
+    for (std::size_t k : order) {
+      if (lane >= lanes) break;
+      p.helper[k] = lane++;
+      p.covered[k] = 2 * (slots - 1);
+      ++p.nhelp;
+    }
+  }
+  std::vector<bool> need(n, false);
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t j = p.covered[k]; j < others[k].size(); ++j) need[others[k][j]] = true;
+  for (std::size_t l = 0; l < n; ++l)
+    if (need[l]) p.extra.push_back(static_cast<std::uint32_t>(l));
+  const double sv = static_cast<double>(slots), ev = static_cast<double>(p.extra.size());
+  const double hv = p.nhelp > 0 ? 1.0 : 0.0;
+  p.cost = std::max((sv + ev) / 2.0, (2.0 * sv + ev - 1.0 + hv) / 3.0);
+  return p;
+}
+
+/// Lane index `lane` as the permute index element `at` of a T-sized vector.
+template <class T>
+void put_lane_index(std::vector<unsigned char>& v, std::size_t at, std::size_t lane) {
+  if constexpr (sizeof(T) == 4) {
+    const auto x = static_cast<std::int32_t>(lane);
+    std::memcpy(&v[at * 4], &x, 4);
+  } else {
+    const auto x = static_cast<std::int64_t>(lane);
+    std::memcpy(&v[at * 8], &x, 8);
+  }
+}
+
+}  // namespace
+
 template <class T>
 void SoaStore<T>::plan_slots(std::size_t lanes) {
   SoaCore<T>& c = core;
-  constexpr std::size_t kNone = ~std::size_t{0};
   std::vector<std::vector<std::uint32_t>> others(lanes);  // neighbours l != k, ascending
   std::size_t most = 0;
   for (std::size_t k = 0; k < c.n; ++k) {
@@ -242,71 +326,32 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
       if (l != k && c.comb[l * lanes + k] != T{}) others[k].push_back(static_cast<std::uint32_t>(l));
     most = std::max(most, others[k].size());
   }
-  struct Plan {
-    std::size_t slots = 0;
-    std::vector<std::size_t> helper;   // per node: its helper lane, or kNone
-    std::vector<std::size_t> covered;  // per node: others covered by slots and helper
-    std::vector<std::uint32_t> extra;  // distinct l beyond the covered ones
-    std::size_t nhelp = 0;
-    double cost = 0.0;
-  };
-  auto make = [&](std::size_t slots, bool helpers) {
-    Plan p;
-    p.slots = slots;
-    p.helper.assign(c.n, kNone);
-    p.covered.assign(c.n, slots - 1);
-    if (helpers && slots > 1) {
-      std::vector<std::size_t> order;
-      for (std::size_t k = 0; k < c.n; ++k)
-        if (others[k].size() > slots - 1) order.push_back(k);
-      std::stable_sort(order.begin(), order.end(),
-                       [&](std::size_t a, std::size_t b) { return others[a].size() > others[b].size(); });
-      std::size_t lane = c.n;
-      for (std::size_t k : order) {
-        if (lane >= lanes) break;
-        p.helper[k] = lane++;
-        p.covered[k] = 2 * (slots - 1);
-        ++p.nhelp;
-      }
-    }
-    std::vector<bool> need(c.n, false);
-    for (std::size_t k = 0; k < c.n; ++k)
-      for (std::size_t j = p.covered[k]; j < others[k].size(); ++j) need[others[k][j]] = true;
-    for (std::size_t l = 0; l < c.n; ++l)
-      if (need[l]) p.extra.push_back(static_cast<std::uint32_t>(l));
-    const double sv = static_cast<double>(slots), ev = static_cast<double>(p.extra.size());
-    const double hv = p.nhelp > 0 ? 1.0 : 0.0;
-    p.cost = std::max((sv + ev) / 2.0, (2.0 * sv + ev - 1.0 + hv) / 3.0);
-    return p;
-  };
-  const double mixed = static_cast<double>(chunk_row_[1] - chunk_row_[0]) / 2.0;
-  Plan best;
-  best.cost = mixed;
+  SlotPlan best;
+  best.cost = static_cast<double>(chunk_row_[1] - chunk_row_[0]) / 2.0;  // the mixed combine
   for (std::size_t s = 1; s <= most + 1; ++s)
     for (bool helpers : {false, true}) {
-      Plan p = make(s, helpers);
+      SlotPlan p = make_slot_plan(others, c.n, lanes, s, helpers);
       if (p.cost < best.cost - 1e-9) best = std::move(p);
     }
   c.nslots = 0;
   c.nhelp = 0;
   if (best.slots == 0) return;
+  write_slot_tables(best, others, lanes);
+}
+
+/// The permute indices and coefficients of the chosen plan, into the core.
+template <class T>
+void SoaStore<T>::write_slot_tables(const SlotPlan& best, const std::vector<std::vector<std::uint32_t>>& others,
+                                    std::size_t lanes) {
+  SoaCore<T>& c = core;
   const std::size_t S = best.slots;
   extra_l_ = best.extra;
   slot_idx_.assign(S * 64, 0);
   slot_coef_.assign(S * lanes, T{});
   extra_coef_.assign(extra_l_.size() * lanes, T{});
-  auto put_index = [](std::vector<unsigned char>& v, std::size_t at, std::size_t lane) {
-    if constexpr (sizeof(T) == 4) {
-      const auto x = static_cast<std::int32_t>(lane);
-      std::memcpy(&v[at * 4], &x, 4);
-    } else {
-      const auto x = static_cast<std::int64_t>(lane);
-      std::memcpy(&v[at * 8], &x, 8);
-    }
-  };
-  std::vector<std::size_t> node_of(lanes, kNone);  // helper lane → its node
+  std::vector<std::size_t> node_of(lanes, kNoLane);  // helper lane → its node
   for (std::size_t k = 0; k < c.n; ++k)
-    if (best.helper[k] != kNone) node_of[best.helper[k]] = k;
+    if (best.helper[k] != kNoLane) node_of[best.helper[k]] = k;
   for (std::size_t s = 0; s < S; ++s) {
     for (std::size_t k = 0; k < lanes; ++k) {
       std::size_t src = k;
@@ -318,14 +363,14 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
           src = others[k][s - 1];
           cf = c.comb[src * lanes + k];
         }
-      } else if (node_of[k] != kNone && s > 0) {  // helper lane: the node's next S − 1 others
+      } else if (node_of[k] != kNoLane && s > 0) {  // helper lane: the node's next S − 1 others
         const std::size_t node = node_of[k], j = S - 1 + (s - 1);
         if (j < others[node].size()) {
           src = others[node][j];
           cf = c.comb[src * lanes + node];
         }
       }
-      put_index(slot_idx_, s * 64 / sizeof(T) + k, src);
+      put_lane_index<T>(slot_idx_, s * 64 / sizeof(T) + k, src);
       slot_coef_[s * lanes + k] = cf;
     }
   }
@@ -341,8 +386,8 @@ void SoaStore<T>::plan_slots(std::size_t lanes) {
     fold_idx_.assign(64, 0);
     fold_keep_.assign(64, 0xFF);
     for (std::size_t k = 0; k < lanes; ++k) {
-      put_index(fold_idx_, k, (k < c.n && best.helper[k] != kNone) ? best.helper[k] : lanes);  // ≥ lanes: zero
-      if (node_of[k] != kNone) std::memset(&fold_keep_[k * sizeof(T)], 0, sizeof(T));
+      put_lane_index<T>(fold_idx_, k, (k < c.n && best.helper[k] != kNoLane) ? best.helper[k] : lanes);  // ≥ lanes: zero
+      if (node_of[k] != kNoLane) std::memset(&fold_keep_[k * sizeof(T)], 0, sizeof(T));
     }
     c.fold_idx = fold_idx_.data();
     c.fold_keep = fold_keep_.data();

@@ -11,6 +11,15 @@
 
 namespace anc::detail {
 
+/// One history line of the core to size: its padded window, the entries a
+/// sub-block adds, and whether the configuration uses it.
+template <class T>
+struct TapsWant {
+  TapsLine<T>* line;
+  std::size_t window, fresh;
+  bool used;
+};
+
 template <class T>
 class TapsStore {
  public:
@@ -29,6 +38,10 @@ class TapsStore {
   std::vector<T> nb_c_;
   std::vector<std::size_t> nb_off_;
   std::vector<const T*> rows_;
+  void carve(std::vector<TapsWant<T>>& lines);
+  void load_coefficients(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
+                         const std::vector<T>& plant);
+  void build_neighbours(const std::vector<double>& comb);
 };
 
 extern template class TapsStore<float>;

@@ -86,6 +86,116 @@ TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept 
   return &taps_block_generic<T>;
 }
 
+/// Sizes every history line, the weights and the scratch, and carves them
+/// out of one 64-byte aligned buffer.
+template <class T>
+void TapsStore<T>::carve(std::vector<TapsWant<T>>& lines) {
+  constexpr std::size_t U = pad_unit<T>();
+  TapsCore<T>& c = core;
+  // Room for kTapsRebaseEvery sub-blocks between rebases; strides with a
+  // pad unit of slack (the block FIRs compute whole vectors past the last
+  // frame), a whole number of 64-byte units plus one, so that the same tap of
+  // consecutive nodes does not share an address modulo 4 KiB.
+  std::size_t total = 0;
+  for (TapsWant<T>& l : lines) {
+    if (!l.used) continue;
+    l.line->hist = l.window - 1;
+    l.line->fresh = l.fresh;
+    l.line->room = l.line->hist + kTapsRebaseEvery * l.fresh;
+    l.line->stride = round_up(l.line->room + U, U) + U;
+    total += c.n * l.line->stride;
+  }
+  total += c.n * (c.wstride + kTapsChunk * U);                   // w, φ chunk scratch
+  total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;                  // taps, masks
+  c.wchunks = (c.m1p + kTapsChunk * U - 1) / (kTapsChunk * U);
+  c.hchunks = (c.m2p + kTapsChunk * U - 1) / (kTapsChunk * U);
+  const std::size_t nchunks = c.wchunks + c.hchunks;
+  total += 10 * round_up(c.n, U) + c.n * U * nchunks + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
+  AlignedCarver<T> carver(storage_, total);
+  auto take = [&](std::size_t count) { return carver.take(count); };
+  for (const TapsWant<T>& l : lines) {
+    if (!l.used) continue;
+    l.line->buf = take(c.n * l.line->stride);
+    l.line->cur = l.line->hist - 1;
+  }
+  c.f = f_lines_.empty() ? nullptr : f_lines_.data();
+  c.w = take(c.n * c.wstride);
+  c.phi = take(c.n * kTapsChunk * U);
+  c.steps = take(2 * round_up(c.n, U));
+  rows_.assign(2 * c.n, nullptr);
+  c.rows = rows_.data();
+  c.dec = take(c.ldp);
+  c.model = take(c.n * c.lsp);
+  c.plant = take(c.n * c.lpp);
+  c.mask = take(2 * U);
+  c.held = take(round_up(c.n, U));
+  c.err = take(round_up(c.n, U));
+  c.wenergy = take(round_up(c.n, U));
+  c.plant0 = take(round_up(c.n, U));
+  c.yk = take(round_up(c.n, U));
+  c.hk = take(round_up(c.n, U));
+  c.ynext = take(round_up(c.n, U));
+  c.ypart = take(c.n * U * nchunks);
+  c.hnext = take(round_up(c.n, U));
+  c.scratch = take(kSoaSubBlock + 4 * U);
+}
+
+/// The decimator, model and plant taps in the layout the kernels read, and
+/// the padding masks of the adapt.
+template <class T>
+void TapsStore<T>::load_coefficients(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
+                                     const std::vector<T>& plant) {
+  constexpr std::size_t U = pad_unit<T>();
+  TapsCore<T>& c = core;
+  const bool slow = c.m2 > 0;
+  // Taps reversed and front-padded: element i of a padded row of length Lp
+  // multiplies the history entry Lp − 1 − i samples before the newest.
+  auto reversed = [](T* out, std::size_t padded, const T* taps, std::size_t len) {
+    for (std::size_t j = 0; j < len; ++j) out[padded - 1 - j] = taps[j];
+  };
+  if (slow) reversed(c.dec, c.ldp, dec.data(), sh.ld);
+  for (std::size_t k = 0; k < c.n; ++k) {
+    if (c.lsp) reversed(c.model + k * c.lsp, c.lsp, model.data() + k * sh.ls, sh.ls);
+    if (c.lpp) {
+      // Element i of the window ending one sample back is y(n − lpp + i):
+      // tap s_{lpp − i}, for 1 <= lpp − i < lp.
+      const T* sk = plant.data() + k * sh.lp;
+      c.plant0[k] = sk[0];
+      for (std::size_t j = 1; j < sh.lp; ++j) c.plant[k * c.lpp + c.lpp - j] = sk[j];
+    }
+  }
+  for (std::size_t i = 0; i < U; ++i) {
+    c.mask[i] = (i >= c.m1p - c.m1) ? T(1) : T{};
+    c.mask[U + i] = (slow && i >= c.m2p - c.m2) ? T(1) : T{};
+  }
+}
+
+/// The combination as CSR neighbour lists (non-zero c_lk only) with each
+/// neighbour's offset into the φ chunk scratch.
+template <class T>
+void TapsStore<T>::build_neighbours(const std::vector<double>& comb) {
+  constexpr std::size_t U = pad_unit<T>();
+  TapsCore<T>& c = core;
+  nb_row_.assign(c.n + 1, 0);
+  nb_col_.clear();
+  nb_c_.clear();
+  for (std::size_t k = 0; k < c.n; ++k) {
+    for (std::size_t l = 0; l < c.n; ++l) {
+      const double cv = comb[l + k * c.n];
+      if (cv == 0.0) continue;
+      nb_col_.push_back(static_cast<std::uint32_t>(l));
+      nb_c_.push_back(static_cast<T>(cv));
+    }
+    nb_row_[k + 1] = static_cast<std::uint32_t>(nb_col_.size());
+  }
+  c.nb_row = nb_row_.data();
+  c.nb_col = nb_col_.data();
+  c.nb_c = nb_c_.data();
+  nb_off_.clear();
+  for (std::uint32_t l : nb_col_) nb_off_.push_back(l * kTapsChunk * U);
+  c.nb_off = nb_off_.data();
+}
+
 template <class T>
 void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
                          const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e,
@@ -111,13 +221,8 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
   const std::size_t per_slow = (kSoaSubBlock + c.factor - 1) / c.factor;
   std::size_t xwin = std::max(c.m1p, c.lsp);
   if (slow && !own_s) xwin = std::max(xwin, c.ldp);
-  struct Want {
-    TapsLine<T>* line;
-    std::size_t window, fresh;
-    bool used;
-  };
   f_lines_.assign(slow && c.filtered ? c.factor : 0, TapsLine<T>{});
-  std::vector<Want> lines = {
+  std::vector<TapsWant<T>> lines = {
       {&c.x, xwin, kSoaSubBlock, true},
       {&c.s, c.ldp, kSoaSubBlock, own_s},
       {&c.u, c.m2p, per_slow, slow},
@@ -126,91 +231,9 @@ void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const st
       {&c.pl, c.lpp + 1, kSoaSubBlock, c.lpp > 0},  // the plant window ends one sample back
   };
   for (TapsLine<T>& L : f_lines_) lines.push_back({&L, c.m2p, per_slow, true});
-  // Room for kTapsRebaseEvery sub-blocks between rebases; strides with a
-  // pad unit of slack (the block FIRs compute whole vectors past the last
-  // frame), a whole number of 64-byte units plus one, so that the same tap of
-  // consecutive nodes does not share an address modulo 4 KiB.
-  std::size_t total = 0;
-  for (Want& l : lines) {
-    if (!l.used) continue;
-    l.line->hist = l.window - 1;
-    l.line->fresh = l.fresh;
-    l.line->room = l.line->hist + kTapsRebaseEvery * l.fresh;
-    l.line->stride = round_up(l.line->room + U, U) + U;
-    total += c.n * l.line->stride;
-  }
-  total += c.n * (c.wstride + kTapsChunk * U);                   // w, φ chunk scratch
-  total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;                  // taps, masks
-  c.wchunks = (c.m1p + kTapsChunk * U - 1) / (kTapsChunk * U);
-  c.hchunks = (c.m2p + kTapsChunk * U - 1) / (kTapsChunk * U);
-  const std::size_t nchunks = c.wchunks + c.hchunks;
-  total += 10 * round_up(c.n, U) + c.n * U * nchunks + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
-  AlignedCarver<T> carver(storage_, total);
-  auto take = [&](std::size_t count) { return carver.take(count); };
-  for (const Want& l : lines) {
-    if (!l.used) continue;
-    l.line->buf = take(c.n * l.line->stride);
-    l.line->cur = l.line->hist - 1;
-  }
-  c.f = f_lines_.empty() ? nullptr : f_lines_.data();
-  c.w = take(c.n * c.wstride);
-  c.phi = take(c.n * kTapsChunk * U);
-  c.steps = take(2 * round_up(c.n, U));
-  rows_.assign(2 * c.n, nullptr);
-  c.rows = rows_.data();
-  c.dec = take(c.ldp);
-  c.model = take(c.n * c.lsp);
-  c.plant = take(c.n * c.lpp);
-  c.mask = take(2 * U);
-  c.held = take(round_up(c.n, U));
-  c.err = take(round_up(c.n, U));
-  c.wenergy = take(round_up(c.n, U));
-  c.plant0 = take(round_up(c.n, U));
-  c.yk = take(round_up(c.n, U));
-  c.hk = take(round_up(c.n, U));
-  c.ynext = take(round_up(c.n, U));
-  c.ypart = take(c.n * U * nchunks);
-  c.hnext = take(round_up(c.n, U));
-  c.scratch = take(kSoaSubBlock + 4 * U);
-
-  // Taps reversed and front-padded: element i of a padded row of length Lp
-  // multiplies the history entry Lp − 1 − i samples before the newest.
-  auto reversed = [](T* out, std::size_t padded, const T* taps, std::size_t len) {
-    for (std::size_t j = 0; j < len; ++j) out[padded - 1 - j] = taps[j];
-  };
-  if (slow) reversed(c.dec, c.ldp, dec.data(), sh.ld);
-  for (std::size_t k = 0; k < c.n; ++k) {
-    if (c.lsp) reversed(c.model + k * c.lsp, c.lsp, model.data() + k * sh.ls, sh.ls);
-    if (c.lpp) {
-      // Element i of the window ending one sample back is y(n − lpp + i):
-      // tap s_{lpp − i}, for 1 <= lpp − i < lp.
-      const T* sk = plant.data() + k * sh.lp;
-      c.plant0[k] = sk[0];
-      for (std::size_t j = 1; j < sh.lp; ++j) c.plant[k * c.lpp + c.lpp - j] = sk[j];
-    }
-  }
-  for (std::size_t i = 0; i < U; ++i) {
-    c.mask[i] = (i >= c.m1p - c.m1) ? T(1) : T{};
-    c.mask[U + i] = (slow && i >= c.m2p - c.m2) ? T(1) : T{};
-  }
-  nb_row_.assign(c.n + 1, 0);
-  nb_col_.clear();
-  nb_c_.clear();
-  for (std::size_t k = 0; k < c.n; ++k) {
-    for (std::size_t l = 0; l < c.n; ++l) {
-      const double cv = comb[l + k * c.n];
-      if (cv == 0.0) continue;
-      nb_col_.push_back(static_cast<std::uint32_t>(l));
-      nb_c_.push_back(static_cast<T>(cv));
-    }
-    nb_row_[k + 1] = static_cast<std::uint32_t>(nb_col_.size());
-  }
-  c.nb_row = nb_row_.data();
-  c.nb_col = nb_col_.data();
-  c.nb_c = nb_c_.data();
-  nb_off_.clear();
-  for (std::uint32_t l : nb_col_) nb_off_.push_back(l * kTapsChunk * U);
-  c.nb_off = nb_off_.data();
+  carve(lines);
+  load_coefficients(sh, dec, model, plant);
+  build_neighbours(comb);
   fn = taps_select<T>(simd, &isa);
 }
 
