@@ -51,6 +51,10 @@ anc_add_test(test_config test_config.cpp LIBS anc::io)
 # docs/configuration.md documents exactly the keys the parser accepts.
 anc_add_test(test_config_docs test_config_docs.cpp LIBS anc::io)
 target_compile_definitions(test_config_docs PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET anc_cli)  # the [live] / [identify] rows against anc live's loader
+  target_link_libraries(test_config_docs PRIVATE anc_cli)
+  target_compile_definitions(test_config_docs PRIVATE ANC_TEST_LIVE_KEYS)
+endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ANC_TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 if(TARGET anc)

@@ -3,10 +3,12 @@
 // the page, and every row names a key the parser accepts. A row is a
 // Markdown table line whose first cell is the dotted key in backticks:
 //   | `filter.mu_fast` | number | 0.005 | >= 0 | ... |
-// Rows of the [live] and [identify] tables (parsed by tools/anc/live_config.cpp,
-// not by anc::io) are in the same page and are not compared here.
+// Rows of the [live] and [identify] tables are parsed by
+// tools/anc/live_config.cpp, not by anc::io: with the tools built
+// (ANC_TEST_LIVE_KEYS) each of those rows must name a key that parser knows.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
 #include <regex>
 #include <set>
@@ -15,15 +17,20 @@
 
 #include "anc/io/config.hpp"
 #include "anc/io/toml_section.hpp"
+#ifdef ANC_TEST_LIVE_KEYS
+#include "live_config.hpp"
+#endif
 
 namespace {
 
 const std::string kPage = std::string(ANC_SOURCE_DIR) + "/docs/configuration.md";
 
 // Tables documented in the page whose keys another parser owns.
-const std::set<std::string> kOtherParsers = {"live", "identify"};
+const std::set<std::string> kLiveTables = {"live", "identify"};
 
-std::set<std::string> documented_keys(const std::string& path) {
+/// Every "table.key" of the page's key rows; `live` selects the rows of the
+/// live tables, or all the others.
+std::set<std::string> documented_keys(const std::string& path, bool live = false) {
   std::ifstream in(path);
   EXPECT_TRUE(in) << "cannot open " << path;
   const std::regex row(R"(^\|\s*`([A-Za-z0-9_]+)\.([A-Za-z0-9_]+)`\s*\|)");
@@ -32,7 +39,7 @@ std::set<std::string> documented_keys(const std::string& path) {
   while (std::getline(in, line)) {
     std::smatch m;
     if (!std::regex_search(line, m, row)) continue;
-    if (kOtherParsers.count(m[1])) continue;
+    if (kLiveTables.count(m[1]) != live) continue;
     EXPECT_TRUE(keys.insert(m[1].str() + "." + m[2].str()).second) << "documented twice: " << m[1] << "." << m[2];
   }
   return keys;
@@ -111,5 +118,31 @@ TEST(ConfigDocs, ASectionReadsExactlyItsKeyList) {
     EXPECT_NO_THROW(s.reject_unknown());
   }
 }
+
+#ifdef ANC_TEST_LIVE_KEYS
+// Each documented [live] / [identify] key, given a value of the wrong kind,
+// is rejected by anc live's loader for its value, not as an unknown key.
+TEST(ConfigDocs, EveryDocumentedLiveKeyIsKnownToTheLiveParser) {
+  const auto keys = documented_keys(kPage, true);
+  ASSERT_FALSE(keys.empty());
+  const std::string path = ::testing::TempDir() + "config_docs_live.toml";
+  for (const auto& k : keys) {
+    const auto dot = k.find('.');
+    {
+      std::ofstream f(path);
+      f << "[network]\nnodes = 2\n[" << k.substr(0, dot) << "]\n" << k.substr(dot + 1) << " = { x = 1 }\n";
+    }
+    std::string msg;
+    try {
+      (void)anc::cli::load_live_config(path);
+    } catch (const anc::io::ConfigError& e) {
+      msg = e.what();
+    }
+    EXPECT_NE(msg.find(k), std::string::npos) << k << ": " << msg;
+    EXPECT_EQ(msg.find("unknown key"), std::string::npos) << k << " is documented but unknown: " << msg;
+  }
+  std::remove(path.c_str());
+}
+#endif
 
 }  // namespace
