@@ -80,24 +80,10 @@ void write_text(const std::filesystem::path& p, const std::string& text) {
   if (!f.good()) throw std::runtime_error(p.string() + ": cannot write");
 }
 
-void run_demo(const DemoOptions& o) {
-  AncScenarioOptions so;
-  so.seed = o.seed;
-  const AncScenario sc = make_anc_scenario(so);
-  const auto frames = static_cast<std::size_t>(o.seconds * o.rate);
-  if (frames == 0) throw std::runtime_error("--seconds: too short for one frame");
-  const AncSignals sig = make_anc_signals(sc, frames, o.seed, 0);
-  const std::size_t n = sc.config.nodes;
-
-  const std::filesystem::path dir(o.out);
-  std::filesystem::create_directories(dir);
-  const std::string cfg_path = (dir / "config.toml").string();
-  const std::string rec_path = (dir / "recording.wav").string();
-  const std::string text = default_config(sc, so, o);
-  write_text(cfg_path, text);
-
-  // The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1), or
-  // for q15 a PCM16 WAV at −20 dBFS.
+/// The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1), or
+/// for q15 a PCM16 WAV at −20 dBFS.
+void write_recording(const std::string& rec_path, const AncSignals& sig, std::size_t n, std::size_t frames,
+                     const DemoOptions& o) {
   if (o.kernel == "q15") {
     std::vector<std::int16_t> planar(2 * n * frames);
     std::size_t saturated = 0;
@@ -123,6 +109,25 @@ void run_demo(const DemoOptions& o) {
     for (std::size_t t = 0; t < frames; t += 4096) w.write(planar.data() + t, frames, std::min<std::size_t>(4096, frames - t));
     w.commit();
   }
+}
+
+void run_demo(const DemoOptions& o) {
+  AncScenarioOptions so;
+  so.seed = o.seed;
+  const AncScenario sc = make_anc_scenario(so);
+  const auto frames = static_cast<std::size_t>(o.seconds * o.rate);
+  if (frames == 0) throw std::runtime_error("--seconds: too short for one frame");
+  const AncSignals sig = make_anc_signals(sc, frames, o.seed, 0);
+  const std::size_t n = sc.config.nodes;
+
+  const std::filesystem::path dir(o.out);
+  std::filesystem::create_directories(dir);
+  const std::string cfg_path = (dir / "config.toml").string();
+  const std::string rec_path = (dir / "recording.wav").string();
+  const std::string text = default_config(sc, so, o);
+  write_text(cfg_path, text);
+
+  write_recording(rec_path, sig, n, frames, o);
 
   std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
               "delta = %zu, mu = %g, %.1f s at %.0f Hz, kernel %s%s\n",
