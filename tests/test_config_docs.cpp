@@ -39,7 +39,7 @@ std::set<std::string> documented_keys(const std::string& path, bool live = false
   while (std::getline(in, line)) {
     std::smatch m;
     if (!std::regex_search(line, m, row)) continue;
-    if (kLiveTables.count(m[1]) != live) continue;
+    if ((kLiveTables.count(m[1].str()) == 1) != live) continue;
     EXPECT_TRUE(keys.insert(m[1].str() + "." + m[2].str()).second) << "documented twice: " << m[1] << "." << m[2];
   }
   return keys;
