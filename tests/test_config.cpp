@@ -3,8 +3,12 @@
 // are rejected with a message naming the key.
 #include <gtest/gtest.h>
 
+#include <stdexcept>
 #include <string>
 
+#include "anc/engine/engine.hpp"
+#include "anc/engine/engine_q15.hpp"
+#include "anc/engine/validate.hpp"
 #include "anc/io/config.hpp"
 
 namespace {
@@ -175,6 +179,59 @@ INSTANTIATE_TEST_SUITE_P(
                       BadValue{NET "[paths]\nsecondary_file = \"/nonexistent/s.txt\"\n", "paths.secondary_file"},
                       BadValue{NET SEC "primary = [1.0, \"a\"]\n", "paths.primary must be an array of numbers"},
                       BadValue{NET SEC "[filter\n", "c.toml:5:8: Error while parsing table header"}));
+
+// One validator: a value the engines reject is rejected by the parser with
+// the same message (the file name in front), for both sample formats.
+struct SharedRule {
+  const char* toml;  // appended to a minimal f32 (or q15) file
+  bool q15;
+  const char* message;
+};
+
+class ConfigSharedRule : public ::testing::TestWithParam<SharedRule> {};
+
+template <class Eng>
+std::string engine_error(const anc::EngineConfig& c) {
+  try {
+    Eng e(c);
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST_P(ConfigSharedRule, ParserAndEngineGiveTheSameMessage) {
+  const SharedRule& r = GetParam();
+  const std::string head =
+      std::string(NET "[paths]\nsecondary = [0.5]\n[filter]\nkernel = \"") + (r.q15 ? "q15" : "f32") + "\"\n";
+  // The same values, taken from a file that differs only in the bad one.
+  const std::string good = head + "mu_fast = 0.01\n";
+  anc::EngineConfig c = parse_config(good, "c.toml").engine;
+  const std::string parsed = error_of(head + r.toml);
+  EXPECT_EQ(parsed, std::string("c.toml: ") + r.message);
+  // Apply the bad value to the engine configuration directly.
+  const std::string key = std::string(r.toml).substr(0, std::string(r.toml).find(' '));
+  const double v = std::stod(std::string(r.toml).substr(std::string(r.toml).find('=') + 1));
+  if (key == "mu_fast") c.mu_fast = v;
+  if (key == "epsilon") c.epsilon = v;
+  if (key == "leakage") c.leakage = v;
+  if (key == "post_shift") c.q15_post_shift = static_cast<int>(v);
+  const auto format = r.q15 ? anc::SampleFormat::q15 : anc::SampleFormat::floating;
+  ASSERT_TRUE(anc::find_config_issue(c, format).has_value()) << r.toml;
+  EXPECT_EQ(anc::find_config_issue(c, format)->message, r.message);
+  EXPECT_EQ(r.q15 ? engine_error<anc::EngineQ15>(c) : engine_error<anc::Engine<float>>(c), r.message);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    All, ConfigSharedRule,
+    ::testing::Values(SharedRule{"mu_fast = -0.5\n", false, "filter.mu_fast must be >= 0"},
+                      SharedRule{"mu_fast = 1.0\n", true, "filter.mu_fast must be in [0, 1) for kernel q15"},
+                      SharedRule{"epsilon = 0\n", false, "filter.epsilon must be > 0"},
+                      SharedRule{"leakage = 300\n", false,
+                                 "filter.leakage times the step size must be < 1 (the weights would be flipped "
+                                 "each update)"},
+                      SharedRule{"leakage = 1.5\n", true, "filter.leakage must be in [0, 1) for kernel q15"},
+                      SharedRule{"post_shift = 9\n", false, "filter.post_shift must be in 0..7"}));
 
 TEST(Config, MuZeroIsAccepted) {
   const auto rc = parse_config(std::string(kMinimal) + "[filter]\nmu_fast = 0.0\nmu_slow = 0\n", "c.toml");

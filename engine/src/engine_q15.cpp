@@ -87,25 +87,17 @@ ANC_REALTIME void combine_columns_q15(q15_t* out, std::size_t n, const q15_t* ph
   }
 }
 
-/// Converts taps to Q15, naming the key, node and tap of a value that does not fit.
-void to_q15_taps(const std::vector<double>& in, q15_t* out, const std::string& where) {
+/// Taps to Q15 (validate_config has checked that every one fits).
+void to_q15_taps(const std::vector<double>& in, q15_t* out) {
   for (std::size_t i = 0; i < in.size(); ++i) {
-    bool ok = std::isfinite(in[i]);
+    bool ok = true;
     out[i] = dsp::to_q15(in[i], ok);
-    if (!ok)
-      bad(where + ": tap " + std::to_string(i) + " (" + std::to_string(in[i]) +
-          ") does not fit Q15 [-1, 1); scale the path");
   }
 }
 
-std::vector<q15_t> per_node_q15(const std::vector<std::vector<double>>& rows, std::size_t nodes, std::size_t len,
-                                const char* key) {
+std::vector<q15_t> per_node_q15(const std::vector<std::vector<double>>& rows, std::size_t nodes, std::size_t len) {
   std::vector<q15_t> out(nodes * len, 0);
-  for (std::size_t k = 0; k < nodes; ++k) {
-    const bool shared = rows.size() == 1;
-    to_q15_taps(shared ? rows[0] : rows[k], out.data() + k * len,
-                shared ? std::string(key) : std::string(key) + " (node " + std::to_string(k) + ")");
-  }
+  for (std::size_t k = 0; k < nodes; ++k) to_q15_taps(rows.size() == 1 ? rows[0] : rows[k], out.data() + k * len);
   return out;
 }
 
@@ -329,17 +321,16 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
       st.dec_taps[i] = dsp::to_q15(dec[i], ok);
     }
   } else {
-    to_q15_taps(dec, st.dec_taps.data(), "rates.decimator_coeffs");
+    to_q15_taps(dec, st.dec_taps.data());
   }
   if (st.filtered) {
-    const bool own = !c.secondary_model.empty();
-    const auto& model = own ? c.secondary_model : c.secondary;
+    const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
     st.ls_model = detail::longest(model);
-    st.model_taps = per_node_q15(model, st.n, st.ls_model, own ? "paths.secondary_model" : "paths.secondary");
+    st.model_taps = per_node_q15(model, st.n, st.ls_model);
   }
   if (c.mode == Mode::anc_offline) {
     st.ls_plant = detail::longest(c.secondary);
-    st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant, "paths.secondary");
+    st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant);
   }
 
   detail::build_node_units(st, c);
@@ -372,7 +363,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
 
 EngineQ15::~EngineQ15() = default;
 
-void EngineQ15::process(const BlockIoQ15& io) noexcept { s_->process(io); }
+ANC_REALTIME void EngineQ15::process(const BlockIoQ15& io) noexcept { s_->process(io); }
 
 void EngineQ15::reset() noexcept {
   State& st = *s_;

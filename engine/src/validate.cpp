@@ -1,5 +1,6 @@
 #include "anc/engine/validate.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -42,31 +43,54 @@ Issue check_combination(const EngineConfig& c) {
   return {};
 }
 
+/// Q15: every tap of `rows` fits [-1, 1), named by key, node and tap.
+Issue check_q15_taps(const std::vector<std::vector<double>>& rows, const char* key) {
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    for (std::size_t i = 0; i < rows[k].size(); ++i) {
+      bool ok = std::isfinite(rows[k][i]);
+      if (ok) (void)dsp::to_q15(rows[k][i], ok);
+      if (!ok) {
+        const std::string where = rows.size() == 1 ? key : std::string(key) + " (node " + std::to_string(k) + ")";
+        return issue(key, where + ": tap " + std::to_string(i) + " (" + std::to_string(rows[k][i]) +
+                              ") does not fit Q15 [-1, 1); scale the path");
+      }
+    }
+  return {};
+}
+
 /// Steps, ε and leakage: any finite non-negative value in floating point;
 /// what Q15 can hold for the fixed-point engine.
 Issue check_steps(const EngineConfig& c, SampleFormat f) {
   if (f == SampleFormat::q15) {
-    if (!(c.mu_fast >= 0.0 && c.mu_fast < 1.0))
-      return issue("filter.mu_fast", "filter.mu_fast must be in [0, 1) for kernel q15");
-    if (!(c.mu_slow >= 0.0 && c.mu_slow < 1.0))
-      return issue("filter.mu_slow", "filter.mu_slow must be in [0, 1) for kernel q15");
+    const auto step = [](const char* key, double v) -> Issue {
+      bool fits = v >= 0.0 && v < 1.0;
+      if (fits) (void)dsp::to_q15(v, fits);  // rounds to 1.0 just below it
+      if (!fits) return issue(key, std::string(key) + " must be in [0, 1) for kernel q15");
+      return {};
+    };
+    if (Issue i = step("filter.mu_fast", c.mu_fast)) return i;
+    if (Issue i = step("filter.mu_slow", c.mu_slow)) return i;
     if (!(c.epsilon > 0.0 && c.epsilon < 1e6))
       return issue("filter.epsilon", "filter.epsilon must be in (0, 1e6) for kernel q15");
     if (!(c.leakage >= 0.0 && c.leakage < 1.0))
       return issue("filter.leakage", "filter.leakage must be in [0, 1) for kernel q15");
-    if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
-      return issue("filter.post_shift", "filter.post_shift must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
     if (c.strategy != Strategy::diffusion)
       return issue("network.strategy", "network.strategy: only diffusion is supported by kernel q15");
     return {};
   }
-  if (!(c.mu_fast >= 0.0) || !std::isfinite(c.mu_fast))
-    return issue("filter.mu_fast", "filter.mu_fast must be finite and >= 0");
-  if (!(c.mu_slow >= 0.0) || !std::isfinite(c.mu_slow))
-    return issue("filter.mu_slow", "filter.mu_slow must be finite and >= 0");
+  const auto non_negative = [](const char* key, double v) -> Issue {
+    if (!(v >= 0.0)) return issue(key, std::string(key) + " must be >= 0");
+    if (!std::isfinite(v)) return issue(key, std::string(key) + " must be finite");
+    return {};
+  };
+  if (Issue i = non_negative("filter.mu_fast", c.mu_fast)) return i;
+  if (Issue i = non_negative("filter.mu_slow", c.mu_slow)) return i;
   if (!(c.epsilon > 0.0)) return issue("filter.epsilon", "filter.epsilon must be > 0");
-  if (!(c.leakage >= 0.0) || !std::isfinite(c.leakage))
-    return issue("filter.leakage", "filter.leakage must be finite and >= 0");
+  if (!std::isfinite(c.epsilon)) return issue("filter.epsilon", "filter.epsilon must be finite");
+  if (Issue i = non_negative("filter.leakage", c.leakage)) return i;
+  if (c.leakage * std::max(c.mu_fast, c.mu_slow) >= 1.0)
+    return issue("filter.leakage",
+                 "filter.leakage times the step size must be < 1 (the weights would be flipped each update)");
   return {};
 }
 
@@ -78,7 +102,12 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
   if (Issue i = check_steps(c, f)) return i;
   if (c.combine_every < 1) return issue("network.combine_every", "network.combine_every must be >= 1");
   if (c.decimation < 1) return issue("rates.decimation", "rates.decimation must be >= 1");
-  if (c.phase >= c.decimation) return issue("rates.phase", "rates.phase must be < rates.decimation");
+  // The Q15 weight headroom; checked for every format, so that a file does
+  // not become invalid by switching filter.kernel to q15.
+  if (c.q15_post_shift < 0 || c.q15_post_shift > dsp::kQ15MaxPostShift)
+    return issue("filter.post_shift", "filter.post_shift must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
+  if (c.phase >= c.decimation)
+    return issue("rates.phase", "rates.phase must be < rates.decimation (" + std::to_string(c.decimation) + ")");
   for (double v : c.decimator_coeffs)
     if (!std::isfinite(v)) return issue("rates.decimator_coeffs", "rates.decimator_coeffs must be finite");
   if (Issue i = check_combination(c)) return i;
@@ -92,6 +121,11 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
     return issue("paths.secondary_model", "paths.secondary_model is required for live ANC");
   if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0))
     return issue("", "watchdog limits must be > 0");
+  if (f == SampleFormat::q15) {
+    if (Issue i = check_q15_taps({c.decimator_coeffs}, "rates.decimator_coeffs")) return i;
+    if (Issue i = check_q15_taps(c.secondary, "paths.secondary")) return i;
+    if (Issue i = check_q15_taps(c.secondary_model, "paths.secondary_model")) return i;
+  }
   return {};
 }
 

@@ -11,7 +11,7 @@
 
 #include "anc/dsp/q15.hpp"
 #include "anc/dsp/q15_lms.hpp"
-#include "anc/engine/engine_q15.hpp"
+#include "anc/engine/validate.hpp"
 #include "anc/io/toml_section.hpp"
 
 namespace anc::io {
@@ -102,7 +102,6 @@ void read_audio(TomlSection& audio, RunConfig& rc) {
 void read_rates(TomlSection& rates, EngineConfig& c) {
   c.decimation = rates.count("decimation", 2, 1);
   c.phase = rates.count("phase", 0, 0);
-  if (c.phase >= c.decimation) rates.fail("phase", "must be < rates.decimation (" + std::to_string(c.decimation) + ")");
   c.decimator_taps = rates.count("decimator_taps", 0, 1);
   if (const auto coeffs = rates.rows("decimator_coeffs")) {
     if (coeffs->size() != 1) rates.fail("decimator_coeffs", "must be one array of numbers");
@@ -187,11 +186,9 @@ void read_filter_modes(TomlSection& filter, RunConfig& rc) {
   } else {
     filter.fail("update", "must be every_sample or slow_rate");
   }
-  // One range, the Q15 engine's (the same message as EngineQ15's check).
+  // The range is validate_config's (clamped here only to fit an int).
   const auto ps = filter.integer("post_shift").value_or(0);
-  if (ps < 0 || ps > dsp::kQ15MaxPostShift)
-    filter.fail("post_shift", "must be in 0.." + std::to_string(dsp::kQ15MaxPostShift));
-  rc.post_shift = static_cast<int>(ps);
+  rc.post_shift = static_cast<int>(std::clamp<std::int64_t>(ps, -1, dsp::kQ15MaxPostShift + 1));
   c.q15_post_shift = rc.post_shift;
   try {  // the optimized path's layout (f32, f64; the Q15 engine has one)
     c.layout = parse_layout(filter.string("layout").value_or("auto"));
@@ -209,20 +206,11 @@ void read_filter(TomlSection& filter, RunConfig& rc) {
   }
   c.fast_taps = filter.count("fast_taps", 16, 1);
   c.slow_taps = filter.count("slow_taps", 8, 0);
-  const auto mu = [&](const char* key) {
-    const double v = filter.number(key).value_or(0.005);
-    if (!(v >= 0.0)) filter.fail(key, "must be >= 0");
-    return v;
-  };
-  c.mu_fast = mu("mu_fast");
-  c.mu_slow = mu("mu_slow");
+  c.mu_fast = filter.number("mu_fast").value_or(0.005);
+  c.mu_slow = filter.number("mu_slow").value_or(0.005);
   c.normalized = filter.boolean("normalized").value_or(false);
   c.epsilon = filter.number("epsilon").value_or(1e-6);
-  if (!(c.epsilon > 0.0)) filter.fail("epsilon", "must be > 0");
   c.leakage = filter.number("leakage").value_or(0.0);
-  if (!(c.leakage >= 0.0)) filter.fail("leakage", "must be >= 0");
-  if (c.leakage * std::max(c.mu_fast, c.mu_slow) >= 1.0)
-    filter.fail("leakage", "times the step size must be < 1 (the weights would be flipped each update)");
   read_filter_modes(filter, rc);
   filter.reject_unknown();
 }
@@ -240,23 +228,12 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   check_rows(paths, "primary", rc.primary, c.nodes);
 }
 
-/// The engine validates again (same key names); report its verdict here, at
-/// load time, rather than when the pipeline starts.
+/// The engines' own validator (anc/engine/validate.hpp), at load time rather
+/// than when the pipeline starts: for q15 it also rejects what Q15 cannot
+/// represent or does not support (μ ≥ 1, taps outside [−1, 1), ...).
 void check_with_engine(const RunConfig& rc, const std::string& name) {
-  const EngineConfig& c = rc.engine;
-  try {
-    if (rc.kernel == Kernel::f64) {
-      Engine<double> probe(c);
-    } else if (rc.kernel == Kernel::q15) {
-      // Also rejects what Q15 cannot represent or does not support (μ ≥ 1,
-      // taps outside [−1, 1), ...), naming the key.
-      EngineQ15 probe(c);
-    } else {
-      Engine<float> probe(c);
-    }
-  } catch (const std::invalid_argument& e) {
-    throw ConfigError(name + ": " + e.what());
-  }
+  const SampleFormat f = rc.kernel == Kernel::q15 ? SampleFormat::q15 : SampleFormat::floating;
+  if (const auto issue = find_config_issue(rc.engine, f)) throw ConfigError(name + ": " + issue->message);
 }
 
 /// q15: every paths.primary tap must fit Q15 (the primary FIR runs in Q15).
