@@ -110,7 +110,7 @@ RunOut<T> run(const EngineConfig& c, const std::vector<T>& x, const std::vector<
   r.y.assign(n * frames, T{});
   std::size_t t = 0, b = 0;
   // The control messages act at an instant n with n mod Δ == 0 (see the
-  // "Known differences" in README.md, Performance).
+  // docs/performance.md, "Known differences from the reference path").
   const std::size_t mid = frames / 2 - (frames / 2) % c.decimation;
   while (t < frames) {
     if (t == mid) {  // control in the middle: a node reset and a new step size
@@ -210,7 +210,7 @@ void check_case(const Case& cs) {
   for (auto& v : d) v = static_cast<T>(0.7 * rng.gaussian());
   for (auto& v : s) v = static_cast<T>(0.7 * rng.gaussian());
   if (cs.nan_inputs) {
-    // At instants n with (n − δ) mod Δ == 0 (see "Known differences" in README.md, Performance, on the decimator phase after a reset).
+    // At instants n with (n − δ) mod Δ == 0 (see docs/performance.md, "Known differences from the reference path", on the decimator phase after a reset).
     x[2 * frames + 400] = std::numeric_limits<T>::quiet_NaN();
     d[0 * frames + 600] = std::numeric_limits<T>::infinity();
     if (cs.separate_slow) s[(c.nodes - 1) * frames + 800] = -std::numeric_limits<T>::infinity();
@@ -371,7 +371,7 @@ std::vector<Case> cases() {
     add(nan);
     Case nanc = nan;
     // Δ = 1: a centralized trip resets nodes already stepped in that sample,
-    // which shifts the reference's per-node decimator phase (README.md, Performance, "Known differences").
+    // which shifts the reference's per-node decimator phase (docs/performance.md, "Known differences from the reference path").
     nanc.strategy = Strategy::centralized, nanc.decimation = 1, nanc.name = mn + "_nan_inputs_central";
     add(nanc);
   }

@@ -110,7 +110,7 @@ void add_bench(CLI::App& app) {
                 "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
   sub->add_option("--layout", o->layout,
                   "Optimized path layout: auto (taps from an M1 + M2 that grows with the fraction of the "
-                  "vector lanes the nodes fill; README, \"The optimized paths\"), lanes (nodes in vector lanes), "
+                  "vector lanes the nodes fill; docs/performance.md, \"Layout policy\"), lanes (nodes in vector lanes), "
                       "taps (node-major, taps in lanes; diffusion, fast variant)")
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();

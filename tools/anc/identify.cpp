@@ -117,7 +117,7 @@ void run_identify(const IdentifyOptions& o) {
 void add_identify(CLI::App& app) {
   auto o = std::make_shared<IdentifyOptions>();
   CLI::App* cmd = app.add_subcommand("identify", "Measure the secondary paths (incl. audio I/O delay) with white noise");
-  cmd->add_option("--config", o->config, "TOML configuration (see README.md, section Live)")->required();
+  cmd->add_option("--config", o->config, "TOML configuration (see docs/live.md)")->required();
   cmd->add_option("--out", o->out, "taps file to write (one row per node)")->required();
   cmd->add_option("--seconds", o->seconds, "length of the measurement (default [identify] seconds)")
       ->check(CLI::PositiveNumber);

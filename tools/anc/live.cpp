@@ -464,7 +464,7 @@ void run_live(const LiveOptions& o) {
 void add_live(CLI::App& app) {
   auto o = std::make_shared<LiveOptions>();
   CLI::App* cmd = app.add_subcommand("live", "Run FxDMLMS live on an audio device (PortAudio duplex stream)");
-  cmd->add_option("--config", o->config, "TOML configuration (see README.md, section Live)")->required();
+  cmd->add_option("--config", o->config, "TOML configuration (see docs/live.md)")->required();
   cmd->add_option("--device", o->device, "device name, name substring or index (see `anc devices`)");
   cmd->add_option("--duration", o->duration, "seconds of audio to run (default: until Ctrl-C)")
       ->check(CLI::NonNegativeNumber);

@@ -1,7 +1,7 @@
 // The configuration of `anc live` and `anc identify`: the tables of
 // io/config ([audio], [rates], [network], [filter], [paths]) parsed by
 // io::parse_config, plus the live-only tables [live] and [identify]. Every
-// key and its default is in README.md ("Live"). Set-up code (allocates, throws
+// key and its default is in docs/configuration.md. Set-up code (allocates, throws
 // with "file: table.key ..." messages).
 #pragma once
 

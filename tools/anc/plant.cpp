@@ -422,7 +422,7 @@ void run_plant(const PlantOptions& o) {
 void add_plant(CLI::App& app) {
   auto o = std::make_shared<PlantOptions>();
   CLI::App* cmd = app.add_subcommand("plant", "Virtual acoustic room as a JACK client (sources, primary and secondary paths)");
-  cmd->add_option("--config", o->config, "plant TOML (see README.md, section Live)")->required();
+  cmd->add_option("--config", o->config, "plant TOML (see docs/live.md)")->required();
   cmd->add_option("--duration", o->duration, "seconds to run (default: until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--report", o->report, "JSON report: attenuation per node over time");
