@@ -139,7 +139,11 @@ inline std::vector<std::int32_t> quantize_column(const std::vector<double>& c) {
   }
   std::vector<std::size_t> order(c.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return rem[a] > rem[b]; });
+  // Largest remainder first, ties by index: a stable sort without
+  // std::stable_sort (libstdc++ 12's uses the deprecated get_temporary_buffer,
+  // which Clang warns about).
+  std::sort(order.begin(), order.end(),
+            [&](std::size_t a, std::size_t b) { return rem[a] != rem[b] ? rem[a] > rem[b] : a < b; });
   for (std::size_t j = 0; total < 32768; ++j, ++total) ++q[order[j]];
   return q;
 }

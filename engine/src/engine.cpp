@@ -211,7 +211,7 @@ template <class T>
 Engine<T>::~Engine() = default;
 
 template <class T>
-void Engine<T>::process(const BlockIo<T>& io) noexcept {
+ANC_REALTIME void Engine<T>::process(const BlockIo<T>& io) noexcept {
   s_->process(io);
 }
 

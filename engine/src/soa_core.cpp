@@ -281,8 +281,12 @@ SlotPlan make_slot_plan(const std::vector<std::vector<std::uint32_t>>& others, s
     std::vector<std::size_t> order;
     for (std::size_t k = 0; k < n; ++k)
       if (others[k].size() > slots - 1) order.push_back(k);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](std::size_t a, std::size_t b) { return others[a].size() > others[b].size(); });
+    // Longest lists first, ties by node: the order of a stable sort without
+    // std::stable_sort (libstdc++ 12's uses the deprecated
+    // get_temporary_buffer, which Clang warns about).
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+      return others[a].size() != others[b].size() ? others[a].size() > others[b].size() : a < b;
+    });
     std::size_t lane = n;
     for (std::size_t k : order) {
       if (lane >= lanes) break;

@@ -251,21 +251,20 @@ struct Kernel {
   /// unrolled at compile time, so r stays in registers. Used for the planar
   /// ↔ SoA copies when the lanes are one vector (CH = 1), in place of W·n
   /// scalar loads and stores per group of W frames.
+  /// The masks are constant index packs, so __builtin_shufflevector serves
+  /// GCC and Clang alike (Clang has no __builtin_shuffle).
   template <std::size_t S, bool Hi, std::size_t... J>
-  static IV<T> stage_mask(Seq<J...>) noexcept {
-    using E = typename IVecOf<T>::elem;
-    return IV<T>{static_cast<E>(Hi ? ((J & S) ? W + J : J + S) : ((J & S) ? W + J - S : J))...};
+  static V<T> stage_shuffle(V<T> a, V<T> b, Seq<J...>) noexcept {
+    return __builtin_shufflevector(a, b, (Hi ? ((J & S) ? W + J : J + S) : ((J & S) ? W + J - S : J))...);
   }
   template <std::size_t S>
   static void transpose_stage(V<T>* r) noexcept {
-    const IV<T> lo = stage_mask<S, false>(typename MakeSeq<W>::type{});
-    const IV<T> hi = stage_mask<S, true>(typename MakeSeq<W>::type{});
 #pragma GCC unroll 16
     for (std::size_t i = 0; i < W; ++i) {
       if ((i & S) != 0) continue;
       const V<T> a = r[i], b = r[i + S];
-      r[i] = __builtin_shuffle(a, b, lo);
-      r[i + S] = __builtin_shuffle(a, b, hi);
+      r[i] = stage_shuffle<S, false>(a, b, typename MakeSeq<W>::type{});
+      r[i + S] = stage_shuffle<S, true>(a, b, typename MakeSeq<W>::type{});
     }
     if constexpr (S > 1) transpose_stage<S / 2>(r);
   }

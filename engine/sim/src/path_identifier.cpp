@@ -12,7 +12,7 @@ PathIdentifier::PathIdentifier(const PathIdentifierConfig& c)
   for (std::size_t k = 0; k < c.nodes; ++k) rng_.emplace_back(c.seed, 7000 + k);
 }
 
-void PathIdentifier::process(std::span<const float* const> e_in, std::span<float* const> y_out,
+ANC_REALTIME void PathIdentifier::process(std::span<const float* const> e_in, std::span<float* const> y_out,
                              std::size_t frames) noexcept {
   const std::uint64_t done = active_.load(std::memory_order_relaxed);
   if (done >= total_) {  // finished: silence, the model stays as it is

@@ -118,7 +118,7 @@ std::vector<double> Room::secondary_response(std::size_t k) const {
   return out;
 }
 
-void Room::process(std::span<const float* const> y, std::span<float* const> x, std::span<float* const> e,
+ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float* const> x, std::span<float* const> e,
                    std::size_t frames, RoomBlock& b) noexcept {
   b = RoomBlock{};
   b.block = block_;

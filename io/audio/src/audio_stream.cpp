@@ -170,7 +170,7 @@ void DuplexStream::stop() {
 
 bool DuplexStream::active() const { return Pa_IsStreamActive(static_cast<PaStream*>(stream_)) == 1; }
 
-int DuplexStream::callback(const float* in, float* out, unsigned long frames, unsigned long status) noexcept {
+ANC_REALTIME int DuplexStream::callback(const float* in, float* out, unsigned long frames, unsigned long status) noexcept {
   platform::rt_enter();
   const auto t0 = std::chrono::steady_clock::now();
   {

@@ -78,7 +78,7 @@ void JackClient::deactivate() {
   active_ = false;
 }
 
-int JackClient::on_process(std::uint32_t frames) noexcept {
+ANC_REALTIME int JackClient::on_process(std::uint32_t frames) noexcept {
   platform::ScopedNoDenormals no_denormals;
   for (std::size_t i = 0; i < in_ports_.size(); ++i)
     in_buf_[i] = static_cast<const float*>(jack_port_get_buffer(jp(in_ports_[i]), frames));
