@@ -3,9 +3,9 @@ project(anc VERSION 0.1.0 LANGUAGES CXX)
 
 # Active noise control over acoustic sensor networks: diffusion multi-rate LMS.
 # One target per layer, pointing one way: anc::dsp <- anc::platform <-
-# anc::engine <- {anc::sim, anc::io} <- anc::audio, tools (tests/layering
-# checks it). Tests, benchmarks and the CLI behind options. Warnings are set
-# per target.
+# anc::engine <- {anc::sim, anc::io} <- tools; anc::audio needs only
+# anc::platform (tests/layering checks it). Tests, benchmarks and the CLI
+# behind options. Warnings are set per target.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -18,6 +18,10 @@ endif()
 option(ANC_BUILD_TESTS "Build the unit tests" ON)
 option(ANC_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(ANC_BUILD_TOOLS "Build the anc command-line tool" ON)
+option(ANC_BUILD_IO "Build anc::io and anc::audio (files, devices); OFF: runtime, simulator and their tests only" ON)
+if(NOT ANC_BUILD_IO)
+  set(ANC_BUILD_TOOLS OFF)  # the tool needs files and devices
+endif()
 option(ANC_NATIVE "Optimise for the build machine (-march=native); default is portable x86-64" OFF)
 set(ANC_SANITIZE "" CACHE STRING
   "Sanitizers for every target, a list as -fsanitize= takes it: '', 'address', 'thread', 'undefined', 'address,undefined'")
@@ -48,7 +52,9 @@ endif()
 add_subdirectory(dsp)
 add_subdirectory(platform)
 add_subdirectory(engine)
-add_subdirectory(io)
+if(ANC_BUILD_IO)
+  add_subdirectory(io)
+endif()
 
 if(ANC_BUILD_TOOLS)
   add_subdirectory(tools/anc)

@@ -27,6 +27,10 @@ endif()
 
 # tools/test runs only a smoke pass (a few rows, tiny time): no timing is checked.
 if(ANC_BUILD_TESTS)
-  add_test(NAME bench_smoke COMMAND anc_bench --benchmark_filter=BM_Engine<f32>/ref:0/size:0/N:10/B:64$|BM_Liquid<f32>/size:0/N:10/B:64$
+  # Benchmark names end in /min_time:.../real_time: match the prefix, and
+  # require the engine row in the output (a filter that matches nothing exits 0).
+  add_test(NAME bench_smoke COMMAND anc_bench
+    "--benchmark_filter=^BM_Engine<f32>/ref:0/size:0/N:10/B:64/|^BM_Liquid<f32>/size:0/N:10/B:64/"
     --benchmark_min_time=0.001)
+  set_tests_properties(bench_smoke PROPERTIES PASS_REGULAR_EXPRESSION "BM_Engine<f32>/ref:0/size:0/N:10/B:64/")
 endif()

@@ -10,20 +10,20 @@ add_library(anc_engine
   src/validate.cpp
   src/soa_core.cpp
   src/soa_kernel_generic.cpp
-  src/soa_kernel_avx2.cpp
-  src/soa_kernel_avx512.cpp
   src/soa_kernel_fast_generic.cpp
-  src/soa_kernel_fast_avx2.cpp
-  src/soa_kernel_fast_avx512.cpp
   src/taps_core.cpp
   src/taps_kernel_generic.cpp
-  src/taps_kernel_avx2.cpp
-  src/taps_kernel_avx512.cpp
   src/network.cpp)
 add_library(anc::engine ALIAS anc_engine)
 target_include_directories(anc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE anc::options)
 
+# The reference backend is the oracle of the exact variants, and soa_core.cpp
+# sums the weight energies after a trip in its order: no FP contraction there
+# either, so that on targets with FMA in the base instruction set (aarch64)
+# they do not fuse what the exact kernels round twice (GCC contracts by
+# default in C++ even with -std=c++20).
+set_source_files_properties(src/reference_backend.cpp src/soa_core.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The SoA kernels: one translation unit per instruction set and variant,
 # dispatched at run time (soa_select). The exact variants have no FP
 # contraction, so they match the scalar reference path bit for bit on the
@@ -36,7 +36,13 @@ set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_
 # faster at large sizes (docs/performance.md).
 set_property(SOURCE src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp
   APPEND PROPERTY COMPILE_OPTIONS -funroll-loops)
+# The AVX2 and AVX-512 builds of the kernels exist on x86 only (soa_core.hpp,
+# ANC_ISA_KERNELS); elsewhere the generic ones run.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  target_sources(anc_engine PRIVATE
+    src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
+    src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
+    src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp)
   foreach(v soa_kernel_ soa_kernel_fast_ taps_kernel_)
     set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
     set_property(SOURCE src/${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS

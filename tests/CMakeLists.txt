@@ -37,6 +37,11 @@ anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::sim)
 add_executable(q15_crosscheck q15_crosscheck.cpp)
 target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
 add_test(NAME q15_crosscheck COMMAND q15_crosscheck)
+# The kernels the engine picks on this CPU (reported per emulated CPU by
+# tools/cross-aarch64).
+add_executable(kernel_report kernel_report.cpp)
+target_link_libraries(kernel_report PRIVATE anc::options anc::engine)
+add_test(NAME kernel_report COMMAND kernel_report)
 # Paper experiments (issue 4): the science on few trials, and the CLI's
 # thread-count invariance.
 anc_add_test(experiment_test experiment_test.cpp LIBS anc::sim)
@@ -46,37 +51,40 @@ if(TARGET anc)
   add_dependencies(experiment_cli_test anc)
 endif()
 
-# Offline processing (issue 3): configuration, sound files, pipeline, `anc process`.
-anc_add_test(test_config test_config.cpp LIBS anc::io)
-# docs/configuration.md documents exactly the keys the parser accepts.
-anc_add_test(test_config_docs test_config_docs.cpp LIBS anc::io)
-target_compile_definitions(test_config_docs PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(TARGET anc_cli)  # the [live] / [identify] rows against anc live's loader
-  target_link_libraries(test_config_docs PRIVATE anc_cli)
-  target_compile_definitions(test_config_docs PRIVATE ANC_TEST_LIVE_KEYS)
-endif()
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(ANC_TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
-if(TARGET anc)
-  # Runs the anc binary on real files; the path comes from the build.
-  anc_add_test(test_process test_process.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
-  target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
-  add_dependencies(test_process anc)
-endif()
-anc_add_test(test_spsc_pipeline test_spsc_pipeline.cpp LIBS anc::io)
-anc_add_test(test_offline_inproc test_offline_inproc.cpp LIBS anc::io)
-if(TARGET anc)
-  anc_add_test(test_memory test_memory.cpp LIBS PkgConfig::ANC_TEST_SNDFILE)
-  target_compile_definitions(test_memory PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
-  add_dependencies(test_memory anc)
-endif()
-# Every JSON output parses with Python's json module and has "schema" and its
-# fields (json_reports.py); the live ones are checked in tools/live/test_live.sh.
-find_package(Python3 COMPONENTS Interpreter)
-if(TARGET anc AND Python3_Interpreter_FOUND)
-  add_test(NAME json_outputs
-    COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_json_outputs.py $<TARGET_FILE:anc>)
-  set_tests_properties(json_outputs PROPERTIES TIMEOUT 300)
+# Offline processing: configuration, sound files, pipeline, `anc process`
+# (not in engine-only builds, e.g. the aarch64 cross build).
+if(TARGET anc_io)
+  anc_add_test(test_config test_config.cpp LIBS anc::io)
+  # docs/configuration.md documents exactly the keys the parser accepts.
+  anc_add_test(test_config_docs test_config_docs.cpp LIBS anc::io)
+  target_compile_definitions(test_config_docs PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(TARGET anc_cli)  # the [live] / [identify] rows against anc live's loader
+    target_link_libraries(test_config_docs PRIVATE anc_cli)
+    target_compile_definitions(test_config_docs PRIVATE ANC_TEST_LIVE_KEYS)
+  endif()
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(ANC_TEST_SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+  if(TARGET anc)
+    # Runs the anc binary on real files; the path comes from the build.
+    anc_add_test(test_process test_process.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
+    target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+    add_dependencies(test_process anc)
+  endif()
+  anc_add_test(test_spsc_pipeline test_spsc_pipeline.cpp LIBS anc::io)
+  anc_add_test(test_offline_inproc test_offline_inproc.cpp LIBS anc::io)
+  if(TARGET anc)
+    anc_add_test(test_memory test_memory.cpp LIBS PkgConfig::ANC_TEST_SNDFILE)
+    target_compile_definitions(test_memory PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+    add_dependencies(test_memory anc)
+  endif()
+  # Every JSON output parses with Python's json module and has "schema" and its
+  # fields (json_reports.py); the live ones are checked in tools/live/test_live.sh.
+  find_package(Python3 COMPONENTS Interpreter)
+  if(TARGET anc AND Python3_Interpreter_FOUND)
+    add_test(NAME json_outputs
+      COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_json_outputs.py $<TARGET_FILE:anc>)
+    set_tests_properties(json_outputs PROPERTIES TIMEOUT 300)
+  endif()
 endif()
 
 # The optimized (SoA) engine path against the scalar reference path.
@@ -119,5 +127,6 @@ cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR}
 add_test(NAME layering COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
   -DFACTS=${PROJECT_BINARY_DIR}/layering_facts.cmake -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
 add_test(NAME layering_detects_violations COMMAND ${CMAKE_COMMAND}
-  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
-set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 3 violation")
+  -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture -DFACTS=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture/facts.cmake
+  -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
+set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 10 violation")

@@ -476,7 +476,7 @@ TEST(SoaLayout, AutomaticFollowsTheLaneUtilizationRule) {
   EXPECT_EQ(detail::tap_lanes_min_taps(8, 64, d), 700u);
   EXPECT_EQ(detail::tap_lanes_min_taps(10, 64, d), 96u);
   EXPECT_EQ(detail::tap_lanes_min_taps(4, 32, d), 48u);  // AVX2 f64: 4 lanes all in use, the 32-byte row
-  // The generic kernels keep the earlier rule.
+  // The generic kernels: 160, and 48 for one node.
   EXPECT_EQ(detail::tap_lanes_min_taps(1, 0, f), 48u);
   EXPECT_EQ(detail::tap_lanes_min_taps(10, 0, f), 160u);
 }

@@ -242,19 +242,6 @@ void SoaStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std
   fn = soa_select<T>(simd, exact, &isa);
 }
 
-/// The slot combine for one vector of lanes, if it is cheaper than the mixed
-/// one. Per output row, with S slots, E extra broadcasts and H = 1 if any
-/// helper lane is used (else 0): S + E FMAs, S − 1 + H permutes and H adds;
-/// FMAs and permutes share three pipes, the FMAs two of them (measured on
-/// Zen 5), so a row costs max((S+E)/2, (2S+E−1+H)/3) cycles; the mixed
-/// combine costs L/2 for the L neighbours in the chunk list (L FMAs, L/2
-/// permutes). A node with more than S − 1 other neighbours takes a free
-/// padding lane as its helper (the most overflowing nodes first) for the
-/// next S − 1 of them; what neither covers goes to the extras. S (with or
-/// without helpers) is chosen to minimize the cost. The order of the sum per
-/// lane: itself, its other neighbours ascending (slots), the extras
-/// ascending, then the helper lane's sum; the fast variant's tolerance covers
-/// the reordering.
 inline constexpr std::size_t kNoLane = ~std::size_t{0};
 
 /// One candidate slot combine (see plan_slots).
@@ -320,6 +307,19 @@ void put_lane_index(std::vector<unsigned char>& v, std::size_t at, std::size_t l
 
 }  // namespace
 
+/// The slot combine for one vector of lanes, if it is cheaper than the mixed
+/// one. Per output row, with S slots, E extra broadcasts and H = 1 if any
+/// helper lane is used (else 0): S + E FMAs, S − 1 + H permutes and H adds;
+/// FMAs and permutes share three pipes, the FMAs two of them (measured on
+/// Zen 5), so a row costs max((S+E)/2, (2S+E−1+H)/3) cycles; the mixed
+/// combine costs L/2 for the L neighbours in the chunk list (L FMAs, L/2
+/// permutes). A node with more than S − 1 other neighbours takes a free
+/// padding lane as its helper (the most overflowing nodes first) for the
+/// next S − 1 of them; what neither covers goes to the extras. S (with or
+/// without helpers) is chosen to minimize the cost. The order of the sum per
+/// lane: itself, its other neighbours ascending (slots), the extras
+/// ascending, then the helper lane's sum; the fast variant's tolerance covers
+/// the reordering.
 template <class T>
 void SoaStore<T>::plan_slots(std::size_t lanes) {
   SoaCore<T>& c = core;

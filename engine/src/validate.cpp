@@ -33,11 +33,11 @@ Issue check_combination(const EngineConfig& c) {
   for (std::size_t k = 0; k < c.nodes; ++k) {
     double sum = 0.0;
     for (std::size_t l = 0; l < c.nodes; ++l) {
-      if (c.combination(l, k) < 0.0)
+      if (!(c.combination(l, k) >= 0.0))  // also NaN
         return issue("network.combination", "network: combination weights must be non-negative");
       sum += c.combination(l, k);
     }
-    if (std::abs(sum - 1.0) > 1e-9)
+    if (!(std::abs(sum - 1.0) <= 1e-9))
       return issue("network.combination", "network: combination matrix columns must sum to 1");
   }
   return {};
@@ -59,13 +59,15 @@ Issue check_q15_taps(const std::vector<std::vector<double>>& rows, const char* k
 }
 
 /// Steps, ε and leakage: any finite non-negative value in floating point;
-/// what Q15 can hold for the fixed-point engine.
-Issue check_steps(const EngineConfig& c, SampleFormat f) {
+/// what Q15 can hold for the fixed-point engine, which also runs diffusion
+/// only.
+Issue check_format_limits(const EngineConfig& c, SampleFormat f) {
   if (f == SampleFormat::q15) {
     const auto step = [](const char* key, double v) -> Issue {
-      bool fits = v >= 0.0 && v < 1.0;
-      if (fits) (void)dsp::to_q15(v, fits);  // rounds to 1.0 just below it
-      if (!fits) return issue(key, std::string(key) + " must be in [0, 1) for kernel q15");
+      if (!(v >= 0.0 && v < 1.0)) return issue(key, std::string(key) + " must be in [0, 1) for kernel q15");
+      bool fits = true;
+      (void)dsp::to_q15(v, fits);
+      if (!fits) return issue(key, std::string(key) + " rounds to 1.0 in Q15 (must be < 1 - 2^-16 for kernel q15)");
       return {};
     };
     if (Issue i = step("filter.mu_fast", c.mu_fast)) return i;
@@ -99,7 +101,7 @@ Issue check_steps(const EngineConfig& c, SampleFormat f) {
 std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat f) {
   if (c.nodes < 1) return issue("network.nodes", "network.nodes must be >= 1");
   if (c.fast_taps < 1) return issue("filter.fast_taps", "filter.fast_taps must be >= 1");
-  if (Issue i = check_steps(c, f)) return i;
+  if (Issue i = check_format_limits(c, f)) return i;
   if (c.combine_every < 1) return issue("network.combine_every", "network.combine_every must be >= 1");
   if (c.decimation < 1) return issue("rates.decimation", "rates.decimation must be >= 1");
   // The Q15 weight headroom; checked for every format, so that a file does
@@ -121,10 +123,15 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
     return issue("paths.secondary_model", "paths.secondary_model is required for live ANC");
   if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0))
     return issue("", "watchdog limits must be > 0");
-  if (f == SampleFormat::q15) {
+  if (f == SampleFormat::q15) {  // the paths the mode uses: the model (filtered-x), the plant (offline)
     if (Issue i = check_q15_taps({c.decimator_coeffs}, "rates.decimator_coeffs")) return i;
-    if (Issue i = check_q15_taps(c.secondary, "paths.secondary")) return i;
-    if (Issue i = check_q15_taps(c.secondary_model, "paths.secondary_model")) return i;
+    const bool own_model = !c.secondary_model.empty();
+    if (c.mode != Mode::estimation)
+      if (Issue i = check_q15_taps(own_model ? c.secondary_model : c.secondary,
+                                   own_model ? "paths.secondary_model" : "paths.secondary"))
+        return i;
+    if (c.mode == Mode::anc_offline)
+      if (Issue i = check_q15_taps(c.secondary, "paths.secondary")) return i;
   }
   return {};
 }

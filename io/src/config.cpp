@@ -231,7 +231,7 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
 /// The engines' own validator (anc/engine/validate.hpp), at load time rather
 /// than when the pipeline starts: for q15 it also rejects what Q15 cannot
 /// represent or does not support (μ ≥ 1, taps outside [−1, 1), ...).
-void check_with_engine(const RunConfig& rc, const std::string& name) {
+void check_with_validator(const RunConfig& rc, const std::string& name) {
   const SampleFormat f = rc.kernel == Kernel::q15 ? SampleFormat::q15 : SampleFormat::floating;
   if (const auto issue = find_config_issue(rc.engine, f)) throw ConfigError(name + ": " + issue->message);
 }
@@ -269,7 +269,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   read_filter(filter, rc);
   TomlSection paths = section("paths");
   read_paths(paths, name, rc);
-  check_with_engine(rc, name);
+  check_with_validator(rc, name);
   check_primary_q15(paths, rc);
   return rc;
 }

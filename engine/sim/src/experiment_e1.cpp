@@ -7,7 +7,6 @@
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/random.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
-#include "anc/engine/engine_q15.hpp"
 #include "anc/sim/experiment.hpp"
 #include "anc/sim/wiener.hpp"
 #include "experiment_common.hpp"
