@@ -23,23 +23,20 @@
 
 #include "anc/dsp/realtime.hpp"
 #include "anc/engine/engine.hpp"
-#include "soa_core.hpp"  // SoaSched: the shell's state a block reads
+#include "block_sched.hpp"
 
 namespace anc::detail {
 
-/// What the shell hands to a backend for one block. The backend advances
-/// *until_slow and *until_combine, reads the step sizes and the adaptation
-/// state, adds every node's e² and d² into the sums it was built with and
-/// calls trip(ctx, k) for every node the watchdog must reset (which counts,
-/// reports and calls reset_node back).
-template <class T>
-using BlockSched = SoaSched<T>;
 
 template <class T>
 class Backend {
  public:
   virtual ~Backend() = default;
 
+  /// Advances *sched.until_slow and *sched.until_combine, reads the step
+  /// sizes and the adaptation state, adds every node's e² and d² into the
+  /// sums it was built with and calls sched.trip(ctx, k) for every node the
+  /// watchdog must reset (which counts, reports and calls reset_node back).
   ANC_REALTIME virtual void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept = 0;
   /// Clears node k's weights and histories (a watchdog trip or a reset
   /// message); the simulated plant and the slow-rate schedule stay.

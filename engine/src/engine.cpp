@@ -11,6 +11,7 @@
 #include "anc/platform/denormals.hpp"
 #include "backend.hpp"
 #include "engine_common.hpp"
+#include "soa_core.hpp"  // resolve_simd
 
 namespace anc {
 namespace {

@@ -23,6 +23,7 @@
 #include <cstdint>
 
 #include "anc/engine/engine.hpp"
+#include "block_sched.hpp"
 
 // The ISA-specific kernels (AVX2, AVX-512) are built, and selected at run
 // time, on x86 with GCC or Clang only; elsewhere only the generic ones exist.
@@ -121,34 +122,24 @@ struct SoaCore : CoreOptions<T> {
   T* fpre = nullptr;
 };
 
-/// Per-block schedule and control state, owned by the engine.
-template <class T>
-struct SoaSched {
-  std::size_t* until_slow = nullptr;
-  std::size_t* until_combine = nullptr;
-  T mu1{}, mu2{};
-  bool frozen = false, bypass = false;
-  void (*trip)(void* ctx, std::size_t node) = nullptr;  // counts, reports, resets (via soa_reset_lane)
-  void* ctx = nullptr;
-};
 
 template <class T>
-using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
 // ISA variants: exact (reference summation order, soa_kernel_<isa>.cpp) and
 // fast (partial sums and FMA, soa_kernel_fast_<isa>.cpp).
 template <class T>
-void soa_block_generic(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_generic(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void soa_block_avx2(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_avx2(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void soa_block_avx512(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_avx512(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void soa_block_fast_generic(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_fast_generic(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void soa_block_fast_avx2(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_fast_avx2(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void soa_block_fast_avx512(SoaCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void soa_block_fast_avx512(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
 // Portable helpers (soa_core.cpp): not on the per-sample path except
 // soa_reset_lane, which a watchdog trip calls.

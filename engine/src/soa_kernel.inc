@@ -8,7 +8,7 @@
 // instruction set:
 // - exact (ANC_SOA_EXACT = 1, soa_kernel_<isa>.cpp, -ffp-contract=off): every
 //   per-node sum is accumulated in the same order as the scalar reference path
-//   (State::process in engine.cpp), so on the same compiler flags the results
+//   (reference_backend.cpp), so on the same compiler flags the results
 //   are the reference's bit for bit;
 // - fast (ANC_SOA_EXACT = 0, soa_kernel_fast_<isa>.cpp, -ffp-contract=fast):
 //   the dot products on the per-sample chain (y, plant, NLMS powers) use 8
@@ -171,10 +171,10 @@ struct MakeSeq<0, J...> {
 template <class T, std::size_t CH>
 struct Kernel {
   SoaCore<T>& c;
-  SoaSched<T>& sc;
+  BlockSched<T>& sc;
   const std::size_t lanes_;  // lanes
 
-  Kernel(SoaCore<T>& core, SoaSched<T>& sched) noexcept : c(core), sc(sched), lanes_(core.lanes) {}
+  Kernel(SoaCore<T>& core, BlockSched<T>& sched) noexcept : c(core), sc(sched), lanes_(core.lanes) {}
 
   static constexpr std::size_t W = kLanes<T>;
   /// Lanes (the row stride) and vectors per row.
@@ -323,8 +323,8 @@ struct Kernel {
   // they are computed for the whole sub-block before its frames run, in blocks
   // of kFir outputs: each source row is loaded once per chunk of up to 8 taps
   // and feeds every output of the block it belongs to, and the taps of a chunk
-  // stay in registers. Per frame in line, every output needed its own loads of
-  // taps and rows (the decimator's 33 taps: 66 loads per output, now ~13).
+  // stay in registers (the decimator's 33 taps: ~13 loads per output, where
+  // computing each output on its own would take 66).
   // Every output sums its taps in ascending order with one accumulator: the
   // reference order, in both variants.
   static constexpr std::size_t kFir = 8;
@@ -1251,7 +1251,7 @@ struct Kernel {
 }  // namespace
 
 template <class T>
-void ANC_SOA_KERNEL_NAME(SoaCore<T>& core, const BlockIo<T>& io, SoaSched<T>& sched) noexcept {
+void ANC_SOA_KERNEL_NAME(SoaCore<T>& core, const BlockIo<T>& io, BlockSched<T>& sched) noexcept {
   if (core.lanes == kLanes<T>) {
     Kernel<T, 1>(core, sched).block(io);
   } else if (core.lanes == 2 * kLanes<T>) {
@@ -1261,7 +1261,7 @@ void ANC_SOA_KERNEL_NAME(SoaCore<T>& core, const BlockIo<T>& io, SoaSched<T>& sc
   }
 }
 
-template void ANC_SOA_KERNEL_NAME<float>(SoaCore<float>&, const BlockIo<float>&, SoaSched<float>&) noexcept;
-template void ANC_SOA_KERNEL_NAME<double>(SoaCore<double>&, const BlockIo<double>&, SoaSched<double>&) noexcept;
+template void ANC_SOA_KERNEL_NAME<float>(SoaCore<float>&, const BlockIo<float>&, BlockSched<float>&) noexcept;
+template void ANC_SOA_KERNEL_NAME<double>(SoaCore<double>&, const BlockIo<double>&, BlockSched<double>&) noexcept;
 
 }  // namespace anc::detail

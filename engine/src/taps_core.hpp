@@ -40,7 +40,7 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "soa_core.hpp"  // SoaSched, kSoaSubBlock
+#include "soa_core.hpp"  // BlockSched, kSoaSubBlock
 
 namespace anc::detail {
 
@@ -103,16 +103,16 @@ struct TapsCore : CoreOptions<T> {
 };
 
 template <class T>
-using TapsBlockFn = void (*)(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+using TapsBlockFn = void (*)(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
 // ISA variants (taps_kernel_<isa>.cpp): partial sums and FMA, like the fast
 // SoA variant; there is no bit-exact variant of this layout.
 template <class T>
-void taps_block_generic(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void taps_block_generic(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void taps_block_avx2(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void taps_block_avx2(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 template <class T>
-void taps_block_avx512(TapsCore<T>&, const BlockIo<T>&, SoaSched<T>&) noexcept;
+void taps_block_avx512(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
 // Portable helpers (taps_core.cpp).
 template <class T>

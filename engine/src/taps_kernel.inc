@@ -302,7 +302,7 @@ inline void block_fir(T* out, const T* in, const T* taps, std::size_t len, std::
 template <class T>
 struct TapsKernel {
   TapsCore<T>& c;
-  SoaSched<T>& sc;
+  BlockSched<T>& sc;
   std::size_t nf = 0;      // frames of the current sub-block
   std::size_t tfirst = 0;  // its first slow instant (frame index; >= nf: none)
   std::size_t fphase0 = 0; // c.fphase at its start
@@ -740,11 +740,11 @@ struct TapsKernel {
 }  // namespace
 
 template <class T>
-void ANC_TAPS_KERNEL_NAME(TapsCore<T>& core, const BlockIo<T>& io, SoaSched<T>& sched) noexcept {
+void ANC_TAPS_KERNEL_NAME(TapsCore<T>& core, const BlockIo<T>& io, BlockSched<T>& sched) noexcept {
   TapsKernel<T>{core, sched}.block(io);
 }
 
-template void ANC_TAPS_KERNEL_NAME<float>(TapsCore<float>&, const BlockIo<float>&, SoaSched<float>&) noexcept;
-template void ANC_TAPS_KERNEL_NAME<double>(TapsCore<double>&, const BlockIo<double>&, SoaSched<double>&) noexcept;
+template void ANC_TAPS_KERNEL_NAME<float>(TapsCore<float>&, const BlockIo<float>&, BlockSched<float>&) noexcept;
+template void ANC_TAPS_KERNEL_NAME<double>(TapsCore<double>&, const BlockIo<double>&, BlockSched<double>&) noexcept;
 
 }  // namespace anc::detail
