@@ -54,12 +54,19 @@ std::vector<T> vec(std::span<const T> s) {
 template <class T>
 class Mirrors {
  public:
-  Mirrors(std::size_t n, std::size_t m1, std::size_t m2) : m1_(m1), m2_(m2), w_(n * m1), h_(n * m2) {}
+  /// Allocates after the store, so that the kernels' buffers keep the heap
+  /// placement they were tuned with.
+  void allocate(std::size_t n, std::size_t m1, std::size_t m2) {
+    m1_ = m1;
+    m2_ = m2;
+    w_.assign(n * m1, T{});
+    h_.assign(n * m2, T{});
+  }
   T* row(std::size_t k, bool slow) const noexcept { return (slow ? h_ : w_).data() + k * (slow ? m2_ : m1_); }
   std::size_t len(bool slow) const noexcept { return slow ? m2_ : m1_; }
 
  private:
-  std::size_t m1_, m2_;
+  std::size_t m1_ = 0, m2_ = 0;
   mutable std::vector<T> w_, h_;
 };
 
@@ -67,9 +74,10 @@ template <class T>
 class LanesBackend final : public Backend<T> {
  public:
   explicit LanesBackend(const BackendInputs<T>& in)
-      : n_(in.cfg->nodes), mirrors_(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps) {
+      : n_(in.cfg->nodes) {
     store_.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps),
                  combination_columns(*in.cfg), in.acc_e, in.acc_d, in.cfg->simd, in.cfg->bit_exact);
+    mirrors_.allocate(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps);
   }
   void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override {
     store_.fn(store_.core, io, sched);
@@ -99,9 +107,10 @@ template <class T>
 class TapsBackend final : public Backend<T> {
  public:
   explicit TapsBackend(const BackendInputs<T>& in)
-      : n_(in.cfg->nodes), mirrors_(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps) {
+      : n_(in.cfg->nodes) {
     store_.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps),
                  combination_columns(*in.cfg), in.acc_e, in.acc_d, in.cfg->simd);
+    mirrors_.allocate(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps);
   }
   void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override {
     store_.fn(store_.core, io, sched);
