@@ -170,7 +170,8 @@ class Engine {
   platform::SpscQueue<ControlMessage>& control() noexcept;
   platform::SpscQueue<TelemetryRecord>& telemetry() noexcept;
 
-  // Inspection (not thread-safe against process()).
+  // Inspection (not thread-safe against process()). The weight spans are
+  // valid until the next process() or reset().
   const EngineConfig& config() const noexcept;
   std::span<const T> fast_weights(std::size_t k) const noexcept;  // w_k
   std::span<const T> slow_weights(std::size_t k) const noexcept;  // h_k
