@@ -7,9 +7,9 @@
 // the per-block e² and d² sums and the telemetry. A backend owns the filter
 // state in its own layout and processes blocks:
 //   reference_backend.cpp   the scalar reference path, one node after the other
-//   optimized_backends.cpp  LanesBackend: structure of arrays, vector lanes
-//                           run nodes (soa-*); TapsBackend: node-major,
-//                           vector lanes run taps (taps-*)
+//   optimized_backends.cpp  StoreBackend over SoaStore: structure of arrays,
+//                           vector lanes run nodes (soa-*); over TapsStore:
+//                           node-major, vector lanes run taps (taps-*)
 //
 // Real-time: process(), reset_node() and reset_all() allocate nothing, take
 // no lock and make no system call; everything is allocated when the backend

@@ -70,69 +70,70 @@ class Mirrors {
   mutable std::vector<T> w_, h_;
 };
 
+// Each layout's operations under one set of names, so that one backend
+// class serves both stores.
 template <class T>
-class LanesBackend final : public Backend<T> {
+void build(SoaStore<T>& st, const BackendInputs<T>& in) {
+  st.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps), combination_columns(*in.cfg),
+           in.acc_e, in.acc_d, in.cfg->simd, in.cfg->bit_exact);
+}
+template <class T>
+void build(TapsStore<T>& st, const BackendInputs<T>& in) {
+  st.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps), combination_columns(*in.cfg),
+           in.acc_e, in.acc_d, in.cfg->simd);
+}
+template <class T>
+void reset_node(SoaCore<T>& c, std::size_t k) noexcept { soa_reset_lane(c, k); }
+template <class T>
+void reset_node(TapsCore<T>& c, std::size_t k) noexcept { taps_reset_node(c, k); }
+template <class T>
+void reset_rest(SoaCore<T>& c) noexcept { soa_reset_all(c); }
+template <class T>
+void reset_rest(TapsCore<T>& c) noexcept { taps_reset_all(c); }
+template <class T>
+void weights_of(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept { soa_weights(c, k, slow, out); }
+template <class T>
+void weights_of(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexcept { taps_weights(c, k, slow, out); }
+template <class T>
+T energy_of(const SoaCore<T>& c, std::size_t k) noexcept { return soa_weight_energy(c, k); }
+template <class T>
+T energy_of(const TapsCore<T>& c, std::size_t k) noexcept { return taps_weight_energy(c, k); }
+template <class T>
+void energies_of(const SoaCore<T>& c, T* out, std::size_t) noexcept { soa_weight_energies(c, out); }  // all lanes at once
+template <class T>
+void energies_of(const TapsCore<T>& c, T* out, std::size_t nodes) noexcept {
+  for (std::size_t k = 0; k < nodes; ++k) out[k] = taps_weight_energy(c, k);
+}
+
+/// The optimized backend over either store: SoaStore (nodes in lanes) or
+/// TapsStore (taps in lanes).
+template <class T, class Store>
+class StoreBackend final : public Backend<T> {
  public:
-  explicit LanesBackend(const BackendInputs<T>& in)
-      : n_(in.cfg->nodes) {
-    store_.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps),
-                 combination_columns(*in.cfg), in.acc_e, in.acc_d, in.cfg->simd, in.cfg->bit_exact);
+  explicit StoreBackend(const BackendInputs<T>& in) : n_(in.cfg->nodes) {
+    build(store_, in);
     mirrors_.allocate(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps);
   }
-  void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override {
-    store_.fn(store_.core, io, sched);
-  }
-  void reset_node(std::size_t k) noexcept override { soa_reset_lane(store_.core, k); }
+  void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override { store_.fn(store_.core, io, sched); }
+  void reset_node(std::size_t k) noexcept override { detail::reset_node(store_.core, k); }
   void reset_all() noexcept override {
-    for (std::size_t k = 0; k < n_; ++k) soa_reset_lane(store_.core, k);
-    soa_reset_all(store_.core);
+    for (std::size_t k = 0; k < n_; ++k) detail::reset_node(store_.core, k);
+    reset_rest(store_.core);
   }
   std::span<const T> weights(std::size_t k, bool slow) const noexcept override {
     T* out = mirrors_.row(k, slow);
-    soa_weights(store_.core, k, slow, out);
+    weights_of(store_.core, k, slow, out);
     return {out, mirrors_.len(slow)};
   }
-  T weight_energy(std::size_t k) const noexcept override { return soa_weight_energy(store_.core, k); }
+  T weight_energy(std::size_t k) const noexcept override { return energy_of(store_.core, k); }
   const T* block_energies() const noexcept override { return store_.core.wenergy; }
-  void weight_energies(T* out, std::size_t) const noexcept override { soa_weight_energies(store_.core, out); }
+  void weight_energies(T* out, std::size_t nodes) const noexcept override { energies_of(store_.core, out, nodes); }
   const char* name() const noexcept override { return store_.isa; }
 
  private:
   std::size_t n_;
   Mirrors<T> mirrors_;
-  SoaStore<T> store_;
-};
-
-template <class T>
-class TapsBackend final : public Backend<T> {
- public:
-  explicit TapsBackend(const BackendInputs<T>& in)
-      : n_(in.cfg->nodes) {
-    store_.build(shape_of(in), vec(in.dec_taps), vec(in.model_taps), vec(in.plant_taps),
-                 combination_columns(*in.cfg), in.acc_e, in.acc_d, in.cfg->simd);
-    mirrors_.allocate(in.cfg->nodes, in.cfg->fast_taps, in.cfg->slow_taps);
-  }
-  void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override {
-    store_.fn(store_.core, io, sched);
-  }
-  void reset_node(std::size_t k) noexcept override { taps_reset_node(store_.core, k); }
-  void reset_all() noexcept override {
-    for (std::size_t k = 0; k < n_; ++k) taps_reset_node(store_.core, k);
-    taps_reset_all(store_.core);
-  }
-  std::span<const T> weights(std::size_t k, bool slow) const noexcept override {
-    T* out = mirrors_.row(k, slow);
-    taps_weights(store_.core, k, slow, out);
-    return {out, mirrors_.len(slow)};
-  }
-  T weight_energy(std::size_t k) const noexcept override { return taps_weight_energy(store_.core, k); }
-  const T* block_energies() const noexcept override { return store_.core.wenergy; }
-  const char* name() const noexcept override { return store_.isa; }
-
- private:
-  std::size_t n_;
-  Mirrors<T> mirrors_;
-  TapsStore<T> store_;
+  Store store_;
 };
 
 }  // namespace
@@ -148,8 +149,8 @@ std::unique_ptr<Backend<T>> make_optimized_backend(const BackendInputs<T>& in) {
   const bool tap_lanes = !c.bit_exact && c.strategy == Strategy::diffusion &&
                          (c.layout == EngineConfig::Layout::tap_lanes ||
                           (c.layout == EngineConfig::Layout::automatic && long_filters));
-  if (tap_lanes) return std::make_unique<TapsBackend<T>>(in);
-  return std::make_unique<LanesBackend<T>>(in);
+  if (tap_lanes) return std::make_unique<StoreBackend<T, TapsStore<T>>>(in);
+  return std::make_unique<StoreBackend<T, SoaStore<T>>>(in);
 }
 
 template std::unique_ptr<Backend<float>> make_optimized_backend(const BackendInputs<float>&);
