@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared with `anc bench`: set-up, flop count, latency, peak FMA. Built
 # whenever the tool or the suite is.
 add_library(anc_bench_support STATIC peak_fma.cpp)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Google Benchmark suite of the engine (issue: performance). Run with
 // tools/bench. Rows:
 //   BM_Peak/<f32|f64>                 single-core FMA peak of this machine

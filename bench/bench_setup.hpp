@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared set-up of the performance measurements (Google Benchmark suite in
 // bench/ and `anc bench`): the benchmark network, its signals, the analytic
 // flop count and the per-call latency distribution.

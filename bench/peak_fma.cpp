@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Peak FMA micro-benchmark (see peak_fma.hpp). Each variant runs 12
 // independent accumulator chains (latency 4 × 2 pipes needs at least 8).
 #include "peak_fma.hpp"

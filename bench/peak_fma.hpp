@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Single-core peak FMA throughput of this machine (GFLOP/s, 2 flops per lane
 // per FMA), measured with independent FMA chains in the widest vector unit the
 // CPU has (AVX-512, else AVX2+FMA, else SSE2 multiply + add).

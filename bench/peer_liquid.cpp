@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // liquid-dsp composition of the FxDMLMS network (see peer_liquid.hpp).
 #include "peer_liquid.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The peer row: the same FxDMLMS network composed the way an engineer would
 // without this project, from liquid-dsp (Debian libliquid-dev) objects —
 // firdecim_rrrf for the decimator, firfilt_rrrf for the secondary-path model

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::dsp — signal-processing kernels. Header-only, freestanding-friendly:
 # no heap (callers provide storage), no exceptions, no I/O.
 add_library(anc_dsp INTERFACE)

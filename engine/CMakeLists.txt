@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::engine — the real-time runtime: network and combination rules, the
 # engines (f32/f64, Q15), control, telemetry and the SIMD kernels. No files, no
 # devices, no Eigen, no threads (tests/layering checks it); the simulator

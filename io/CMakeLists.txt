@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::io — files: taps files, the TOML configuration, sound files
 # (libsndfile) and the offline streaming pipeline (reader, engine and writer
 # threads). Adapts the outside world to the engine; the audio devices are

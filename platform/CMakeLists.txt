@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::platform — the real-time primitives: lock-free SPSC queue, denormal
 # control, the ANC_REALTIME hooks. Header-only; knows nothing of DSP maths,
 # files, devices or threads. The device adapters sit above the engine, in

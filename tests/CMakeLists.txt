@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Unit and integration tests. One gtest executable per area; each is
 # registered with ctest through gtest_discover_tests. Add a test with
 #   anc_add_test(NAME source.cpp... LIBS lib... [LABEL label])

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers for tests that run the `anc` binary on real files, as a user would:
 // a scratch folder, WAV files written and read with libsndfile directly (not
 // through anc::io), and a child-process runner that captures stdout, stderr,

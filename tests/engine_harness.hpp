@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers shared by the engine tests: run an engine over whole planar signals
 // in blocks, and draw reproducible test signals.
 #pragma once

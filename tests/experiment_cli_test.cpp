@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc experiment all` gives byte-identical CSVs for --threads 1 and 2 (the
 // per-trial random streams and the trial-order reduction at work end to end).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The science of the paper's experiments, on few trials: the orderings the
 // paper claims (diffusion beats non-cooperation, centralized bounds
 // diffusion, the two-rate model beats single-rate on a two-rate system) and

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The fields of every JSON document the tools write, and a checker.
 
 Each document parses with Python's json module, has "schema": 1 and exactly

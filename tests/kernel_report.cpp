@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Prints the kernels the engine picks on this CPU for the paper's sizes and
 // for long filters, f32 and f64 (tools/cross-aarch64 reports them for each
 // emulated CPU). A test: fails if an engine cannot be built or names no

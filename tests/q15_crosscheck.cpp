@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Cross-platform check of the Q15 path (no gtest, so it cross-builds for
 // 32-bit Arm Linux): runs the Q15 kernels and EngineQ15 on fixed inputs made
 // by integer-only generators, checks every kernel against the scalar

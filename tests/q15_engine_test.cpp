@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // EngineQ15: bit-exact against the scalar reference network
 // (q15_reference.hpp), ANC attenuation against the f64 engine on the E3
 // scenario, robustness at full scale, and learning curves (written to

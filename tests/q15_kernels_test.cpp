@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 kernels (dsp/q15*.hpp) against the scalar reference model
 // (q15_reference.hpp): bit-exact on random and full-scale vectors over the
 // awkward sizes, CMSIS arithmetic on hand-computed vectors, and accuracy

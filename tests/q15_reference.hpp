@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scalar reference model of every Q15 kernel (dsp/q15*.hpp), written apart
 // from the optimized code: whole-signal arrays indexed by time instead of
 // delay lines, division instead of shifts, explicit clamping, and a sort for

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A naive double-precision model of DMLMS / FxDMLMS, written straight from the
 // formulas of SPEC §2–§5 and independently of the engine: whole signals are
 // kept, every regressor entry and every convolution is recomputed from its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The TOML configuration loader: every key reaches the right EngineConfig /
 // RunConfig field, defaults are the documented ones, and bad keys or values
 // are rejected with a message naming the key.

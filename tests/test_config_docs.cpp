@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // docs/configuration.md against the parser: every key io::parse_config
 // accepts (io::config_keys(), the lists it validates against) has a row in
 // the page, and every row names a key the parser accepts. A row is a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue test 6: the algorithms converge to the known optima.
 #include <gtest/gtest.h>
 

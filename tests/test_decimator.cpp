@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Polyphase decimator and its default design against naive references.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Engine<T> against independent naive references (SPEC §3–§5, §9).
 #include <gtest/gtest.h>
 

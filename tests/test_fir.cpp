@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // FIR filter and delay line against a naive direct-form convolution.
 #include <gtest/gtest.h>
 

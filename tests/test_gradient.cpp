@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue test 5: the filtered regressors x′, u′ of §4 are the gradient of
 // (s ∗ y)(n) with respect to w and h. The plant output is computed naively
 // (decimate by definition, hold, convolve) and differentiated numerically.

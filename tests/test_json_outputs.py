@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The offline JSON outputs parse with Python's json module and carry their
 fields (json_reports.py lists them): anc process --json on small generated
 WAV files (f32 and q15, with and without --anti-noise, a silent recording

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live loop without audio hardware: anc plant's room (engine/room.hpp)
 // and anc live's engine (tools/live/live.toml) in the loop exactly as on the
 // JACK loopback (the plant hears y one period late), plus the divergence

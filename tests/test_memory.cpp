@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Memory stays flat as files grow: the peak resident set of `anc process` on
 // a 10-minute and on a 1-minute 16-node recording differ by less than 10 %.
 // Measured on the child process itself (wait4's rusage, the per-child form of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Topologies and combination rules (SPEC §5).
 #include <gtest/gtest.h>
 

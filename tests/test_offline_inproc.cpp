@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // anc::io::process_offline called in-process (no CLI), so the whole offline
 // pipeline — libsndfile reader thread, Engine::process thread, writer thread —
 // also runs under ThreadSanitizer (tools/test builds this in build-tsan).

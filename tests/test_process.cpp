@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc process` as a user runs it: the binary on real WAV files.
 //  - frame count preserved for lengths that are not a multiple of the block;
 //  - μ = 0: the residual equals d bit for bit (float WAV);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc process` with filter.kernel = "q15", as a user runs it: the binary on
 // real PCM16 WAV files (written and read here with sf_writef_short /
 // sf_readf_short, so the test sees the exact int16 samples).

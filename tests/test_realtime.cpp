@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue test 9: Engine::process() allocates nothing. Global operator new and
 // malloc/calloc/realloc are replaced by counting versions; the test asserts
 // zero calls over 10⁴ blocks after warm-up, for float and double, the three

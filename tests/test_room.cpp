@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // anc::Room (the virtual room of `anc plant`) against a naive model: e_k =
 // P_k ∗ s_k (after the primary bulk delay) − S_k ∗ y_k (after the secondary
 // one) computed by direct double-precision convolution, exact delays, source

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The optimized structure-of-arrays engine path against the scalar reference
 // path (EngineConfig::reference = true), for every mode, strategy, update
 // schedule, combine_every, NLMS/leakage option, slow-channel source, block

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The lock-free SPSC queue and the streaming pipeline under stress: two (or
 // three) threads, every item arrives once, in order, none lost, none
 // duplicated. tools/test also runs this binary under ThreadSanitizer.

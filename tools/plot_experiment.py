@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Draws the figures of `anc experiment` from the CSVs it wrote.
 
 Usage: /usr/bin/python3 tools/plot_experiment.py DIR

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Shared by tools/test, tools/demo and the other tools: package installation
 # and the build. Sourced, not run.
 

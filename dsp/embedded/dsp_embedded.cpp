@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Freestanding build check of dsp/ for Cortex-M (tools/cross-check): one
 // translation unit instantiating the Q15 and float kernels with static,
 // caller-owned storage. Built with -fno-exceptions -fno-rtti, no heap, no

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::sim — the simulator above the runtime: the virtual room (image source),
 # scenarios, the paper's experiments (Monte-Carlo trials on threads), Wiener
 # floors (Eigen) and the secondary-path identifier. No files, no devices.

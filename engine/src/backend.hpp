@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the interface between Engine<T> (the shell) and the code that
 // processes blocks (the backends).
 //

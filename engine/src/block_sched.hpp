@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: what the engine shell hands to a backend (and its kernels) for
 // one block: the schedules to advance, the step sizes, the adaptation state
 // and the watchdog's trip callback. Plain data, no standard-library types:

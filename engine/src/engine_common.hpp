@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared by Engine<T> and EngineQ15: set-up helpers (path lengths, the
 // combination columns), the combine_every schedule, the control messages
 // applied at block start and the divergence record of a watchdog trip.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Layout::automatic's tuning: the filter length (M1 + M2) from which the
 // node-major layout (tap_lanes) beats nodes in lanes (node_lanes).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The optimized backends: nodes in vector lanes (structure of arrays, soa-*)
 // and node-major with taps in lanes (taps-*), each a thin owner of its
 // store (soa_build.hpp, taps_build.hpp) whose kernels are chosen per CPU at

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The scalar reference path: one node after the other, every sum in natural
 // tap order, exactly SPEC §3 and §4. The tested reference of the optimized
 // backends (test_soa) and the choice of EngineConfig::reference.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: owner of the SoA engine state (allocation and set-up; never on
 // the audio path). Included only by portable translation units.
 #pragma once

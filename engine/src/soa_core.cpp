@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Set-up and the non-hot helpers of the SoA engine path (portable code).
 #include <algorithm>
 #include <cstring>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the structure-of-arrays state of the optimized engine path.
 //
 // Layout: every per-node quantity is stored with the nodes as the fastest

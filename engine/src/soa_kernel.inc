@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The per-block kernel of the optimized engine path, included by one
 // translation unit per instruction set (soa_kernel_generic/avx2/avx512.cpp),
 // each compiled with its own -m flags. Everything here has internal linkage

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: owner of the node-major engine state (allocation and set-up; never
 // on the audio path). Included only by portable translation units.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal: the node-major ("taps in lanes") state of the optimized engine
 // path, for long filters.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::anc — the umbrella: anc/anc.hpp and every library layer but the audio
 # devices. Its own include folder, so that a user of anc::engine alone never
 # sees a header that needs the layers above.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # anc::audio — device adapters: the PortAudio duplex stream (`anc live`,
 # `anc identify`, `anc devices`) and the JACK client (`anc plant`). Each runs a
 # caller's block processor in its callback and knows nothing of the engine.

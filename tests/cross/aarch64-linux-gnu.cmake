@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # CMake toolchain for the aarch64 cross build of the runtime and simulator
 # tests (tools/cross-aarch64): Debian's aarch64-linux-gnu cross compiler,
 # the arm64 multiarch GoogleTest, and qemu-user to run (and list) the test

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The layering check (cmake -P): fails when a lower layer includes a higher
 # one, when the runtime (anc::engine, anc::platform) includes Eigen or a
 # threads header in its own sources or links Eigen or a threads library, or

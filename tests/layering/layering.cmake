@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Configure-time facts for check_layers.cmake, written once every target
 # exists (deferred to the end of the top-level CMakeLists.txt): the
 # transitive link closure of the runtime targets (generator expressions

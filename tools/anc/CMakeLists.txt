@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The `anc` command-line tool: thin subcommands over the libraries. The
 # subcommands are one library (anc_cli) so that the tool, its checked build
 # (anc_rtcheck) and the tests that drive the live configuration share it

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc bench`: the quick performance answer — the engine on the E3 network
 // (FxDMLMS, geometric radius 0.45, Metropolis, Δ = 2) at the given sizes,
 // timed for about --seconds, then the per-call latency distribution at the

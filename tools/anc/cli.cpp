@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The `anc` command line: registers every subcommand and maps errors to exit
 // statuses (2 = usage, 1 = anything else, each reported as one line).
 #include <cstdio>

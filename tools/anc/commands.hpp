@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Subcommands of the `anc` tool. Each registers itself on the CLI11 app and
 // runs when selected; errors are reported as one line on stderr.
 #pragma once

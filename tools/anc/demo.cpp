@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc demo`: the README's main job on a built-in default, end to end through
 // the offline path. Synthesizes the E3 ANC scenario of the paper (10 nodes,
 // 16 kHz) as a multichannel recording, writes the matching configuration,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc devices`: PortAudio host APIs and devices (index, name, channels,
 // default rate), for choosing `anc live --device`.
 #include <cstdio>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Adapts Engine<float> to the audio stream's BlockProcessor for `anc live`:
 // inputs x_1…x_N then e_1…e_N (the measured error rides in the engine's d
 // channels), outputs y_1…y_N.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc experiment NAME`: the paper's experiments (§7) as CSV + PNG + summary.md.
 //
 // The C++ side runs the Monte-Carlo trials (anc::experiment) and writes data;

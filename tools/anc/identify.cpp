@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc identify`: measures each secondary path ŝ_k through the audio system.
 //
 // Runs anc::PathIdentifier (engine/path_identifier.hpp: white-noise probe on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // JSON reports of the live subcommands (anc live --summary, anc plant
 // --report) through nlohmann::json: keys in the order written, numbers
 // rounded to the precision each report keeps, non-finite numbers as null

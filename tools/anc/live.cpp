@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc live`: FxDMLMS with measured error on a PortAudio duplex stream.
 //
 // Inputs x_1…x_N, e_1…e_N; outputs y_1…y_N. The audio callback runs

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers shared by the live subcommands (live, identify, plant): stop
 // signals, percentiles, dB, writing a file through a temporary name.
 // Non-real-time code only.

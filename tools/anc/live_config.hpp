@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The configuration of `anc live` and `anc identify`: the tables of
 // io/config ([audio], [rates], [network], [filter], [paths]) parsed by
 // io::parse_config, plus the live-only tables [live] and [identify]. Every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The end of an `anc live` run: what the control loop kept (LiveResult) and
 // the summary printed on stdout and written by --summary (JSON, the fields
 // listed in tests/json_reports.py). The attenuation is taken over the last

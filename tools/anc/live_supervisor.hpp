@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The divergence supervisor of `anc live` (non-real-time: it runs on the
 // control thread, fed from the telemetry queue, and acts only through the
 // engine's control queue).

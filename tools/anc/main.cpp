@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // anc: active noise control over acoustic sensor networks (DMLMS / FxDMLMS).
 #include "commands.hpp"
 

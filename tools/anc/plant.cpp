@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc plant`: the virtual acoustic room (anc::Room, engine/room.hpp) as a
 // JACK client (audio::JackClient). Ports: x_1…x_N, e_1…e_N (outputs),
 // y_1…y_N (inputs).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `anc process`: offline ANC of a multichannel recording (SPEC §9).
 //   anc process --config C.toml IN.wav OUT.wav [--anti-noise Y.wav]
 //               [--format same|float|pcm16|pcm24] [--progress|--quiet] [--json S.json]

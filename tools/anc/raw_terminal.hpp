@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Single-key control of `anc live` from the terminal: stdin in raw mode
 // (non-canonical, no echo) for the lifetime of the object. Not a terminal:
 // inactive, key() always -1. Non-real-time code only.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test build only (anc_rtcheck): counts allocations and lock operations made
 // on a thread while it is inside the real-time part of an audio callback.
 //

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Figures of one tools/loopback run, from the files it leaves in DIR.
 
 Reads plant.json (the room's truth and its timeline), secondary.txt (from

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The experiment runner common to E1 and E3: trials averaged on worker
 // threads (each trial its own random stream, so the result does not depend
 // on the thread count), steady-state means and the curve table.

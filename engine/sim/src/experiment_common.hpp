@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal to anc::sim: what the E1 and E3 runners share (the stream tags of
 // the scenario draws, and running an engine over a whole record).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // E1, distributed estimation (SPEC §7): the scenario, the learning curves
 // and the step-size grid.
 #include <algorithm>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // E3, active noise control (SPEC §7): the scenario with its Wiener floors
 // and the residual learning curves of every variant and kernel.
 #include <Eigen/Dense>

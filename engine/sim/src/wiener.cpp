@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "anc/sim/wiener.hpp"
 
 #include <Eigen/Dense>

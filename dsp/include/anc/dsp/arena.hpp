@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Hands out consecutive pieces of one caller-owned buffer (set-up time only).
 #pragma once
 

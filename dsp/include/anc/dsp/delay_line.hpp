@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Delay line over caller-provided storage (doubled buffer, no modulo).
 //
 // A DelayLine of length L keeps the L most recent samples and exposes them as

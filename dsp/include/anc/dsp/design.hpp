@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Filter design: the default anti-aliasing filter of the decimator.
 //
 // Kaiser-windowed sinc, linear phase, L taps (default 16Δ + 1), cutoff at the

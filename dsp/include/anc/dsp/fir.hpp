@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Direct-form FIR filter, taps in natural order: y(n) = Σ_i b[i]·x(n − i).
 //
 // Memory: the caller provides the taps (kept by reference) and a state buffer

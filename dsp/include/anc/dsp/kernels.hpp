@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Vector kernels shared by the float and double paths (one template).
 //
 // Plain loops in a fixed summation order, so results are deterministic and

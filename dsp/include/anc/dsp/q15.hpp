@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 fixed-point primitives (§8 of the spec): the arithmetic every Q15 kernel
 // is built from, following CMSIS-DSP's conventions so that this host code is a
 // bit-exact model of an Arm target.

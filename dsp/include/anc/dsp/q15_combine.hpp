@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 Adapt-then-Combine: w_k = Σ_{l∈N_k} c_lk φ_l with combination weights
 // quantized so that every column sums exactly to one in Q15 (§5, §8).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 polyphase decimator by Δ with phase δ (§2, §8 of the spec).
 //
 // Slow sample m is produced at fast time n_m = Δm + δ:

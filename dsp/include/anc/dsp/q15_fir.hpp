@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 direct-form FIR, taps in natural order: y(n) = Σ_i b[i]·x(n − i).
 //
 // The arithmetic of CMSIS-DSP's generic C arm_fir_q15.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Q15 two-rate (filtered-x) LMS: the controller output and the adapt step of
 // §3/§4 in fixed point, after CMSIS-DSP's arm_lms_q15 (§8 of the spec).
 //

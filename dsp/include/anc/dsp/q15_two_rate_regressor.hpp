@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two-rate (filtered-x) regressor state of one node in Q15; mirrors
 // two_rate_regressor.hpp (§2, §4 of the spec) with the Q15 FIR arithmetic.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Deterministic random numbers: xoshiro256** seeded through splitmix64.
 //
 // Every stream is a pure function of (seed, stream index), written here rather

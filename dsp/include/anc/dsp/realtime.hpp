@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Real-time annotation for the audio path.
 //
 // ANC_REALTIME marks every function that runs on the audio thread

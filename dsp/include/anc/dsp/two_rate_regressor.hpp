@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two-rate regressor state of one node (§2 and §4 of the spec).
 //
 // At every fast time n, step(x(n), s(n)) advances:

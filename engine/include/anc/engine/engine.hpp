@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The network engine: N nodes of two-rate (Fx)DMLMS, processed block by block.
 //
 // Modes (§3, §4 of the spec):

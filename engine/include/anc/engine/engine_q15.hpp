@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The network engine in Q15 fixed point (kernel = "q15"; §8 of the spec).
 //
 // Same configuration (anc::EngineConfig) and the same algorithm as Engine<T>

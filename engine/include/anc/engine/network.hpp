@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Sensor-network graphs and Adapt-then-Combine combination matrices (§5).
 //
 // A Graph is undirected; neighbourhoods N_k are closed (they include k).

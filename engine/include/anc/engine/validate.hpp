@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The one validator of an EngineConfig, used by Engine<T>, EngineQ15 and the
 // configuration parser (anc::io), so a rule and its message live in one
 // place. Set-up code: allocates, never on the audio path.

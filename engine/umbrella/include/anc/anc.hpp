@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The umbrella header for library users: everything of the real-time runtime
 // (anc::dsp, anc::platform, anc::engine), the simulator (anc::sim) and the
 // files (anc::io). Link anc::anc to get it. The device adapters (anc::audio:

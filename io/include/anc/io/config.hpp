@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The TOML configuration of `anc process` (and of the built-in demo default).
 //
 // Maps the tables [audio], [rates], [network], [filter], [paths] onto

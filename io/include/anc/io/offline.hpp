@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Offline processing of a multichannel recording: the body of `anc process`
 // (and of `anc demo`).
 //

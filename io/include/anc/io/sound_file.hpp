@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Sound files through libsndfile: block-wise reading into planar channels and
 // block-wise writing from planar channels, for the offline pipeline.
 //

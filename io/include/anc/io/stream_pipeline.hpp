@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Streaming three-stage pipeline: reader thread -> processing thread ->
 // writer thread, connected by lock-free SPSC rings of preallocated blocks.
 //

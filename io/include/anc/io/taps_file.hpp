@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Text files of filter taps: one tap per line (one path), or one row of
 // whitespace- or comma-separated taps per line (one path per node).
 // Blank lines and lines starting with '#' are ignored.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Reading one TOML table with the conventions of every configuration file of
 // the project ([audio]…[paths] of io/config, [live]/[identify], the plant's
 // file): every key read is remembered and whatever is left over is an

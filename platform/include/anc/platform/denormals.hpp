@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Scoped flush-to-zero / denormals-are-zero for the calling thread.
 //
 // Put one at the top of every audio callback and Engine::process(): adaptive

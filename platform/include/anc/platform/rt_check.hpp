@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Hooks that bracket the real-time part of an audio callback.
 //
 // The audio stream calls rt_enter() at the top of its callback and rt_exit()

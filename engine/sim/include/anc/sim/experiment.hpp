@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Monte-Carlo runners for the paper's experiments (§7): E1 (DMLMS
 // estimation: learning curves, baselines, step-size grid) and E3 (FxDMLMS
 // ANC: residual against the Wiener floor, baselines, f32/f64 kernels).

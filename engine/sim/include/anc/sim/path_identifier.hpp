@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Secondary-path identification (`anc identify`): per node k, plays white
 // noise u_k of RMS `level` on output y_k and runs NLMS on t_k = −e_k (the
 // plant is e = d − s ∗ y, so t = s ∗ u − d and the optimum is ŝ = s). The

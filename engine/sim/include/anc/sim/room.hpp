@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A virtual acoustic room: the plant that `anc plant` serves over JACK, as
 // pure DSP (no files, no devices).
 //

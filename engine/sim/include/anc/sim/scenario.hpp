@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Synthetic scenarios of the paper's experiments (§7): random acoustic paths,
 // per-node noise sources, and the E3 ANC set-up. Deterministic in the seed.
 #pragma once

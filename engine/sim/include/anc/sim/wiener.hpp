@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Wiener bound for ANC (§6): the least mean-square residual a two-rate
 // controller of the configured lengths can reach at one node,
 //     J_min = E[d²] − pᵀ R⁻¹ p,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PortAudio duplex stream that runs a block processor in the audio callback.
 // Target anc::audio (links PortAudio). It knows nothing of the engine: the
 // caller hands it a BlockProcessor (tools/anc/engine_processor.hpp adapts the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A JACK client with planar float ports that runs a JackProcessor in its
 // process callback (target anc::audio, which links libjack). Used by
 // `anc plant`; the PortAudio stream (audio_stream.hpp) is the engine's side.
