@@ -110,6 +110,9 @@ if(TARGET anc)
   add_dependencies(test_process_q15 anc)
 endif()
 
+# Issue 19 (hardening): the watchdog's burst counting; experiment threads.
+anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
+
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
 anc_add_test(test_room test_room.cpp LIBS anc::sim)
 

@@ -56,6 +56,7 @@ struct Engine<T>::State {
 
   // Watchdog and telemetry accumulators.
   std::vector<std::uint32_t> resets;
+  std::vector<std::uint64_t> tripped_in;  // blocks + 1 of the block node k last tripped in
   std::vector<double> acc_e, acc_d;
   platform::SpscQueue<ControlMessage> control;
   platform::SpscQueue<TelemetryRecord> telemetry;
@@ -68,6 +69,7 @@ struct Engine<T>::State {
       : cfg(c),
         n(c.nodes),
         resets(c.nodes, 0),
+        tripped_in(c.nodes, 0),
         acc_e(c.nodes, 0.0),
         acc_d(c.nodes, 0.0),
         control(c.control_capacity),
@@ -77,7 +79,9 @@ struct Engine<T>::State {
   void reset_node(std::size_t k) noexcept { backend->reset_node(k); }
 
   /// A watchdog reset: clears node k (every node under the fusion centre,
-  /// which shares one w, h) and reports it.
+  /// which shares one w, h) and reports it. A burst (every sample of a block
+  /// non-finite, say) clears the node at each trip but counts and reports
+  /// once per block and node.
   void trip(std::size_t k) noexcept {
     energy_valid = false;
     if (cfg.strategy == Strategy::centralized) {
@@ -85,6 +89,8 @@ struct Engine<T>::State {
     } else {
       reset_node(k);
     }
+    if (tripped_in[k] == blocks + 1) return;
+    tripped_in[k] = blocks + 1;
     ++resets[k];
     if (cfg.telemetry_capacity) detail::report_divergence(telemetry, k, blocks, resets[k]);
   }
@@ -225,6 +231,7 @@ void Engine<T>::reset() noexcept {
   st.until_combine = st.cfg.combine_every - 1;
   st.samples = 0;
   st.blocks = 0;
+  std::fill(st.tripped_in.begin(), st.tripped_in.end(), std::uint64_t{0});
 }
 
 template <class T>

@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 namespace anc::experiment {
@@ -62,8 +63,17 @@ std::vector<double> mean_over_trials(std::size_t trials, std::size_t threads, st
       if (progress) progress(done, trials);
     }
   };
+  // A worker thread that cannot be created (thread or memory limits) is not
+  // an error: the trials run on the threads there are (the results do not
+  // depend on the count), the calling thread at least.
   std::vector<std::thread> pool;
-  for (std::size_t i = 1; i < workers; ++i) pool.emplace_back(worker);
+  for (std::size_t i = 1; i < workers; ++i) {
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error&) {
+      break;
+    }
+  }
   worker();
   for (auto& th : pool) th.join();
   if (failure) std::rethrow_exception(failure);
