@@ -13,11 +13,22 @@ add_library(anc_engine
   src/soa_kernel_generic.cpp
   src/soa_kernel_fast_generic.cpp
   src/taps_core.cpp
-  src/taps_kernel_generic.cpp
+  src/taps_kernel.cpp
+  src/simd_dispatch.cpp
   src/network.cpp)
 add_library(anc::engine ALIAS anc_engine)
 target_include_directories(anc_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(anc_engine PUBLIC anc::dsp anc::platform PRIVATE anc::options)
+
+# SIMD: Google Highway (Debian libhwy-dev). The Highway kernels
+# (src/*_kernel.cpp) are compiled by foreach_target.h once per target and
+# dispatched at run time (src/simd_dispatch.hpp); they include themselves
+# through HWY_TARGET_INCLUDE, relative to src/. SSSE3 (no SSE4.1) is left
+# out: it would only add compile time.
+find_package(hwy REQUIRED CONFIG)
+target_link_libraries(anc_engine PRIVATE hwy::hwy)
+target_include_directories(anc_engine PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(anc_engine PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 
 # The reference backend is the oracle of the exact variants, and soa_core.cpp
 # sums the weight energies after a trip in its order: no FP contraction there
@@ -32,19 +43,18 @@ set_source_files_properties(src/reference_backend.cpp src/soa_core.cpp PROPERTIE
 set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
-  src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
-# The node-major kernels loop over runtime tap counts; unrolled they are
-# faster at large sizes (docs/performance.md).
-set_property(SOURCE src/taps_kernel_generic.cpp src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp
-  APPEND PROPERTY COMPILE_OPTIONS -funroll-loops)
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
+# The node-major kernel fuses where its source says so (MulAdd) and nowhere
+# else, so its results do not depend on the compiler. It loops over runtime
+# tap counts; unrolled it is faster at large sizes (docs/performance.md).
+set_source_files_properties(src/taps_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi;-funroll-loops")
 # The AVX2 and AVX-512 builds of the kernels exist on x86 only (soa_core.hpp,
 # ANC_ISA_KERNELS); elsewhere the generic ones run.
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   target_sources(anc_engine PRIVATE
     src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
-    src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
-    src/taps_kernel_avx2.cpp src/taps_kernel_avx512.cpp)
-  foreach(v soa_kernel_ soa_kernel_fast_ taps_kernel_)
+    src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp)
+  foreach(v soa_kernel_ soa_kernel_fast_)
     set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
     set_property(SOURCE src/${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
       -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)

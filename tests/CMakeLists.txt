@@ -40,8 +40,9 @@ target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
 add_test(NAME q15_crosscheck COMMAND q15_crosscheck)
 # The kernels the engine picks on this CPU (reported per emulated CPU by
 # tools/cross-aarch64).
+find_package(hwy REQUIRED CONFIG)  # Highway's target names
 add_executable(kernel_report kernel_report.cpp)
-target_link_libraries(kernel_report PRIVATE anc::options anc::engine)
+target_link_libraries(kernel_report PRIVATE anc::options anc::engine hwy::hwy)
 add_test(NAME kernel_report COMMAND kernel_report)
 # Paper experiments (issue 4): the science on few trials, and the CLI's
 # thread-count invariance.

@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: Apache-2.0
-// Prints the kernels the engine picks on this CPU for the paper's sizes and
-// for long filters, f32 and f64 (tools/cross-aarch64 reports them for each
-// emulated CPU). A test: fails if an engine cannot be built or names no
-// kernel.
+// Prints the Highway targets this CPU runs and the kernels the engine picks
+// on it (their names end in the Highway target the dispatcher chose) for the
+// paper's sizes and for long filters, f32 and f64 (tools/cross-aarch64
+// reports them for each emulated CPU). A test: fails if an engine cannot be
+// built or names no kernel.
+#include <hwy/targets.h>
+
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 
@@ -26,6 +30,9 @@ const char* kernel_for(std::size_t nodes, std::size_t m1, std::size_t m2) {
 }  // namespace
 
 int main() {
+  std::printf("highway: this CPU runs");
+  for (std::int64_t t = hwy::SupportedTargets(); t != 0; t &= t - 1) std::printf(" %s", hwy::TargetName(t & -t));
+  std::printf("\n");
   struct Row {
     const char* what;
     const char* f32;

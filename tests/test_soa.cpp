@@ -447,9 +447,14 @@ void check_automatic_layout() {
         const std::string name = engine.kernel_name();
         SCOPED_TRACE(name + ", " + std::to_string(nodes) + " nodes, M1 + M2 = " + std::to_string(total));
         EXPECT_EQ(name.rfind(total >= taps ? "taps-" : "soa-", 0), 0u);
-        // The resolved instruction set is the one both layouts run.
+        // The resolved instruction set is the one both layouts run (below
+        // AVX2: a 128-bit or scalar Highway target, the policy's generic row).
         const std::size_t bytes = simd_vector_bytes(simd);
-        EXPECT_NE(name.find(bytes == 64 ? "avx512" : bytes == 32 ? "avx2" : "generic"), std::string::npos);
+        if (bytes != 0) {
+          EXPECT_NE(name.find(bytes == 64 ? "avx512" : "avx2"), std::string::npos);
+        } else {
+          EXPECT_EQ(name.find("avx"), std::string::npos);
+        }
       }
     }
 }

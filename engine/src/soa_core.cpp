@@ -5,6 +5,7 @@
 #include <iterator>
 #include <span>
 
+#include "simd_dispatch.hpp"
 #include "soa_build.hpp"
 
 namespace anc::detail {
@@ -80,15 +81,12 @@ void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept {
 
 EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
   using Simd = EngineConfig::Simd;
-#if ANC_ISA_KERNELS
-  __builtin_cpu_init();
-  if (want != Simd::generic) {
-    if (__builtin_cpu_supports("avx512f") && want != Simd::avx2) return Simd::avx512;
-    if (__builtin_cpu_supports("avx2")) return Simd::avx2;
-  }
-#else
-  (void)want;
+  const std::int64_t target = simd_choose(want);
+#if HWY_ARCH_X86
+  if (target == HWY_AVX3 || target == HWY_AVX3_DL) return Simd::avx512;
+  if (target == HWY_AVX2) return Simd::avx2;
 #endif
+  (void)target;
   return Simd::generic;
 }
 

@@ -68,25 +68,6 @@ void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexce
   for (std::size_t i = 0; i < len; ++i) out[i] = r[padded - 1 - i];
 }
 
-template <class T>
-TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept {
-#if ANC_ISA_KERNELS
-  switch (resolve_simd(want)) {
-    case EngineConfig::Simd::avx512:
-      *name = "taps-avx512";
-      return &taps_block_avx512<T>;
-    case EngineConfig::Simd::avx2:
-      *name = "taps-avx2";
-      return &taps_block_avx2<T>;
-    default: break;
-  }
-#else
-  (void)want;
-#endif
-  *name = "taps-generic";
-  return &taps_block_generic<T>;
-}
-
 /// Sizes every history line, the weights and the scratch, and carves them
 /// out of one 64-byte aligned buffer.
 template <class T>

@@ -33,8 +33,8 @@
 // so a non-finite regressor cannot leak into them), and the NLMS power masks
 // them out.
 //
-// Like soa_core.hpp this header is included by ISA-specific translation
-// units: plain data only, no member functions, no standard-library types.
+// Plain data: the kernel (taps_kernel.cpp, every Highway target) and the
+// portable set-up code (taps_core.cpp) share it.
 // Real-time: the kernels never allocate, lock, throw or make system calls.
 #pragma once
 
@@ -56,7 +56,7 @@ struct TapsLine {
   std::size_t base = 0;    // kernel: index of the current sub-block's first entry
 };
 
-/// Pad units per chunk of the adapt-combine (taps_kernel.inc).
+/// Pad units per chunk of the adapt-combine (taps_kernel.cpp).
 inline constexpr std::size_t kTapsChunk = 8;
 /// Sub-blocks of fresh entries a history line holds between rebases.
 inline constexpr std::size_t kTapsRebaseEvery = 4;
@@ -106,15 +106,6 @@ struct TapsCore : CoreOptions<T> {
 template <class T>
 using TapsBlockFn = void (*)(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
-// ISA variants (taps_kernel_<isa>.cpp): partial sums and FMA, like the fast
-// SoA variant; there is no bit-exact variant of this layout.
-template <class T>
-void taps_block_generic(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void taps_block_avx2(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void taps_block_avx512(TapsCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-
 // Portable helpers (taps_core.cpp).
 template <class T>
 void taps_reset_node(TapsCore<T>& c, std::size_t k) noexcept;
@@ -125,6 +116,9 @@ T taps_weight_energy(const TapsCore<T>& c, std::size_t k) noexcept;
 /// w_k (fast) or h_k (slow) in natural tap order into out.
 template <class T>
 void taps_weights(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexcept;
+/// The kernel of the Highway target simd_choose(want) picks (taps_kernel.cpp)
+/// and its name ("taps-avx512", "taps-neon", ...). The node-major layout has
+/// no bit-exact variant.
 template <class T>
 TapsBlockFn<T> taps_select(EngineConfig::Simd want, const char** name) noexcept;
 
