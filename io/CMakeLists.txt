@@ -13,7 +13,9 @@ add_library(anc_io
   src/config.cpp
   src/toml_section.cpp
   src/sound_file.cpp
-  src/offline.cpp)
+  src/offline.cpp
+  src/outputs.cpp
+  src/text_file.cpp)
 add_library(anc::io ALIAS anc_io)
 target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # toml++ is public: anc/io/toml_section.hpp hands out toml::table.

@@ -337,7 +337,7 @@ TEST_F(BadInput, DisconnectedExplicitGraph) {
 TEST_F(BadInput, AntiNoiseSameAsOutput) {
   expect_rejected(dir, {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
                         dir / "out.wav"},
-                  "out.wav: the anti-noise file must differ from the residual output");
+                  "out.wav (anti-noise output): is the same file as");
 }
 
 TEST_F(BadInput, OutputFolderMissing) {
@@ -345,7 +345,7 @@ TEST_F(BadInput, OutputFolderMissing) {
   const RunResult r =
       run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "no/such/dir/out.wav"}, dir);
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.err.find("out.wav: folder"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("out.wav (output): folder"), std::string::npos) << r.err;
   EXPECT_EQ(dir.entries().size(), before.size());
 }
 

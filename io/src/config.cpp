@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <span>
 #include <sstream>
 #include <string_view>
@@ -13,6 +12,7 @@
 #include "anc/dsp/q15.hpp"
 #include "anc/dsp/q15_lms.hpp"
 #include "anc/engine/validate.hpp"
+#include "anc/io/text_file.hpp"
 #include "anc/io/toml_section.hpp"
 
 namespace anc::io {
@@ -78,14 +78,14 @@ toml::table parse_root(std::string_view text, const std::string& name) {
     root = toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     std::ostringstream msg;
-    msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << e.description();
+    msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << printable(e.description(), 200);
     throw ConfigError(msg.str());
   }
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (std::none_of(std::begin(kTables), std::end(kTables), [&](const TableKeys& t) { return t.table == key; }))
-      throw ConfigError(name + ": unknown key " + key);
-    if (!v.is_table()) throw ConfigError(name + ": " + key + " must be a table ([" + key + "])");
+      throw ConfigError(name + ": unknown key " + printable(key));
+    if (!v.is_table()) throw ConfigError(name + ": " + printable(key) + " must be a table ([" + printable(key) + "])");
   }
   return root;
 }
@@ -229,6 +229,67 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   check_rows(paths, "primary", rc.primary, c.nodes);
 }
 
+/// Upper bounds on every size (docs/configuration.md, "Size limits"), so that
+/// no value ends in an allocation failure or in minutes per block.
+void check_sizes(const RunConfig& rc, const std::string& name) {
+  const EngineConfig& c = rc.engine;
+  const auto over = [&](const std::string& key, std::uint64_t v, std::uint64_t max) {
+    if (v > max) throw ConfigError(name + ": " + key + " = " + std::to_string(v) + " is too large (at most " +
+                                   std::to_string(max) + ")");
+  };
+  over("rates.decimation", c.decimation, kMaxDecimation);
+  over("rates.decimator_taps", c.decimator_taps, kMaxTaps);
+  over("rates.decimator_coeffs (length)", c.decimator_coeffs.size(), kMaxTaps);
+  over("network.combine_every", c.combine_every, kMaxCombineEvery);
+  over("filter.fast_taps", c.fast_taps, kMaxTaps);
+  over("filter.slow_taps", c.slow_taps, kMaxTaps);
+  const auto rows = [&](const std::string& key, const std::vector<std::vector<double>>& r) {
+    for (const auto& row : r) over(key + " (taps in a row)", row.size(), kMaxTaps);
+  };
+  rows("paths.secondary", c.secondary);
+  rows("paths.secondary_model", c.secondary_model);
+  rows("paths.primary", rc.primary);
+  if (c.nodes * rc.block_size > kMaxBlockSamples)
+    throw ConfigError(name + ": audio.block_size x network.nodes = " + std::to_string(c.nodes * rc.block_size) +
+                      " samples per block is too large (at most " + std::to_string(kMaxBlockSamples) + ")");
+  if (c.nodes * (c.fast_taps + c.slow_taps) > kMaxWeights)
+    throw ConfigError(name + ": network.nodes x (filter.fast_taps + filter.slow_taps) = " +
+                      std::to_string(c.nodes * (c.fast_taps + c.slow_taps)) + " weights is too many (at most " +
+                      std::to_string(kMaxWeights) + ")");
+  if (const std::uint64_t w = work_per_frame(rc); w > kMaxWorkPerFrame)
+    throw ConfigError(name + ": about " + std::to_string(w) + " multiply-adds per frame (network.nodes, filter.fast_taps, "
+                      "filter.slow_taps, the paths, the graph's degree) is too much (at most " +
+                      std::to_string(kMaxWorkPerFrame) + ")");
+}
+
+/// f32: a value finite as a double can be infinite as a float (1e39): every
+/// tap and step size must fit the kernel's sample type.
+void check_float_range(const RunConfig& rc, const std::string& name) {
+  if (rc.kernel != Kernel::f32) return;
+  constexpr double fmax = 3.4028234663852886e38;
+  const EngineConfig& c = rc.engine;
+  const auto value = [&](const std::string& key, double v) {
+    if (!(std::abs(v) <= fmax)) {
+      std::ostringstream m;
+      m << name << ": " << key << " = " << v << " is beyond the range of a 32-bit float (filter.kernel = \"f32\"; use "
+        << "\"f64\" or scale it)";
+      throw ConfigError(m.str());
+    }
+  };
+  const auto rows = [&](const std::string& key, const std::vector<std::vector<double>>& r) {
+    for (const auto& row : r)
+      for (std::size_t i = 0; i < row.size(); ++i) value(key + " tap " + std::to_string(i), row[i]);
+  };
+  value("filter.mu_fast", c.mu_fast);
+  value("filter.mu_slow", c.mu_slow);
+  value("filter.epsilon", c.epsilon);
+  value("filter.leakage", c.leakage);
+  rows("paths.secondary", c.secondary);
+  rows("paths.secondary_model", c.secondary_model);
+  rows("paths.primary", rc.primary);
+  rows("rates.decimator_coeffs", {c.decimator_coeffs});
+}
+
 /// The engines' own validator (anc/engine/validate.hpp), at load time rather
 /// than when the pipeline starts: for q15 it also rejects what Q15 cannot
 /// represent or does not support (μ ≥ 1, taps outside [−1, 1), ...).
@@ -270,6 +331,8 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   read_filter(filter, rc);
   TomlSection paths = section("paths");
   read_paths(paths, name, rc);
+  check_sizes(rc, name);
+  check_float_range(rc, name);
   check_with_validator(rc, name);
   check_primary_q15(paths, rc);
   return rc;
@@ -282,13 +345,28 @@ std::vector<std::string> config_keys() {
   return out;
 }
 
+std::uint64_t work_per_frame(const RunConfig& rc) {
+  const EngineConfig& c = rc.engine;
+  const auto longest = [](const std::vector<std::vector<double>>& r) {
+    std::size_t m = 0;
+    for (const auto& row : r) m = std::max(m, row.size());
+    return static_cast<std::uint64_t>(m);
+  };
+  const std::uint64_t m = c.fast_taps + c.slow_taps;
+  std::uint64_t links = c.nodes;  // Σ_k degree(k), k itself included
+  for (const auto& a : rc.graph.adjacency) links += a.size();
+  const std::uint64_t dec = c.decimator_coeffs.empty() ? c.decimator_taps : c.decimator_coeffs.size();
+  return c.nodes * (4 * m + longest(c.secondary) + longest(c.secondary_model) + longest(rc.primary) + dec) + links * m;
+}
+
 RunConfig load_config(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open configuration file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw ConfigError(path + ": cannot read configuration file");
-  return parse_config(text.str(), path);
+  std::string text;
+  try {
+    text = read_text_file(path, "configuration file");
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(e.what());
+  }
+  return parse_config(text, path);
 }
 
 }  // namespace anc::io

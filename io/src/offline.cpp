@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "anc/io/offline.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -17,6 +18,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
+#include "anc/io/outputs.hpp"
 #include "anc/io/stream_pipeline.hpp"
 
 namespace anc::io {
@@ -46,11 +48,34 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
     throw std::runtime_error(in.path() + ": has " + std::to_string(in.channels()) + " channel(s), but network.nodes = " +
                              std::to_string(n) + " needs " + std::to_string(want) + " (" + layout + ")");
   }
-  if (rc.sample_rate && std::abs(*rc.sample_rate - in.sample_rate()) > 1e-9)
+  if (rc.sample_rate && std::abs(*rc.sample_rate - in.sample_rate()) > 1e-9) {
+    char want_hz[32];
+    std::snprintf(want_hz, sizeof want_hz, "%.10g", *rc.sample_rate);  // 16000.4 stays 16000.4
     throw std::runtime_error(in.path() + ": sample rate " + std::to_string(in.sample_rate()) +
-                             " Hz differs from audio.sample_rate = " + std::to_string(std::lround(*rc.sample_rate)) +
-                             " in " + rc.source);
+                             " Hz differs from audio.sample_rate = " + want_hz + " in " + rc.source);
+  }
   if (in.frames() <= 0) throw std::runtime_error(in.path() + ": empty file (no audio frames)");
+}
+
+/// Every destination checked before any work: none is an input, the
+/// configuration or another output; none is a directory or device (the JSON
+/// summary may go to a device or FIFO, written directly).
+void check_job_files(const RunConfig& rc, const OfflineJob& job) {
+  const NamedPath inputs[] = {{job.input, "input"}, {rc.source, "configuration"}};
+  const NamedPath outputs[] = {{job.output, "output"}, {job.anti_noise, "anti-noise output"},
+                               {job.json, "JSON summary", true}};
+  check_outputs(inputs, outputs);
+}
+
+/// Samples in flight in the pipeline's rings, about (the depth is cut for
+/// large blocks).
+constexpr std::size_t kRingSamples = std::size_t{1} << 24;
+
+/// Frames per Engine::process call: about 2^24 multiply-adds (tens of
+/// milliseconds), so a cancel is seen well within a second.
+std::size_t chunk_frames(const RunConfig& rc) {
+  const std::uint64_t work = std::max<std::uint64_t>(1, work_per_frame(rc));
+  return static_cast<std::size_t>(std::clamp<std::uint64_t>((std::uint64_t{1} << 24) / work, 1, rc.block_size));
 }
 
 /// paths.primary row of node k in Q15; a tap outside [−1, 1) is an error
@@ -78,7 +103,7 @@ template <class S>
 struct PrimaryPaths {
   using PrimaryFir = std::conditional_t<std::is_floating_point_v<S>, dsp::Fir<S>, dsp::FirQ15>;
 
-  explicit PrimaryPaths(const RunConfig& rc) : n(rc.engine.nodes) {
+  explicit PrimaryPaths(const RunConfig& rc) : n(rc.engine.nodes), source(rc.source) {
     if (rc.primary.empty()) return;
     for (std::size_t k = 0; k < n; ++k) {
       const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
@@ -94,13 +119,24 @@ struct PrimaryPaths {
   PrimaryPaths(const PrimaryPaths&) = delete;
   PrimaryPaths& operator=(const PrimaryPaths&) = delete;
 
-  /// d_k = P_k ∗ x_k into rows n..2n-1 of the block's input (no-op without paths.primary).
-  void synthesize(PipelineBlock<S>& b) {
-    for (std::size_t k = 0; k < fir.size(); ++k)
-      fir[k].process({b.in + k * b.stride, b.frames}, {b.in + (n + k) * b.stride, b.frames});
+  /// d_k = P_k ∗ x_k into rows n..2n-1 of the block's input, frames
+  /// [at, at + frames) (no-op without paths.primary). Float kernels: a d that
+  /// overflows the sample type is an error naming the key.
+  void synthesize(PipelineBlock<S>& b, std::size_t at, std::size_t frames) {
+    for (std::size_t k = 0; k < fir.size(); ++k) {
+      S* d = b.in + (n + k) * b.stride + at;
+      fir[k].process({b.in + k * b.stride + at, frames}, {d, frames});
+      if constexpr (std::is_floating_point_v<S>) {
+        for (std::size_t i = 0; i < frames; ++i)
+          if (!std::isfinite(d[i]))
+            throw std::runtime_error(source + ": paths.primary: the synthesized d_" + std::to_string(k + 1) +
+                                     " is not finite (the path's gain overflows the sample type; scale it)");
+      }
+    }
   }
 
   std::size_t n;
+  std::string source;
   std::vector<std::vector<S>> taps, state;
   std::vector<PrimaryFir> fir;
 };
@@ -203,6 +239,7 @@ OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const Po
     ns.watchdog_resets = engine.watchdog_resets(k);
     ns.clipped_e = out_e.clipped(k);
     ns.clipped_y = out_y ? out_y->clipped(k) : 0;
+    ns.nonfinite = out_e.nonfinite(k) + (out_y ? out_y->nonfinite(k) : 0);
     if constexpr (std::is_same_v<EngineT, EngineQ15>) {
       ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);
       ns.saturated = engine.saturations(k);
@@ -223,22 +260,18 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   const bool synth_d = !rc.primary.empty();
   const bool want_y = !job.anti_noise.empty();
 
-  if (want_y) {
-    std::error_code ec1, ec2;
-    if (std::filesystem::weakly_canonical(job.output, ec1) == std::filesystem::weakly_canonical(job.anti_noise, ec2))
-      throw std::runtime_error(job.anti_noise + ": the anti-noise file must differ from the residual output");
-  }
+  check_job_files(rc, job);
   SoundReader reader(job.input);
   check_input(rc, reader);
   reader.set_channel_names(input_names(n, !synth_d));
   reader.reserve(rc.block_size);
 
-  const int out_format = output_format(reader.format(), job.format, job.output, n, reader.sample_rate());
+  const int out_format = output_format(reader.format(), job.format, job.output, n, reader.sample_rate(), reader.frames());
   SoundWriter out_e(job.output, n, reader.sample_rate(), out_format);
   out_e.reserve(rc.block_size);
   std::optional<SoundWriter> out_y;
   if (want_y) {
-    const int yf = output_format(reader.format(), job.format, job.anti_noise, n, reader.sample_rate());
+    const int yf = output_format(reader.format(), job.format, job.anti_noise, n, reader.sample_rate(), reader.frames());
     out_y.emplace(job.anti_noise, n, reader.sample_rate(), yf);
     out_y->reserve(rc.block_size);
   }
@@ -248,21 +281,30 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   shape.in_channels = 2 * n;  // d rows are filled by the reader or synthesized
   shape.out_channels = want_y ? 2 * n : n;
   shape.block_frames = rc.block_size;
-  shape.depth = job.depth;
+  // Fewer blocks in flight when they are large (memory stays near kRingSamples).
+  const std::size_t per_block = (shape.in_channels + shape.out_channels) * rc.block_size;
+  shape.depth = std::clamp<std::size_t>(kRingSamples / per_block, 2, std::max<std::size_t>(2, job.depth));
   StreamPipeline<S> pipe(shape);
+  const std::size_t chunk = chunk_frames(rc);
 
   const auto total = static_cast<std::uint64_t>(reader.frames());
   PowerSums sums(n, total);
   const auto read = [&](PipelineBlock<S>& b) { return reader.read(b.in, b.stride, b.stride); };
+  // The engine on sub-blocks of at most `chunk` frames, the cancel flag seen
+  // between them (the pipeline itself sees it only between blocks).
   const auto process = [&](PipelineBlock<S>& b) {
-    primary.synthesize(b);
-    BlockIo<S> io;
-    io.frames = b.frames;
-    io.x = {b.in, b.stride};
-    io.d = {b.in + n * b.stride, b.stride};
-    io.e = {b.out, b.stride};
-    if (want_y) io.y = {b.out + n * b.stride, b.stride};
-    engine->process(io);
+    for (std::size_t at = 0; at < b.frames; at += chunk) {
+      if (job.cancel && job.cancel->load(std::memory_order_relaxed)) throw PipelineCancelled();
+      const std::size_t frames = std::min(chunk, b.frames - at);
+      primary.synthesize(b, at, frames);
+      BlockIo<S> io;
+      io.frames = frames;
+      io.x = {b.in + at, b.stride};
+      io.d = {b.in + n * b.stride + at, b.stride};
+      io.e = {b.out + at, b.stride};
+      if (want_y) io.y = {b.out + n * b.stride + at, b.stride};
+      engine->process(io);
+    }
   };
   const auto write = [&](const PipelineBlock<S>& b) {
     sums.add(b);
@@ -284,9 +326,19 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   pipe.run(read, process, write, monitor, job.cancel);
   const double wall = elapsed();
 
-  out_e.commit();
-  if (out_y) out_y->commit();
-  return make_summary(rc, job, sums, wall, reader, out_e, out_y ? &*out_y : nullptr, *engine);
+  // Every output complete under its temporary name (a write error throws
+  // here), then all renamed together.
+  out_e.finish();
+  if (out_y) out_y->finish();
+  OfflineSummary s = make_summary(rc, job, sums, wall, reader, out_e, out_y ? &*out_y : nullptr, *engine);
+  std::optional<TempFile> json;
+  if (!job.json.empty()) {
+    json.emplace(job.json, true);
+    json->write_all(summary_json(s));
+  }
+  TempFile* files[] = {&out_e.file(), out_y ? &out_y->file() : nullptr, json ? &*json : nullptr};
+  publish_all(files);
+  return s;
 }
 
 /// JSON has no Inf/NaN: an undefined value (e.g. 0 dB of silence) is null.
@@ -334,6 +386,11 @@ std::uint64_t OfflineSummary::clipped_input() const {
 std::uint64_t OfflineSummary::saturated() const {
   std::uint64_t c = 0;
   for (const auto& k : node) c += k.saturated;
+  return c;
+}
+std::uint64_t OfflineSummary::nonfinite() const {
+  std::uint64_t c = 0;
+  for (const auto& k : node) c += k.nonfinite;
   return c;
 }
 std::uint64_t OfflineSummary::clipped() const {

@@ -6,13 +6,13 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 #include <type_traits>
 
@@ -43,8 +43,6 @@ sf_count_t writef(SNDFILE* sf, const T* buf, sf_count_t frames) {
   else if constexpr (std::is_same_v<T, double>) return sf_writef_double(sf, buf, frames);
   else return sf_writef_short(sf, buf, frames);
 }
-
-std::atomic<unsigned> temp_counter{0};
 
 }  // namespace
 
@@ -176,8 +174,25 @@ template std::size_t SoundReader::read<short>(short*, std::size_t, std::size_t);
 
 // ---------------------------------------------------------------- format
 
+namespace {
+
+std::uint64_t bytes_per_sample(int sub) {
+  switch (sub) {
+    case SF_FORMAT_PCM_S8:
+    case SF_FORMAT_PCM_U8:
+    case SF_FORMAT_ULAW:
+    case SF_FORMAT_ALAW: return 1;
+    case SF_FORMAT_PCM_16: return 2;
+    case SF_FORMAT_PCM_24: return 3;
+    case SF_FORMAT_DOUBLE: return 8;
+    default: return 4;  // PCM_32, FLOAT; compressed subtypes are smaller
+  }
+}
+
+}  // namespace
+
 int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels,
-                  int sample_rate) {
+                  int sample_rate, std::int64_t frames) {
   const std::string ext = lower_extension(out_path);
   int major = input_format & SF_FORMAT_TYPEMASK;
   if (ext == ".wav") major = channels > 2 ? SF_FORMAT_WAVEX : SF_FORMAT_WAV;
@@ -193,6 +208,13 @@ int output_format(int input_format, SampleFormat f, const std::string& out_path,
     case SampleFormat::pcm16: sub = SF_FORMAT_PCM_16; break;
     case SampleFormat::pcm24: sub = SF_FORMAT_PCM_24; break;
   }
+  // 32-bit size fields: a WAV that can outgrow them is written as RF64 (with
+  // auto-downgrade), an AIFF is refused.
+  const bool large = frames > 0 && static_cast<std::uint64_t>(frames) * channels * bytes_per_sample(sub) > kMaxRiffDataBytes;
+  if (large && (major == SF_FORMAT_WAV || major == SF_FORMAT_WAVEX)) major = SF_FORMAT_RF64;
+  if (large && major == SF_FORMAT_AIFF)
+    throw SoundFileError(out_path + ": more than 4 GiB of audio, which AIFF cannot hold (use a .wav name, written as "
+                                    "RF64, or .w64, .caf, .flac)");
   SF_INFO info{};
   info.channels = static_cast<int>(channels);
   info.samplerate = sample_rate;
@@ -210,57 +232,40 @@ int output_format(int input_format, SampleFormat f, const std::string& out_path,
 // ---------------------------------------------------------------- writer
 
 SoundWriter::SoundWriter(const std::string& path, std::size_t channels, int sample_rate, int format)
-    : path_(path), channels_(channels), clipped_(channels, 0) {
-  const std::filesystem::path p(path);
-  const std::filesystem::path dir = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
-  std::error_code ec;
-  if (!std::filesystem::is_directory(dir, ec)) throw SoundFileError(path + ": folder " + dir.string() + " does not exist");
-  // A unique hidden name in the same folder, so the final rename is atomic.
-  int fd = -1;
-  for (int attempt = 0; attempt < 100 && fd < 0; ++attempt) {
-    // Appended piecewise: GCC 12 warns falsely (-Wrestrict) on a chain of string operator+.
-    std::string name(".");
-    name.append(p.filename().string()).append(".tmp-").append(std::to_string(::getpid()));
-    name.append("-").append(std::to_string(temp_counter.fetch_add(1)));
-    temp_ = (dir / name).string();
-    fd = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd < 0 && errno != EEXIST) throw SoundFileError(path + ": cannot create file: " + std::strerror(errno));
-  }
-  if (fd < 0) throw SoundFileError(path + ": cannot create a temporary file");
+    : path_(path), file_(path), channels_(channels), clipped_(channels, 0), nonfinite_(channels, 0) {
   SF_INFO info{};
   info.channels = static_cast<int>(channels);
   info.samplerate = sample_rate;
   info.format = format;
-  sf_ = sf_open_fd(fd, SFM_WRITE, &info, SF_TRUE);
-  if (!sf_) {
-    const std::string why = sf_strerror(nullptr);
-    ::close(fd);
-    ::unlink(temp_.c_str());
-    throw SoundFileError(path + ": cannot write this format: " + why);
-  }
+  sf_ = sf_open_fd(file_.fd(), SFM_WRITE, &info, SF_FALSE);  // file_ owns the descriptor
+  if (!sf_) throw SoundFileError(path + ": cannot write this format: " + sf_strerror(nullptr));
   integer_ = !float_subtype(format);
   pcm16_ = (format & SF_FORMAT_SUBMASK) == SF_FORMAT_PCM_16;
   // Clipping mode also makes libsndfile scale float -> int by 2^15 (as when
   // reading), not 0x7FFF, so an integer file passed through unchanged comes
   // back bit for bit (test_process: FlacAndAiffInAndOut).
   if (integer_) sf_command(sf_, SFC_SET_CLIPPING, nullptr, SF_TRUE);
+  // RF64 (chosen for a size beyond 4 GiB, or asked for) stays a plain WAV
+  // when the file turns out smaller.
+  if ((format & SF_FORMAT_TYPEMASK) == SF_FORMAT_RF64) sf_command(sf_, SFC_RF64_AUTO_DOWNGRADE, nullptr, SF_TRUE);
 }
 
 SoundWriter::~SoundWriter() {
-  if (!committed_) discard();
-}
-
-void SoundWriter::discard() noexcept {
   if (sf_) sf_close(sf_);
-  sf_ = nullptr;
-  if (!temp_.empty()) ::unlink(temp_.c_str());
-  temp_.clear();
 }
 
 void SoundWriter::reserve(std::size_t max_frames) {
   scratch_f_.reserve(max_frames * channels_);
   scratch_d_.reserve(max_frames * channels_);
   scratch_s_.reserve(max_frames * channels_);
+}
+
+template <class T>
+void SoundWriter::put(const T* interleaved, std::size_t frames) {
+  if (!sf_) throw SoundFileError(path_ + ": write after the file was finished");
+  if (writef(sf_, interleaved, static_cast<sf_count_t>(frames)) != static_cast<sf_count_t>(frames))
+    throw SoundFileError(path_ + ": write failed: " + sf_strerror(sf_));
+  written_ += frames;
 }
 
 template <class T>
@@ -275,9 +280,7 @@ void SoundWriter::write(const T* in, std::size_t stride, std::size_t frames) {
         const short* src = in + c * stride;
         for (std::size_t i = 0; i < frames; ++i) out[i * channels_ + c] = static_cast<double>(src[i]) * (1.0 / 32768.0);
       }
-      if (writef(sf_, out, static_cast<sf_count_t>(frames)) != static_cast<sf_count_t>(frames))
-        throw SoundFileError(path_ + ": write failed: " + sf_strerror(sf_));
-      written_ += frames;
+      put(out, frames);
       return;
     }
   }
@@ -290,50 +293,51 @@ void SoundWriter::write(const T* in, std::size_t stride, std::size_t frames) {
   for (std::size_t c = 0; c < channels_; ++c) {
     const T* src = in + c * stride;
     if constexpr (std::is_floating_point_v<T>) {
-      if (integer_) {
-        std::uint64_t clips = 0;
-        for (std::size_t i = 0; i < frames; ++i) {
-          T v = src[i];
-          if (v > T(1)) {
-            v = T(1);
-            ++clips;
-          } else if (v < T(-1)) {
-            v = T(-1);
-            ++clips;
-          }
-          out[i * channels_ + c] = v;
+      // The output stage keeps the promise that nothing non-finite reaches a
+      // file, whatever happened upstream; integer formats also clip.
+      std::uint64_t clips = 0, bad = 0;
+      const T hi = integer_ ? T(1) : std::numeric_limits<T>::max();
+      for (std::size_t i = 0; i < frames; ++i) {
+        T v = src[i];
+        if (!std::isfinite(v)) {
+          v = T(0);
+          ++bad;
+        } else if (v > hi) {
+          v = hi;
+          ++clips;
+        } else if (v < -hi) {
+          v = -hi;
+          ++clips;
         }
-        clipped_[c] += clips;
-        continue;
+        out[i * channels_ + c] = v;
       }
+      clipped_[c] += clips;
+      nonfinite_[c] += bad;
+    } else {
+      for (std::size_t i = 0; i < frames; ++i) out[i * channels_ + c] = src[i];
     }
-    for (std::size_t i = 0; i < frames; ++i) out[i * channels_ + c] = src[i];
   }
-  const sf_count_t put = writef(sf_, out, static_cast<sf_count_t>(frames));
-  if (put != static_cast<sf_count_t>(frames))
-    throw SoundFileError(path_ + ": write failed: " + sf_strerror(sf_));
-  written_ += frames;
+  put(out, frames);
 }
 
 template void SoundWriter::write<float>(const float*, std::size_t, std::size_t);
 template void SoundWriter::write<double>(const double*, std::size_t, std::size_t);
 template void SoundWriter::write<short>(const short*, std::size_t, std::size_t);
 
-void SoundWriter::commit() {
-  if (committed_) return;
+void SoundWriter::finish() {
+  if (!sf_) return;
   sf_write_sync(sf_);
-  const int err = sf_close(sf_);
+  const int err = sf_error(sf_);
+  const int close_err = sf_close(sf_);
   sf_ = nullptr;
-  if (err != 0) {
-    discard();
-    throw SoundFileError(path_ + ": cannot finish the file: " + sf_error_number(err));
-  }
-  if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    discard();
-    throw SoundFileError(path_ + ": cannot rename the temporary file into place: " + why);
-  }
-  committed_ = true;
+  if (err != 0 || close_err != 0)
+    throw SoundFileError(path_ + ": cannot finish the file: " + sf_error_number(err ? err : close_err));
+  file_.finish();
+}
+
+void SoundWriter::commit() {
+  finish();
+  file_.publish();
 }
 
 }  // namespace anc::io

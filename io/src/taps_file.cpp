@@ -7,11 +7,12 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "anc/io/text_file.hpp"
+
 namespace anc::io {
 
 std::vector<std::vector<double>> read_taps_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open taps file");
+  std::istringstream in(read_text_file(path, "taps file"));  // capped: never /dev/zero whole
   std::vector<std::vector<double>> rows;
   std::string line;
   std::size_t lineno = 0;
@@ -27,10 +28,15 @@ std::vector<std::vector<double>> read_taps_file(const std::string& path) {
       double v = 0.0;
       const auto [end, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
       if (ec != std::errc{} || end != tok.data() + tok.size() || !std::isfinite(v))
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a finite number: '" + tok + "'");
+        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a finite number: '" + printable(tok) + "'");
       row.push_back(v);
+      if (row.size() > kMaxTapsPerRow)
+        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": more than " + std::to_string(kMaxTapsPerRow) +
+                                 " taps in a row");
     }
     if (!row.empty()) rows.push_back(std::move(row));
+    if (rows.size() > kMaxTapsPerRow)
+      throw std::runtime_error(path + ": more than " + std::to_string(kMaxTapsPerRow) + " rows of taps");
   }
   if (rows.empty()) throw std::runtime_error(path + ": no taps in file");
   // A single column (one tap per line) is one path.

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "anc/io/taps_file.hpp"
+#include "anc/io/text_file.hpp"
 
 namespace anc::io {
 namespace {
@@ -149,7 +150,7 @@ void TomlSection::reject_unknown() const {
   if (!t_) return;
   for (const auto& [k, v] : *t_) {
     const std::string key(k.str());
-    if (!seen_.count(key)) throw ConfigError(file_ + ": unknown key " + table_ + "." + key);
+    if (!seen_.count(key)) throw ConfigError(file_ + ": unknown key " + table_ + "." + printable(key));
   }
 }
 
@@ -171,12 +172,17 @@ std::vector<std::vector<double>> taps_entry(TomlSection& s, const std::string& k
 }
 
 toml::table parse_toml_file(const std::string& path) {
-  if (!std::ifstream(path)) throw ConfigError(path + ": cannot open configuration file");
+  std::string text;
   try {
-    return toml::parse_file(path);
+    text = read_text_file(path, "configuration file");  // capped: never /dev/zero whole
+  } catch (const std::runtime_error& e) {
+    throw ConfigError(e.what());
+  }
+  try {
+    return toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     throw ConfigError(path + ":" + std::to_string(e.source().begin.line) + ":" +
-                      std::to_string(e.source().begin.column) + ": " + std::string(e.description()));
+                      std::to_string(e.source().begin.column) + ": " + printable(e.description(), 200));
   }
 }
 

@@ -5,6 +5,7 @@
 // same block size; --kernel f32 | f64 (Engine, SoA path) or q15 (EngineQ15).
 // Prints `ns_per_sample:`, `ns_per_node_sample:`,
 // `realtime_factor_48k:`, `latency_p99_us:` first, then more detail.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "anc/engine/engine_q15.hpp"
 #include "anc/platform/denormals.hpp"
 #include "bench_setup.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 #include "peak_fma.hpp"
 
@@ -39,7 +41,8 @@ void run_bench(const BenchOptions& o) {
   c.bit_exact = o.exact;
   c.layout = parse_layout(o.layout);  // validated by CLI11 (IsMember)
   Eng engine(c);
-  bench::Signals<T> sig = bench::make_signals<T>(o.nodes, 8192);
+  // At least two blocks of signal, so that a block never runs past its end.
+  bench::Signals<T> sig = bench::make_signals<T>(o.nodes, std::max<std::size_t>(8192, 2 * o.block));
   std::size_t t = 0;
   auto next = [&] {
     if (t + o.block > sig.frames) t = 0;
@@ -48,24 +51,30 @@ void run_bench(const BenchOptions& o) {
     return io;
   };
   using Clock = std::chrono::steady_clock;
-  // Throughput: 80 % of the time, in rounds, the best round counts (the
-  // machine may be shared); latency: the rest, at least 1e5 calls.
-  for (std::size_t i = 0; i < 8192 / o.block + 1; ++i) engine.process(next());
+  const auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  // Throughput: 80 % of the time, in rounds of about 1/20 of it, the best
+  // round counts (the machine may be shared); latency: the rest, as many
+  // calls as fit (at least 100, at most 1e7). Each part is sized from a
+  // timed warm-up so that --seconds holds for any block size.
   const double budget = 0.8 * o.seconds;
+  const auto warm0 = Clock::now();
+  std::size_t warm_calls = 0;
+  for (; warm_calls < 8192 / o.block + 1 && since(warm0) < 0.1 * o.seconds; ++warm_calls) engine.process(next());
+  const double warm_call_s = since(warm0) / static_cast<double>(std::max<std::size_t>(1, warm_calls));
+  const std::size_t calls =
+      std::clamp<std::size_t>(static_cast<std::size_t>(budget / 20.0 / std::max(warm_call_s, 1e-9)), 1, 1024);
   double best_ns = 1e300;
   const auto start = Clock::now();
-  std::size_t calls = 1024;
   do {
     const auto t0 = Clock::now();
     for (std::size_t i = 0; i < calls; ++i) engine.process(next());
-    const double ns = std::chrono::duration<double, std::nano>(Clock::now() - t0).count() /
-                      static_cast<double>(calls * o.block);
+    const double ns = since(t0) * 1e9 / static_cast<double>(calls * o.block);
     best_ns = std::min(best_ns, ns);
-  } while (std::chrono::duration<double>(Clock::now() - start).count() < budget);
+  } while (since(start) < budget);
   const double per_call_s = best_ns * 1e-9 * static_cast<double>(o.block);
-  const auto lat_calls =
-      std::max<std::size_t>(100000, static_cast<std::size_t>(0.2 * o.seconds / std::max(per_call_s, 1e-9)));
-  const bench::Latency lat = bench::measure_latency(engine, sig, o.block, lat_calls, 10000);
+  const auto fit = static_cast<std::size_t>(std::min(1e7, 0.2 * o.seconds / std::max(per_call_s, 1e-9)));
+  const std::size_t lat_calls = std::max<std::size_t>(100, fit);
+  const bench::Latency lat = bench::measure_latency(engine, sig, o.block, lat_calls, std::min<std::size_t>(10000, lat_calls / 10));
 
   const double flops = bench::flops_per_node_sample(c) * static_cast<double>(o.nodes);
   const double gflops = flops / best_ns;
@@ -103,7 +112,7 @@ void add_bench(CLI::App& app) {
   sub->add_option("--slow-taps", o->m2, "M2")->check(CLI::Range(1, 65536))->capture_default_str();
   sub->add_option("--secondary-taps", o->ls, "Ls (secondary path and its model)")->check(CLI::Range(1, 65536))
       ->capture_default_str();
-  sub->add_option("--seconds", o->seconds, "Approximate run time")->check(CLI::Range(0.1, 3600.0))
+  sub->add_option("--seconds", o->seconds, "Approximate run time")->check(FiniteRange(0.1, 3600.0))
       ->capture_default_str();
   sub->add_flag("--reference", o->reference,
                 "Time the scalar reference path instead of the optimized one (f32, f64)");

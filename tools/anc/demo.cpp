@@ -15,7 +15,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -27,6 +26,10 @@
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
 #include "anc/io/sound_file.hpp"
+#include "anc/io/outputs.hpp"
+#include "anc/io/stream_pipeline.hpp"
+#include "cancel_signals.hpp"
+#include "cli_checks.hpp"
 #include "commands.hpp"
 
 namespace anc::cli {
@@ -43,6 +46,9 @@ struct DemoOptions {
 };
 
 constexpr double kQ15Gain = 0.1;  // −20 dBFS for q15 (see the file comment)
+// --seconds at most: the recording and the Wiener floor are computed in
+// memory (about 6 MB per second of the 10-node scenario).
+constexpr double kMaxSeconds = 600.0;
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
 
@@ -75,11 +81,7 @@ std::string default_config(const AncScenario& sc, const AncScenarioOptions& so, 
   return t.str();
 }
 
-void write_text(const std::filesystem::path& p, const std::string& text) {
-  std::ofstream f(p);
-  f << text;
-  if (!f.good()) throw std::runtime_error(p.string() + ": cannot write");
-}
+void write_text(const std::filesystem::path& p, const std::string& text) { io::write_text_file(p.string(), text); }
 
 /// The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1), or
 /// for q15 a PCM16 WAV at −20 dBFS.
@@ -113,6 +115,7 @@ void write_recording(const std::string& rec_path, const AncSignals& sig, std::si
 }
 
 void run_demo(const DemoOptions& o) {
+  install_cancel_signals();  // Ctrl-C, SIGTERM, SIGHUP, SIGPIPE: no temporary file left
   AncScenarioOptions so;
   so.seed = o.seed;
   const AncScenario sc = make_anc_scenario(so);
@@ -144,11 +147,18 @@ void run_demo(const DemoOptions& o) {
   job.input = rec_path;
   job.output = (dir / "residual.wav").string();
   job.anti_noise = (dir / "anti_noise.wav").string();
-  const io::OfflineSummary s = io::process_offline(rc, job);
+  job.json = (dir / "summary.json").string();
+  job.cancel = &g_cancel;
+  io::OfflineSummary s;
+  try {
+    s = io::process_offline(rc, job);
+  } catch (const PipelineCancelled&) {
+    std::fprintf(stderr, "anc demo: interrupted; no output written\n");
+    throw CLI::RuntimeError(130);
+  }
   const std::string table = io::summary_table(s);
   std::fputs(table.c_str(), stdout);
   write_text(dir / "summary.txt", table);
-  write_text(dir / "summary.json", io::summary_json(s));
 
   // Steady state (last 10 %) against the Wiener floor of the same lengths.
   std::printf("\n%7s %16s %12s\n", "node", "last 10% [dB]", "floor [dB]");
@@ -175,10 +185,10 @@ void add_demo(CLI::App& app) {
       "demo", "Synthesize the E3 ANC scenario (10 nodes, 16 kHz), process it offline, report the attenuation");
   sub->add_option("--out", opt->out, "Output folder")->capture_default_str();
   sub->add_option("--seconds", opt->seconds, "Length of the synthesized recording")
-      ->check(CLI::PositiveNumber)
+      ->check(FiniteRange(0.01, kMaxSeconds))
       ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario seed")->capture_default_str();
-  sub->add_option("--block", opt->block, "Block size in frames")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--block", opt->block, "Block size in frames")->check(CLI::Range(1, 65536))->capture_default_str();
   sub->add_option("--kernel", opt->kernel, "Arithmetic of the controller (filter.kernel)")
       ->check(CLI::IsMember({"f32", "f64", "q15"}))
       ->capture_default_str();

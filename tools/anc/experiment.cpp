@@ -11,10 +11,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <complex>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -404,11 +406,21 @@ void run_plot_script(const fs::path& dir) {
     throw std::runtime_error("plot script failed: " + python + " " + script + " " + d);
 }
 
+/// --out: created if missing, and writable, before any work.
+void check_out_dir(const fs::path& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw std::runtime_error(dir.string() + " (--out): cannot create the folder" +
+                                                             (ec ? ": " + ec.message() : std::string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw std::runtime_error(dir.string() + " (--out): cannot write in the folder: " + std::strerror(errno));
+}
+
 void run_experiment(const ExperimentOptions& o) {
   Context cx;
   cx.opt = o;
   cx.dir = o.out;
-  fs::create_directories(cx.dir);
+  check_out_dir(cx.dir);  // before the simulation, not after it
   const std::vector<std::string> names = o.name == "all" ? kExperiments : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
@@ -444,11 +456,13 @@ void add_experiment(CLI::App& app) {
   std::vector<std::string> choices = kExperiments;
   choices.push_back("all");
   sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
-  sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::PositiveNumber)->capture_default_str();
+  sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::Range(1, 1000000))->capture_default_str();
   sub->add_option("--out", opt->out, "Output directory")->required();
-  sub->add_option("--threads", opt->threads, "Worker threads (0 = all cores)")->capture_default_str();
+  sub->add_option("--threads", opt->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024))
+      ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario and trial seed")->capture_default_str();
   sub->add_option("--iterations", opt->iterations, "Iterations per trial (0 = E1 2000, E3 20000)")
+      ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
   sub->add_flag("--no-plot", opt->no_plot, "Write CSV and summary.md only, no PNG");
   sub->callback([opt] { run_experiment(*opt); });

@@ -4,13 +4,11 @@
 //               [--format same|float|pcm16|pcm24] [--progress|--quiet] [--json S.json]
 // Thin: the work is anc::io::process_offline. Exit status: 0 success, 1 bad
 // input (nothing written), 3 completed but the watchdog reset a node
-// (unstable settings), 130 interrupted.
+// (unstable settings) or non-finite samples were written as 0, 130
+// interrupted (SIGINT; 128 + the signal for a second one).
 #include <unistd.h>
 
-#include <atomic>
-#include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -18,6 +16,7 @@
 #include "anc/io/stream_pipeline.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
+#include "cancel_signals.hpp"
 #include "commands.hpp"
 
 namespace anc::cli {
@@ -28,9 +27,6 @@ struct ProcessOptions {
   std::string format = "same";
   bool progress = false, quiet = false;
 };
-
-std::atomic<bool> g_interrupted{false};
-extern "C" void on_signal(int) { g_interrupted.store(true); }
 
 std::string clock_text(double s) {
   if (!(s >= 0.0) || s > 359999.0) return "--:--";
@@ -84,8 +80,9 @@ int run_process(const ProcessOptions& o) {
   job.input = o.input;
   job.output = o.output;
   job.anti_noise = o.anti_noise;
+  job.json = o.json;
   job.format = io::parse_sample_format(o.format);
-  job.cancel = &g_interrupted;
+  job.cancel = &g_cancel;
 
   const bool tty = ::isatty(STDERR_FILENO) != 0;
   std::unique_ptr<ProgressBar> bar;
@@ -94,9 +91,9 @@ int run_process(const ProcessOptions& o) {
     job.progress = [&bar](const io::OfflineProgress& p) { bar->update(p); };
   }
 
-  // Ctrl-C stops the stream cleanly: the temporary outputs are removed.
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  // Ctrl-C (or SIGTERM, SIGHUP, SIGPIPE) stops the stream cleanly: the
+  // temporary outputs are removed.
+  install_cancel_signals();
   io::OfflineSummary s;
   try {
     s = io::process_offline(rc, job);
@@ -110,22 +107,6 @@ int run_process(const ProcessOptions& o) {
   }
   if (bar) bar->finish();
 
-  if (!o.json.empty()) {
-    // Same temporary-then-rename rule as the sound files.
-    const std::string tmp = o.json + ".tmp-" + std::to_string(::getpid());
-    {
-      std::ofstream out(tmp);
-      out << io::summary_json(s);
-      if (!out.good()) {
-        std::remove(tmp.c_str());
-        throw std::runtime_error(o.json + ": cannot write the summary");
-      }
-    }
-    if (std::rename(tmp.c_str(), o.json.c_str()) != 0) {
-      std::remove(tmp.c_str());
-      throw std::runtime_error(o.json + ": cannot write the summary");
-    }
-  }
   if (!o.quiet) std::fputs(io::summary_table(s).c_str(), stdout);
 
   if (s.clipped())
@@ -136,6 +117,10 @@ int run_process(const ProcessOptions& o) {
     std::fprintf(stderr, "anc: warning: %llu input sample(s) beyond full scale were clipped converting to int16 for "
                          "filter.kernel = \"q15\" (scale the recording below 0 dBFS)\n",
                  static_cast<unsigned long long>(s.clipped_input()));
+  if (s.nonfinite())
+    std::fprintf(stderr, "anc: warning: %llu non-finite output sample(s) were written as 0 (an engine fault: "
+                         "please report it with the configuration)\n",
+                 static_cast<unsigned long long>(s.nonfinite()));
   if (s.watchdog_resets()) {
     std::string nodes;
     for (std::size_t k = 0; k < s.node.size(); ++k)
@@ -145,7 +130,7 @@ int run_process(const ProcessOptions& o) {
                  nodes.c_str(), static_cast<unsigned long long>(s.watchdog_resets()));
     return 3;
   }
-  return 0;
+  return s.nonfinite() ? 3 : 0;
 }
 
 }  // namespace

@@ -54,6 +54,18 @@ struct RunConfig {
   }
 };
 
+// Upper bounds on the sizes (docs/configuration.md, "Size limits").
+inline constexpr std::uint64_t kMaxTaps = 65536;            // any filter or path length, decimator taps
+inline constexpr std::uint64_t kMaxDecimation = 1024;       // rates.decimation
+inline constexpr std::uint64_t kMaxCombineEvery = 1u << 20; // network.combine_every
+inline constexpr std::uint64_t kMaxBlockSamples = 1u << 22; // audio.block_size × network.nodes
+inline constexpr std::uint64_t kMaxWeights = 1u << 24;      // network.nodes × (fast_taps + slow_taps)
+inline constexpr std::uint64_t kMaxWorkPerFrame = 1u << 28; // work_per_frame()
+
+/// An estimate of the engine's multiply-adds per frame for the whole network
+/// (filters, adaptation, paths, decimator, combination over the graph).
+std::uint64_t work_per_frame(const RunConfig& rc);
+
 /// Parses TOML text; `name` (usually the file path) prefixes every message.
 RunConfig parse_config(std::string_view toml_text, const std::string& name);
 

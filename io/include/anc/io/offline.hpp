@@ -7,7 +7,12 @@
 // e_1..e_N, and optionally the anti-noise y_1..y_N, with exactly as many
 // frames as the input. Streams through anc::StreamPipeline (reader thread ->
 // Engine::process thread -> writer thread), so memory does not grow with the
-// file length. Output files appear only when everything succeeded.
+// file length. Every destination is checked before any work (anc/io/
+// outputs.hpp: never the same file as an input, the configuration or another
+// output; never a directory or device), and the outputs (residual,
+// anti-noise, JSON summary) appear together only when everything succeeded.
+// The engine is called on sub-blocks small enough that cancellation is seen
+// within a fraction of a second whatever the sizes.
 //
 // The kernel (f32, f64, q15) is dispatched at run time to one instantiation
 // of a template on the sample type and engine type. q15 runs EngineQ15 on
@@ -42,6 +47,7 @@ struct OfflineJob {
   std::string input;
   std::string output;
   std::string anti_noise;  // empty: not written
+  std::string json;        // the summary_json() document; empty: not written (a device/FIFO is written directly)
   SampleFormat format = SampleFormat::same;
   std::function<void(const OfflineProgress&)> progress;  // ~10 Hz on the calling thread
   const std::atomic<bool>* cancel = nullptr;
@@ -55,6 +61,7 @@ struct NodeSummary {
   std::uint64_t clipped_e = 0, clipped_y = 0;  // samples clipped in integer output
   std::uint64_t clipped_in = 0;  // q15: input samples (x_k, d_k) beyond full scale clipped to int16
   std::uint64_t saturated = 0;   // q15: samples whose y or e saturated at the int16 rails
+  std::uint64_t nonfinite = 0;   // e or y samples that were NaN/Inf, written as 0 (an engine fault)
   double attenuation_db() const;       // 10·log10(e_power / d_power)
   double attenuation_tail_db() const;  // same over the last 10 %
 };
@@ -74,9 +81,11 @@ struct OfflineSummary {
   std::uint64_t clipped() const;        // output clipping (e and y)
   std::uint64_t clipped_input() const;  // q15: input conversion clipping
   std::uint64_t saturated() const;      // q15: engine saturations
+  std::uint64_t nonfinite() const;      // non-finite output samples written as 0
 };
 
-/// Runs the job; throws on any bad input, leaving no output file behind.
+/// Runs the job; throws on any bad input, leaving no output file behind
+/// (PipelineCancelled when job.cancel was set).
 OfflineSummary process_offline(const RunConfig& config, const OfflineJob& job);
 
 /// The per-node table printed on stdout.

@@ -14,9 +14,12 @@
 // |v| > 1 counted per channel (clipped()). Any other output format receives
 // v / 2^15, which float, double and PCM24 hold exactly.
 //
-// Output is written to a temporary file in the destination's folder and only
-// renamed to the destination by commit(); a writer destroyed without commit()
-// (an error anywhere) removes its temporary file, so nothing partial is left.
+// Output is written to a temporary file in the destination's folder
+// (anc/io/outputs.hpp) and only renamed to the destination by commit() (or
+// finish() then publish_all() with the other outputs of a command); a writer
+// destroyed without it (an error anywhere) removes its temporary file, so
+// nothing partial is left. A non-finite sample never reaches the file: it is
+// written as 0 and counted (nonfinite()).
 //
 // Not for the audio path: reads and writes make system calls. The interleave
 // scratch buffers are allocated on the first call (or by reserve()), so steady
@@ -29,6 +32,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include "anc/io/outputs.hpp"
 
 using SNDFILE = struct sf_private_tag;  // libsndfile's opaque handle
 
@@ -94,14 +99,22 @@ class SoundReader {
 /// The libsndfile format for an output: the container from the output's
 /// extension (.wav .flac .aif/.aiff .caf .w64 .rf64; else the input's), the
 /// sample type from `f` (same = the input's). Throws if the container cannot
-/// hold it.
+/// hold it. `frames` (the expected length; < 0: unknown) decides the size: a
+/// WAV whose data can exceed 4 GiB becomes RF64 (SoundWriter sets libsndfile's
+/// auto-downgrade, so a file that stays smaller is still a plain WAV); an
+/// AIFF that large is refused (its sizes are 32-bit).
 int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels,
-                  int sample_rate);
+                  int sample_rate, std::int64_t frames = -1);
+
+/// The largest data chunk a 32-bit RIFF/AIFF size field holds, with room for
+/// the header chunks.
+inline constexpr std::uint64_t kMaxRiffDataBytes = 0xFFFFFFFFull - (1u << 16);
 
 class SoundWriter {
  public:
-  /// Creates a temporary file next to `path`; throws SoundFileError naming
-  /// `path` if the folder is not writable or the format is not supported.
+  /// Creates a temporary file next to `path`; throws (SoundFileError or
+  /// OutputError) naming `path` if the folder is not writable, the format is
+  /// not supported, or `path` exists and is not a regular file.
   SoundWriter(const std::string& path, std::size_t channels, int sample_rate, int format);
   ~SoundWriter();  // removes the temporary file unless commit() succeeded
   SoundWriter(const SoundWriter&) = delete;
@@ -117,20 +130,30 @@ class SoundWriter {
   void write(const T* in, std::size_t stride, std::size_t frames);
 
   std::uint64_t clipped(std::size_t channel) const { return clipped_[channel]; }
+  /// Samples of a channel that were NaN or Inf, written as 0.
+  std::uint64_t nonfinite(std::size_t channel) const { return nonfinite_[channel]; }
   std::uint64_t frames_written() const noexcept { return written_; }
 
-  /// Closes the file and renames it to path(). Throws on failure (and then
+  /// Completes and closes the file under its temporary name (throws on any
+  /// write error: a full disk is never a success); then file() is ready for
+  /// publish_all().
+  void finish();
+  TempFile& file() noexcept { return file_; }
+  /// finish(), then renames the file to path(). Throws on failure (and then
   /// the temporary file is removed).
   void commit();
 
  private:
-  void discard() noexcept;
-  std::string path_, temp_;
+  void close_sf();
+  template <class T>
+  void put(const T* interleaved, std::size_t frames);
+  std::string path_;
+  TempFile file_;
   SNDFILE* sf_ = nullptr;
   std::size_t channels_ = 0;
-  bool integer_ = false, pcm16_ = false, committed_ = false;
+  bool integer_ = false, pcm16_ = false;
   std::uint64_t written_ = 0;
-  std::vector<std::uint64_t> clipped_;
+  std::vector<std::uint64_t> clipped_, nonfinite_;
   std::vector<float> scratch_f_;
   std::vector<double> scratch_d_;
   std::vector<short> scratch_s_;

@@ -1,13 +1,18 @@
 // SPDX-License-Identifier: Apache-2.0
 // Text files of filter taps: one tap per line (one path), or one row of
 // whitespace- or comma-separated taps per line (one path per node).
-// Blank lines and lines starting with '#' are ignored.
+// Blank lines and lines starting with '#' are ignored. At most
+// kMaxTextFileBytes are read (anc/io/text_file.hpp), and at most
+// kMaxTapsPerRow taps in a row or rows in a file are accepted.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
 namespace anc::io {
+
+inline constexpr std::size_t kMaxTapsPerRow = 65536;
 
 /// Throws std::runtime_error naming the file (and line) on any problem.
 std::vector<std::vector<double>> read_taps_file(const std::string& path);
