@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 19 (hardening): the anc binary as a hostile but realistic user runs
 // it. Each test is one class of failure found: a user's file destroyed, a
 // partial result left behind or a failed write reported as success, NaN

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Issue 19 (hardening), the engine's and simulator's part: a burst of
 // non-finite input is one watchdog reset per block and node, not one per
 // sample; a worker thread that cannot be created does not abort.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Ctrl-C for the commands that write files (anc process, anc demo): the first
 // SIGINT, SIGTERM, SIGHUP or SIGPIPE sets the cancel flag, the work stops at
 // its next check (within a second) and unwinding removes the temporary

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Validators for the numbers of the command line: finite and in range, with
 // the bounds printed short ("1e+06", not DBL_MAX's 309 digits) and the value
 // as typed made printable. Every numeric option of a subcommand that feeds a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Output-file safety for every command that writes files (anc process, anc
 // demo, anc cluster, ...): a user's file is never destroyed by mistake and
 // nothing partial is left behind as if complete (SPEC §10).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Text inputs (configuration and taps files) read with a size cap, and text
 // from a file made fit for a one-line message. Set-up code: throws
 // std::runtime_error naming the file.
