@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // `anc experiment all` gives byte-identical CSVs for --threads 1 and 2 (the
-// per-trial random streams and the trial-order reduction at work end to end).
+// per-trial random streams and the trial-order reduction at work end to end);
+// the plot script draws every figure; bad names and --error-snr values fail.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -41,7 +42,7 @@ TEST(ExperimentCli, ThreadCountDoesNotChangeTheCsvs) {
     EXPECT_EQ(slurp(entry.path()), slurp(other)) << entry.path().filename();
     ++compared;
   }
-  EXPECT_GE(compared, 9u);  // nodes/edges of E1 and E3, stepsize, both learning CSVs, paths, zeros
+  EXPECT_GE(compared, 11u);  // nodes/edges of E1 and E3, both stepsize CSVs and the search, learning, paths, zeros
   EXPECT_TRUE(fs::exists(root / "t1" / "summary.md"));
   fs::remove_all(root);
 }
@@ -55,7 +56,7 @@ TEST(ExperimentCli, PlotScriptDrawsEveryFigure) {
   for (const char* name : {"fig3_e1_topology.png", "fig4_e1_variance_snr.png", "fig5_e1_stepsize.png",
                            "fig5b_e1_stepsize_all.png", "fig6_e1_emse.png", "fig6b_e1_msd.png", "fig6c_e1_update.png",
                            "fig7_e3_topology.png", "fig8_e3_variance.png", "fig_e3_paths.png", "fig9_e3_residual.png",
-                           "fig9b_e3_kernels.png"}) {
+                           "fig9b_e3_kernels.png", "fig10_e3_stepsize.png"}) {
     const std::string png = slurp(dir / name);
     ASSERT_GT(png.size(), 8u) << name;
     EXPECT_EQ(png.substr(1, 3), "PNG") << name;
@@ -67,4 +68,16 @@ TEST(ExperimentCli, PlotScriptDrawsEveryFigure) {
 
 TEST(ExperimentCli, BadNameFailsWithNonZeroExit) {
   EXPECT_NE(run("experiment e9-nothing --trials 1 --out " + (fs::path(testing::TempDir()) / "anc_bad").string()), 0);
+}
+
+TEST(ExperimentCli, BadErrorSnrFailsBeforeRunning) {
+  const fs::path dir = fs::path(testing::TempDir()) / "anc_bad_snr";
+  fs::remove_all(dir);
+  for (const char* bad : {"abc", "25:15", "20:", "nan"})
+    EXPECT_NE(run(std::string("experiment e3-learning --trials 1 --no-plot --error-snr ") + bad + " --out " +
+                  dir.string()),
+              0)
+        << bad;
+  EXPECT_FALSE(fs::exists(dir / "summary.md"));
+  fs::remove_all(dir);
 }

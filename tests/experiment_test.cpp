@@ -2,8 +2,10 @@
 // The science of the paper's experiments, on few trials: the orderings the
 // paper claims (diffusion beats non-cooperation, centralized bounds
 // diffusion, the two-rate model beats single-rate on a two-rate system) and
-// the E3 residual against the Wiener floor. Plus the pieces the figures rest
-// on: trial-order reduction, the exact output power, the zeros of S.
+// the E3 residual against the Wiener floor, and where cooperation shows in
+// the E3 step-size sweep. Plus the pieces the figures rest on: trial-order
+// reduction, the exact output power, the zeros of S, the step-limit search,
+// the error-microphone noise.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -185,4 +187,123 @@ TEST(E3Learning, UnavailableKernelIsSkippedAndNamed) {
     EXPECT_EQ(ran, ex::kernel_available(v.kernel)) << v.name;
   }
   EXPECT_EQ(r.skipped.size() + r.residual.names.size(), kv.size());
+}
+
+TEST(StepLimit, BracketsAKnownLimit) {
+  // A probe with a known answer: converges iff μ < 0.0731.
+  const double limit = 0.0731;
+  auto probe = [&](double mu) {
+    ex::StepProbe p;
+    p.converged = mu < limit;
+    return p;
+  };
+  const ex::StepLimit r = ex::find_step_limit(probe, 0.0025, 1.0, 0.02);
+  EXPECT_LT(r.mu_max, limit);
+  EXPECT_GE(r.mu_fail, limit);
+  EXPECT_LE(r.mu_fail / r.mu_max, 1.02);
+  ASSERT_FALSE(r.probes.empty());
+  for (const auto& p : r.probes) EXPECT_EQ(p.converged, p.mu < limit) << p.mu;
+  // Doubling from 0.0025 brackets in 5 probes (0.08 fails), bisection of the
+  // octave to 2 % in ⌈log2(ln 2 / ln 1.02)⌉ = 6 more.
+  EXPECT_EQ(r.probes.size(), 1u + 5u + 6u);
+  // Nothing fails up to max_mu: the limit is max_mu, no failing probe.
+  const ex::StepLimit all = ex::find_step_limit([](double) { return ex::StepProbe{0, true, 0}; }, 0.01, 0.3, 0.02);
+  EXPECT_EQ(all.mu_max, 0.3);
+  EXPECT_EQ(all.mu_fail, 0.0);
+  // The start fails: no converging step.
+  const ex::StepLimit none = ex::find_step_limit([](double) { return ex::StepProbe{}; }, 0.01, 0.3, 0.02);
+  EXPECT_EQ(none.mu_max, 0.0);
+  EXPECT_EQ(none.mu_fail, 0.01);
+}
+
+TEST(LogGrid, QuarterOctavesHitTheIssuesSteps) {
+  const std::vector<double> g = ex::log_grid(0.0025, 0.0731, 4);
+  ASSERT_EQ(g.size(), 21u);  // 0.0025 · 2^(i/4) < 0.0731 for i = 0 … 19, then 0.0731
+  EXPECT_EQ(g[4], 0.005);    // exact: scaling by a power of two
+  EXPECT_EQ(g[16], 0.04);
+  EXPECT_EQ(g.back(), 0.0731);
+  for (std::size_t i = 1; i + 1 < g.size(); ++i) EXPECT_NEAR(g[i] / g[i - 1], std::exp2(0.25), 1e-12);
+}
+
+TEST(E3Stepsize, CooperationShowsAtALargeStepOnly) {
+  ex::E3Options o;  // seed 7, 20000 iterations
+  const ex::E3Scenario sc = ex::make_e3_scenario(o);
+  const auto all = ex::e3_stepsize_variants(sc);
+  ASSERT_EQ(all.size(), 4u);
+  const std::vector<ex::Variant> v = {all[0], all[2]};
+  ASSERT_EQ(v[0].name, "fxdmlms");
+  ASSERT_EQ(v[1].name, "fxlms_noncooperative");
+  // At μ = 0.04 the non-cooperative excess comes from bursts of single nodes
+  // near their own stability limit, so its trial mean is heavy-tailed: 1.8 dB
+  // above FxDMLMS over 4 or 8 trials (no burst in the steady-state window),
+  // 5 to 7 dB over 10, 12, 16 or 20. 10 trials is the fewest whose mean
+  // contains a burst; the 100-trial sweep (docs/experiments.md) has the value.
+  const ex::E3Sweep r = ex::run_e3_stepsize(sc, v, {0.005, 0.04}, few(10));
+  const auto& fx = r.at("fxdmlms");
+  const auto& non = r.at("fxlms_noncooperative");
+  auto att = [&](const ex::E3SweepPoint& p) { return db(p.residual / r.primary); };
+  // μ = 0.005: both converge, and every node reaches its floor on its own.
+  ASSERT_FALSE(fx[0].diverged());
+  ASSERT_FALSE(non[0].diverged());
+  EXPECT_NEAR(att(non[0]), att(fx[0]), 0.5);
+  // μ = 0.04: diffusion still converges; non-cooperative FxLMS is at least
+  // 3 dB worse, or diverges and the watchdog reports it.
+  ASSERT_FALSE(fx[1].diverged());
+  EXPECT_EQ(fx[1].resets, 0u);
+  if (non[1].diverged()) {
+    EXPECT_GT(non[1].resets, 0u);
+  } else {
+    EXPECT_GE(att(non[1]) - att(fx[1]), 3.0);
+  }
+  // The larger step converges faster (settle time in iterations).
+  EXPECT_LT(fx[1].settle, fx[0].settle);
+}
+
+TEST(E3ErrorNoise, DrawnPerNodeAtTheRequestedSnr) {
+  ex::E3Options o;
+  o.iterations = 20000;
+  o.floor_record = 5000;
+  o.error_noise = true;
+  o.error_snr_lo_db = 15.0;
+  o.error_snr_hi_db = 25.0;
+  const ex::E3Scenario sc = ex::make_e3_scenario(o);
+  const std::size_t n = sc.anc.config.nodes, frames = o.iterations;
+  ASSERT_EQ(sc.error_snr_db.size(), n);
+  const ex::E3Trial t = ex::make_e3_trial(sc, 0);
+  ASSERT_EQ(t.error_noise.size(), n * frames);
+  double p_energy = 0.0;
+  for (double v : sc.anc.primary) p_energy += v * v;
+  bool spread = false;
+  for (std::size_t k = 0; k < n; ++k) {
+    EXPECT_GE(sc.error_snr_db[k], 15.0);
+    EXPECT_LE(sc.error_snr_db[k], 25.0);
+    spread = spread || std::abs(sc.error_snr_db[k] - sc.error_snr_db[0]) > 1.0;
+    double dp = 0.0, vp = 0.0;
+    for (std::size_t i = 0; i < frames; ++i) {
+      dp += t.signals.d[k * frames + i] * t.signals.d[k * frames + i];
+      vp += t.error_noise[k * frames + i] * t.error_noise[k * frames + i];
+    }
+    // The noise power of the record against the exact σ²_k ‖P‖² / 10^(SNR/10)
+    // (1 % standard error at 20000 samples), and the SNR against the record's d.
+    EXPECT_NEAR(db(vp / static_cast<double>(frames)),
+                db(sc.anc.variance[k] * p_energy) - sc.error_snr_db[k], 0.2) << "node " << k;
+    EXPECT_NEAR(db(dp / vp), sc.error_snr_db[k], 0.5) << "node " << k;
+  }
+  EXPECT_TRUE(spread);
+}
+
+TEST(E3ErrorNoise, ReportedResidualIsTheAcousticOne) {
+  // μ = 0: the controller stays silent, so the acoustic residual is d itself;
+  // at 0 dB SNR the measured e = d + v would be 3 dB above it.
+  ex::E3Options o;
+  o.iterations = 2000;
+  o.floor_record = 5000;
+  o.error_noise = true;
+  o.error_snr_lo_db = o.error_snr_hi_db = 0.0;
+  const ex::E3Scenario sc = ex::make_e3_scenario(o);
+  ex::Variant still = ex::e3_learning_variants(sc)[0];
+  still.config.mu_fast = still.config.mu_slow = 0.0;
+  const ex::E3Result r = ex::run_e3(sc, {still}, few(2));
+  const auto& rho = r.residual.at("fxdmlms");
+  for (std::size_t i = 0; i < rho.size(); i += 97) EXPECT_NEAR(rho[i], r.primary[i], 1e-12 * r.primary[i]) << i;
 }

@@ -30,6 +30,12 @@ LABELS = {
     "fxdmlms_f32": "FxDMLMS (f32)",
     "fxdmlms_q15": "FxDMLMS (Q15)",
 }
+STEPSIZE_LABELS = {
+    "fxdmlms": "FxDMLMS (Metropolis)",
+    "centralized": "Centralized FxLMS",
+    "fxlms_noncooperative": "Non-cooperative FxLMS",
+    "fxdlms_single_rate": "FxDLMS single-rate (M2 = 0)",
+}
 DPI = 100
 
 
@@ -257,6 +263,54 @@ def e3_learning(d):
         save(fig, os.path.join(d, name))
 
 
+def e3_stepsize(d):
+    with open(os.path.join(d, "e3_stepsize.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    sweeps = []
+    for r in rows:
+        if r["sweep"] not in sweeps:
+            sweeps.append(r["sweep"])
+    fig, axes = plt.subplots(2, len(sweeps), figsize=(6 * len(sweeps), 7.5), sharex="col", squeeze=False)
+    for col, sw in enumerate(sweeps):
+        rs = [r for r in rows if r["sweep"] == sw]
+        snr = rs[0]["error_snr_db"]
+        mu_max = float(rs[0]["mu_max"])
+        a_att, a_set = axes[0][col], axes[1][col]
+        curves = []
+        for r in rs:
+            if r["curve"] not in curves:
+                curves.append(r["curve"])
+        for i, name in enumerate(curves):
+            pts = [r for r in rs if r["curve"] == name]
+            ok = [r for r in pts if int(r["diverged_trials"]) == 0]
+            bad = [r for r in pts if int(r["diverged_trials"]) > 0]
+            mk = "osD^"[i % 4]
+            a_att.plot([float(r["mu"]) for r in ok], [float(r["attenuation_db"]) for r in ok], "-" + mk, ms=4,
+                       lw=1.2, color="C%d" % i, label=STEPSIZE_LABELS.get(name, name))
+            a_set.plot([float(r["mu"]) for r in ok], [float(r["settle_iterations"]) for r in ok], "-" + mk, ms=4,
+                       lw=1.2, color="C%d" % i, label=STEPSIZE_LABELS.get(name, name))
+            # Diverged points: a cross at the top of the panel, never averaged into the line.
+            a_att.plot([float(r["mu"]) for r in bad], [0.96 - 0.04 * i] * len(bad), "x", color="C%d" % i, ms=8,
+                       mew=2, transform=a_att.get_xaxis_transform(),
+                       label=("%s: diverged" % STEPSIZE_LABELS.get(name, name)) if bad else None)
+        floor = float(rs[0]["floor_attenuation_db"])
+        a_att.axhline(floor, color="k", ls="--", lw=1.2, label="Wiener floor, two-rate (%.2f dB)" % floor)
+        for ax in (a_att, a_set):
+            ax.axvline(mu_max, color="0.4", ls=":", lw=1.2, label=r"$\mu_{max}$ of FxDMLMS (%.4g)" % mu_max)
+            ax.set_xscale("log")
+            ax.grid(True, which="both", alpha=0.3)
+        a_set.set_yscale("log")
+        trials = rs[0]["trials"]
+        a_att.set_title(("noiseless error microphones" if not snr else "error-microphone SNR %s dB" % snr)
+                        + ", %s trials" % trials, fontsize=10)
+        a_att.set_ylabel("steady-state attenuation [dB]")
+        a_set.set_ylabel("iterations to within 1 dB of own steady state")
+        a_set.set_xlabel(r"step size $\mu_1 = \mu_2$")
+        a_set.legend(fontsize=7, loc="upper right")
+    fig.suptitle("E3: FxDMLMS against the baselines over the step size")
+    save(fig, os.path.join(d, "fig10_e3_stepsize.png"))
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit("usage: plot_experiment.py DIR")
@@ -275,6 +329,8 @@ def main():
         e3_paths(d)
     if have("e3_learning.csv"):
         e3_learning(d)
+    if have("e3_stepsize.csv"):
+        e3_stepsize(d)
 
 
 if __name__ == "__main__":

@@ -41,8 +41,15 @@ namespace {
 namespace fs = std::filesystem;
 namespace ex = anc::experiment;
 
-const std::vector<std::string> kExperiments = {"e1-topology", "e1-stepsize", "e1-learning", "e3-topology",
-                                               "e3-learning"};
+const std::vector<std::string> kExperiments = {"e1-topology", "e1-stepsize", "e1-learning",
+                                               "e3-topology", "e3-learning", "e3-stepsize"};
+
+/// The error-microphone SNR of e3-stepsize's second sweep when --error-snr is absent.
+constexpr const char* kStepsizeErrorSnr = "20";
+/// e3-stepsize's grid: from kMuStart, kPerOctave points per octave up to the
+/// largest step at which FxDMLMS converges (found to kMuTolerance).
+constexpr double kMuStart = 0.0025, kMuSearchMax = 1.0, kMuTolerance = 0.02;
+constexpr std::size_t kPerOctave = 4;
 
 struct ExperimentOptions {
   std::string name;
@@ -52,6 +59,7 @@ struct ExperimentOptions {
   std::uint64_t seed = 7;
   std::size_t iterations = 0;  // 0 = the experiment's default
   bool no_plot = false;
+  std::string error_snr;  // "" = none, "DB" or "LO:HI"
 };
 
 double db(double v) { return 10.0 * std::log10(v); }
@@ -168,11 +176,51 @@ ex::E1Options e1_options(const Context& cx) {
   return o;
 }
 
+/// "DB" or "LO:HI" (dB) into o's error noise; throws naming --error-snr.
+void set_error_snr(ex::E3Options& o, const std::string& text) {
+  const auto colon = text.find(':');
+  auto number = [&](const std::string& t) {
+    std::size_t used = 0;
+    double v = 0.0;
+    try {
+      v = std::stod(t, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used == 0 || used != t.size() || !std::isfinite(v))
+      throw std::invalid_argument("--error-snr: '" + text + "' is not DB or LO:HI (dB)");
+    return v;
+  };
+  o.error_noise = true;
+  o.error_snr_lo_db = number(text.substr(0, colon));
+  o.error_snr_hi_db = colon == std::string::npos ? o.error_snr_lo_db : number(text.substr(colon + 1));
+  if (o.error_snr_lo_db > o.error_snr_hi_db)
+    throw std::invalid_argument("--error-snr: LO must not exceed HI in '" + text + "'");
+}
+
 ex::E3Options e3_options(const Context& cx) {
   ex::E3Options o;
   o.scenario.seed = cx.opt.seed;
   if (cx.opt.iterations) o.iterations = cx.opt.iterations;
+  if (!cx.opt.error_snr.empty()) set_error_snr(o, cx.opt.error_snr);
   return o;
+}
+
+/// The error-noise line of an E3 section's parameters.
+void error_noise_line(Context& cx, const ex::E3Scenario& sc) {
+  const ex::E3Options& o = sc.options;
+  auto& s = cx.summary;
+  if (!o.error_noise) {
+    s << "- Error microphones: noiseless\n";
+    return;
+  }
+  s << "- Error-microphone noise: white Gaussian v_k added to each measured e_k, SNR_k of d_k over v_k ";
+  if (o.error_snr_lo_db == o.error_snr_hi_db)
+    s << "= " << o.error_snr_lo_db << " dB at every node";
+  else
+    s << "~ U[" << o.error_snr_lo_db << ", " << o.error_snr_hi_db << "] dB per node (drawn from the seed): "
+      << vec_str(sc.error_snr_db, "%.1f");
+  s << "; the controllers adapt on the noisy e_k, every residual below is the acoustic one (e_k − v_k)\n";
 }
 
 void e1_parameters(Context& cx, const ex::E1Scenario& sc) {
@@ -362,6 +410,7 @@ void run_e3_learning(Context& cx) {
   auto& s = cx.summary;
   s << "## e3-learning (Fig. 9, plus baselines and kernels)\n\n";
   e3_parameters(cx, sc);
+  error_noise_line(cx, sc);
   s << "- " << cx.opt.trials << " trials; ρ(n) = (1/N) Σ_k e_k(n)², trial-averaged\n\n"
     << "| curve | steady-state ρ [dB] | attenuation A [dB] | above the two-rate floor [dB] |\n|---|---|---|---|\n";
   const double prim = ex::steady_state(r.primary);
@@ -387,6 +436,153 @@ void run_e3_learning(Context& cx) {
     s << ".\n\n";
   }
   s << "Figures: `fig9_e3_residual.png`, `fig9b_e3_kernels.png`; data: `e3_learning.csv` (dB).\n\n";
+}
+
+/// One sweep of e3-stepsize: the scenario, the search for FxDMLMS's limit and
+/// the grid up to it.
+struct SweepRun {
+  std::string tag;        // "clean" or "snr<DB>"
+  std::string snr;        // "" or the --error-snr text
+  ex::E3Scenario sc;
+  ex::StepLimit limit;
+  ex::E3Sweep sweep;
+  std::vector<ex::Variant> variants;
+};
+
+SweepRun e3_sweep(const Context& cx, const std::string& snr) {
+  ex::E3Options o = e3_options(cx);
+  o.error_noise = false;
+  if (!snr.empty()) set_error_snr(o, snr);
+  SweepRun r{snr.empty() ? "clean" : "snr" + snr, snr, ex::make_e3_scenario(o), {}, {}, {}};
+  r.variants = ex::e3_stepsize_variants(r.sc);
+  const ex::RunOptions run = cx.run();
+  std::fprintf(stderr, "  e3-stepsize %s: the largest μ at which FxDMLMS converges, %zu trials per probe\n",
+               r.tag.c_str(), run.trials);
+  r.limit = ex::find_e3_step_limit(r.sc, r.variants[0], run, kMuStart, kMuSearchMax, kMuTolerance,
+                                   [&](const ex::StepProbe& p) {
+                                     std::fprintf(stderr, "    μ = %.5f: %s (%zu of %zu trials diverged)\n", p.mu,
+                                                  p.converged ? "converges" : "diverges", p.diverged_trials,
+                                                  run.trials);
+                                   });
+  if (r.limit.mu_max == 0.0)
+    throw std::runtime_error("e3-stepsize: FxDMLMS does not converge even at μ = " + fmt("%g", kMuStart) +
+                             " (--iterations too small?)");
+  ex::RunOptions sweep_run = run;
+  sweep_run.progress = progress_bar("e3-stepsize " + r.tag);
+  r.sweep = ex::run_e3_stepsize(r.sc, r.variants, ex::log_grid(kMuStart, r.limit.mu_max, kPerOctave), sweep_run);
+  return r;
+}
+
+/// Attenuation of a sweep point relative to the primary noise [dB]; NaN if it diverged in every trial.
+double attenuation_db(const ex::E3Sweep& sw, const ex::E3SweepPoint& p) { return db(p.residual / sw.primary); }
+
+/// "−18.20" or "diverged (3/100, 12 resets)" or "−18.20 (1/100 diverged)".
+std::string point_cell(const ex::E3Sweep& sw, const ex::E3SweepPoint& p) {
+  if (!p.diverged()) return fmt("%.2f", attenuation_db(sw, p));
+  return "diverged (" + std::to_string(p.diverged_trials) + "/" + std::to_string(sw.trials) + ", " +
+         std::to_string(p.resets) + " resets)";
+}
+
+/// The first grid μ at which non-cooperative FxLMS is more than 3 dB worse
+/// than FxDMLMS or diverges; with the log-interpolated crossing when both converge.
+std::string three_db_point(const ex::E3Sweep& sw) {
+  const auto& fx = sw.at("fxdmlms");
+  const auto& non = sw.at("fxlms_noncooperative");
+  double prev_gap = 0.0;
+  for (std::size_t i = 0; i < sw.mu.size(); ++i) {
+    if (fx[i].diverged()) return "not reached before FxDMLMS itself diverges";
+    if (non[i].diverged())
+      return "μ = " + fmt("%.4g", sw.mu[i]) + ", where non-cooperative FxLMS diverges (" +
+             std::to_string(non[i].diverged_trials) + " of " + std::to_string(sw.trials) + " trials)";
+    const double gap = attenuation_db(sw, non[i]) - attenuation_db(sw, fx[i]);
+    if (gap > 3.0) {
+      std::string s = "μ = " + fmt("%.4g", sw.mu[i]) + " (gap " + fmt("%.2f", gap) + " dB)";
+      if (i > 0) {
+        const double f = (3.0 - prev_gap) / (gap - prev_gap);
+        s += "; interpolated in log μ, the gap reaches 3 dB at μ ≈ " +
+             fmt("%.4g", sw.mu[i - 1] * std::pow(sw.mu[i] / sw.mu[i - 1], f));
+      }
+      return s;
+    }
+    prev_gap = gap;
+  }
+  return "not reached on the grid (largest gap " + fmt("%.2f", prev_gap) + " dB)";
+}
+
+void run_e3_stepsize(Context& cx) {
+  std::vector<SweepRun> runs;
+  runs.push_back(e3_sweep(cx, ""));
+  runs.push_back(e3_sweep(cx, cx.opt.error_snr.empty() ? kStepsizeErrorSnr : cx.opt.error_snr));
+  std::ostringstream csv, search;
+  csv << "sweep,error_snr_db,mu,curve,attenuation_db,residual_db,above_floor_db,floor_attenuation_db,"
+         "settle_iterations,diverged_trials,trials,watchdog_resets,mu_max\n";
+  search << "sweep,error_snr_db,mu,converged,diverged_trials,trials\n";
+  auto num = [](double v, const char* f) { return std::isfinite(v) ? fmt(f, v) : std::string(); };
+  for (const SweepRun& r : runs) {
+    const double floor = r.sc.mean_floor(), floor_att = db(r.sc.mean_floor() / r.sc.mean_d_power());
+    for (std::size_t v = 0; v < r.sweep.names.size(); ++v)
+      for (std::size_t i = 0; i < r.sweep.mu.size(); ++i) {
+        const ex::E3SweepPoint& p = r.sweep.points[v][i];
+        csv << r.tag << ',' << r.snr << ',' << g17(r.sweep.mu[i]) << ',' << r.sweep.names[v] << ','
+            << num(attenuation_db(r.sweep, p), "%.6f") << ',' << num(db(p.residual), "%.6f") << ','
+            << num(db(p.residual / floor), "%.6f") << ',' << fmt("%.6f", floor_att) << ',' << num(p.settle, "%.0f")
+            << ',' << p.diverged_trials << ',' << r.sweep.trials << ',' << p.resets << ',' << g17(r.limit.mu_max)
+            << "\n";
+      }
+    for (const auto& p : r.limit.probes)
+      search << r.tag << ',' << r.snr << ',' << g17(p.mu) << ',' << (p.converged ? 1 : 0) << ','
+             << p.diverged_trials << ',' << cx.opt.trials << "\n";
+  }
+  write_file(cx.dir, "e3_stepsize.csv", csv.str());
+  write_file(cx.dir, "e3_stepsize_search.csv", search.str());
+
+  auto& s = cx.summary;
+  s << "## e3-stepsize (steady state and convergence time against μ1 = μ2)\n\n";
+  e3_parameters(cx, runs[0].sc);
+  s << "- Curves: FxDMLMS (Metropolis), centralized FxLMS (fusion centre, w ← w + (μ1/N) Σ_k e_k x'_k), "
+    << "non-cooperative FxLMS (combination = none), single-rate FxDLMS (M2 = 0, Metropolis); μ1 = μ2 = μ; "
+    << cx.opt.trials << " trials per point, the same trials for every curve and μ\n"
+    << "- Grid: μ = " << kMuStart << " · 2^(i/" << kPerOctave << ") up to μ_max, the largest step at which "
+    << "FxDMLMS converges in every trial, and μ_max itself\n"
+    << "- Search for μ_max: from μ = " << kMuStart << " the step doubles until a probe fails, then geometric "
+    << "bisection (√(lo·hi)) until hi/lo ≤ " << 1.0 + kMuTolerance << "; every probe runs all " << cx.opt.trials
+    << " trials of FxDMLMS\n"
+    << "- A trial **diverged** when the watchdog reset a node, or ρ in its steady-state window is non-finite or "
+    << "not below the primary noise there; a point with diverged trials is shown as diverged (never averaged in), "
+    << "the mean of its converged trials is in the CSV\n"
+    << "- Attenuation = steady-state ρ over the steady-state primary power (last 10 %); settle = first iteration "
+    << "at which the 200-sample moving average of the trial-averaged ρ(n) is within 1 dB of its own steady state\n\n";
+  for (const SweepRun& r : runs) {
+    const ex::E3Sweep& sw = r.sweep;
+    s << "### " << (r.snr.empty() ? "Noiseless error microphones" : "Error-microphone SNR " + r.snr + " dB")
+      << "\n\n";
+    error_noise_line(cx, r.sc);
+    s << "- μ_max = **" << fmt("%.4g", r.limit.mu_max) << "** (FxDMLMS converges in all " << sw.trials
+      << " trials; at μ = " << (r.limit.mu_fail > 0 ? fmt("%.4g", r.limit.mu_fail) : std::string("—"))
+      << " it does not); probes:";
+    for (const auto& p : r.limit.probes)
+      s << ' ' << fmt("%.4g", p.mu) << (p.converged ? " ✓" : " ✗ (" + std::to_string(p.diverged_trials) + ")");
+    s << "\n- Wiener floor (two-rate) " << fmt("%.2f", db(r.sc.mean_floor() / r.sc.mean_d_power()))
+      << " dB; non-cooperative FxLMS first loses more than 3 dB against FxDMLMS at " << three_db_point(sw)
+      << "\n\nAttenuation [dB] (settle time [iterations]):\n\n| μ |";
+    for (const auto& v : r.variants) s << ' ' << v.label << " |";
+    s << "\n|---|";
+    for (std::size_t v = 0; v < r.variants.size(); ++v) s << "---|";
+    s << "\n";
+    for (std::size_t i = 0; i < sw.mu.size(); ++i) {
+      s << "| " << fmt("%.4g", sw.mu[i]) << " |";
+      for (std::size_t v = 0; v < sw.names.size(); ++v) {
+        const auto& p = sw.points[v][i];
+        s << ' ' << point_cell(sw, p);
+        if (!p.diverged()) s << " (" << fmt("%.0f", p.settle) << ")";
+        s << " |";
+      }
+      s << "\n";
+    }
+    s << "\n";
+  }
+  s << "Figure: `fig10_e3_stepsize.png`; data: `e3_stepsize.csv` (one row per sweep, μ and curve), "
+    << "`e3_stepsize_search.csv` (the probes of the μ_max search).\n\n";
 }
 
 /// Runs `python script dir`; throws with the exit status on failure.
@@ -420,13 +616,18 @@ void run_experiment(const ExperimentOptions& o) {
   Context cx;
   cx.opt = o;
   cx.dir = o.out;
+  if (!o.error_snr.empty()) {  // a bad --error-snr fails before any experiment runs
+    ex::E3Options check;
+    set_error_snr(check, o.error_snr);
+  }
   check_out_dir(cx.dir);  // before the simulation, not after it
   const std::vector<std::string> names = o.name == "all" ? kExperiments : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
              << "Command options: trials = " << o.trials << ", seed = " << o.seed << ", iterations = "
              << (o.iterations ? std::to_string(o.iterations) : std::string("experiment default")) << ", threads = "
-             << threads << " (results do not depend on the thread count)\n\n";
+             << threads << " (results do not depend on the thread count)"
+             << (o.error_snr.empty() ? std::string() : ", error SNR = " + o.error_snr + " dB") << "\n\n";
   std::ostringstream timing;
   const auto t_all = std::chrono::steady_clock::now();
   for (const auto& name : names) {
@@ -436,6 +637,7 @@ void run_experiment(const ExperimentOptions& o) {
     else if (name == "e1-learning") run_e1_learning(cx);
     else if (name == "e3-topology") run_e3_topology(cx);
     else if (name == "e3-learning") run_e3_learning(cx);
+    else if (name == "e3-stepsize") run_e3_stepsize(cx);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     timing << "- " << name << ": " << fmt("%.1f", secs) << " s\n";
   }
@@ -465,6 +667,9 @@ void add_experiment(CLI::App& app) {
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
   sub->add_flag("--no-plot", opt->no_plot, "Write CSV and summary.md only, no PNG");
+  sub->add_option("--error-snr", opt->error_snr,
+                  "E3: white noise on each error microphone at this SNR over d_k [dB], or LO:HI for per-node SNRs "
+                  "drawn uniformly (e3-stepsize: its second sweep, default " + std::string(kStepsizeErrorSnr) + ")");
   sub->callback([opt] { run_experiment(*opt); });
 }
 

@@ -12,6 +12,9 @@ namespace anc::experiment::detail {
 // Stream tags of the scenario draws (trials use streams 0, 1, 2, …).
 inline constexpr std::uint64_t kE1ScenarioStream = 0x6531736365ull;  // "e1sce"
 inline constexpr std::uint64_t kE3FloorStream = 0x6533666c72ull;     // "e3flr"
+inline constexpr std::uint64_t kE3ErrorSnrStream = 0x6533736e72ull;  // "e3snr"
+/// Trial t's error-microphone noise uses stream kE3ErrorNoiseStream + t.
+inline constexpr std::uint64_t kE3ErrorNoiseStream = 0x65336e7300000000ull;  // "e3ns"
 
 /// Runs `engine` over a whole record held in planar buffers of stride `frames`.
 template <class T>

@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-// E3, active noise control (SPEC §7): the scenario with its Wiener floors
-// and the residual learning curves of every variant and kernel.
+// E3, active noise control (SPEC §7): the scenario with its Wiener floors,
+// the residual learning curves of every variant and kernel, and the sweep
+// over the step size with the search for FxDMLMS's stability limit.
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <stdexcept>
+#include <string>
 
 #include "anc/dsp/kernels.hpp"
 #include "anc/dsp/random.hpp"
@@ -16,6 +19,8 @@
 
 namespace anc::experiment {
 
+using detail::kE3ErrorNoiseStream;
+using detail::kE3ErrorSnrStream;
 using detail::kE3FloorStream;
 using detail::run_record;
 
@@ -78,10 +83,36 @@ E3Scenario make_e3_scenario(const E3Options& o) {
     sc.floor_power.push_back(two.floor_power);
     sc.floor_power_single.push_back(one.floor_power);
   }
+  if (o.error_noise) {
+    if (!std::isfinite(o.error_snr_lo_db) || !std::isfinite(o.error_snr_hi_db) || o.error_snr_lo_db > o.error_snr_hi_db)
+      throw std::invalid_argument("e3: --error-snr needs finite dB values with lo <= hi");
+    double p_energy = 0.0;
+    for (double v : sc.anc.primary) p_energy += v * v;
+    Rng rng(o.scenario.seed, kE3ErrorSnrStream);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double snr = rng.uniform(o.error_snr_lo_db, o.error_snr_hi_db);
+      sc.error_snr_db.push_back(snr);
+      sc.error_noise_variance.push_back(sc.anc.variance[k] * p_energy / std::pow(10.0, snr / 10.0));
+    }
+  }
   sc.secondary_zeros = fir_zeros(sc.anc.secondary);
   sc.secondary_minimum_phase = std::all_of(sc.secondary_zeros.begin(), sc.secondary_zeros.end(),
                                            [](std::complex<double> z) { return std::abs(z) < 1.0; });
   return sc;
+}
+
+E3Trial make_e3_trial(const E3Scenario& sc, std::uint64_t trial) {
+  const std::size_t frames = sc.options.iterations;
+  E3Trial t;
+  t.signals = make_anc_signals(sc.anc, frames, sc.options.scenario.seed, trial);
+  if (sc.error_noise_variance.empty()) return t;
+  t.error_noise.resize(t.signals.d.size());
+  Rng rng(sc.options.scenario.seed, kE3ErrorNoiseStream + trial);
+  for (std::size_t k = 0; k < sc.error_noise_variance.size(); ++k) {
+    const double sd = std::sqrt(sc.error_noise_variance[k]);
+    for (std::size_t i = 0; i < frames; ++i) t.error_noise[k * frames + i] = sd * rng.gaussian();
+  }
+  return t;
 }
 
 std::vector<Variant> e3_learning_variants(const E3Scenario& sc) {
@@ -102,24 +133,46 @@ std::vector<Variant> e3_kernel_variants(const E3Scenario& sc) {
           {"fxdmlms_q15", "FxDMLMS, Q15 kernels", sc.anc.config, Kernel::q15}};
 }
 
+std::vector<Variant> e3_stepsize_variants(const E3Scenario& sc) {
+  std::vector<Variant> v = e3_learning_variants(sc);  // fxdmlms, fxdlms_single_rate, fxlms_noncooperative
+  Variant cen{"centralized", "Centralized FxLMS (fusion centre)", sc.anc.config, Kernel::f64};
+  cen.config.strategy = Strategy::centralized;
+  return {v[0], cen, v[2], v[1]};
+}
+
 namespace {
 
-/// Residual power (1/N) Σ_k e_k(n)² of one run, added into `rho`.
+/// The error microphone's signal d_k + v_k (v_k = 0 without error noise).
+double measured(const E3Trial& t, std::size_t i) {
+  return t.error_noise.empty() ? t.signals.d[i] : t.signals.d[i] + t.error_noise[i];
+}
+/// The acoustic residual e_k − v_k from the measured one.
+double acoustic(const E3Trial& t, std::size_t i, double e) {
+  return t.error_noise.empty() ? e : e - t.error_noise[i];
+}
+
+/// Acoustic residual power (1/N) Σ_k e_k(n)² of one run into `rho`; returns
+/// the watchdog resets summed over the nodes.
 template <class T>
-void anc_residual(const EngineConfig& c, const AncSignals& s, double* rho) {
+std::uint32_t anc_residual(const EngineConfig& c, const E3Trial& t, double* rho) {
+  const AncSignals& s = t.signals;
   const std::size_t n = c.nodes, frames = s.frames;
-  std::vector<T> x(s.x.begin(), s.x.end()), d(s.d.begin(), s.d.end()), e(n * frames);
+  std::vector<T> x(s.x.begin(), s.x.end()), d(n * frames), e(n * frames);
+  for (std::size_t i = 0; i < d.size(); ++i) d[i] = static_cast<T>(measured(t, i));
   Engine<T> engine(c);
   run_record(engine, x.data(), d.data(), e.data(), static_cast<T*>(nullptr), frames);
   const double inv_n = 1.0 / static_cast<double>(n);
+  std::uint32_t resets = 0;
+  for (std::size_t k = 0; k < n; ++k) resets += engine.watchdog_resets(k);
   for (std::size_t i = 0; i < frames; ++i) {
     double acc = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      const auto v = static_cast<double>(e[k * frames + i]);
+      const double v = acoustic(t, k * frames + i, static_cast<double>(e[k * frames + i]));
       acc += v * v;
     }
     rho[i] = acc * inv_n;
   }
+  return resets;
 }
 
 /// The Q15 engine on the same record. The sources' variances (0.5–1.5) exceed
@@ -128,7 +181,8 @@ void anc_residual(const EngineConfig& c, const AncSignals& s, double* rho) {
 /// the residual is scaled back by 1/kQ15Gain² so every curve is in d's units.
 constexpr double kQ15Gain = 0.1;
 
-void anc_residual_q15(EngineConfig c, const AncSignals& s, double* rho) {
+std::uint32_t anc_residual_q15(EngineConfig c, const E3Trial& t, double* rho) {
+  const AncSignals& s = t.signals;
   const std::size_t n = c.nodes, frames = s.frames;
   c.mu_fast /= kQ15Gain * kQ15Gain;
   c.mu_slow /= kQ15Gain * kQ15Gain;
@@ -136,7 +190,7 @@ void anc_residual_q15(EngineConfig c, const AncSignals& s, double* rho) {
   bool in_range = true;  // at −20 dBFS a clipped sample is an 8σ event; saturating is fine
   for (std::size_t i = 0; i < x.size(); ++i) {
     x[i] = dsp::to_q15(kQ15Gain * s.x[i], in_range);
-    d[i] = dsp::to_q15(kQ15Gain * s.d[i], in_range);
+    d[i] = dsp::to_q15(kQ15Gain * measured(t, i), in_range);
   }
   EngineQ15 engine(c);
   BlockIoQ15 io;
@@ -146,23 +200,32 @@ void anc_residual_q15(EngineConfig c, const AncSignals& s, double* rho) {
   io.e = {e.data(), frames};
   engine.process(io);
   const double inv = 1.0 / (static_cast<double>(n) * kQ15Gain * kQ15Gain);
+  std::uint32_t resets = 0;
+  for (std::size_t k = 0; k < n; ++k) resets += engine.watchdog_resets(k);
   for (std::size_t i = 0; i < frames; ++i) {
     double acc = 0.0;
     for (std::size_t k = 0; k < n; ++k) {
-      const double v = dsp::from_q15(e[k * frames + i]);
+      // In d's units times kQ15Gain, like the Q15 signals.
+      const double v = acoustic(t, k * frames + i, dsp::from_q15(e[k * frames + i]) / kQ15Gain) * kQ15Gain;
       acc += v * v;
     }
     rho[i] = acc * inv;
   }
+  return resets;
 }
 
-void run_anc_trial(const Variant& v, const AncSignals& s, double* rho) {
+std::uint32_t run_anc_trial(const Variant& v, const E3Trial& t, double* rho) {
   switch (v.kernel) {
-    case Kernel::f64: anc_residual<double>(v.config, s, rho); return;
-    case Kernel::f32: anc_residual<float>(v.config, s, rho); return;
-    case Kernel::q15: anc_residual_q15(v.config, s, rho); return;
+    case Kernel::f64: return anc_residual<double>(v.config, t, rho);
+    case Kernel::f32: return anc_residual<float>(v.config, t, rho);
+    case Kernel::q15: return anc_residual_q15(v.config, t, rho);
   }
   throw std::invalid_argument("e3: kernel " + std::string(to_string(v.kernel)) + " is not available");
+}
+
+void check_e3_variant(const E3Scenario& sc, const Variant& v) {
+  if (v.config.mode != Mode::anc_offline || v.config.nodes != sc.anc.config.nodes)
+    throw std::invalid_argument("e3: variant '" + v.name + "' does not match the scenario");
 }
 
 }  // namespace
@@ -171,8 +234,7 @@ E3Result run_e3(const E3Scenario& sc, const std::vector<Variant>& variants, cons
   E3Result r;
   std::vector<const Variant*> active;
   for (const auto& v : variants) {
-    if (v.config.mode != Mode::anc_offline || v.config.nodes != sc.anc.config.nodes)
-      throw std::invalid_argument("e3: variant '" + v.name + "' does not match the scenario");
+    check_e3_variant(sc, v);
     if (kernel_available(v.kernel)) {
       active.push_back(&v);
     } else {
@@ -182,8 +244,9 @@ E3Result run_e3(const E3Scenario& sc, const std::vector<Variant>& variants, cons
   const std::size_t n = sc.anc.config.nodes, frames = sc.options.iterations, nv = active.size();
   const double inv_n = 1.0 / static_cast<double>(n);
   auto trial = [&](std::uint64_t t, std::span<double> out) {
-    const AncSignals s = make_anc_signals(sc.anc, frames, sc.options.scenario.seed, t);
-    for (std::size_t v = 0; v < nv; ++v) run_anc_trial(*active[v], s, out.data() + v * frames);
+    const E3Trial tr = make_e3_trial(sc, t);
+    const AncSignals& s = tr.signals;
+    for (std::size_t v = 0; v < nv; ++v) (void)run_anc_trial(*active[v], tr, out.data() + v * frames);
     double* prim = out.data() + nv * frames;
     for (std::size_t k = 0; k < n; ++k)
       for (std::size_t i = 0; i < frames; ++i) prim[i] += s.d[k * frames + i] * s.d[k * frames + i] * inv_n;
@@ -196,6 +259,163 @@ E3Result run_e3(const E3Scenario& sc, const std::vector<Variant>& variants, cons
   }
   r.primary.assign(mean.begin() + static_cast<std::ptrdiff_t>(nv * frames), mean.end());
   return r;
+}
+
+// ------------------------------------------------------ E3 step sizes ------
+
+std::vector<double> log_grid(double lo, double hi, std::size_t per_octave) {
+  if (!(lo > 0.0) || !(hi >= lo) || !std::isfinite(hi) || per_octave < 1)
+    throw std::invalid_argument("log_grid: needs 0 < lo <= hi and per_octave >= 1");
+  std::vector<double> g;
+  for (std::size_t i = 0;; ++i) {
+    const double v = lo * std::exp2(static_cast<double>(i) / static_cast<double>(per_octave));
+    if (v >= hi * (1.0 - 1e-9)) break;
+    g.push_back(v);
+  }
+  g.push_back(hi);
+  return g;
+}
+
+const std::vector<E3SweepPoint>& E3Sweep::at(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return points[i];
+  throw std::invalid_argument("e3-stepsize: no curve named '" + name + "'");
+}
+
+namespace {
+
+double window_mean(const double* v, std::size_t from, std::size_t to) {
+  return std::accumulate(v + from, v + to, 0.0) / static_cast<double>(to - from);
+}
+
+/// The divergence test of E3SweepPoint on one trial's ρ(n).
+bool trial_diverged(const std::vector<double>& rho, std::size_t tail, double primary_tail, std::uint32_t resets) {
+  if (resets > 0) return true;
+  const std::size_t frames = rho.size();
+  const double last = window_mean(rho.data(), frames - tail, frames);
+  return !std::isfinite(last) || !(last < primary_tail);
+}
+
+/// First index at which the centred moving average (`window` samples,
+/// shorter at the ends) of `curve` is at most `target`; NaN if never.
+double first_within(std::span<const double> curve, double target, std::size_t window) {
+  std::vector<double> acc(curve.size() + 1, 0.0);
+  for (std::size_t i = 0; i < curve.size(); ++i) acc[i + 1] = acc[i] + curve[i];
+  const std::size_t h = window / 2;
+  for (std::size_t i = 0; i < curve.size(); ++i) {
+    const std::size_t a = i > h ? i - h : 0, b = std::min(curve.size(), i + h + 1);
+    if ((acc[b] - acc[a]) / static_cast<double>(b - a) <= target) return static_cast<double>(i);
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+}  // namespace
+
+E3Sweep run_e3_stepsize(const E3Scenario& sc, const std::vector<Variant>& variants, const std::vector<double>& mu,
+                        const RunOptions& run) {
+  if (mu.empty()) throw std::invalid_argument("e3-stepsize: empty step-size grid");
+  for (double m : mu)
+    if (!(m > 0.0) || !std::isfinite(m)) throw std::invalid_argument("e3-stepsize: step sizes must be finite and > 0");
+  for (const auto& v : variants) {
+    check_e3_variant(sc, v);
+    if (!kernel_available(v.kernel))
+      throw std::invalid_argument("e3-stepsize: kernel " + std::string(to_string(v.kernel)) + " is not available");
+  }
+  const std::size_t n = sc.anc.config.nodes, frames = sc.options.iterations, g = mu.size();
+  const std::size_t np = variants.size() * g;  // point p = v·g + i
+  const auto tail = std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(0.1 * static_cast<double>(frames))), 1,
+                                            frames);
+  // Per trial: the ρ(n) of every converged point (zeros if diverged), then a
+  // converged flag and the watchdog resets per point, then the primary tail.
+  auto trial = [&](std::uint64_t t, std::span<double> out) {
+    const E3Trial tr = make_e3_trial(sc, t);
+    double prim = 0.0;
+    for (std::size_t k = 0; k < n; ++k)
+      for (std::size_t i = frames - tail; i < frames; ++i) prim += tr.signals.d[k * frames + i] * tr.signals.d[k * frames + i];
+    prim /= static_cast<double>(n * tail);
+    std::vector<double> rho(frames);
+    for (std::size_t v = 0; v < variants.size(); ++v)
+      for (std::size_t i = 0; i < g; ++i) {
+        Variant var = variants[v];
+        var.config.mu_fast = var.config.mu_slow = mu[i];
+        const std::uint32_t resets = run_anc_trial(var, tr, rho.data());
+        const std::size_t p = v * g + i;
+        const bool diverged = trial_diverged(rho, tail, prim, resets);
+        if (!diverged) std::copy(rho.begin(), rho.end(), out.begin() + static_cast<std::ptrdiff_t>(p * frames));
+        out[np * frames + p] = diverged ? 0.0 : 1.0;
+        out[np * frames + np + p] = static_cast<double>(resets);
+      }
+    out[np * (frames + 2)] = prim;
+  };
+  const std::vector<double> mean =
+      mean_over_trials(run.trials, run.threads, np * (frames + 2) + 1, trial, run.progress);
+  E3Sweep r;
+  r.mu = mu;
+  r.trials = run.trials;
+  r.primary = mean[np * (frames + 2)];
+  const auto trials = static_cast<double>(run.trials);
+  const std::size_t window = std::min<std::size_t>(200, tail);
+  for (std::size_t v = 0; v < variants.size(); ++v) {
+    r.names.push_back(variants[v].name);
+    r.points.emplace_back(g);
+    for (std::size_t i = 0; i < g; ++i) {
+      const std::size_t p = v * g + i;
+      E3SweepPoint& pt = r.points[v][i];
+      const double converged = mean[np * frames + p];  // fraction of trials
+      pt.diverged_trials = run.trials - static_cast<std::size_t>(std::lround(converged * trials));
+      pt.resets = static_cast<std::uint64_t>(std::llround(mean[np * frames + np + p] * trials));
+      if (pt.diverged_trials == run.trials) continue;
+      std::vector<double> curve(mean.begin() + static_cast<std::ptrdiff_t>(p * frames),
+                                mean.begin() + static_cast<std::ptrdiff_t>((p + 1) * frames));
+      for (double& c : curve) c /= converged;  // the mean over the converged trials
+      pt.residual = steady_state(curve);
+      pt.settle = first_within(curve, pt.residual * std::pow(10.0, 0.1), window);
+    }
+  }
+  return r;
+}
+
+StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu,
+                          double rel_tol) {
+  if (!(start > 0.0) || !(max_mu >= start) || !std::isfinite(max_mu) || !(rel_tol > 0.0))
+    throw std::invalid_argument("step limit: needs 0 < start <= max_mu and rel_tol > 0");
+  StepLimit r;
+  auto converges = [&](double mu) {
+    StepProbe p = probe(mu);
+    p.mu = mu;
+    r.probes.push_back(p);
+    return p.converged;
+  };
+  if (!converges(start)) {
+    r.mu_fail = start;
+    return r;  // mu_max = 0: not even the start converges
+  }
+  double lo = start, hi = 0.0;
+  while (hi == 0.0 && lo < max_mu) {  // bracket: double until a probe fails
+    const double next = std::min(2.0 * lo, max_mu);
+    (converges(next) ? lo : hi) = next;
+  }
+  while (hi > 0.0 && hi > lo * (1.0 + rel_tol)) {  // geometric bisection
+    const double mid = std::sqrt(lo * hi);
+    (converges(mid) ? lo : hi) = mid;
+  }
+  r.mu_max = lo;
+  r.mu_fail = hi;
+  return r;
+}
+
+StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const RunOptions& run, double start,
+                             double max_mu, double rel_tol, const std::function<void(const StepProbe&)>& on_probe) {
+  auto probe = [&](double mu) {
+    const E3Sweep s = run_e3_stepsize(sc, {variant}, {mu}, run);
+    StepProbe p;
+    p.mu = mu;
+    p.diverged_trials = s.points[0][0].diverged_trials;
+    p.converged = p.diverged_trials == 0;
+    if (on_probe) on_probe(p);
+    return p;
+  };
+  return find_step_limit(probe, start, max_mu, rel_tol);
 }
 
 }  // namespace anc::experiment

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // Monte-Carlo runners for the paper's experiments (§7): E1 (DMLMS
 // estimation: learning curves, baselines, step-size grid) and E3 (FxDMLMS
-// ANC: residual against the Wiener floor, baselines, f32/f64 kernels).
+// ANC: residual against the Wiener floor, baselines, f32/f64 kernels, and
+// the step-size sweep up to FxDMLMS's stability limit).
 //
 // Determinism: a scenario (graph, per-node variances and SNRs, unknown
 // system, acoustic paths) is a function of the seed alone; trial t draws its
@@ -15,6 +16,7 @@
 
 #include <complex>
 #include <cstddef>
+#include <limits>
 #include <cstdint>
 #include <functional>
 #include <span>
@@ -133,6 +135,13 @@ struct E3Options {
   AncScenarioOptions scenario = default_e3_scenario();
   std::size_t iterations = 20000;
   std::size_t floor_record = 200000;  // samples per node for the Wiener floor
+  /// Error-microphone noise (off by default): white Gaussian v_k added to
+  /// each measured e_k at SNR_k of d_k over v_k, SNR_k ~ U[lo, hi] dB per
+  /// node, drawn from the seed as E1 draws its SNRs (lo = hi: one value for
+  /// all). The controllers adapt on the noisy e_k; every residual reported
+  /// is the acoustic one, e_k − v_k, so the Wiener floor still applies.
+  bool error_noise = false;
+  double error_snr_lo_db = 20.0, error_snr_hi_db = 20.0;
 };
 
 struct E3Scenario {
@@ -142,6 +151,9 @@ struct E3Scenario {
   /// controller (M1, M2) and of the single-rate one (M1, M2 = 0), estimated
   /// from a separate record of floor_record samples.
   std::vector<double> d_power, floor_power, floor_power_single;
+  /// Per node, with E3Options::error_noise: SNR_k [dB] and σ²_v,k =
+  /// σ²_k ‖P‖² / 10^(SNR_k/10) (exact E[d_k²] over the SNR); empty without.
+  std::vector<double> error_snr_db, error_noise_variance;
   std::vector<std::complex<double>> secondary_zeros;  // zeros of S(z), |z| descending
   bool secondary_minimum_phase = false;               // every zero strictly inside |z| = 1
   double mean_floor() const;         // (1/N) Σ_k J_min,k
@@ -150,6 +162,14 @@ struct E3Scenario {
 };
 
 E3Scenario make_e3_scenario(const E3Options& options);
+
+/// One trial's record: x_k and the primary noise d_k (Rng(seed, trial)), and
+/// the error-microphone noise v_k (its own stream; empty without error noise).
+struct E3Trial {
+  AncSignals signals;
+  std::vector<double> error_noise;  // planar like signals.d
+};
+E3Trial make_e3_trial(const E3Scenario& sc, std::uint64_t trial);
 
 /// Fig. 9: fxdmlms, fxdlms_single_rate (M2 = 0), fxlms_noncooperative.
 std::vector<Variant> e3_learning_variants(const E3Scenario& sc);
@@ -162,6 +182,66 @@ struct E3Result {
   std::vector<std::string> skipped;  // variant names left out (kernel unavailable)
 };
 E3Result run_e3(const E3Scenario& sc, const std::vector<Variant>& variants, const RunOptions& run);
+
+// ------------------------------------------------------ E3 step sizes ------
+
+/// The sweep's curves: fxdmlms (Metropolis), centralized (fusion centre),
+/// fxlms_noncooperative and fxdlms_single_rate (M2 = 0, Metropolis).
+std::vector<Variant> e3_stepsize_variants(const E3Scenario& sc);
+
+/// lo·2^(i/per_octave) for i = 0, 1, … while below hi·(1 − 1e-9), then hi.
+std::vector<double> log_grid(double lo, double hi, std::size_t per_octave);
+
+/// One curve at one step size. A trial diverged when the watchdog reset a
+/// node, or the residual of its steady-state window (the last 10 %) is
+/// non-finite or not below the trial's primary noise there (a slow blow-up
+/// that has not reached the watchdog's limits yet). Diverged trials are left
+/// out of `residual` and `settle` and counted.
+struct E3SweepPoint {
+  double residual = std::numeric_limits<double>::quiet_NaN();  // steady-state ρ (linear), converged trials
+  /// First iteration at which the moving average (window min(200, tail)) of
+  /// the converged trials' mean ρ(n) is within 1 dB of `residual`; NaN when
+  /// every trial diverged.
+  double settle = std::numeric_limits<double>::quiet_NaN();
+  std::size_t diverged_trials = 0;
+  std::uint64_t resets = 0;  // watchdog resets, summed over trials and nodes
+  bool diverged() const { return diverged_trials > 0; }
+};
+
+struct E3Sweep {
+  std::vector<double> mu;          // μ1 = μ2 = mu[i]
+  std::vector<std::string> names;  // the variants' names
+  std::vector<std::vector<E3SweepPoint>> points;  // [variant][mu]
+  double primary = 0.0;            // steady-state (1/N) Σ_k d_k² over all trials (linear)
+  std::size_t trials = 0;
+  const std::vector<E3SweepPoint>& at(const std::string& name) const;  // throws if absent
+};
+
+/// Runs every variant at every μ (μ1 = μ2) on the same trials.
+E3Sweep run_e3_stepsize(const E3Scenario& sc, const std::vector<Variant>& variants, const std::vector<double>& mu,
+                        const RunOptions& run);
+
+/// The search for the largest converging step: from `start` (which must
+/// converge) the step doubles until a probe fails or `max_mu` is passed,
+/// then geometric bisection, sqrt(lo·hi), until hi/lo <= 1 + rel_tol.
+struct StepProbe {
+  double mu = 0.0;
+  bool converged = false;
+  std::size_t diverged_trials = 0;  // filled by find_e3_step_limit
+};
+struct StepLimit {
+  double mu_max = 0.0;   // largest probe that converged
+  double mu_fail = 0.0;  // smallest probe that failed; 0 if none up to max_mu
+  std::vector<StepProbe> probes;  // in the order probed
+};
+StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu,
+                          double rel_tol);
+/// The search on `variant` of E3: a probe converges when no trial diverged
+/// (E3SweepPoint's test) over all run.trials trials. `on_probe` is called
+/// after each probe.
+StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const RunOptions& run,
+                             double start = 0.0025, double max_mu = 1.0, double rel_tol = 0.02,
+                             const std::function<void(const StepProbe&)>& on_probe = {});
 
 /// Zeros of the FIR Σ_j b_j z^{−j} (roots of b_0 z^{L−1} + … + b_{L−1}),
 /// from the eigenvalues of the companion matrix; trailing zero taps dropped.
