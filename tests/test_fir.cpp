@@ -2,9 +2,12 @@
 // FIR filter and delay line against a naive direct-form convolution.
 #include <gtest/gtest.h>
 
+#include <array>
 #include <vector>
 
+#include "anc/dsp/arena.hpp"
 #include "anc/dsp/fir.hpp"
+#include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/dsp/random.hpp"
 #include "engine_harness.hpp"
 
@@ -52,4 +55,47 @@ TEST(DelayLine, WindowIsNewestFirstAcrossWraps) {
     line.push(v);
     for (int i = 0; i < 5; ++i) EXPECT_EQ(line.window()[i], v - i > 0 ? v - i : 0);
   }
+}
+
+// Arena::take hands out consecutive pieces and refuses one that does not fit
+// (a debug build stops at the assertion instead).
+TEST(Arena, TakeChecksItsBounds) {
+  std::vector<int> buf(10);
+  anc::dsp::Arena<int> arena(buf);
+  const auto a = arena.take(4), b = arena.take(6);
+  EXPECT_EQ(a.data(), buf.data());
+  EXPECT_EQ(b.data(), buf.data() + 4);
+  EXPECT_EQ(b.size(), 6u);
+  EXPECT_FALSE(arena.exhausted());
+  EXPECT_DEBUG_DEATH(
+      {
+        const auto c = arena.take(1);
+        EXPECT_TRUE(c.empty());
+      },
+      "storage smaller");
+#ifdef NDEBUG
+  EXPECT_TRUE(arena.exhausted());
+  EXPECT_EQ(arena.used(), 10u);
+#endif
+}
+
+// The storage sizes are constant expressions (a firmware sizes static buffers
+// with them), and the regressor's matches its layout, counted here by hand:
+// fast history 2·max(M1, Ls), slow history 2·M2, decimator 2·Ld, x' 2·M1,
+// ū 2·Ls, f 2·((M2−1)Δ+1), u' M2.
+TEST(Arena, RegressorStorageSizeIsConstexprAndChecked) {
+  constexpr anc::dsp::TwoRateShape shape{16, 8, 2, 0, 33, 8};
+  constexpr std::size_t n = anc::dsp::TwoRateRegressor<float>::storage_size(shape);
+  static_assert(n == 2 * 16 + 2 * 8 + 2 * 33 + 2 * 16 + 2 * 8 + 2 * (7 * 2 + 1) + 8);
+  std::array<float, n> storage{};
+  std::vector<float> dec(33, 0.f), model(8, 0.f);
+  const anc::dsp::TwoRateRegressor<float> fits(shape, dec, model, storage);
+  EXPECT_TRUE(fits.ok());
+  EXPECT_DEBUG_DEATH(
+      {
+        const anc::dsp::TwoRateRegressor<float> small(shape, dec, model, std::span<float>(storage).first(n - 1));
+        EXPECT_FALSE(small.ok());
+        EXPECT_EQ(small.shape().fast_taps, 0u);
+      },
+      "storage smaller");
 }

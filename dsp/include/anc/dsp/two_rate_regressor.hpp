@@ -37,9 +37,9 @@ struct TwoRateShape {
   std::size_t decimator_taps = 1;  // L_d
   std::size_t model_taps = 0;      // Ls (0 = no filtered-x histories)
 
-  std::size_t fast_history() const noexcept { return std::max(fast_taps, model_taps); }
-  std::size_t f_history() const noexcept { return slow_taps == 0 ? 0 : (slow_taps - 1) * factor + 1; }
-  bool filtered() const noexcept { return model_taps > 0; }
+  constexpr std::size_t fast_history() const noexcept { return std::max(fast_taps, model_taps); }
+  constexpr std::size_t f_history() const noexcept { return slow_taps == 0 ? 0 : (slow_taps - 1) * factor + 1; }
+  constexpr bool filtered() const noexcept { return model_taps > 0; }
 };
 
 /// Arith: the arithmetic policy (FloatArith<T>, or Q15Arith for
@@ -64,6 +64,14 @@ class TwoRateRegressor {
   TwoRateRegressor(const TwoRateShape& shape, std::span<const T> decimator_taps, std::span<const T> model_taps,
                    std::span<T> storage) noexcept
       : shape_(shape), model_(model_taps) {
+    // Too small a buffer: an inert regressor (all lengths 0) that ok() reports.
+    ok_ = storage.size() >= storage_size(shape);
+    ANC_DSP_ASSERT(ok_ && "TwoRateRegressor: storage smaller than storage_size(shape)");
+    if (!ok_) {
+      shape_ = TwoRateShape{};
+      model_ = {};
+      return;
+    }
     Arena<T> arena(storage);
     x_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.fast_history())), shape.fast_history());
     u_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.slow_taps)), shape.slow_taps);
@@ -137,6 +145,9 @@ class TwoRateRegressor {
   const T* filtered_slow() const noexcept { return uf_; }          // M2 values (filtered shapes)
 
   const TwoRateShape& shape() const noexcept { return shape_; }
+  /// False when the storage given to the constructor was smaller than
+  /// storage_size(shape); the regressor is then inert (every length 0).
+  bool ok() const noexcept { return ok_; }
   const Decimator& decimator() const noexcept { return dec_; }
 
  private:
@@ -147,6 +158,7 @@ class TwoRateRegressor {
   T* uf_ = nullptr;
   T held_{};
   bool tick_ = false;
+  bool ok_ = true;
 };
 
 }  // namespace anc::dsp
