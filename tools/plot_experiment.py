@@ -306,7 +306,9 @@ def e3_stepsize(d):
         a_att.set_ylabel("steady-state attenuation [dB]")
         a_set.set_ylabel("iterations to within 1 dB of own steady state")
         a_set.set_xlabel(r"step size $\mu_1 = \mu_2$")
-        a_set.legend(fontsize=7, loc="upper right")
+        # One legend for both panels, in the settle panel's empty upper right.
+        handles, labels = a_att.get_legend_handles_labels()
+        a_set.legend(handles, labels, fontsize=7, loc="upper right")
     fig.suptitle("E3: FxDMLMS against the baselines over the step size")
     save(fig, os.path.join(d, "fig10_e3_stepsize.png"))
 
