@@ -22,3 +22,5 @@ target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads tomlplusplus::tomlplusplus
   PRIVATE anc::options PkgConfig::SNDFILE nlohmann_json::nlohmann_json)
 add_subdirectory(audio)
+# The transports of networked nodes (anc::net, ZeroMQ).
+add_subdirectory(net)

@@ -26,6 +26,7 @@ endfunction()
 
 anc_add_test(test_dsp test_decimator.cpp test_fir.cpp LIBS anc::engine)
 anc_add_test(test_network test_network.cpp LIBS anc::engine)
+anc_add_test(test_node test_node.cpp LIBS anc::engine)
 anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::sim)
 # Replaces global operator new/malloc: its own executable, nothing else linked in.
 anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine LABEL replaces_allocator)
@@ -71,9 +72,14 @@ if(TARGET anc_io)
     anc_add_test(test_process test_process.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE)
     target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
     add_dependencies(test_process anc)
+    # Networked nodes: anc cluster (processes over ZeroMQ) against anc process.
+    anc_add_test(test_cluster test_cluster.cpp LIBS PkgConfig::ANC_TEST_SNDFILE LABEL timing)
+    target_compile_definitions(test_cluster PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+    add_dependencies(test_cluster anc)
   endif()
   anc_add_test(test_spsc_pipeline test_spsc_pipeline.cpp LIBS anc::io)
   anc_add_test(test_offline_inproc test_offline_inproc.cpp LIBS anc::io)
+  anc_add_test(test_wire test_wire.cpp LIBS anc::net)  # the node exchange's wire format
   if(TARGET anc)
     # Issue 19 (hardening): anc as a hostile but realistic user runs it.
     anc_add_test(test_hardening test_hardening.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE LABEL timing)

@@ -3,7 +3,9 @@
 // malloc/calloc/realloc are replaced by counting versions; the test asserts
 // zero calls over 10⁴ blocks after warm-up, for float and double, the three
 // modes and both optimized layouts (nodes in lanes, taps in lanes), with
-// control messages, a node reset and telemetry flowing.
+// control messages, a node reset and telemetry flowing; and the networked
+// node's block path (NodeEngine::process with its exchange in use, both
+// synchronisation modes, blocks that span several combine steps).
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -13,6 +15,7 @@
 
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
+#include "anc/engine/node.hpp"
 #include "engine_harness.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
@@ -125,4 +128,58 @@ TEST(Realtime, TapLanesLayoutNeverAllocates) {
     EXPECT_EQ(allocations_during_process<float>(m, EngineConfig::Layout::tap_lanes), 0);
     EXPECT_EQ(allocations_during_process<double>(m, EngineConfig::Layout::tap_lanes), 0);
   }
+}
+
+namespace {
+
+/// Node 0 of a ring of 4 over 10⁴ blocks, its neighbours' estimates
+/// delivered into its exchange between blocks (as a network thread does)
+/// and its own taken out; only process() is counted.
+template <class T>
+long allocations_during_node_process(SyncMode sync, std::size_t block) {
+  NodeConfig nc;
+  nc.network.nodes = 4;
+  nc.network.combine_every = 2;
+  nc.network.combination = combination_matrix(make_ring(4), Combination::metropolis);
+  nc.network.secondary = {{0.8, 0.3, 0.1, -0.05}};
+  nc.sync = sync;
+  nc.max_staleness = 2;
+  NodeEngine<T> node(nc);
+  Rng rng(2);
+  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, block));
+  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, block));
+  std::vector<T> e(block), y(block);
+  BlockIo<T> io;
+  io.x = {x.data(), block};
+  io.d = {d.data(), block};
+  io.e = {e.data(), block};
+  io.y = {y.data(), block};
+  long counted = 0;
+  for (int i = 0; i < 10100; ++i) {
+    io.frames = std::min(block, node.frames_to_combine());
+    if (i >= 100) g_counting = true;
+    if (i == 100) g_allocations = 0;
+    node.process(io);
+    g_counting = false;
+    EstimateMsg m;
+    while (node.exchange().next_outgoing(m)) node.exchange().release_outgoing(m.slot);
+    for (std::uint32_t l : node.in_neighbours()) {
+      std::uint32_t slot = 0;
+      if (T* v = node.exchange().acquire_incoming(slot)) {
+        for (std::size_t j = 0; j < node.exchange().values(); ++j) v[j] = T(0.01);
+        node.exchange().deliver({slot, l, node.published() ? node.published() - 1 : 0});
+      }
+    }
+  }
+  counted = g_allocations.load();
+  EXPECT_EQ(node.stats().missing, 0u);  // every combine had its neighbours
+  return counted;
+}
+
+}  // namespace
+
+TEST(Realtime, NodeProcessNeverAllocates) {
+  EXPECT_EQ(allocations_during_node_process<float>(SyncMode::lockstep, 64), 0);
+  EXPECT_EQ(allocations_during_node_process<double>(SyncMode::lockstep, 64), 0);
+  EXPECT_EQ(allocations_during_node_process<float>(SyncMode::latest, 64), 0);
 }

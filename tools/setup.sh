@@ -5,12 +5,12 @@
 # Debian packages, in two sets.
 # The demo set builds and runs the `anc` binary (tools/demo): the compiler,
 # CMake, pkg-config and the libraries anc links (Eigen, libsndfile, PortAudio,
-# the JACK client library, toml++, CLI11, nlohmann-json,
+# the JACK client library, toml++, CLI11, nlohmann-json, ZeroMQ with cppzmq,
 # Highway).
 ANC_DEMO_PACKAGES=(
   build-essential cmake pkg-config
   libeigen3-dev libsndfile1-dev portaudio19-dev libjack-jackd2-dev
-  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev
+  libtomlplusplus-dev libcli11-dev nlohmann-json3-dev libzmq3-dev cppzmq-dev
   libhwy-dev
 )
 # The test set is what only tools/test (and the benchmark tools) use: the test

@@ -45,6 +45,10 @@ class Backend {
   /// Clears everything, the simulated plants included.
   ANC_REALTIME virtual void reset_all() noexcept = 0;
 
+  /// Replaces w_k and h_k (tap order, m1 and m2 values); false when the
+  /// backend does not support it (only the reference does: the networked
+  /// node, node.hpp, runs on it).
+  ANC_REALTIME virtual bool load_weights(std::size_t, const T*, const T*) noexcept { return false; }
   /// w_k (slow = false) or h_k in tap order. Not thread-safe against process().
   virtual std::span<const T> weights(std::size_t k, bool slow) const noexcept = 0;
   /// ‖w_k‖² + ‖h_k‖² now.

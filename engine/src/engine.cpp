@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -195,7 +196,9 @@ Engine<T>::Engine(const EngineConfig& config) {
   }
   in.acc_e = st.acc_e.data();
   in.acc_d = st.acc_d.data();
-  st.backend = c.reference ? detail::make_reference_backend(in) : detail::make_optimized_backend(in);
+  // Dropped links (tests only) are a feature of the reference path.
+  const bool reference = c.reference || !c.drop_links.empty();
+  st.backend = reference ? detail::make_reference_backend(in) : detail::make_optimized_backend(in);
   s_ = std::move(s);
   reset();
 }
@@ -232,6 +235,25 @@ void Engine<T>::reset() noexcept {
   st.samples = 0;
   st.blocks = 0;
   std::fill(st.tripped_in.begin(), st.tripped_in.end(), std::uint64_t{0});
+}
+
+template <class T>
+std::size_t Engine<T>::frames_to_combine() const noexcept {
+  const State& st = *s_;
+  if (st.frozen || st.bypass) return SIZE_MAX;
+  // The (until_combine + 1)-th adaptation from now combines: every frame
+  // adapts (every_sample), or the frames at the slow instants, the first
+  // of them until_slow frames ahead (slow_rate).
+  if (st.cfg.update == Update::every_sample) return st.until_combine + 1;
+  return st.until_slow + st.until_combine * st.cfg.decimation + 1;
+}
+
+template <class T>
+ANC_REALTIME bool Engine<T>::load_weights(std::size_t k, std::span<const T> w, std::span<const T> h) noexcept {
+  State& st = *s_;
+  if (k >= st.n || w.size() != st.cfg.fast_taps || h.size() != st.cfg.slow_taps) return false;
+  st.energy_valid = false;
+  return st.backend->load_weights(k, w.data(), h.data());
 }
 
 template <class T>

@@ -42,10 +42,13 @@ class ReferenceBackend final : public Backend<T> {
         if (cv != 0.0) {
           nb_col.push_back(static_cast<std::uint32_t>(l));
           nb_c.push_back(static_cast<T>(cv));
+          nb_cd.push_back(cv);
         }
       }
       nb_row[k + 1] = static_cast<std::uint32_t>(nb_col.size());
     }
+    nb_c0 = nb_c;
+    nb_cd0 = nb_cd;
   }
 
   void process(const BlockIo<T>& io, BlockSched<T>& sched) noexcept override {
@@ -76,9 +79,18 @@ class ReferenceBackend final : public Backend<T> {
   }
 
   void reset_all() noexcept override {
+    combines = 0;
+    std::copy(nb_c0.begin(), nb_c0.end(), nb_c.begin());
+    std::copy(nb_cd0.begin(), nb_cd0.end(), nb_cd.begin());
     for (std::size_t k = 0; k < n; ++k) reset_node(k);
     for (auto& r : reg) r.reset();
     for (auto& p : plant) p.reset();
+  }
+
+  bool load_weights(std::size_t k, const T* wv, const T* hv) noexcept override {
+    std::copy_n(wv, m1, wk(k));
+    std::copy_n(hv, m2, hk(k));
+    return true;
   }
 
   std::span<const T> weights(std::size_t k, bool slow) const noexcept override {
@@ -112,7 +124,29 @@ class ReferenceBackend final : public Backend<T> {
   double* acc_d;
   // Combination in CSR form: for node k, entries [row[k], row[k+1]) of (col, c).
   std::vector<std::uint32_t> nb_row, nb_col;
-  std::vector<T> nb_c;
+  std::vector<T> nb_c, nb_c0;
+  // network.drop_link: the weights in double (a dropped c_lk is added to c_kk
+  // there, as the networked node does, node.cpp), as built, and the count
+  // of combines since the reset.
+  std::vector<double> nb_cd, nb_cd0;
+  std::uint64_t combines = 0;
+
+  /// The links dropped at this combine: c_lk moves to c_kk in node k's row.
+  void apply_drops() noexcept {
+    for (const DroppedLink& d : cfg.drop_links) {
+      if (d.step != combines) continue;
+      std::size_t self = nb_row[d.node], other = nb_row[d.node + 1];
+      for (std::uint32_t j = nb_row[d.node]; j < nb_row[d.node + 1]; ++j) {
+        if (nb_col[j] == d.node) self = j;
+        if (nb_col[j] == d.neighbour) other = j;
+      }
+      if (other == nb_row[d.node + 1] || self == nb_row[d.node + 1]) continue;  // not a neighbour
+      nb_cd[self] += nb_cd[other];
+      nb_cd[other] = 0.0;
+      nb_c[self] = static_cast<T>(nb_cd[self]);
+      nb_c[other] = T{};
+    }
+  }
 
   T* wk(std::size_t k) const noexcept { return w + k * m1; }
   T* hk(std::size_t k) const noexcept { return h + k * m2; }
@@ -173,6 +207,8 @@ class ReferenceBackend final : public Backend<T> {
       dsp::lms_adapt(psi + k * m2, hk(k), slow_regressor(k), keep2, mu2 * scale, m2);
     }
     if (!combine_due(*sched.until_combine, cfg.combine_every, w, phi, h, psi)) return;
+    if (!cfg.drop_links.empty()) apply_drops();
+    ++combines;
     for (std::size_t k = 0; k < n; ++k) {
       T* wo = wk(k);
       T* ho = hk(k);
@@ -180,6 +216,7 @@ class ReferenceBackend final : public Backend<T> {
       std::fill_n(ho, m2, T{});
       for (std::uint32_t j = nb_row[k]; j < nb_row[k + 1]; ++j) {
         const std::size_t l = nb_col[j];
+        if (nb_c[j] == T{}) continue;  // a dropped link
         dsp::axpy(wo, phi + l * m1, nb_c[j], m1);
         dsp::axpy(ho, psi + l * m2, nb_c[j], m2);
       }

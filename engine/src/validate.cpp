@@ -114,6 +114,14 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
   for (double v : c.decimator_coeffs)
     if (!std::isfinite(v)) return issue("rates.decimator_coeffs", "rates.decimator_coeffs must be finite");
   if (Issue i = check_combination(c)) return i;
+  for (const DroppedLink& d : c.drop_links) {
+    if (d.node >= c.nodes || d.neighbour >= c.nodes || d.node == d.neighbour)
+      return issue("network.drop_link", "network.drop_link: [" + std::to_string(d.node) + ", " +
+                                            std::to_string(d.neighbour) + ", " + std::to_string(d.step) +
+                                            "] must name two different nodes < network.nodes");
+    if (c.strategy != Strategy::diffusion || f == SampleFormat::q15)
+      return issue("network.drop_link", "network.drop_link: only diffusion with kernel f32 or f64");
+  }
   if (c.mode == Mode::anc_offline && c.secondary.empty())
     return issue("paths.secondary", "paths.secondary is required for ANC with a simulated plant");
   if (!c.secondary.empty())

@@ -24,9 +24,12 @@ namespace {
 constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
 constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
 constexpr std::string_view kNetworkKeys[] = {"nodes", "topology", "radius", "seed", "edges", "combination",
-                                             "combine_every"};
+                                             "combine_every", "drop_link"};
 constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps", "slow_taps", "mu_fast",    "mu_slow", "normalized",
                                             "epsilon", "leakage",   "update",    "post_shift", "layout"};
+constexpr std::string_view kTransportKeys[] = {"kind",   "endpoints",    "base_port", "sync",  "timeout_ms",
+                                               "max_staleness", "heartbeat_ms", "drop", "delay", "seed",
+                                               "fault_exit_at_step"};
 constexpr std::string_view kPathsKeys[] = {"secondary",       "secondary_file", "secondary_model",
                                            "secondary_model_file", "primary",    "primary_file"};
 
@@ -36,7 +39,7 @@ struct TableKeys {
 };
 constexpr TableKeys kTables[] = {
     {"audio", kAudioKeys}, {"rates", kRatesKeys}, {"network", kNetworkKeys}, {"filter", kFilterKeys},
-    {"paths", kPathsKeys}};
+    {"paths", kPathsKeys}, {"transport", kTransportKeys}};
 
 std::span<const std::string_view> keys_of(std::string_view table) {
   for (const TableKeys& t : kTables)
@@ -135,6 +138,49 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> read_edges(TomlSection& net
   return edges;
 }
 
+/// network.drop_link: [k, l, step] triples (tests only; SPEC §13).
+std::vector<DroppedLink> read_drop_links(TomlSection& net, std::size_t n) {
+  std::vector<DroppedLink> out;
+  const toml::node* dn = net.get("drop_link");
+  if (!dn) return out;
+  const toml::array* a = dn->as_array();
+  if (!a) net.fail("drop_link", "must be an array of [node, neighbour, step] triples");
+  for (const toml::node& e : *a) {
+    const toml::array* t = e.as_array();
+    if (!t || t->size() != 3 || !(*t)[0].is_integer() || !(*t)[1].is_integer() || !(*t)[2].is_integer())
+      net.fail("drop_link", "must be an array of [node, neighbour, step] triples of integers");
+    const std::int64_t k = (*t)[0].as_integer()->get(), l = (*t)[1].as_integer()->get(), m = (*t)[2].as_integer()->get();
+    const auto nn = static_cast<std::int64_t>(n);
+    if (k < 0 || l < 0 || k >= nn || l >= nn || k == l || m < 0)
+      net.fail("drop_link", "needs two different nodes in 0.." + std::to_string(n - 1) + " and a step >= 0");
+    out.push_back({static_cast<std::uint32_t>(k), static_cast<std::uint32_t>(l), static_cast<std::uint64_t>(m)});
+  }
+  return out;
+}
+
+/// [transport]: networked nodes (anc node, anc cluster).
+void read_transport(TomlSection& t, RunConfig& rc) {
+  TransportSettings& ts = rc.transport;
+  ts.kind = t.string("kind", "inproc");
+  if (ts.kind != "inproc" && ts.kind != "zeromq") t.fail("kind", "must be inproc or zeromq");
+  ts.endpoints = t.strings("endpoints", {});
+  if (!ts.endpoints.empty() && ts.endpoints.size() != rc.engine.nodes)
+    t.fail("endpoints", "must have one endpoint per node (" + std::to_string(rc.engine.nodes) + ")");
+  ts.base_port = static_cast<int>(t.integer("base_port", 6000, 1, 65535 - static_cast<std::int64_t>(rc.engine.nodes)));
+  if (!ts.endpoints.empty() && t.has("base_port")) t.fail("base_port", "and transport.endpoints are both given; use one");
+  ts.sync = t.string("sync", "lockstep");
+  if (ts.sync != "lockstep" && ts.sync != "latest") t.fail("sync", "must be lockstep or latest");
+  ts.timeout_ms = static_cast<int>(t.integer("timeout_ms", 2000, 1, 3600000));
+  ts.max_staleness = static_cast<std::size_t>(t.integer("max_staleness", 2, 0, 1 << 20));
+  ts.heartbeat_ms = static_cast<int>(t.integer("heartbeat_ms", 100, 1, 3600000));
+  if (ts.heartbeat_ms >= ts.timeout_ms) t.fail("heartbeat_ms", "must be < transport.timeout_ms");
+  ts.drop = t.number("drop", 0.0, 0.0, false, 1.0);
+  ts.delay = static_cast<std::size_t>(t.integer("delay", 0, 0, 1 << 16));
+  ts.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0));
+  ts.fault_exit_at_step = t.integer("fault_exit_at_step", -1, -1);
+  t.reject_unknown();
+}
+
 /// [network]: the node count, the graph and its combination matrix.
 void read_network(TomlSection& net, const std::string& name, RunConfig& rc) {
   EngineConfig& c = rc.engine;
@@ -160,6 +206,7 @@ void read_network(TomlSection& net, const std::string& name, RunConfig& rc) {
     net.fail("combination", "must be one of metropolis, uniform, relative_degree, none");
   }
   c.combine_every = net.count("combine_every", 1, 1);
+  c.drop_links = read_drop_links(net, n);
   net.reject_unknown();
   try {
     switch (rc.topology) {
@@ -191,10 +238,12 @@ void read_filter_modes(TomlSection& filter, RunConfig& rc) {
   const auto ps = filter.integer("post_shift").value_or(0);
   rc.post_shift = static_cast<int>(std::clamp<std::int64_t>(ps, -1, dsp::kQ15MaxPostShift + 1));
   c.q15_post_shift = rc.post_shift;
-  try {  // the optimized path's layout (f32, f64; the Q15 engine has one)
-    c.layout = parse_layout(filter.string("layout").value_or("auto"));
+  try {  // the optimized path's layout (f32, f64; the Q15 engine has one), or the reference path
+    const std::string layout = filter.string("layout").value_or("auto");
+    c.reference = layout == "reference";
+    c.layout = parse_layout(c.reference ? "auto" : layout);
   } catch (const std::invalid_argument&) {
-    filter.fail("layout", "must be auto, lanes or taps");
+    filter.fail("layout", "must be auto, lanes, taps or reference");
   }
 }
 
@@ -331,6 +380,8 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   read_filter(filter, rc);
   TomlSection paths = section("paths");
   read_paths(paths, name, rc);
+  TomlSection transport = section("transport");
+  read_transport(transport, rc);
   check_sizes(rc, name);
   check_float_range(rc, name);
   check_with_validator(rc, name);

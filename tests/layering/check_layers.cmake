@@ -19,13 +19,14 @@ endif()
 # Layer name -> folders (relative to SOURCE_DIR) and the anc/<name>/ headers
 # it may include. A folder listed under a deeper layer is excluded from the
 # shallower one (engine/sim is not engine, io/audio is not io).
-set(layers dsp platform engine sim io audio umbrella)
+set(layers dsp platform engine sim io audio net umbrella)
 set(dirs_dsp dsp)
 set(dirs_platform platform)
 set(dirs_engine engine)
 set(dirs_sim engine/sim)
 set(dirs_io io)
 set(dirs_audio io/audio)
+set(dirs_net io/net)
 set(dirs_umbrella engine/umbrella)
 set(allow_dsp dsp)
 set(allow_platform dsp platform)
@@ -33,8 +34,9 @@ set(allow_engine dsp platform engine)
 set(allow_sim dsp platform engine sim)
 set(allow_io dsp platform engine io)
 set(allow_audio dsp platform audio)
+set(allow_net dsp platform engine io net)
 set(allow_umbrella dsp platform engine sim io)
-set(excluded engine/sim engine/umbrella io/audio)
+set(excluded engine/sim engine/umbrella io/audio io/net)
 # The runtime may not use these in its own sources: Eigen (any spelling of
 # its path) and every threads header of the standard library and POSIX.
 set(runtime_layers dsp platform engine)

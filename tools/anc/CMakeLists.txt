@@ -7,9 +7,10 @@ find_package(CLI11 REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 add_library(anc_cli STATIC cli.cpp demo.cpp process.cpp experiment.cpp bench.cpp
-  devices.cpp live.cpp live_report.cpp identify.cpp plant.cpp live_config.cpp)
+  devices.cpp live.cpp live_report.cpp identify.cpp plant.cpp live_config.cpp
+  node.cpp cluster.cpp node_common.cpp)
 target_include_directories(anc_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(anc_cli PUBLIC anc::sim anc::io anc::audio anc::bench_support CLI11::CLI11
+target_link_libraries(anc_cli PUBLIC anc::sim anc::io anc::net anc::audio anc::bench_support CLI11::CLI11
   tomlplusplus::tomlplusplus PRIVATE anc::options nlohmann_json::nlohmann_json)
 target_compile_definitions(anc_cli PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

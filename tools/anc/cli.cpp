@@ -19,6 +19,8 @@ int run(int argc, char** argv) {
   add_plant(app);
   add_process(app);
   add_bench(app);
+  add_node(app);
+  add_cluster(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -18,5 +18,7 @@ void add_identify(CLI::App& app);
 void add_plant(CLI::App& app);
 void add_process(CLI::App& app);
 void add_bench(CLI::App& app);
+void add_node(CLI::App& app);
+void add_cluster(CLI::App& app);
 
 }  // namespace anc::cli

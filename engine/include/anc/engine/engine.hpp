@@ -39,6 +39,17 @@ enum class Mode { estimation, anc_offline, anc_live };
 enum class Update { every_sample, slow_rate };
 enum class Strategy { diffusion, centralized };
 
+/// A link the single-process engine drops at a combine step (tests only,
+/// SPEC §13: the oracle of a networked run that lost a neighbour): from the
+/// combine step `step` on (0 = the first combine of the run), node `node`
+/// no longer uses neighbour `neighbour`'s estimate; its weight c_lk moves to
+/// c_kk. Directed: the neighbour still uses the node's estimate.
+struct DroppedLink {
+  std::uint32_t node = 0;
+  std::uint32_t neighbour = 0;
+  std::uint64_t step = 0;
+};
+
 struct EngineConfig {
   Mode mode = Mode::anc_offline;
   std::size_t nodes = 1;
@@ -63,6 +74,8 @@ struct EngineConfig {
   // [network]
   Strategy strategy = Strategy::diffusion;
   CombinationMatrix combination;  // nodes == 0: identity (non-cooperative)
+  /// network.drop_link (tests only): runs on the reference path.
+  std::vector<DroppedLink> drop_links;
 
   // [paths]: one row per node, or a single row shared by all nodes.
   std::vector<std::vector<double>> secondary;        // s_k, the simulated plant (anc_offline)
@@ -167,6 +180,15 @@ class Engine {
 
   /// Clears every node's weights and histories (and the simulated plant).
   void reset() noexcept;
+
+  /// Frames from now to the end of the next combine step, that frame
+  /// included: a block of this many frames ends right after a combine
+  /// (SIZE_MAX while adaptation is frozen or bypassed). Between blocks.
+  std::size_t frames_to_combine() const noexcept;
+  /// Replaces node k's weights w_k, h_k (between blocks; the networked
+  /// node's combine, node.hpp). false when the backend cannot (the
+  /// optimized paths): only the reference path supports it.
+  ANC_REALTIME bool load_weights(std::size_t k, std::span<const T> w, std::span<const T> h) noexcept;
 
   platform::SpscQueue<ControlMessage>& control() noexcept;
   platform::SpscQueue<TelemetryRecord>& telemetry() noexcept;

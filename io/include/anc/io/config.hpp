@@ -31,6 +31,26 @@ enum class Kernel { f32, f64, q15 };
 Kernel parse_kernel(const std::string& name);  // throws std::invalid_argument
 const char* to_string(Kernel k);
 
+/// [transport]: how networked nodes (anc node, anc cluster) exchange their
+/// estimates (SPEC §13; docs/networking.md).
+struct TransportSettings {
+  std::string kind = "inproc";         // inproc (one process, the default) or zeromq
+  std::vector<std::string> endpoints;  // one per node; empty: tcp://127.0.0.1:(base_port + k)
+  int base_port = 6000;
+  std::string sync = "lockstep";       // lockstep or latest
+  int timeout_ms = 2000;               // a neighbour silent this long is lost
+  std::size_t max_staleness = 2;       // latest: combine steps
+  int heartbeat_ms = 100;
+  double drop = 0.0;                   // fault injection on sending (tests): probability
+  std::size_t delay = 0;               // combine steps
+  std::uint64_t seed = 1;
+  std::int64_t fault_exit_at_step = -1;  // the node exits abruptly before publishing this step
+
+  std::string endpoint(std::size_t k) const {
+    return endpoints.empty() ? "tcp://127.0.0.1:" + std::to_string(base_port + static_cast<int>(k)) : endpoints[k];
+  }
+};
+
 struct RunConfig {
   /// The engine's configuration: mode anc_offline, nodes, filter, rates,
   /// combination matrix (built from the graph) and paths.
@@ -46,6 +66,7 @@ struct RunConfig {
   std::string source;  // the file name messages start with
   Topology topology = Topology::ring;
   Combination combination = Combination::metropolis;
+  TransportSettings transport;
 
   /// Number of input channels the configuration expects: 2N, or N with a
   /// primary path.

@@ -1,0 +1,338 @@
+// The networked node (NodeEngine, SPEC §13) against the single-process
+// engine's reference path, with the network played in process: after every
+// block each node's published estimates are moved, as a transport's
+// network thread moves them, into its out-neighbours' exchanges.
+//
+// - lockstep equals the single-process engine bit for bit (the same
+//   combination weights summed in the same order, no FP contraction), for
+//   DMLMS and FxDMLMS, combine_every 1 and 3, the slow-rate schedule with a
+//   phase, and for blocks that the caller sizes to the combine steps;
+// - a neighbour lost at step s (mark_lost) equals network.drop_link
+//   [k, l, s] in the single-process engine;
+// - latest: a neighbour whose estimates always arrive one step late is,
+//   with max_staleness 0, never used (the same as dropping the link from
+//   step 0), and with max_staleness 1 is used every step;
+// - a block spanning several combine steps is split at them.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <memory>
+#include <vector>
+
+#include "anc/dsp/random.hpp"
+#include "anc/engine/network.hpp"
+#include "anc/engine/node.hpp"
+#include "engine_harness.hpp"
+
+using namespace anc;
+
+namespace {
+
+struct NetCase {
+  Mode mode = Mode::anc_offline;
+  std::size_t nodes = 6;
+  std::size_t combine_every = 1;
+  Update update = Update::every_sample;
+  std::size_t phase = 0;
+  std::size_t frames = 1200;
+};
+
+EngineConfig network_config(const NetCase& s) {
+  EngineConfig c;
+  c.mode = s.mode;
+  c.nodes = s.nodes;
+  c.fast_taps = 6;
+  c.slow_taps = 3;
+  c.decimation = 2;
+  c.phase = s.phase;
+  c.update = s.update;
+  c.combine_every = s.combine_every;
+  c.mu_fast = c.mu_slow = 0.02;
+  c.combination = combination_matrix(make_geometric(s.nodes, 0.6, 3), Combination::metropolis);
+  Rng rng(11, 1);
+  if (s.mode != Mode::estimation)
+    for (std::size_t k = 0; k < s.nodes; ++k) c.secondary.push_back({1.0, 0.3 * rng.gaussian(), 0.1 * rng.gaussian()});
+  c.reference = true;
+  return c;
+}
+
+template <class T>
+struct Signals {
+  std::vector<T> x, d;
+};
+
+template <class T>
+Signals<T> signals(const NetCase& s) {
+  Rng rng(5, 2);
+  Signals<T> sig;
+  sig.x = test::cast_vector<T>(test::gaussian_signal(rng, s.nodes * s.frames));
+  sig.d = test::cast_vector<T>(test::gaussian_signal(rng, s.nodes * s.frames, 0.7));
+  return sig;
+}
+
+/// Delivers what node `from` published into its out-neighbours' exchanges.
+template <class T>
+void deliver_one(NodeEngine<T>& from, NodeEngine<T>& to, const EstimateMsg& msg) {
+  std::uint32_t slot = 0;
+  T* dst = to.exchange().acquire_incoming(slot);
+  ASSERT_NE(dst, nullptr);
+  std::copy_n(from.exchange().outgoing_values(msg.slot), from.exchange().values(), dst);
+  to.exchange().deliver({slot, msg.sender, msg.step});
+}
+
+/// The in-process network: N nodes, planar signals, blocks sized to end at
+/// combine steps (at most `block` frames). `late` (a node index or −1)
+/// delivers that node's estimates one round late; `dies`/`death_step`:
+/// that node publishes nothing from death_step on and its neighbours mark
+/// it lost when it is missing.
+template <class T>
+struct Cluster {
+  std::vector<std::unique_ptr<NodeEngine<T>>> nodes;
+  std::vector<T> e;
+  int late = -1;
+  int dies = -1;
+  std::uint64_t death_step = 0;
+  std::deque<std::pair<EstimateMsg, std::size_t>> delayed;  // (message, round)
+
+  Cluster(const EngineConfig& net, SyncMode sync, std::size_t staleness) {
+    for (std::uint32_t k = 0; k < net.nodes; ++k) {
+      NodeConfig nc;
+      nc.network = net;
+      nc.node = k;
+      nc.sync = sync;
+      nc.max_staleness = staleness;
+      nodes.push_back(std::make_unique<NodeEngine<T>>(nc));
+    }
+  }
+
+  void route(std::size_t round) {
+    // The late node's messages of the previous round first, then this round's.
+    while (!delayed.empty() && delayed.front().second < round) {
+      const EstimateMsg m = delayed.front().first;
+      for (std::uint32_t l : nodes[m.sender]->out_neighbours()) deliver_one(*nodes[m.sender], *nodes[l], m);
+      nodes[m.sender]->exchange().release_outgoing(m.slot);
+      delayed.pop_front();
+    }
+    for (auto& node : nodes) {
+      EstimateMsg m;
+      while (node->exchange().next_outgoing(m)) {
+        if (static_cast<int>(m.sender) == dies && m.step >= death_step) {
+          node->exchange().release_outgoing(m.slot);
+          continue;
+        }
+        if (static_cast<int>(m.sender) == late) {
+          delayed.emplace_back(m, round);
+          continue;
+        }
+        for (std::uint32_t l : node->out_neighbours()) deliver_one(*node, *nodes[l], m);
+        node->exchange().release_outgoing(m.slot);
+      }
+    }
+  }
+
+  void run(const Signals<T>& sig, std::size_t frames, std::size_t block) {
+    const std::size_t n = nodes.size();
+    e.assign(n * frames, T{});
+    std::size_t t = 0, round = 0;
+    while (t < frames) {
+      const std::size_t len = std::min({block, frames - t, nodes[0]->frames_to_combine()});
+      for (std::size_t k = 0; k < n; ++k) {
+        BlockIo<T> io;
+        io.frames = len;
+        io.x = {sig.x.data() + k * frames + t, frames};
+        io.d = {sig.d.data() + k * frames + t, frames};
+        io.e = {e.data() + k * frames + t, frames};
+        nodes[k]->process(io);
+      }
+      route(round++);
+      for (auto& node : nodes) {  // the lockstep wait: everything needed is here, or the node is lost
+        node->collect();
+        if (!node->combine_pending()) continue;
+        const std::uint64_t step = node->published() - 1;
+        const auto in = node->in_neighbours();
+        for (std::size_t i = 0; i < in.size(); ++i)
+          if (static_cast<int>(in[i]) == dies && step >= death_step && !node->holds(i, step)) node->mark_lost(i);
+      }
+      t += len;
+    }
+  }
+};
+
+template <class T>
+std::vector<T> single_process(const EngineConfig& c, const Signals<T>& sig, std::size_t frames) {
+  Engine<T> engine(c);
+  return test::run_blocks(engine, sig.x, sig.d, frames, 37).e;
+}
+
+template <class T>
+void expect_same(const std::vector<T>& a, const std::vector<T>& b, std::size_t nodes, std::size_t frames,
+                 int skip_node = -1) {
+  for (std::size_t k = 0; k < nodes; ++k) {
+    if (static_cast<int>(k) == skip_node) continue;
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < frames; ++i) differ += a[k * frames + i] != b[k * frames + i];
+    EXPECT_EQ(differ, 0u) << "node " << k;
+  }
+}
+
+template <class T>
+void lockstep_equals_single_process(const NetCase& s, std::size_t block) {
+  const EngineConfig c = network_config(s);
+  const Signals<T> sig = signals<T>(s);
+  Cluster<T> cluster(c, SyncMode::lockstep, 0);
+  cluster.run(sig, s.frames, block);
+  expect_same(cluster.e, single_process(c, sig, s.frames), s.nodes, s.frames);
+  for (auto& node : cluster.nodes) {
+    EXPECT_EQ(node->stats().missing, 0u);
+    EXPECT_GT(node->stats().used, 0u);  // the neighbours' estimates were combined
+  }
+}
+
+}  // namespace
+
+TEST(NodeEngine, LockstepEqualsSingleProcessF64) {
+  for (std::size_t every : {1, 3}) {
+    NetCase s;
+    s.combine_every = every;
+    lockstep_equals_single_process<double>(s, 64);
+  }
+  NetCase est;
+  est.mode = Mode::estimation;
+  lockstep_equals_single_process<double>(est, 64);
+  NetCase slow;
+  slow.update = Update::slow_rate;
+  slow.phase = 1;
+  slow.combine_every = 2;
+  lockstep_equals_single_process<double>(slow, 64);
+}
+
+TEST(NodeEngine, LockstepEqualsSingleProcessF32) {
+  NetCase s;
+  s.combine_every = 4;
+  lockstep_equals_single_process<float>(s, 64);
+  NetCase est;
+  est.mode = Mode::estimation;
+  lockstep_equals_single_process<float>(est, 64);
+}
+
+TEST(NodeEngine, FramesToCombineFollowsTheSchedule) {
+  // every_sample, K = 3: a combine every 3 frames; slow_rate Δ = 2, δ = 1,
+  // K = 2: adaptations at frames 1, 3, 5, ... and combines at 3, 7, ...
+  NetCase s;
+  s.combine_every = 3;
+  NodeConfig nc;
+  nc.network = network_config(s);
+  NodeEngine<double> a(nc);
+  EXPECT_EQ(a.frames_to_combine(), 3u);
+  s.update = Update::slow_rate;
+  s.phase = 1;
+  s.combine_every = 2;
+  nc.network = network_config(s);
+  NodeEngine<double> b(nc);
+  EXPECT_EQ(b.frames_to_combine(), 4u);  // frames 0..3: adaptations at 1 and 3
+  std::vector<double> zeros(4, 0.0), out(4);
+  BlockIo<double> io;
+  io.frames = 4;
+  io.x = {zeros.data(), 4};
+  io.d = {zeros.data(), 4};
+  io.e = {out.data(), 4};
+  b.process(io);
+  EXPECT_EQ(b.published(), 1u);
+  EXPECT_EQ(b.frames_to_combine(), 4u);  // adaptations at 5 and 7
+}
+
+TEST(NodeEngine, LostNeighbourEqualsDroppedLink) {
+  NetCase s;
+  s.combine_every = 2;
+  EngineConfig c = network_config(s);
+  const Signals<double> sig = signals<double>(s);
+  const std::uint32_t dead = 2;
+  const std::uint64_t step = 150;
+  Cluster<double> cluster(c, SyncMode::lockstep, 0);
+  cluster.dies = dead;
+  cluster.death_step = step;
+  cluster.run(sig, s.frames, 64);
+  std::size_t losses = 0;
+  for (std::uint32_t k = 0; k < s.nodes; ++k)
+    if (k != dead && c.combination(dead, k) != 0.0) {
+      c.drop_links.push_back({k, dead, step});
+      EXPECT_EQ(cluster.nodes[k]->stats().lost, 1u);
+      ++losses;
+    }
+  ASSERT_GT(losses, 0u);
+  expect_same(cluster.e, single_process(c, sig, s.frames), s.nodes, s.frames, dead);
+  // Without the drop the survivors' residuals differ: the loss is visible.
+  EngineConfig intact = network_config(s);
+  const std::vector<double> full = single_process(intact, sig, s.frames);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < cluster.e.size(); ++i) differ += cluster.e[i] != full[i];
+  EXPECT_GT(differ, 0u);
+}
+
+TEST(NodeEngine, LatestUsesEstimatesNoOlderThanMaxStaleness) {
+  NetCase s;
+  EngineConfig c = network_config(s);
+  const Signals<double> sig = signals<double>(s);
+  const std::uint32_t slowpoke = 1;
+  // max_staleness 0: the one-step-late estimates are never used, as if the
+  // links from node 1 were dropped at step 0.
+  Cluster<double> strict(c, SyncMode::latest, 0);
+  strict.late = slowpoke;
+  strict.run(sig, s.frames, 64);
+  EngineConfig dropped = c;
+  for (std::uint32_t k = 0; k < s.nodes; ++k)
+    if (k != slowpoke && c.combination(slowpoke, k) != 0.0) {
+      dropped.drop_links.push_back({k, slowpoke, 0});
+      EXPECT_GT(strict.nodes[k]->stats().missing, 0u);
+    }
+  ASSERT_FALSE(dropped.drop_links.empty());
+  expect_same(strict.e, single_process(dropped, sig, s.frames), s.nodes, s.frames);
+  // max_staleness 1: used at every step but the first.
+  Cluster<double> lenient(c, SyncMode::latest, 1);
+  lenient.late = slowpoke;
+  lenient.run(sig, s.frames, 64);
+  for (std::uint32_t k = 0; k < s.nodes; ++k)
+    if (k != slowpoke && c.combination(slowpoke, k) != 0.0) {
+      EXPECT_LE(lenient.nodes[k]->stats().missing, 1u);
+    }
+  for (double v : lenient.e) ASSERT_TRUE(std::isfinite(v));
+}
+
+TEST(NodeEngine, LatestSplitsBlocksAtCombineSteps) {
+  // latest with every estimate in time is the single-process engine as well,
+  // here with blocks of 64 frames that span 64 combine steps each: the node
+  // combines at every step from what it holds. The in-process network
+  // delivers only between blocks, so the neighbours are missing inside a
+  // block: equal to the single process only at block length 1.
+  NetCase s;
+  s.frames = 300;
+  const EngineConfig c = network_config(s);
+  const Signals<double> sig = signals<double>(s);
+  Cluster<double> cluster(c, SyncMode::latest, 0);
+  cluster.run(sig, s.frames, 1);
+  expect_same(cluster.e, single_process(c, sig, s.frames), s.nodes, s.frames);
+  // One node alone, blocks of 64 frames, no neighbour ever heard: node 0
+  // with every incoming link dropped from step 0.
+  NodeConfig nc;
+  nc.network = c;
+  nc.sync = SyncMode::latest;
+  NodeEngine<double> alone(nc);
+  std::vector<double> e0(s.frames);
+  for (std::size_t t = 0; t < s.frames; t += 64) {
+    BlockIo<double> io;
+    io.frames = std::min<std::size_t>(64, s.frames - t);
+    io.x = {sig.x.data() + t, s.frames};
+    io.d = {sig.d.data() + t, s.frames};
+    io.e = {e0.data() + t, s.frames};
+    alone.process(io);
+  }
+  EXPECT_EQ(alone.published(), s.frames);  // combine_every 1: a step per frame
+  EngineConfig dropped = c;
+  for (std::uint32_t l : alone.in_neighbours()) dropped.drop_links.push_back({0, l, 0});
+  const std::vector<double> ref = single_process(dropped, sig, s.frames);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < s.frames; ++i) differ += e0[i] != ref[i];
+  EXPECT_EQ(differ, 0u);
+}

@@ -1,0 +1,163 @@
+// SPDX-License-Identifier: Apache-2.0
+// `anc node`: one node of a networked run (SPEC §13), offline.
+//   anc node --config C.toml --node K IN.wav OUT.wav [--anti-noise Y.wav] [--stats S.json]
+// Node K (0-based) takes its own channels of the shared recording (x_K and
+// d_K, or x_K alone with paths.primary), runs its NodeEngine and exchanges
+// its estimates with its neighbours over [transport] (ZeroMQ), and writes
+// its residual e_K (mono) and, with --anti-noise, y_K. --stats writes the
+// node's powers and transport counters as JSON (anc cluster reads it).
+// Exit status: 0 success, 1 bad input or a transport error, 4 the node
+// stopped at transport.fault_exit_at_step (fault injection: its outputs
+// hold what it produced until then).
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "anc/dsp/fir.hpp"
+#include "anc/engine/node.hpp"
+#include "anc/io/config.hpp"
+#include "anc/io/sound_file.hpp"
+#include "anc/net/transport.hpp"
+#include "commands.hpp"
+#include "node_common.hpp"
+
+namespace anc::cli {
+namespace {
+
+struct NodeOptions {
+  std::string config, input, output, anti_noise, stats;
+  std::uint32_t node = 0;
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot read");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+template <class T>
+int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string& text) {
+  const std::size_t n = rc.engine.nodes, k = o.node;
+  io::SoundReader in(o.input);
+  if (in.channels() != rc.input_channels())
+    throw std::runtime_error(o.input + ": " + std::to_string(in.channels()) + " channels, the configuration needs " +
+                             std::to_string(rc.input_channels()));
+  if (rc.sample_rate && static_cast<double>(in.sample_rate()) != *rc.sample_rate)
+    throw std::runtime_error(o.input + ": sample rate " + std::to_string(in.sample_rate()) +
+                             " differs from audio.sample_rate");
+  NodeConfig nc;
+  nc.network = rc.engine;
+  nc.node = o.node;
+  nc.sync = rc.transport.sync == "latest" ? SyncMode::latest : SyncMode::lockstep;
+  nc.max_staleness = nc.sync == SyncMode::latest ? rc.transport.max_staleness : 0;
+  nc.out_slots = 8 + rc.transport.delay;
+  NodeEngine<T> node(nc);
+
+  const int fmt = io::output_format(in.format(), io::SampleFormat::same, o.output, 1, in.sample_rate());
+  io::SoundWriter out(o.output, 1, in.sample_rate(), fmt);
+  std::unique_ptr<io::SoundWriter> yout;
+  if (!o.anti_noise.empty()) yout = std::make_unique<io::SoundWriter>(o.anti_noise, 1, in.sample_rate(), fmt);
+  in.reserve(rc.block_size);
+  out.reserve(rc.block_size);
+  if (yout) yout->reserve(rc.block_size);
+
+  // d_K = P_K ∗ x_K with paths.primary, as anc process synthesizes it.
+  std::vector<T> ptaps, pstate;
+  dsp::Fir<T> primary;
+  if (!rc.primary.empty()) {
+    const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
+    ptaps.assign(row.begin(), row.end());
+    pstate.assign(dsp::Fir<T>::state_size(ptaps.size()), T{});
+    primary = dsp::Fir<T>(ptaps, pstate);
+  }
+
+  auto transport = net::make_zmq_transport<T>(node, rc.transport, net::config_hash(text),
+                                              [](const std::string& line) { std::fprintf(stderr, "anc: %s\n", line.c_str()); });
+  transport->start();
+
+  const std::size_t block = rc.block_size, channels = in.channels();
+  std::vector<T> buf(channels * block), e(block), y(block), d(block);
+  NodePowers pw;
+  const auto total = static_cast<std::uint64_t>(std::max<std::int64_t>(in.frames(), 0));
+  pw.tail_from = total - std::min(total, std::max<std::uint64_t>(1, (total + 5) / 10));  // as anc process
+  const bool lockstep = nc.sync == SyncMode::lockstep;
+  const std::int64_t fault_step = rc.transport.fault_exit_at_step;
+  std::uint64_t frames = 0;
+  for (;;) {
+    if (lockstep && node.combine_pending()) transport->wait_step(node.published() - 1);
+    if (fault_step >= 0 && node.published() == static_cast<std::uint64_t>(fault_step)) {
+      // Fault injection: stop before publishing this step, as if the node
+      // died; what is queued still goes out, without a goodbye.
+      transport->finish(true);
+      out.commit();
+      if (yout) yout->commit();
+      write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), static_cast<std::uint64_t>(fault_step));
+      std::fprintf(stderr, "anc: node %zu: fault injection: stopped at step %lld (frame %llu)\n", k,
+                   static_cast<long long>(fault_step), static_cast<unsigned long long>(frames));
+      return 4;
+    }
+    const std::size_t want = lockstep ? std::min(block, node.frames_to_combine()) : block;
+    const std::size_t got = in.read(buf.data(), block, want);
+    if (got == 0) break;
+    const T* x = buf.data() + k * block;
+    if (rc.primary.empty()) {
+      std::copy_n(buf.data() + (n + k) * block, got, d.data());
+    } else {
+      primary.process({x, got}, {d.data(), got});
+    }
+    BlockIo<T> io;
+    io.frames = got;
+    io.x = {x, block};
+    io.d = {d.data(), block};
+    io.e = {e.data(), block};
+    io.y = {y.data(), block};
+    node.process(io);
+    if (!lockstep) transport->notify();
+    pw.add(d.data(), e.data(), got);
+    out.write(e.data(), block, got);
+    if (yout) yout->write(y.data(), block, got);
+    frames += got;
+  }
+  transport->finish(false);
+  out.commit();
+  if (yout) yout->commit();
+  write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), -1);
+  return 0;
+}
+
+int run_node(const NodeOptions& o) {
+  const std::string text = read_file(o.config);
+  const io::RunConfig rc = io::parse_config(text, o.config);
+  check_networked(rc, o.config);
+  if (o.node >= rc.engine.nodes)
+    throw std::runtime_error("--node " + std::to_string(o.node) + ": the network has nodes 0.." +
+                             std::to_string(rc.engine.nodes - 1));
+  return rc.kernel == io::Kernel::f64 ? run_node_as<double>(o, rc, text) : run_node_as<float>(o, rc, text);
+}
+
+}  // namespace
+
+void add_node(CLI::App& app) {
+  auto o = std::make_shared<NodeOptions>();
+  CLI::App* sub = app.add_subcommand("node", "One node of a networked run (offline): its channels in, e_K out");
+  sub->add_option("--config", o->config, "TOML configuration file (shared by every node)")->required();
+  sub->add_option("--node", o->node, "This node's index K (0-based)")->required();
+  sub->add_option("input", o->input, "The shared recording (x_1..x_N, then d_1..d_N unless paths.primary is set)")
+      ->required();
+  sub->add_option("output", o->output, "Output sound file: this node's residual e_K (mono)")->required();
+  sub->add_option("--anti-noise", o->anti_noise, "Also write this node's controller output y_K");
+  sub->add_option("--stats", o->stats, "Write the node's powers and transport counters as JSON");
+  sub->callback([o] {
+    const int rc = run_node(*o);
+    if (rc != 0) throw CLI::RuntimeError(rc);
+  });
+}
+
+}  // namespace anc::cli

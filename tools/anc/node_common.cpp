@@ -1,0 +1,68 @@
+// SPDX-License-Identifier: Apache-2.0
+#include "node_common.hpp"
+
+#include <fstream>
+#include <stdexcept>
+
+#include <nlohmann/json.hpp>
+
+namespace anc::cli {
+
+void check_networked(const io::RunConfig& rc, const std::string& path) {
+  if (rc.transport.kind != "zeromq")
+    throw std::runtime_error(path + ": transport.kind must be \"zeromq\" for networked nodes (anc node, anc cluster)");
+  if (rc.kernel == io::Kernel::q15)
+    throw std::runtime_error(path + ": filter.kernel = \"q15\" is not supported by networked nodes yet (f32, f64)");
+  if (rc.engine.strategy != Strategy::diffusion)
+    throw std::runtime_error(path + ": networked nodes run diffusion only");
+  if (!rc.engine.drop_links.empty())
+    throw std::runtime_error(path + ": network.drop_link is for the single-process engine (anc process) only");
+}
+
+void write_node_stats(const std::string& path, std::size_t node, std::uint64_t frames, const NodePowers& p,
+                      const net::TransportStats& t, const NodeStats& s, std::int64_t died_at) {
+  if (path.empty()) return;
+  nlohmann::json j;
+  j["node"] = node;
+  j["frames"] = frames;
+  j["sum_d2"] = p.d;
+  j["sum_e2"] = p.e;
+  j["sum_d2_tail"] = p.tail_d;
+  j["sum_e2_tail"] = p.tail_e;
+  j["tail_frames"] = p.at > p.tail_from ? p.at - p.tail_from : 0;
+  j["died_at_step"] = died_at;
+  j["combines"] = s.combines;
+  j["estimates_used"] = s.used;
+  j["estimates_missing"] = s.missing;
+  j["late"] = s.stale;
+  j["inbox_full"] = t.inbox_full;
+  std::uint64_t sent = 0, received = 0, send_full = 0, dropped = 0;
+  nlohmann::json lost = nlohmann::json::array(), links = nlohmann::json::array();
+  for (const net::LinkStats& l : t.links) {
+    sent += l.sent;
+    received += l.received;
+    send_full += l.send_full;
+    dropped += l.dropped;
+    links.push_back({{"neighbour", l.node}, {"sent", l.sent}, {"received", l.received}, {"send_full", l.send_full},
+                     {"dropped", l.dropped}, {"lost", l.lost}});
+    if (l.lost) lost.push_back({{"neighbour", l.node}, {"step", l.lost_at_step}});
+  }
+  j["sent"] = sent;
+  j["received"] = received;
+  j["send_full"] = send_full;
+  j["fault_dropped"] = dropped;
+  j["lost_neighbours"] = lost;
+  j["links"] = links;
+  nlohmann::json rej;
+  for (std::size_t i = 1; i < net::kRejectClasses; ++i) rej[net::to_string(static_cast<net::Reject>(i))] = t.rejected.n[i];
+  j["rejected"] = rej;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << j.dump(2) << "\n";
+    if (!f) throw std::runtime_error(path + ": cannot write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename into place");
+}
+
+}  // namespace anc::cli
