@@ -27,6 +27,7 @@ option(ANC_NATIVE "Optimise for the build machine (-march=native); default is po
 set(ANC_SANITIZE "" CACHE STRING
   "Sanitizers for every target, a list as -fsanitize= takes it: '', 'address', 'thread', 'undefined', 'address,undefined'")
 option(ANC_WERROR "Warnings are errors in the project's own targets (tools/test turns it on)" OFF)
+option(ANC_BUILD_PYTHON "Build the Python module anc (python/) when Python 3 and pybind11 are found" ON)
 
 # Common settings, applied target by target (never through CMAKE_CXX_FLAGS).
 add_library(anc_options INTERFACE)
@@ -63,6 +64,11 @@ endif()
 if(ANC_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+# The Python module binds anc::io and anc::sim; not in sanitizer builds (an
+# instrumented module cannot load into the system's interpreter).
+if(ANC_BUILD_PYTHON AND ANC_BUILD_IO AND NOT ANC_SANITIZE)
+  add_subdirectory(python)
 endif()
 if(ANC_BUILD_BENCH OR ANC_BUILD_TOOLS)
   add_subdirectory(bench)

@@ -1,0 +1,31 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The paper's scenarios (SPEC §7) as arrays: anc.scenario.e1() and e3()."""
+
+from types import SimpleNamespace as _Namespace
+
+from . import _anc
+
+
+def e3(seed=7, trial=0, frames=20000, floor_record=200000):
+    """E3 (ANC): N = 10 nodes on a geometric graph (radius 0.45), P 16 taps and
+    S 8 taps common to all nodes, white sources of variance U[0.5, 1.5].
+
+    Returns a namespace with x, d (nodes, frames) float64: trial `trial`'s
+    references and primary noise (the signals of `anc experiment e3-learning`
+    for that trial); primary, secondary (P, S); variance; graph (positions,
+    edges, degree); the per-node Wiener floors d_power, floor_power,
+    floor_power_single (from a separate record of floor_record samples) and
+    their means; secondary_zeros; and config, the FxDMLMS controller as an
+    anc.Config (kernel f64, as the experiment's fxdmlms curve).
+    """
+    return _Namespace(**_anc._scenario_e3(seed, trial, frames, floor_record))
+
+
+def e1(seed=7):
+    """E1 (estimation): N = 20 nodes (radius 0.3), M1 = 5, M2 = 4, Δ = 2.
+
+    Returns a namespace with graph, variance (σ²_k), snr_db, noise_variance,
+    the unknown system w_opt, h_opt and output_gain (E[z_k²] = σ²_k ·
+    output_gain).
+    """
+    return _Namespace(**_anc._scenario_e1(seed))

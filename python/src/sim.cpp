@@ -1,0 +1,285 @@
+// SPDX-License-Identifier: Apache-2.0
+// The simulator from Python: the paper's scenarios (E1, E3) as arrays, the
+// Wiener floor, and the experiments of `anc experiment` (anc::experiment)
+// returning their curves (linear units, trial-averaged) and a summary.
+#include <pybind11/complex.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "anc/sim/experiment.hpp"
+#include "anc/sim/scenario.hpp"
+#include "anc/sim/wiener.hpp"
+#include "bindings.hpp"
+
+namespace anc::python {
+namespace {
+
+namespace ex = anc::experiment;
+
+py::array_t<double> array1(const std::vector<double>& v) { return py::array_t<double>(v.size(), v.data()); }
+
+/// Planar node-major samples (node k at [k·frames, (k+1)·frames)) as (nodes, frames).
+py::array_t<double> array2(const std::vector<double>& v, std::size_t nodes, std::size_t frames) {
+  return py::array_t<double>({nodes, frames}, v.data());
+}
+
+py::dict graph_dict(const Graph& g) {
+  py::array_t<double> pos({g.nodes, std::size_t{2}});
+  auto w = pos.mutable_unchecked<2>();
+  for (std::size_t k = 0; k < g.nodes; ++k) {
+    w(k, 0) = g.positions[k][0];
+    w(k, 1) = g.positions[k][1];
+  }
+  py::dict d;
+  d["positions"] = pos;
+  d["edges"] = g.edges();
+  std::vector<std::size_t> degree(g.nodes);
+  for (std::size_t k = 0; k < g.nodes; ++k) degree[k] = g.degree(k);
+  d["degree"] = degree;
+  d["seed_used"] = g.seed_used;
+  return d;
+}
+
+/// The E3 scenario's controller as an anc.Config (geometric graph of the
+/// same radius and seed, Metropolis, the E3 sizes and μ, ŝ = s = S, kernel
+/// f64 as the experiment's FxDMLMS curve).
+Config e3_config(const ex::E3Scenario& sc) {
+  const AncScenarioOptions& o = sc.options.scenario;
+  toml::array s;
+  for (double v : sc.anc.secondary) s.push_back(v);
+  toml::table t{
+      {"rates", toml::table{{"decimation", static_cast<std::int64_t>(o.decimation)},
+                            {"phase", static_cast<std::int64_t>(o.phase)}}},
+      {"network", toml::table{{"nodes", static_cast<std::int64_t>(o.nodes)},
+                              {"topology", "geometric"},
+                              {"radius", o.radius},
+                              {"seed", static_cast<std::int64_t>(o.seed)},
+                              {"combination", "metropolis"}}},
+      {"filter", toml::table{{"kernel", "f64"},
+                             {"fast_taps", static_cast<std::int64_t>(o.fast_taps)},
+                             {"slow_taps", static_cast<std::int64_t>(o.slow_taps)},
+                             {"mu_fast", o.mu},
+                             {"mu_slow", o.mu}}},
+      {"paths", toml::table{{"secondary", std::move(s)}}}};
+  return config_from_table(std::move(t), "scenario e3");
+}
+
+ex::E3Options e3_options(std::uint64_t seed, std::size_t iterations, std::size_t floor_record) {
+  ex::E3Options o;
+  o.scenario.seed = seed;
+  if (iterations) o.iterations = iterations;
+  if (floor_record) o.floor_record = floor_record;
+  return o;
+}
+
+ex::E1Options e1_options(std::uint64_t seed, std::size_t iterations) {
+  ex::E1Options o;
+  o.seed = seed;
+  if (iterations) o.iterations = iterations;
+  return o;
+}
+
+py::dict e3_scenario_dict(const ex::E3Scenario& sc) {
+  py::dict d;
+  d["graph"] = graph_dict(sc.anc.graph);
+  d["primary"] = array1(sc.anc.primary);
+  d["secondary"] = array1(sc.anc.secondary);
+  d["variance"] = array1(sc.anc.variance);
+  d["d_power"] = array1(sc.d_power);
+  d["floor_power"] = array1(sc.floor_power);
+  d["floor_power_single"] = array1(sc.floor_power_single);
+  d["mean_floor"] = sc.mean_floor();
+  d["mean_floor_single"] = sc.mean_floor_single();
+  d["mean_d_power"] = sc.mean_d_power();
+  d["secondary_zeros"] = sc.secondary_zeros;
+  d["secondary_minimum_phase"] = sc.secondary_minimum_phase;
+  d["seed"] = sc.options.scenario.seed;
+  d["iterations"] = sc.options.iterations;
+  return d;
+}
+
+/// anc.scenario.e3: the scenario, one trial's signals and its anc.Config.
+py::dict scenario_e3(std::uint64_t seed, std::uint64_t trial, std::size_t frames, std::size_t floor_record) {
+  ex::E3Scenario sc;
+  AncSignals s;
+  {
+    py::gil_scoped_release release;
+    sc = ex::make_e3_scenario(e3_options(seed, frames, floor_record));
+    s = make_anc_signals(sc.anc, sc.options.iterations, seed, trial);
+  }
+  py::dict d = e3_scenario_dict(sc);
+  const std::size_t n = sc.anc.config.nodes;
+  d["x"] = array2(s.x, n, s.frames);
+  d["d"] = array2(s.d, n, s.frames);
+  d["trial"] = trial;
+  d["config"] = e3_config(sc);
+  return d;
+}
+
+py::dict e1_scenario_dict(const ex::E1Scenario& sc) {
+  py::dict d;
+  d["graph"] = graph_dict(sc.graph);
+  d["variance"] = array1(sc.variance);
+  d["snr_db"] = array1(sc.snr_db);
+  d["noise_variance"] = array1(sc.noise_variance);
+  d["w_opt"] = array1(sc.w_opt);
+  d["h_opt"] = array1(sc.h_opt);
+  d["output_gain"] = sc.output_gain;
+  d["seed"] = sc.options.seed;
+  d["iterations"] = sc.options.iterations;
+  return d;
+}
+
+py::dict wiener_floor(const py::array_t<double, py::array::c_style | py::array::forcecast>& x,
+                      const py::array_t<double, py::array::c_style | py::array::forcecast>& d,
+                      const py::array_t<double, py::array::c_style | py::array::forcecast>& secondary,
+                      const Config& c, std::size_t skip) {
+  if (x.ndim() != 1 || d.ndim() != 1 || secondary.ndim() != 1)
+    throw py::value_error("wiener_floor: x, d and secondary must be one-dimensional (one node)");
+  if (x.size() != d.size()) throw py::value_error("wiener_floor: x and d must have the same length");
+  WienerResult r;
+  {
+    py::gil_scoped_release release;
+    r = anc_wiener_floor({x.data(), static_cast<std::size_t>(x.size())}, {d.data(), static_cast<std::size_t>(d.size())},
+                         {secondary.data(), static_cast<std::size_t>(secondary.size())}, c.run.engine, skip);
+  }
+  py::dict out;
+  out["d_power"] = r.d_power;
+  out["floor_power"] = r.floor_power;
+  out["theta"] = array1(r.theta);
+  out["attenuation_db"] = r.attenuation_db();
+  return out;
+}
+
+/// The progress callback on the worker threads: with the GIL.
+ex::RunOptions run_options(std::size_t trials, std::size_t threads, const py::object& progress) {
+  ex::RunOptions r;
+  r.trials = trials;
+  r.threads = threads;
+  if (!progress.is_none())
+    r.progress = [progress](std::size_t done, std::size_t total) {
+      py::gil_scoped_acquire gil;
+      progress(done, total);
+    };
+  return r;
+}
+
+/// The experiments of `anc experiment NAME` (tools/anc/experiment.cpp runs
+/// the same variants and writes these curves to CSV in dB).
+py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t seed, std::size_t threads,
+                    std::size_t iterations, const py::object& progress) {
+  if (trials < 1) throw py::value_error("experiment: trials must be >= 1");
+  const ex::RunOptions run = run_options(trials, threads, progress);
+  py::dict curves, summary;
+  summary["name"] = name;
+  summary["trials"] = trials;
+  summary["seed"] = seed;
+  if (name == "e3-learning" || name == "e3-topology") {
+    ex::E3Scenario sc;
+    std::vector<ex::Variant> variants;
+    ex::E3Result r;
+    {
+      py::gil_scoped_release release;
+      sc = ex::make_e3_scenario(e3_options(seed, iterations, 0));
+      if (name == "e3-learning") {
+        variants = ex::e3_learning_variants(sc);
+        for (auto& v : ex::e3_kernel_variants(sc))  // f64 FxDMLMS is the first learning curve
+          if (v.kernel != ex::Kernel::f64) variants.push_back(v);
+        r = ex::run_e3(sc, variants, run);
+      }
+    }
+    summary["scenario"] = e3_scenario_dict(sc);
+    if (name == "e3-topology") return py::dict(py::arg("curves") = curves, py::arg("summary") = summary);
+    curves["primary"] = array1(r.primary);
+    py::dict steady, labels;
+    for (std::size_t v = 0; v < r.residual.names.size(); ++v) {
+      curves[py::str("residual_" + r.residual.names[v])] = array1(r.residual.values[v]);
+      steady[py::str(r.residual.names[v])] = ex::steady_state(r.residual.values[v]);
+    }
+    for (const auto& v : variants) labels[py::str(v.name)] = v.label;
+    curves["wiener_floor"] = array1(std::vector<double>(r.primary.size(), sc.mean_floor()));
+    curves["wiener_floor_single_rate"] = array1(std::vector<double>(r.primary.size(), sc.mean_floor_single()));
+    steady["primary"] = ex::steady_state(r.primary);
+    summary["steady_state"] = steady;
+    summary["labels"] = labels;
+    summary["skipped"] = r.skipped;
+  } else if (name == "e1-learning" || name == "e1-topology" || name == "e1-stepsize") {
+    ex::E1Scenario sc;
+    std::vector<ex::Variant> variants;
+    ex::E1Result r;
+    ex::StepsizeGrid g;
+    const std::vector<double> mu = {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6};  // the paper's grid (Fig. 5)
+    {
+      py::gil_scoped_release release;
+      sc = ex::make_e1_scenario(e1_options(seed, iterations));
+      if (name == "e1-learning") {
+        variants = ex::e1_learning_variants(sc);
+        r = ex::run_e1(sc, variants, run);
+      } else if (name == "e1-stepsize") {
+        g = ex::run_e1_stepsize(sc, mu, run);
+      }
+    }
+    summary["scenario"] = e1_scenario_dict(sc);
+    if (name == "e1-learning") {
+      py::dict emse, msd, labels;
+      for (std::size_t v = 0; v < r.emse.names.size(); ++v) {
+        curves[py::str("emse_" + r.emse.names[v])] = array1(r.emse.values[v]);
+        emse[py::str(r.emse.names[v])] = ex::steady_state(r.emse.values[v]);
+      }
+      for (std::size_t v = 0; v < r.msd.names.size(); ++v) {
+        curves[py::str("msd_" + r.msd.names[v])] = array1(r.msd.values[v]);
+        msd[py::str(r.msd.names[v])] = ex::steady_state(r.msd.values[v]);
+      }
+      for (const auto& v : variants) labels[py::str(v.name)] = v.label;
+      summary["steady_state_emse"] = emse;
+      summary["steady_state_msd"] = msd;
+      summary["labels"] = labels;
+    } else if (name == "e1-stepsize") {
+      const std::size_t n = g.mu.size();
+      curves["mu"] = array1(g.mu);
+      curves["emse"] = array2(g.emse, n, n);
+      curves["emse_all"] = array2(g.emse_all, n, n);
+      curves["watchdog_resets"] = py::array_t<std::uint32_t>({n, n}, g.resets.data());
+      summary["best"] = py::make_tuple(g.mu[g.best_fast], g.mu[g.best_slow]);
+      summary["best_all"] = py::make_tuple(g.mu[g.best_fast_all], g.mu[g.best_slow_all]);
+      summary["tail_fraction"] = g.tail_fraction;
+    }
+  } else {
+    throw py::value_error("experiment: unknown name '" + name +
+                          "' (e1-topology, e1-stepsize, e1-learning, e3-topology, e3-learning)");
+  }
+  return py::dict(py::arg("curves") = curves, py::arg("summary") = summary);
+}
+
+}  // namespace
+
+void bind_sim(py::module_& m) {
+  m.def("_scenario_e3", &scenario_e3, py::arg("seed"), py::arg("trial"), py::arg("frames"), py::arg("floor_record"));
+  m.def(
+      "_scenario_e1",
+      [](std::uint64_t seed) {
+        ex::E1Scenario sc;
+        {
+          py::gil_scoped_release release;
+          sc = ex::make_e1_scenario(e1_options(seed, 0));
+        }
+        return e1_scenario_dict(sc);
+      },
+      py::arg("seed"));
+  m.def("wiener_floor", &wiener_floor, py::arg("x"), py::arg("d"), py::arg("secondary"), py::arg("config"),
+        py::arg("skip") = 0,
+        R"(The Wiener bound of one node (SPEC §6): the least mean-square residual
+E[d²] − pᵀR⁻¹p that a two-rate controller of config's lengths (M1, M2, Δ, δ,
+decimator) reaches on the record x, d (1-D) with the secondary path
+`secondary`, leaving out `skip` leading samples. Returns a dict: d_power,
+floor_power, theta (the optimal [w; h]) and attenuation_db.)");
+  m.def("_experiment", &experiment, py::arg("name"), py::arg("trials"), py::arg("seed"), py::arg("threads"),
+        py::arg("iterations"), py::arg("progress"));
+}
+
+}  // namespace anc::python

@@ -1,0 +1,117 @@
+# SPDX-License-Identifier: Apache-2.0
+"""The simulator from Python: scenarios, the Wiener floor, the experiments
+against `anc experiment`, and the example."""
+
+import csv
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import anc
+from conftest import run_anc
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def test_e3_learning_equals_the_cli_csv(tmp_path, anc_exe):
+    r = run_anc(anc_exe, "experiment", "e3-learning", "--trials", 2, "--out", tmp_path, "--no-plot", "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "e3_learning.csv") as f:
+        rows = list(csv.reader(f))
+    header, rows = rows[0], rows[1:]
+
+    got = anc.experiment("e3-learning", trials=2, threads=1)  # another thread count: the same numbers
+    curves = got["curves"]
+    # The CSV has 10·log10 of each curve at 6 decimals (math.log10 is the C library's log10).
+    names = {"primary_db": "primary", "wiener_floor_db": "wiener_floor",
+             "wiener_floor_single_rate_db": "wiener_floor_single_rate"}
+    assert len(header) == 1 + len(curves)
+    for col, name in enumerate(header[1:], start=1):
+        key = names.get(name, name.replace("residual_db_", "residual_"))
+        curve = curves[key]
+        assert len(curve) == len(rows) == 20000
+        want = [row[col] for row in rows]
+        assert [f"{10 * math.log10(v):.6f}" for v in curve] == want, name
+    s = got["summary"]
+    assert s["trials"] == 2 and s["skipped"] == []
+    assert set(s["steady_state"]) == {"primary", "fxdmlms", "fxdlms_single_rate", "fxlms_noncooperative",
+                                      "fxdmlms_f32", "fxdmlms_q15"}
+
+
+def test_scenario_e3_with_its_config_reproduces_the_experiment():
+    frames = 3000
+    sc = anc.scenario.e3(seed=7, trial=0, frames=frames, floor_record=20000)
+    assert sc.x.shape == sc.d.shape == (10, frames) and sc.x.dtype == np.float64
+    assert sc.primary.shape == (16,) and sc.secondary.shape == (8,)
+    np.testing.assert_allclose(np.sum(sc.primary ** 2), 1.0, rtol=1e-12)  # unit energy
+    # d = P ∗ x, node by node (a direct convolution as the reference).
+    for k in range(10):
+        np.testing.assert_allclose(sc.d[k], np.convolve(sc.x[k], sc.primary)[:frames], rtol=1e-12, atol=1e-12)
+    assert sc.config.nodes == 10 and sc.config.kernel == "f64"
+
+    ex = anc.experiment("e3-learning", trials=1, iterations=frames)["curves"]
+
+    def node_mean(v):  # (1/N) Σ_k v_k², summed in node order as the experiment does
+        acc = np.zeros(v.shape[1])
+        for k in range(v.shape[0]):
+            acc += v[k] ** 2
+        return acc * (1 / v.shape[0])
+
+    e, _ = anc.Engine(sc.config).process(sc.x, sc.d)
+    np.testing.assert_array_equal(node_mean(e), ex["residual_fxdmlms"])
+    tables = sc.config.to_dict()
+    tables["network"]["combination"] = "none"
+    e, _ = anc.Engine(anc.Config.from_dict(tables)).process(sc.x, sc.d)
+    np.testing.assert_array_equal(node_mean(e), ex["residual_fxlms_noncooperative"])
+    primary = np.zeros(frames)
+    for k in range(10):
+        primary += sc.d[k] ** 2 * (1 / 10)
+    np.testing.assert_array_equal(primary, ex["primary"])
+
+
+def test_wiener_floor_closed_forms():
+    c = anc.Config.from_dict({"network": {"nodes": 1}, "filter": {"fast_taps": 4, "slow_taps": 2},
+                              "paths": {"secondary": [1.0]}})
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(50000)
+    # d in the span of the controller (d = 0.5 x(n) − 0.25 x(n−2), s = 1): the floor is zero.
+    d = 0.5 * x - 0.25 * np.concatenate([[0, 0], x[:-2]])
+    r = anc.wiener_floor(x, d, [1.0], c, skip=16)
+    assert r["floor_power"] < 1e-12 * r["d_power"]
+    np.testing.assert_allclose(r["theta"][:4], [0.5, 0, -0.25, 0], atol=1e-9)
+    # d independent of x: nothing to cancel, the floor is E[d²] within the
+    # estimate's spread (M1 + M2 = 6 fitted parameters on 50000 samples).
+    d = rng.standard_normal(50000)
+    r = anc.wiener_floor(x, d, [1.0], c)
+    assert abs(r["floor_power"] / r["d_power"] - 1) < 1e-3
+    assert r["attenuation_db"] == pytest.approx(10 * math.log10(r["floor_power"] / r["d_power"]))
+    with pytest.raises(ValueError, match="same length"):
+        anc.wiener_floor(x, d[:10], [1.0], c)
+
+
+def test_scenario_e1():
+    sc = anc.scenario.e1(seed=7)
+    assert sc.variance.shape == (20,) and ((0.1 <= sc.variance) & (sc.variance <= 0.4)).all()
+    assert ((10 <= sc.snr_db) & (sc.snr_db <= 30)).all()
+    np.testing.assert_allclose(np.sum(sc.w_opt ** 2) + np.sum(sc.h_opt ** 2), 1.0, rtol=1e-12)
+    assert sc.graph["positions"].shape == (20, 2) and len(sc.graph["degree"]) == 20
+
+
+def test_experiment_bad_name():
+    with pytest.raises(ValueError, match="unknown name 'e9'"):
+        anc.experiment("e9")
+
+
+def test_example_runs(tmp_path):
+    pytest.importorskip("matplotlib")
+    out = tmp_path / "e3.png"
+    r = subprocess.run([sys.executable, os.path.join(HERE, "..", "examples", "e3_compare.py"), "--frames", "2000",
+                        "--trials", "1", "--out", str(out)], capture_output=True, text=True, env={**os.environ,
+                        "MPLBACKEND": "Agg"})
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 0
+    assert "FxDMLMS" in r.stdout
