@@ -5,7 +5,7 @@ B frames with preallocated out= arrays, against the C++ engine alone on the
 same blocks (a C++ loop over Engine::process, Engine._time_blocks), in one
 run. E3 (N = 10, M1 = 16, M2 = 8, Δ = 2), kernel f32 by default.
 
-    PYTHONPATH=build/python python3 python/benchmarks/overhead.py [--frames 262144] [--repeats 7]
+    PYTHONPATH=build/python python3 python/benchmarks/overhead.py [--frames 16384] [--repeats 50]
 
 Prints a Markdown table: per block size the best of `repeats` interleaved
 runs of each, in ns per frame (all N nodes), and the overhead in per cent.
@@ -21,8 +21,8 @@ import anc
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--frames", type=int, default=1 << 18)
-    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--frames", type=int, default=1 << 14)
+    p.add_argument("--repeats", type=int, default=50)
     p.add_argument("--blocks", default="64,256,4096")
     p.add_argument("--kernel", default="f32", choices=["f32", "f64"])
     a = p.parse_args()

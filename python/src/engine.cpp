@@ -28,9 +28,9 @@ const char* dtype_name() {
 }
 
 /// A checked (nodes, frames) planar array: rows at a stride, frames contiguous.
+/// It borrows the caller's array (alive for the call).
 template <class S>
 struct Planar {
-  py::array_t<S, 0> array;
   S* data = nullptr;
   std::size_t frames = 0, stride = 0;  // stride in samples
   const char* begin() const { return reinterpret_cast<const char*>(data); }
@@ -39,54 +39,80 @@ struct Planar {
   }
 };
 
+/// Whether `obj` is a NumPy array of exactly S in native byte order. Reads the
+/// array's descriptor directly: this runs four times per process() call.
+template <class S>
+bool is_array_of(py::handle obj) {
+  if (!py::detail::npy_api::get().PyArray_Check_(obj.ptr())) return false;
+  const auto* descr = py::detail::array_descriptor_proxy(py::detail::array_proxy(obj.ptr())->descr);
+  return descr->type_num == py::detail::npy_format_descriptor<S>::value && descr->byteorder != '>';
+}
+
 /// Checks `obj` as the argument `name`: the kernel's dtype (TypeError), two
 /// dimensions with `nodes` rows and contiguous frames (ValueError). Any row
 /// stride works (a slice of columns of a bigger array is not copied).
 template <class S>
 Planar<S> planar(py::handle obj, const char* name, std::size_t nodes, bool writable, const char* kernel) {
-  if (!py::isinstance<py::array_t<S, 0>>(obj)) {
+  if (!is_array_of<S>(obj)) {
     const std::string got = py::isinstance<py::array>(obj)
                                 ? "dtype " + std::string(py::str(py::reinterpret_borrow<py::array>(obj).dtype()))
                                 : "a " + std::string(py::str(obj.get_type().attr("__name__")));
     throw py::type_error(std::string(name) + " must be a numpy array of " + dtype_name<S>() + " for kernel " + kernel +
                          ", got " + got);
   }
-  Planar<S> p;
-  p.array = py::reinterpret_borrow<py::array_t<S, 0>>(obj);
-  const py::array_t<S, 0>& a = p.array;
-  if (a.ndim() != 2 || static_cast<std::size_t>(a.shape(0)) != nodes)
+  const auto* a = py::detail::array_proxy(obj.ptr());
+  if (a->nd != 2 || static_cast<std::size_t>(a->dimensions[0]) != nodes)
     throw py::value_error(std::string(name) + " must have shape (nodes, frames) = (" + std::to_string(nodes) +
                           ", frames), got " + std::string(py::str(obj.attr("shape"))));
-  p.frames = static_cast<std::size_t>(a.shape(1));
+  Planar<S> p;
+  p.frames = static_cast<std::size_t>(a->dimensions[1]);
   const auto item = static_cast<py::ssize_t>(sizeof(S));
-  if ((p.frames > 1 && a.strides(1) != item) || (nodes > 1 && (a.strides(0) < 0 || a.strides(0) % item != 0)))
+  if ((p.frames > 1 && a->strides[1] != item) || (nodes > 1 && (a->strides[0] < 0 || a->strides[0] % item != 0)))
     throw py::value_error(std::string(name) +
                           " must have contiguous frames (a C-contiguous array or a slice of its columns); "
                           "use numpy.ascontiguousarray");
-  if (writable && !a.writeable()) throw py::value_error(std::string(name) + " is read-only");
-  p.stride = nodes > 1 ? static_cast<std::size_t>(a.strides(0) / item) : p.frames;
+  if (writable && !(a->flags & py::detail::npy_api::NPY_ARRAY_WRITEABLE_))
+    throw py::value_error(std::string(name) + " is read-only");
+  p.stride = nodes > 1 ? static_cast<std::size_t>(a->strides[0] / item) : p.frames;
   if (writable && nodes > 1 && p.stride < p.frames) throw py::value_error(std::string(name) + ": its rows overlap");
-  p.data = const_cast<S*>(a.data());
+  p.data = reinterpret_cast<S*>(a->data);
   return p;
 }
 
-/// The first non-finite sample of a float block, or false. Per row, the
-/// largest magnitude bit pattern (an integer max, which vectorizes) against
-/// that of infinity; the place is looked for only when one is found.
+// Whether a row holds a NaN or Inf: the exponent bits all set, OR-reduced
+// without branches. This runs on every process() call over all of x and d,
+// so it is compiled for AVX-512 and AVX2 too, picked at load time by the CPU
+// (target_clones), and costs under 1 % of the engine's time (docs/python.md).
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define ANC_PY_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#else
+#define ANC_PY_SCAN_CLONES
+#endif
+ANC_PY_SCAN_CLONES bool row_nonfinite(const float* row, std::size_t n) {
+  std::uint32_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t bits;
+    std::memcpy(&bits, row + i, sizeof bits);
+    bad |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
+  }
+  return bad != 0;
+}
+ANC_PY_SCAN_CLONES bool row_nonfinite(const double* row, std::size_t n) {
+  std::uint64_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint64_t bits;
+    std::memcpy(&bits, row + i, sizeof bits);
+    bad |= static_cast<std::uint64_t>((bits & 0x7ff0000000000000ull) == 0x7ff0000000000000ull);
+  }
+  return bad != 0;
+}
+
+/// The first non-finite sample of a float block, or false.
 template <class S>
 bool find_nonfinite(const Planar<S>& p, std::size_t nodes, std::size_t& node, std::size_t& frame) {
-  using U = std::conditional_t<sizeof(S) == 4, std::uint32_t, std::uint64_t>;
-  constexpr U magnitude = static_cast<U>(~U{0} >> 1);
-  constexpr U inf = static_cast<U>(sizeof(S) == 4 ? 0x7f800000ull : 0x7ff0000000000000ull);
   for (std::size_t k = 0; k < nodes; ++k) {
     const S* row = p.data + k * p.stride;
-    U top = 0;
-    for (std::size_t i = 0; i < p.frames; ++i) {
-      U bits;
-      std::memcpy(&bits, row + i, sizeof bits);
-      top = std::max<U>(top, bits & magnitude);
-    }
-    if (top < inf) continue;
+    if (!row_nonfinite(row, p.frames)) continue;
     for (std::size_t i = 0; i < p.frames; ++i)
       if (!std::isfinite(row[i])) {
         node = k;
