@@ -126,7 +126,9 @@ struct WinReader {
     shift = static_cast<E>((u & 63) / sizeof(T));
     return reinterpret_cast<const T*>(u & ~std::uintptr_t{63});
   }
-  static hn::Vec<DI> index(E shift) noexcept { return hn::Iota(DI(), shift); }
+  /// Lane i = shift + i. Iota(d, 0) is a constant; Iota(d, shift) would
+  /// build the vector through memory (Highway 1.0), a store-forwarding stall.
+  static HWY_INLINE hn::Vec<DI> index(E shift) noexcept { return hn::Add(hn::Iota(DI(), 0), hn::Set(DI(), shift)); }
 #endif
 
   WinReader() noexcept = default;  // reads nothing until assigned a window
@@ -649,23 +651,23 @@ struct TapsKernel {
   /// φ = keep·w + step·r of one node over one chunk (nv values from i0)
   /// into out; without leakage w + step·r, one rounding where the target
   /// has FMA. In the first pad unit the padding lanes stay zero.
+  template <bool Leak>
   static HWY_INLINE void adapt_chunk(T* out, const T* wk, const T* r, const T* mask, T keep, T step,
                                      std::size_t i0, std::size_t nv) noexcept {
     const std::size_t W = lanes<T>();
-    const bool leak = keep != T(1);
     WinReader<T> rk(r);
     const V<T> kv = splat(keep), sv = splat(step);
     std::size_t i = 0;
     if (i0 == 0) {
       for (; i < kUnit<T>; i += W) {
         const V<T> w = vload(wk + i);
-        const V<T> v = fma(sv, rk.next(), leak ? hn::Mul(kv, w) : w);
+        const V<T> v = fma(sv, rk.next(), Leak ? hn::Mul(kv, w) : w);
         vstore(out + i, keep_where(mask + i, v));
       }
     }
     for (; i < nv; i += W) {
       const V<T> w = vload(wk + i);
-      vstore(out + i, fma(sv, rk.next(), leak ? hn::Mul(kv, w) : w));
+      vstore(out + i, fma(sv, rk.next(), Leak ? hn::Mul(kv, w) : w));
     }
   }
 
@@ -711,7 +713,12 @@ struct TapsKernel {
       const std::size_t nv = (seglen - i0 < CW ? seglen - i0 : CW);
       for (std::size_t k = 0; k < n; ++k) {
         T* const out = combine ? tmp + k * CW : w + k * len + base + i0;
-        adapt_chunk(out, w + k * len + base + i0, rr[k] + i0, c.mask + (seg ? kUnit<T> : 0), keep, st[k], i0, nv);
+        const T* const mask = c.mask + (seg ? kUnit<T> : 0);
+        if (keep != T(1)) {
+          adapt_chunk<true>(out, w + k * len + base + i0, rr[k] + i0, mask, keep, st[k], i0, nv);
+        } else {
+          adapt_chunk<false>(out, w + k * len + base + i0, rr[k] + i0, mask, keep, st[k], i0, nv);
+        }
       }
       if (!combine) continue;
       for (std::size_t k = 0; k < n; ++k) {
