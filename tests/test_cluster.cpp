@@ -10,7 +10,16 @@
 //   filter.layout = "reference", the single-process path the nodes equal);
 // - every node received estimates (the exchange happened: with
 //   combination = none the residual differs by far more than the bound);
-// - a mismatched configuration between nodes is refused at start-up.
+// - a mismatched configuration between nodes is refused at start-up;
+// - a node that dies (transport.fault_exit_at_step) is lost by its
+//   neighbours at that step: the survivors equal `anc process` with
+//   network.drop_link at the same step (the single-process oracle), the
+//   dead node's channel holds what it produced and zeros after, and
+//   anc cluster exits with status 4 naming it;
+// - hostile traffic: a thread floods node 0's endpoint with random bytes,
+//   truncated headers, huge sizes, NaN payloads and unknown senders during
+//   a lockstep run: no crash, the residual is identical to the clean run,
+//   and node 0 counted the rejected messages.
 //
 // Ports: a block of 16 per case from 20000 + 160·(pid mod 2000), so that
 // parallel runs do not collide. Labelled `multiprocess`: the sanitizer
@@ -24,6 +33,14 @@
 #include <string>
 #include <vector>
 
+#include <zmq.h>
+
+#include <atomic>
+#include <cstring>
+#include <thread>
+
+#include "anc/engine/network.hpp"
+#include "anc/net/wire.hpp"
 #include "anc_cli.hpp"
 
 using namespace anc_test;
@@ -33,7 +50,7 @@ namespace {
 int base_port(int case_index) { return 20000 + 160 * static_cast<int>(::getpid() % 200) + 16 * case_index; }
 
 std::string e3_config(const std::string& kernel, int combine_every, int port, const std::string& combination = "metropolis",
-                      double mu = 0.005) {
+                      double mu = 0.005, const std::string& network_extra = "", const std::string& transport_extra = "") {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g(0.0, 1.0);
   auto path = [&](int taps, double decay) {
@@ -54,11 +71,11 @@ std::string e3_config(const std::string& kernel, int combine_every, int port, co
   c << "[audio]\nblock_size = 64\n"
     << "[rates]\ndecimation = 2\n"
     << "[network]\nnodes = 10\ntopology = \"geometric\"\nradius = 0.45\nseed = 1\ncombination = \"" << combination
-    << "\"\ncombine_every = " << combine_every << "\n"
+    << "\"\ncombine_every = " << combine_every << "\n" << network_extra
     << "[filter]\nkernel = \"" << kernel << "\"\nlayout = \"reference\"\nfast_taps = 16\nslow_taps = 8\n"
     << "mu_fast = " << mu << "\nmu_slow = 0.005\n"
     << "[paths]\nprimary = " << path(16, 0.2) << "\nsecondary = " << path(8, 0.3) << "\n"
-    << "[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 5000\n";
+    << "[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 1000\n" << transport_extra;
   return c.str();
 }
 
@@ -123,37 +140,35 @@ void expect_received(const std::string& json) {
 
 }  // namespace
 
-TEST(Cluster, LockstepEqualsOneProcessE3F64CombineEvery16) {
-  const Outcome o = run_both(e3_config("f64", 16, base_port(0)), 20000);
-  if (o.single.samples.empty()) return;
+namespace {
+
+/// anc cluster against anc process on E3; returns the single-process output.
+Audio expect_lockstep_equal(const std::string& kernel, int every, std::size_t frames, int case_index, double bound) {
+  const Outcome o = run_both(e3_config(kernel, every, base_port(case_index)), frames);
+  if (o.single.samples.empty()) return {};
   const double r = relative_rms(o.cluster, o.single);
-  std::printf("E3 f64 combine_every 16: relative RMS %.3g\n", r);
-  EXPECT_LE(r, 1e-12);
+  std::printf("E3 %s combine_every %d: relative RMS %.3g\n", kernel.c_str(), every, r);
+  EXPECT_LE(r, bound);
   expect_received(o.json);
+  return o.single;
 }
 
-TEST(Cluster, LockstepEqualsOneProcessE3F64CombineEvery1) {
-  const Outcome o = run_both(e3_config("f64", 1, base_port(1)), 4000);
-  if (o.single.samples.empty()) return;
-  const double r = relative_rms(o.cluster, o.single);
-  std::printf("E3 f64 combine_every 1: relative RMS %.3g\n", r);
-  EXPECT_LE(r, 1e-12);
-  expect_received(o.json);
-}
+}  // namespace
+
+TEST(Cluster, LockstepEqualsOneProcessE3F64CombineEvery16) { expect_lockstep_equal("f64", 16, 20000, 0, 1e-12); }
+
+TEST(Cluster, LockstepEqualsOneProcessE3F64CombineEvery1) { expect_lockstep_equal("f64", 1, 4000, 1, 1e-12); }
 
 TEST(Cluster, LockstepEqualsOneProcessE3F32) {
-  const Outcome o = run_both(e3_config("f32", 16, base_port(2)), 20000);
-  if (o.single.samples.empty()) return;
-  const double r = relative_rms(o.cluster, o.single);
-  std::printf("E3 f32 combine_every 16: relative RMS %.3g\n", r);
-  EXPECT_LE(r, 1e-6);
+  const Audio single = expect_lockstep_equal("f32", 16, 20000, 2, 1e-6);
+  if (single.samples.empty()) return;
   // The bound means something: the non-cooperative network is far from it.
   ScratchDir dir;
   write_text(dir / "none.toml", e3_config("f32", 16, base_port(3), "none"));
   write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(20000));
   const RunResult p = run_anc({"process", "--config", dir / "none.toml", dir / "in.wav", dir / "none.wav", "--quiet"}, dir);
   ASSERT_EQ(p.status, 0) << p.err;
-  EXPECT_GT(relative_rms(read_audio(dir / "none.wav"), o.single), 1e-3);
+  EXPECT_GT(relative_rms(read_audio(dir / "none.wav"), single), 1e-3);
 }
 
 TEST(Cluster, NodesWithDifferentConfigurationsRefuseToStart) {
@@ -181,4 +196,153 @@ TEST(Cluster, NodesWithDifferentConfigurationsRefuseToStart) {
   EXPECT_FALSE(fs::exists(dir / "e0.wav"));
   for (pid_t pid : kids) ::kill(pid, SIGKILL);
   for (pid_t pid : kids) ::waitpid(pid, nullptr, 0);
+}
+
+TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) {
+  const int port = base_port(5);
+  const std::uint32_t dead = 3;
+  const int step = 200, every = 16;
+  const std::size_t frames = 8000, death_frame = static_cast<std::size_t>(step * every);
+  ScratchDir dir;
+  write_text(dir / "c.toml", e3_config("f64", every, port, "metropolis", 0.005, "",
+                                       "fault_node = 3\nfault_exit_at_step = " + std::to_string(step) + "\n"));
+  // The oracle: every neighbour of node 3 drops it at the same step.
+  const anc::Graph g = anc::make_geometric(10, 0.45, 1);
+  ASSERT_FALSE(g.adjacency[dead].empty());
+  std::ostringstream drops;
+  drops << "drop_link = [";
+  for (std::uint32_t k : g.adjacency[dead]) drops << "[" << k << ", " << dead << ", " << step << "], ";
+  drops << "]\n";
+  write_text(dir / "oracle.toml", e3_config("f64", every, port, "metropolis", 0.005, drops.str()));
+  write_text(dir / "intact.toml", e3_config("f64", every, port));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
+  const RunResult c =
+      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  ASSERT_EQ(c.status, 4) << c.err;
+  EXPECT_NE(c.err.find("node(s) 3 lost"), std::string::npos) << c.err;
+  EXPECT_NE(c.err.find("lost neighbour 3 at step 200"), std::string::npos) << c.err;
+  EXPECT_NE(read_text(dir / "s.json").find("\"nodes_lost\""), std::string::npos);
+  for (const char* name : {"oracle", "intact"}) {
+    const RunResult p = run_anc({"process", "--config", dir / (std::string(name) + ".toml"), dir / "in.wav",
+                                 dir / (std::string(name) + ".wav"), "--quiet"}, dir);
+    ASSERT_EQ(p.status, 0) << p.err;
+  }
+  const Audio cl = read_audio(dir / "cluster.wav"), oracle = read_audio(dir / "oracle.wav"),
+              intact = read_audio(dir / "intact.wav");
+  ASSERT_EQ(cl.frames(), frames);
+  double num = 0.0, den = 0.0, moved = 0.0;
+  for (std::size_t t = 0; t < frames; ++t)
+    for (int k = 0; k < 10; ++k) {
+      if (k == static_cast<int>(dead)) {
+        if (t >= death_frame) {
+          ASSERT_EQ(cl.at(t, k), 0.0) << "frame " << t;
+        } else {
+          ASSERT_NEAR(cl.at(t, k), oracle.at(t, k), 1e-12 * (1.0 + std::abs(oracle.at(t, k)))) << "frame " << t;
+        }
+        continue;
+      }
+      const double d = cl.at(t, k) - oracle.at(t, k), m = intact.at(t, k) - oracle.at(t, k);
+      num += d * d;
+      moved += m * m;
+      den += oracle.at(t, k) * oracle.at(t, k);
+    }
+  std::printf("node 3 dies at step 200: survivors vs oracle relative RMS %.3g; the loss moves them by %.3g\n",
+              std::sqrt(num / den), std::sqrt(moved / den));
+  EXPECT_LE(std::sqrt(num / den), 1e-12);
+  EXPECT_GT(std::sqrt(moved / den), 1e-6);  // the loss is visible: the oracle is not the intact run
+}
+
+namespace {
+
+/// Floods `endpoint` (a node's PULL socket) until `stop`, at most 200 000
+/// messages: every malformed class of the wire format, over and over.
+std::size_t flood(const std::string& endpoint, std::uint32_t neighbour, const std::atomic<bool>& stop) {
+  void* ctx = zmq_ctx_new();
+  void* sock = zmq_socket(ctx, ZMQ_PUSH);
+  int linger = 0, hwm = 100;
+  zmq_setsockopt(sock, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_setsockopt(sock, ZMQ_SNDHWM, &hwm, sizeof hwm);
+  zmq_connect(sock, endpoint.c_str());
+  std::mt19937_64 rng(99);
+  std::vector<double> v(24, 0.25);
+  std::size_t sent = 0;
+  for (std::size_t i = 0; i < 200000 && !stop.load(); ++i) {
+    std::vector<unsigned char> b;
+    anc::net::WireHeader h;
+    h.sender = neighbour;
+    h.step = i;
+    h.m1 = 16;
+    h.m2 = 8;
+    switch (i % 5) {
+      case 0:  // random bytes
+        b.resize(rng() % 300);
+        for (auto& c : b) c = static_cast<unsigned char>(rng());
+        break;
+      case 1:  // a valid estimate cut inside its header
+        anc::net::encode<double>(h, v.data(), b);
+        b.resize(20);
+        break;
+      case 2: {  // a header that claims 2^32 − 1 values, resealed
+        anc::net::encode<double>(h, v.data(), b);
+        const std::uint32_t big = 0xFFFFFFFFu;
+        std::memcpy(b.data() + 28, &big, 4);
+        const std::uint32_t c = anc::net::fnv1a(b.data(), b.size() - 4);
+        std::memcpy(b.data() + b.size() - 4, &c, 4);
+        break;
+      }
+      case 3: {  // NaN in a well-formed estimate from a real neighbour
+        auto bad = v;
+        bad[5] = std::nan("");
+        anc::net::encode<double>(h, bad.data(), b);
+        break;
+      }
+      default:  // an unknown sender
+        h.sender = 4000;
+        anc::net::encode<double>(h, v.data(), b);
+        break;
+    }
+    if (zmq_send(sock, b.data(), b.size(), ZMQ_DONTWAIT) >= 0) ++sent;
+    if (i % 50 == 49) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  zmq_close(sock);
+  zmq_ctx_term(ctx);
+  return sent;
+}
+
+}  // namespace
+
+TEST(Cluster, HostileTrafficChangesNothing) {
+  const int port = base_port(6);
+  ScratchDir dir;
+  write_text(dir / "c.toml", e3_config("f64", 16, port));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(8000));
+  const anc::Graph g = anc::make_geometric(10, 0.45, 1);
+  ASSERT_FALSE(g.adjacency[0].empty());
+  std::atomic<bool> stop{false};
+  std::size_t flooded = 0;
+  std::thread attacker([&] { flooded = flood("tcp://127.0.0.1:" + std::to_string(port), g.adjacency[0][0], stop); });
+  const RunResult c =
+      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  stop = true;
+  attacker.join();
+  ASSERT_EQ(c.status, 0) << c.err;
+  const RunResult p = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
+  ASSERT_EQ(p.status, 0) << p.err;
+  const Audio cl = read_audio(dir / "cluster.wav"), single = read_audio(dir / "single.wav");
+  EXPECT_EQ(relative_rms(cl, single), 0.0);
+  EXPECT_GT(flooded, 0u);
+  // Node 0's statistics come first in "transport": its rejected counters.
+  const std::string json = read_text(dir / "s.json");
+  const std::size_t at = json.find("\"transport\"");
+  ASSERT_NE(at, std::string::npos);
+  std::uint64_t rejected = 0;
+  for (const char* cls : {"\"non_finite\": ", "\"unknown_sender\": ", "\"truncated\": ", "\"oversized\": "}) {
+    const std::size_t q = json.find(cls, at);
+    ASSERT_NE(q, std::string::npos) << cls;
+    const std::uint64_t n = std::stoull(json.substr(q + std::strlen(cls)));
+    EXPECT_GT(n, 0u) << cls;
+    rejected += n;
+  }
+  std::printf("hostile traffic: %zu messages sent at node 0, %llu of them counted as rejected there\n", flooded,
+              static_cast<unsigned long long>(rejected));
 }

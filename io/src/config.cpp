@@ -29,7 +29,7 @@ constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps", "slow_taps",
                                             "epsilon", "leakage",   "update",    "post_shift", "layout"};
 constexpr std::string_view kTransportKeys[] = {"kind",   "endpoints",    "base_port", "sync",  "timeout_ms",
                                                "max_staleness", "heartbeat_ms", "drop", "delay", "seed",
-                                               "fault_exit_at_step"};
+                                               "fault_exit_at_step", "fault_node"};
 constexpr std::string_view kPathsKeys[] = {"secondary",       "secondary_file", "secondary_model",
                                            "secondary_model_file", "primary",    "primary_file"};
 
@@ -178,6 +178,7 @@ void read_transport(TomlSection& t, RunConfig& rc) {
   ts.delay = static_cast<std::size_t>(t.integer("delay", 0, 0, 1 << 16));
   ts.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0));
   ts.fault_exit_at_step = t.integer("fault_exit_at_step", -1, -1);
+  ts.fault_node = t.integer("fault_node", -1, -1, static_cast<std::int64_t>(rc.engine.nodes) - 1);
   t.reject_unknown();
 }
 

@@ -21,7 +21,6 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -138,14 +137,7 @@ void assemble(const std::vector<std::string>& parts, const std::string& out, std
 
 int run_cluster(const ClusterOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
-  std::string text;
-  {
-    std::ifstream f(o.config, std::ios::binary);
-    if (!f) throw std::runtime_error(o.config + ": cannot read");
-    std::ostringstream s;
-    s << f.rdbuf();
-    text = s.str();
-  }
+  const std::string text = read_config_text(o.config);
   const io::RunConfig rc = io::parse_config(text, o.config);
   check_networked(rc, o.config);
   const std::size_t n = rc.engine.nodes;

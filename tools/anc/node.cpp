@@ -11,9 +11,7 @@
 // hold what it produced until then).
 #include <algorithm>
 #include <cstdio>
-#include <fstream>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,14 +31,6 @@ struct NodeOptions {
   std::string config, input, output, anti_noise, stats;
   std::uint32_t node = 0;
 };
-
-std::string read_file(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot read");
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
-}
 
 template <class T>
 int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string& text) {
@@ -88,7 +78,8 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   const auto total = static_cast<std::uint64_t>(std::max<std::int64_t>(in.frames(), 0));
   pw.tail_from = total - std::min(total, std::max<std::uint64_t>(1, (total + 5) / 10));  // as anc process
   const bool lockstep = nc.sync == SyncMode::lockstep;
-  const std::int64_t fault_step = rc.transport.fault_exit_at_step;
+  const bool faulty = rc.transport.fault_node < 0 || rc.transport.fault_node == static_cast<std::int64_t>(k);
+  const std::int64_t fault_step = faulty ? rc.transport.fault_exit_at_step : -1;
   std::uint64_t frames = 0;
   for (;;) {
     if (lockstep && node.combine_pending()) transport->wait_step(node.published() - 1);
@@ -133,7 +124,7 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
 }
 
 int run_node(const NodeOptions& o) {
-  const std::string text = read_file(o.config);
+  const std::string text = read_config_text(o.config);
   const io::RunConfig rc = io::parse_config(text, o.config);
   check_networked(rc, o.config);
   if (o.node >= rc.engine.nodes)

@@ -2,11 +2,20 @@
 #include "node_common.hpp"
 
 #include <fstream>
+#include <sstream>
 #include <stdexcept>
 
 #include <nlohmann/json.hpp>
 
 namespace anc::cli {
+
+std::string read_config_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot read the configuration file");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
 
 void check_networked(const io::RunConfig& rc, const std::string& path) {
   if (rc.transport.kind != "zeromq")

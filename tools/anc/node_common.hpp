@@ -34,6 +34,9 @@ struct NodePowers {
   }
 };
 
+/// The text of the configuration file (its hash is the start-up check).
+std::string read_config_text(const std::string& path);
+
 /// Throws naming the key when the configuration cannot run as networked
 /// nodes (transport.kind, the kernel, the strategy).
 void check_networked(const io::RunConfig& rc, const std::string& path);
