@@ -204,7 +204,10 @@ struct E3SweepPoint {
   /// every trial diverged.
   double settle = std::numeric_limits<double>::quiet_NaN();
   std::size_t diverged_trials = 0;
-  std::uint64_t resets = 0;  // watchdog resets, summed over trials and nodes
+  /// Watchdog resets summed over trials and nodes. The engine counts a trip
+  /// once per block and node, and a trial runs as one block, so this is the
+  /// number of (trial, node) pairs whose node tripped.
+  std::uint64_t resets = 0;
   bool diverged() const { return diverged_trials > 0; }
 };
 
