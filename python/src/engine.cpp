@@ -254,16 +254,15 @@ class PyEngine {
     if (d.frames != x.frames)
       throw py::value_error("x and d must have the same number of frames, got " + std::to_string(x.frames) + " and " +
                             std::to_string(d.frames));
-    py::object e_obj, y_obj;
+    py::tuple result;  // out itself, or a new (e, y)
     if (out.is_none()) {
-      e_obj = py::array_t<S>({n, x.frames});
-      y_obj = py::array_t<S>({n, x.frames});
+      result = py::make_tuple(py::array_t<S>({n, x.frames}), py::array_t<S>({n, x.frames}));
     } else {
-      if (!py::isinstance<py::tuple>(out) || py::len(out) != 2)
+      if (!PyTuple_Check(out.ptr()) || PyTuple_GET_SIZE(out.ptr()) != 2)
         throw py::type_error("out must be a tuple (e, y) of two arrays");
-      e_obj = out[py::int_(0)];
-      y_obj = out[py::int_(1)];
+      result = py::reinterpret_borrow<py::tuple>(out);
     }
+    const py::handle e_obj = PyTuple_GET_ITEM(result.ptr(), 0), y_obj = PyTuple_GET_ITEM(result.ptr(), 1);
     const Planar<S> e = planar<S>(e_obj, "out[0] (e)", n, true, kname);
     const Planar<S> y = planar<S>(y_obj, "out[1] (y)", n, true, kname);
     if (e.frames != x.frames || y.frames != x.frames)
@@ -286,7 +285,7 @@ class PyEngine {
       py::gil_scoped_release release;
       if (io.frames > 0) engine.process(io);
     }
-    return py::make_tuple(std::move(e_obj), std::move(y_obj));
+    return result;
   }
 
   template <class S>
