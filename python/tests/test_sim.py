@@ -115,3 +115,11 @@ def test_example_runs(tmp_path):
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 0
     assert "FxDMLMS" in r.stdout
+
+
+def test_the_example_of_docs_python_md_runs(capsys):
+    with open(os.path.join(HERE, "..", "..", "docs", "python.md")) as f:
+        text = f.read()
+    start = text.index("```python\n") + len("```python\n")
+    exec(compile(text[start:text.index("```", start)], "docs/python.md", "exec"), {})
+    assert "attenuation" in capsys.readouterr().out
