@@ -24,9 +24,11 @@ class DelayLine {
   static constexpr std::size_t storage_size(std::size_t length) noexcept { return 2 * length; }
 
   DelayLine() noexcept = default;
-  /// `storage` must hold storage_size(length) elements and outlive the line.
+  /// `storage` must hold storage_size(length) elements and outlive the line;
+  /// a smaller one (an Arena that ran out) gives a line of length 0, which
+  /// writes nothing.
   DelayLine(std::span<T> storage, std::size_t length) noexcept
-      : buf_(storage.data()), len_(length), pos_(0) {
+      : buf_(storage.data()), len_(storage.size() >= storage_size(length) ? length : 0), pos_(0) {
     reset();
   }
   DelayLine(const DelayLine&) = delete;
