@@ -19,11 +19,14 @@
 // - hostile traffic: a thread floods node 0's endpoint with random bytes,
 //   truncated headers, huge sizes, NaN payloads and unknown senders during
 //   a lockstep run: no crash, the residual is identical to the clean run,
-//   and node 0 counted the rejected messages.
+//   and node 0 counted the rejected messages;
+// - sync = "latest" with drop = 0.3 and delay = 4 runs to the end without
+//   waiting: finite output, the drops counted (a smoke test: offline the
+//   nodes run unpaced, so which estimates arrive in time is not fixed).
 //
-// Ports: a block of 16 per case from 20000 + 160·(pid mod 2000), so that
-// parallel runs do not collide. Labelled `multiprocess`: the sanitizer
-// stage leaves it out.
+// Ports: a block of 12 per case from 20000 + 96·(pid mod 128), below the
+// ephemeral range, so that parallel runs do not collide. Labelled `timing`
+// (several processes in step): the sanitizer stage leaves it out.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -47,7 +50,9 @@ using namespace anc_test;
 
 namespace {
 
-int base_port(int case_index) { return 20000 + 160 * static_cast<int>(::getpid() % 200) + 16 * case_index; }
+/// 12 ports per case (10 nodes), 8 cases per process slot, below the
+/// ephemeral range (32768 on): distinct for distinct (pid mod 128, case).
+int base_port(int case_index) { return 20000 + 96 * static_cast<int>(::getpid() % 128) + 12 * case_index; }
 
 std::string e3_config(const std::string& kernel, int combine_every, int port, const std::string& combination = "metropolis",
                       double mu = 0.005, const std::string& network_extra = "", const std::string& transport_extra = "") {
@@ -345,4 +350,22 @@ TEST(Cluster, HostileTrafficChangesNothing) {
   }
   std::printf("hostile traffic: %zu messages sent at node 0, %llu of them counted as rejected there\n", flooded,
               static_cast<unsigned long long>(rejected));
+}
+
+TEST(Cluster, LatestWithLossyLateLinksCompletes) {
+  ScratchDir dir;
+  write_text(dir / "c.toml", e3_config("f64", 16, base_port(7), "metropolis", 0.005, "",
+                                       "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\n"));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(8000));
+  const RunResult c =
+      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  ASSERT_EQ(c.status, 0) << c.err;
+  const Audio cl = read_audio(dir / "cluster.wav");
+  ASSERT_EQ(cl.frames(), 8000u);
+  for (double v : cl.samples) ASSERT_TRUE(std::isfinite(v));
+  const std::string json = read_text(dir / "s.json");
+  std::uint64_t dropped = 0;
+  for (std::size_t q = json.find("\"fault_dropped\": "); q != std::string::npos; q = json.find("\"fault_dropped\": ", q + 1))
+    dropped += std::stoull(json.substr(q + 17));
+  EXPECT_GT(dropped, 0u);
 }
