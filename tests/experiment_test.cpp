@@ -236,10 +236,10 @@ TEST(E3Stepsize, CooperationShowsAtALargeStepOnly) {
   // At μ = 0.04 the non-cooperative excess comes from bursts of single nodes
   // near their own stability limit, so its trial mean is heavy-tailed: 2.0
   // and 1.8 dB above FxDMLMS over 4 and 8 trials (no burst in the
-  // steady-state window), 5 to 7 dB over 10, 12, 16 or 20. 10 trials is the
-  // fewest whose mean contains a burst. Over 100 trials, 2 diverge and the
-  // other 98 are 2.8 dB behind (docs/experiments.md).
-  const ex::E3Sweep r = ex::run_e3_stepsize(sc, v, {0.005, 0.04}, few(10));
+  // steady-state window), 5 to 7 dB over 10, 12, 16 or 20. The test takes
+  // 20, twice the fewest whose mean contains a burst. Over 100 trials, 2
+  // diverge and the other 98 are 2.8 dB behind (docs/experiments.md).
+  const ex::E3Sweep r = ex::run_e3_stepsize(sc, v, {0.005, 0.04}, few(20));
   const auto& fx = r.at("fxdmlms");
   const auto& non = r.at("fxlms_noncooperative");
   auto att = [&](const ex::E3SweepPoint& p) { return db(p.residual / r.primary); };
