@@ -82,7 +82,7 @@ if(TARGET anc_io)
   anc_add_test(test_wire test_wire.cpp LIBS anc::net)  # the node exchange's wire format
   if(TARGET anc)
     # Issue 19 (hardening): anc as a hostile but realistic user runs it.
-    anc_add_test(test_hardening test_hardening.cpp LIBS anc::io PkgConfig::ANC_TEST_SNDFILE LABEL timing)
+    anc_add_test(test_hardening test_hardening.cpp LIBS anc::io anc::sim PkgConfig::ANC_TEST_SNDFILE LABEL timing)
     target_compile_definitions(test_hardening PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
     add_dependencies(test_hardening anc)
   endif()
@@ -147,3 +147,14 @@ add_test(NAME layering_detects_violations COMMAND ${CMAKE_COMMAND}
   -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture -DFACTS=${CMAKE_CURRENT_SOURCE_DIR}/layering/fixture/facts.cmake
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
 set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 10 violation")
+
+# Fuzzing (issue 19): the libFuzzer targets of tests/fuzz, Clang only; built
+# and run by tools/fuzz (and a short run in tools/test).
+option(ANC_FUZZ "Build the libFuzzer targets of tests/fuzz (Clang)" OFF)
+if(ANC_FUZZ AND TARGET anc_io)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ANC_FUZZ needs Clang (-DCMAKE_CXX_COMPILER=clang++-19)")
+  endif()
+  target_compile_options(anc_options INTERFACE -fsanitize=fuzzer-no-link)  # coverage of the libraries
+  add_subdirectory(fuzz)
+endif()

@@ -119,9 +119,8 @@ struct RunResult {
   long max_rss_kb = 0;
 };
 
-/// Runs `anc args...` with stdout/stderr captured in files of `dir`.
-inline RunResult run_anc(const std::vector<std::string>& args, const ScratchDir& dir) {
-  const std::string out_path = dir / ".stdout", err_path = dir / ".stderr";
+/// Starts `anc args...` with stdout/stderr into the files named; returns its pid.
+inline pid_t spawn_anc(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path) {
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
   posix_spawn_file_actions_addopen(&fa, 1, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
@@ -135,6 +134,13 @@ inline RunResult run_anc(const std::vector<std::string>& args, const ScratchDir&
   const int rc = posix_spawn(&pid, ANC_EXE, &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) throw std::runtime_error("cannot start " ANC_EXE);
+  return pid;
+}
+
+/// Runs `anc args...` with stdout/stderr captured in files of `dir`.
+inline RunResult run_anc(const std::vector<std::string>& args, const ScratchDir& dir) {
+  const std::string out_path = dir / ".stdout", err_path = dir / ".stderr";
+  const pid_t pid = spawn_anc(args, out_path, err_path);
   int status = 0;
   struct rusage ru {};
   ::wait4(pid, &status, 0, &ru);  // the usage of this child alone

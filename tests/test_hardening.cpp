@@ -19,6 +19,7 @@
 #include "anc/io/config.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/taps_file.hpp"
+#include "anc/sim/scenario.hpp"
 #include "anc_cli.hpp"
 
 namespace {
@@ -329,24 +330,6 @@ TEST(Bounds, TextFilesAreReadWithACap) {
 
 // ------------------------------------------------ 7. signals
 
-/// Starts anc without waiting; stdout/stderr into files of `dir`.
-pid_t spawn_anc(const std::vector<std::string>& args, const ScratchDir& dir) {
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, (dir / ".out").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, 2, (dir / ".err").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<std::string> all{ANC_EXE};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  const int rc = posix_spawn(&pid, ANC_EXE, &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  if (rc != 0) throw std::runtime_error("cannot start " ANC_EXE);
-  return pid;
-}
-
 /// Waits until a temporary output exists in `dir` (the run is under way).
 bool wait_for_temp(const ScratchDir& dir, pid_t pid) {
   for (int i = 0; i < 3000; ++i) {
@@ -373,7 +356,7 @@ TEST(Signals, EverySignalRemovesTheTemporaryFiles) {
     write_wav(dir / "in.wav", 16, 16000, SF_FORMAT_FLOAT, s);
     const pid_t pid = spawn_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
                                  dir / "y.wav", "--json", dir / "s.json", "--quiet"},
-                                dir);
+                                dir / ".out", dir / ".err");
     ASSERT_TRUE(wait_for_temp(dir, pid)) << read_text(dir / ".err");
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     const auto t0 = std::chrono::steady_clock::now();
@@ -390,6 +373,42 @@ TEST(Signals, EverySignalRemovesTheTemporaryFiles) {
     EXPECT_FALSE(fs::exists(dir / "out.wav"));
     EXPECT_FALSE(fs::exists(dir / "s.json"));
   }
+}
+
+// ------------------------------------------------ 8. anc demo streamed
+
+/// Peak memory of 2 s and of 30 s of demo: held in memory, the 28 s more
+/// would add 6 MB a second (about 180 MB); streamed, the difference is small.
+TEST(DemoStream, MemoryIsFlatInTheLength) {
+  ScratchDir dir;
+  const RunResult short_run = run_anc({"demo", "--seconds", "2", "--out", dir / "a"}, dir);
+  ASSERT_EQ(short_run.status, 0) << short_run.err;
+  const RunResult long_run = run_anc({"demo", "--seconds", "30", "--out", dir / "b"}, dir);
+  ASSERT_EQ(long_run.status, 0) << long_run.err;
+  EXPECT_LT(long_run.max_rss_kb - short_run.max_rss_kb, 40 * 1024)
+      << short_run.max_rss_kb << " kB for 2 s, " << long_run.max_rss_kb << " kB for 30 s";
+  EXPECT_EQ(read_audio(dir / "b/residual.wav").frames(), 30u * 16000u);
+}
+
+/// The streamed recording is sample for sample the in-memory scenario
+/// (make_anc_signals), to float precision.
+TEST(DemoStream, RecordingEqualsTheInMemoryScenario) {
+  ScratchDir dir;
+  const RunResult r = run_anc({"demo", "--seconds", "0.5", "--out", dir / "d"}, dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  anc::AncScenarioOptions so;
+  so.seed = 7;  // the demo's default --seed
+  const anc::AncScenario sc = anc::make_anc_scenario(so);
+  const std::size_t frames = 8000, n = sc.config.nodes;
+  const anc::AncSignals sig = anc::make_anc_signals(sc, frames, 7, 0);
+  const Audio a = read_audio(dir / "d/recording.wav");
+  ASSERT_EQ(a.frames(), frames);
+  ASSERT_EQ(a.channels, static_cast<int>(2 * n));
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t t = 0; t < frames; ++t) {
+      ASSERT_EQ(a.at(t, static_cast<int>(k)), static_cast<double>(static_cast<float>(sig.x[k * frames + t])));
+      ASSERT_EQ(a.at(t, static_cast<int>(n + k)), static_cast<double>(static_cast<float>(sig.d[k * frames + t])));
+    }
 }
 
 // ------------------------------------------------ 9. smaller items

@@ -24,7 +24,7 @@ ANC_TEST_PACKAGES=(
   python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
   gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
   jackd2
-  clang-19 libclang-rt-19-dev llvm-19 clang-format-19 clang-tidy-19
+  clang-19 libclang-rt-19-dev llvm-19 clang-format-19 clang-tidy-19 libfuzzer-19-dev
 )
 ANC_PACKAGES=("${ANC_DEMO_PACKAGES[@]}" "${ANC_TEST_PACKAGES[@]}")
 

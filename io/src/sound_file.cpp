@@ -75,6 +75,52 @@ SoundReader::SoundReader(const std::string& path) : path_(path) {
   SF_INFO info{};
   sf_ = sf_open(path.c_str(), SFM_READ, &info);
   if (!sf_) throw SoundFileError(path + ": not a readable sound file (" + sf_strerror(nullptr) + ")");
+  take_info(&info);
+}
+
+struct SoundReader::Memory {
+  std::span<const unsigned char> bytes;
+  sf_count_t pos = 0;
+
+  static Memory& of(void* p) { return *static_cast<Memory*>(p); }
+  static sf_count_t length(void* p) { return static_cast<sf_count_t>(of(p).bytes.size()); }
+  static sf_count_t seek(sf_count_t offset, int whence, void* p) {
+    Memory& m = of(p);
+    const sf_count_t base = whence == SEEK_CUR ? m.pos : whence == SEEK_END ? length(p) : 0;
+    const sf_count_t to = base + offset;
+    if (to < 0 || to > length(p)) return -1;
+    m.pos = to;
+    return m.pos;
+  }
+  static sf_count_t read(void* dst, sf_count_t count, void* p) {
+    Memory& m = of(p);
+    const sf_count_t n = std::clamp<sf_count_t>(count, 0, length(p) - m.pos);
+    if (n > 0) std::memcpy(dst, m.bytes.data() + m.pos, static_cast<std::size_t>(n));
+    m.pos += n;
+    return n;
+  }
+  static sf_count_t write(const void*, sf_count_t, void*) { return 0; }
+  static sf_count_t tell(void* p) { return of(p).pos; }
+};
+
+SoundReader::SoundReader(const std::string& name, std::span<const unsigned char> bytes)
+    : path_(name), memory_(std::make_unique<Memory>()) {
+  memory_->bytes = bytes;
+  static SF_VIRTUAL_IO io{&Memory::length, &Memory::seek, &Memory::read, &Memory::write, &Memory::tell};
+  SF_INFO info{};
+  sf_ = sf_open_virtual(&io, SFM_READ, &info, memory_.get());
+  if (!sf_) throw SoundFileError(name + ": not a readable sound file (" + sf_strerror(nullptr) + ")");
+  take_info(&info);
+}
+
+void SoundReader::take_info(const void* sf_info) {
+  const SF_INFO& info = *static_cast<const SF_INFO*>(sf_info);
+  if (info.channels < 1 || info.channels > 65536 || info.samplerate < 1) {
+    sf_close(sf_);
+    sf_ = nullptr;
+    throw SoundFileError(path_ + ": not a usable sound file (" + std::to_string(info.channels) + " channel(s) at " +
+                         std::to_string(info.samplerate) + " Hz)");
+  }
   frames_ = info.frames;
   channels_ = static_cast<std::size_t>(info.channels);
   rate_ = info.samplerate;

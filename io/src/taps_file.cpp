@@ -12,7 +12,11 @@
 namespace anc::io {
 
 std::vector<std::vector<double>> read_taps_file(const std::string& path) {
-  std::istringstream in(read_text_file(path, "taps file"));  // capped: never /dev/zero whole
+  return parse_taps_text(read_text_file(path, "taps file"), path);  // capped: never /dev/zero whole
+}
+
+std::vector<std::vector<double>> parse_taps_text(std::string_view text, const std::string& path) {
+  std::istringstream in{std::string(text)};
   std::vector<std::vector<double>> rows;
   std::string line;
   std::size_t lineno = 0;

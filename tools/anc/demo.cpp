@@ -3,7 +3,9 @@
 // the offline path. Synthesizes the E3 ANC scenario of the paper (10 nodes,
 // 16 kHz) as a multichannel recording, writes the matching configuration,
 // processes the recording with the same code as `anc process`, and reports
-// the per-node attenuation beside the Wiener floor.
+// the per-node attenuation beside the Wiener floor. The recording is
+// synthesized and written in blocks, and processed as a stream: memory does
+// not grow with --seconds.
 //
 // --kernel f32|f64|q15 picks the arithmetic. For q15 the recording is PCM16
 // at −20 dBFS (x and d scaled by kQ15Gain = 0.1: Q15 signals must lie in
@@ -20,6 +22,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/sim/scenario.hpp"
 #include "anc/sim/wiener.hpp"
@@ -46,9 +49,12 @@ struct DemoOptions {
 };
 
 constexpr double kQ15Gain = 0.1;  // −20 dBFS for q15 (see the file comment)
-// --seconds at most: the recording and the Wiener floor are computed in
-// memory (about 6 MB per second of the 10-node scenario).
-constexpr double kMaxSeconds = 600.0;
+// --seconds at most: memory is flat in the length (the recording is
+// streamed), but the files grow by 2.6 MB per second (recording, residual,
+// anti-noise), 9 GB for an hour.
+constexpr double kMaxSeconds = 3600.0;
+// The Wiener floor is estimated over at most this much of the recording.
+constexpr double kFloorSeconds = 10.0;
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
 
@@ -83,35 +89,80 @@ std::string default_config(const AncScenario& sc, const AncScenarioOptions& so, 
 
 void write_text(const std::filesystem::path& p, const std::string& text) { io::write_text_file(p.string(), text); }
 
-/// The recording: x_1..x_N then d_1..d_N, float WAV (|x| may exceed 1), or
-/// for q15 a PCM16 WAV at −20 dBFS.
-void write_recording(const std::string& rec_path, const AncSignals& sig, std::size_t n, std::size_t frames,
-                     const DemoOptions& o) {
-  if (o.kernel == "q15") {
-    std::vector<std::int16_t> planar(2 * n * frames);
-    std::size_t saturated = 0;
-    const auto quantize = [&](double v) {
-      const double s = std::round(v * kQ15Gain * 32768.0);
-      saturated += s > 32767.0 || s < -32768.0;
-      return static_cast<std::int16_t>(std::clamp(s, -32768.0, 32767.0));
-    };
-    for (std::size_t i = 0; i < n * frames; ++i) {
-      planar[i] = quantize(sig.x[i]);
-      planar[n * frames + i] = quantize(sig.d[i]);
+/// The E3 recording generated in chunks, sample for sample what
+/// make_anc_signals(sc, frames, seed, 0) gives: one generator draws node 0's
+/// whole x, then node 1's, ...; each node's stream starts from a copy of the
+/// generator taken where the previous node's ends (one pass of draws, no
+/// samples kept), and d_k = P ∗ x_k keeps the last taps − 1 samples of x_k.
+class RecordingSource {
+ public:
+  RecordingSource(const AncScenario& sc, std::size_t frames, std::uint64_t seed) : primary_(sc.primary) {
+    Rng rng(seed, 0);
+    const std::size_t n = sc.config.nodes;
+    for (std::size_t k = 0; k < n; ++k) {
+      node_.push_back({rng, std::sqrt(sc.variance[k]), std::vector<double>(primary_.size(), 0.0)});
+      for (std::size_t t = 0; t < frames; ++t) (void)rng.gaussian();
     }
-    if (saturated) std::fprintf(stderr, "anc demo: warning: %zu sample(s) saturated in the PCM16 recording\n", saturated);
-    io::SoundWriter w(rec_path, 2 * n, static_cast<int>(o.rate),
-                      io::output_format(0, io::SampleFormat::pcm16, rec_path, 2 * n, static_cast<int>(o.rate)));
-    for (std::size_t t = 0; t < frames; t += 4096) w.write(planar.data() + t, frames, std::min<std::size_t>(4096, frames - t));
-    w.commit();
-  } else {
-    std::vector<double> planar(sig.x);
-    planar.insert(planar.end(), sig.d.begin(), sig.d.end());
-    io::SoundWriter w(rec_path, 2 * n, static_cast<int>(o.rate),
-                      io::output_format(0, io::SampleFormat::float32, rec_path, 2 * n, static_cast<int>(o.rate)));
-    for (std::size_t t = 0; t < frames; t += 4096) w.write(planar.data() + t, frames, std::min<std::size_t>(4096, frames - t));
-    w.commit();
   }
+  std::size_t nodes() const { return node_.size(); }
+
+  /// The next `count` frames: x_k into x + k·stride, d_k into d + k·stride.
+  void next(std::size_t count, double* x, double* d, std::size_t stride) {
+    const std::size_t taps = primary_.size();
+    for (std::size_t k = 0; k < node_.size(); ++k) {
+      Node& nd = node_[k];
+      for (std::size_t i = 0; i < count; ++i) {
+        const double v = nd.sd * nd.rng.gaussian();
+        // hist holds x[t], x[t-1], ..., x[t-taps+1] after the shift.
+        std::copy_backward(nd.hist.begin(), nd.hist.end() - 1, nd.hist.end());
+        nd.hist[0] = v;
+        double acc = 0.0;
+        for (std::size_t j = 0; j < taps; ++j) acc += primary_[j] * nd.hist[j];
+        x[k * stride + i] = v;
+        d[k * stride + i] = acc;
+      }
+    }
+  }
+
+ private:
+  struct Node {
+    Rng rng;
+    double sd;
+    std::vector<double> hist;
+  };
+  std::vector<double> primary_;
+  std::vector<Node> node_;
+};
+
+/// The recording, streamed in blocks: x_1..x_N then d_1..d_N, float WAV
+/// (|x| may exceed 1), or for q15 a PCM16 WAV at −20 dBFS.
+void write_recording(const std::string& rec_path, RecordingSource src, std::size_t frames, const DemoOptions& o) {
+  const std::size_t n = src.nodes(), block = 4096;
+  const bool q15 = o.kernel == "q15";
+  const int rate = static_cast<int>(o.rate);
+  io::SoundWriter w(rec_path, 2 * n, rate,
+                    io::output_format(0, q15 ? io::SampleFormat::pcm16 : io::SampleFormat::float32, rec_path, 2 * n,
+                                      rate, static_cast<std::int64_t>(frames)));
+  std::vector<double> planar(2 * n * block);
+  std::vector<std::int16_t> pcm(q15 ? planar.size() : 0);
+  std::size_t saturated = 0;
+  for (std::size_t t = 0; t < frames; t += block) {
+    if (g_cancel.load()) throw PipelineCancelled();
+    const std::size_t count = std::min(block, frames - t);
+    src.next(count, planar.data(), planar.data() + n * block, block);
+    if (q15) {
+      for (std::size_t i = 0; i < planar.size(); ++i) {
+        const double v = std::round(planar[i] * kQ15Gain * 32768.0);
+        saturated += v > 32767.0 || v < -32768.0;
+        pcm[i] = static_cast<std::int16_t>(std::clamp(v, -32768.0, 32767.0));
+      }
+      w.write(pcm.data(), block, count);
+    } else {
+      w.write(planar.data(), block, count);
+    }
+  }
+  if (saturated) std::fprintf(stderr, "anc demo: warning: %zu sample(s) saturated in the PCM16 recording\n", saturated);
+  w.commit();
 }
 
 void run_demo(const DemoOptions& o) {
@@ -121,7 +172,7 @@ void run_demo(const DemoOptions& o) {
   const AncScenario sc = make_anc_scenario(so);
   const auto frames = static_cast<std::size_t>(o.seconds * o.rate);
   if (frames == 0) throw std::runtime_error("--seconds: too short for one frame");
-  const AncSignals sig = make_anc_signals(sc, frames, o.seed, 0);
+  const RecordingSource source(sc, frames, o.seed);
   const std::size_t n = sc.config.nodes;
 
   const std::filesystem::path dir(o.out);
@@ -131,7 +182,12 @@ void run_demo(const DemoOptions& o) {
   const std::string text = default_config(sc, so, o);
   write_text(cfg_path, text);
 
-  write_recording(rec_path, sig, n, frames, o);
+  try {
+    write_recording(rec_path, source, frames, o);
+  } catch (const PipelineCancelled&) {
+    std::fprintf(stderr, "anc demo: interrupted; no recording written\n");
+    throw CLI::RuntimeError(130);
+  }
 
   std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
               "delta = %zu, mu = %g, %.1f s at %.0f Hz, kernel %s%s\n",
@@ -160,12 +216,18 @@ void run_demo(const DemoOptions& o) {
   std::fputs(table.c_str(), stdout);
   write_text(dir / "summary.txt", table);
 
-  // Steady state (last 10 %) against the Wiener floor of the same lengths.
+  // Steady state (last 10 %) against the Wiener floor of the same lengths,
+  // estimated over the first kFloorSeconds at most (memory stays flat; the
+  // default 10 s demo uses all of it).
+  const std::size_t floor_frames = std::min(frames, static_cast<std::size_t>(kFloorSeconds * o.rate));
+  RecordingSource prefix = source;
+  std::vector<double> fx(n * floor_frames), fd(n * floor_frames);
+  prefix.next(floor_frames, fx.data(), fd.data(), floor_frames);
   std::printf("\n%7s %16s %12s\n", "node", "last 10% [dB]", "floor [dB]");
   double sum_floor = 0.0, sum_d = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    const WienerResult w = anc_wiener_floor({sig.x.data() + k * frames, frames}, {sig.d.data() + k * frames, frames},
-                                            sc.secondary, rc.engine, 64);
+    const WienerResult w = anc_wiener_floor({fx.data() + k * floor_frames, floor_frames},
+                                            {fd.data() + k * floor_frames, floor_frames}, sc.secondary, rc.engine, 64);
     sum_floor += w.floor_power;
     sum_d += w.d_power;
     std::printf("%7zu %16.2f %12.2f\n", k + 1, s.node[k].attenuation_tail_db(), w.attenuation_db());

@@ -29,6 +29,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -53,6 +55,9 @@ class SoundReader {
   /// Opens `path`; throws SoundFileError naming the file (missing,
   /// unreadable, not a sound file).
   explicit SoundReader(const std::string& path);
+  /// Reads a sound file held in memory (libsndfile's virtual I/O); `name`
+  /// stands for the file in messages. `bytes` must outlive the reader.
+  SoundReader(const std::string& name, std::span<const unsigned char> bytes);
   ~SoundReader();
   SoundReader(const SoundReader&) = delete;
   SoundReader& operator=(const SoundReader&) = delete;
@@ -84,7 +89,10 @@ class SoundReader {
   void check_finite(const T* interleaved, std::size_t frames) const;
   std::size_t read_converted(short* out, std::size_t stride, std::size_t frames);
   std::string channel_label(std::size_t c) const;
+  void take_info(const void* sf_info);
+  struct Memory;
   std::string path_;
+  std::unique_ptr<Memory> memory_;  // virtual I/O state of the in-memory reader
   SNDFILE* sf_ = nullptr;
   std::int64_t frames_ = 0, position_ = 0;
   std::size_t channels_ = 0;
