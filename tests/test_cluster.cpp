@@ -22,13 +22,19 @@
 //   and node 0 counted the rejected messages;
 // - sync = "latest" with drop = 0.3 and delay = 4 runs to the end without
 //   waiting: finite output, the drops counted (a smoke test: offline the
-//   nodes run unpaced, so which estimates arrive in time is not fixed).
+//   nodes run unpaced, so which estimates arrive in time is not fixed);
+// - kill -9 of one node process mid-run: the cluster completes with status
+//   4 naming it, the others' outputs are complete and finite, and its
+//   neighbours, which had received its estimates, report it lost.
 //
 // Ports: a block of 12 per case from 20000 + 96·(pid mod 128), below the
 // ephemeral range, so that parallel runs do not collide. Labelled `timing`
 // (several processes in step): the sanitizer stage leaves it out.
 #include <gtest/gtest.h>
 #include <unistd.h>
+
+#include <dirent.h>
+#include <signal.h>
 
 #include <cmath>
 #include <random>
@@ -368,4 +374,84 @@ TEST(Cluster, LatestWithLossyLateLinksCompletes) {
   for (std::size_t q = json.find("\"fault_dropped\": "); q != std::string::npos; q = json.find("\"fault_dropped\": ", q + 1))
     dropped += std::stoull(json.substr(q + 17));
   EXPECT_GT(dropped, 0u);
+}
+
+namespace {
+
+/// The pid of the `anc node` process whose command line holds every one of
+/// `words` (as separate arguments), or 0.
+pid_t find_process(const std::vector<std::string>& words) {
+  DIR* d = ::opendir("/proc");
+  if (!d) return 0;
+  pid_t found = 0;
+  while (dirent* e = ::readdir(d)) {
+    const pid_t pid = static_cast<pid_t>(std::atoi(e->d_name));
+    if (pid <= 0) continue;
+    std::string cmd = read_text("/proc/" + std::string(e->d_name) + "/cmdline");
+    std::vector<std::string> args;
+    for (std::size_t a = 0, b; a < cmd.size(); a = b + 1) {
+      b = cmd.find('\0', a);
+      if (b == std::string::npos) b = cmd.size();
+      args.push_back(cmd.substr(a, b - a));
+    }
+    bool all = true;
+    for (const auto& w : words) all = all && std::find(args.begin(), args.end(), w) != args.end();
+    if (all) {
+      found = pid;
+      break;
+    }
+  }
+  ::closedir(d);
+  return found;
+}
+
+}  // namespace
+
+TEST(Cluster, AKilledNodeIsLostAndTheOthersComplete) {
+  ScratchDir dir;
+  write_text(dir / "c.toml", e3_config("f64", 8, base_port(3)));  // case 3 binds nothing elsewhere
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(20000));
+  const std::string out = dir / "cluster.wav", json = dir / "s.json", cfg = dir / "c.toml";
+  std::vector<std::string> args{ANC_EXE, "cluster", "--config", cfg, dir / "in.wav", out, "--json", json, "--quiet"};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t cluster = 0;
+  ASSERT_EQ(posix_spawn(&cluster, ANC_EXE, nullptr, nullptr, argv.data(), environ), 0);
+  pid_t victim = 0;
+  for (int i = 0; i < 200 && !victim; ++i) {  // up to 10 s for node 3 to start
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    victim = find_process({"node", "--node", "3", cfg});
+  }
+  ASSERT_NE(victim, 0) << "node 3 never started";
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // let it exchange first
+  ::kill(victim, SIGKILL);
+  int status = 0;
+  ::waitpid(cluster, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 4);
+  const Audio cl = read_audio(out);
+  ASSERT_EQ(cl.frames(), 20000u);
+  for (double v : cl.samples) ASSERT_TRUE(std::isfinite(v));
+  const anc::Graph g = anc::make_geometric(10, 0.45, 1);
+  for (int k = 0; k < 10; ++k) {
+    if (k == 3) continue;
+    double power = 0.0;
+    for (std::size_t t = 15000; t < 20000; ++t) power += cl.at(t, k) * cl.at(t, k);
+    EXPECT_GT(power, 0.0) << "node " << k << " has no output at the end";
+  }
+  const std::string j = read_text(json);
+  EXPECT_NE(j.find("\"nodes_lost\""), std::string::npos);
+  // Its neighbours received from it before the kill, and lost it.
+  std::size_t links = 0;
+  for (std::size_t q = j.find("\"neighbour\": 3,"); q != std::string::npos; q = j.find("\"neighbour\": 3,", q + 1)) {
+    const std::size_t open = j.rfind('{', q), close = j.find('}', q);
+    const std::string obj = j.substr(open, close - open);
+    const std::size_t r = obj.find("\"received\": ");
+    if (r == std::string::npos) continue;  // a lost_neighbours entry
+    ++links;
+    EXPECT_GT(std::stoull(obj.substr(r + 12)), 0u) << obj;
+    EXPECT_NE(obj.find("\"lost\": true"), std::string::npos) << obj;
+  }
+  EXPECT_EQ(links, g.adjacency[3].size());
 }
