@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The networked node (NodeEngine, SPEC §13) against the single-process
 // engine's reference path, with the network played in process: after every
 // block each node's published estimates are moved, as a transport's

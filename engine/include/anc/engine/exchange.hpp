@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The neighbour exchange of a networked node (SPEC §13): the lock-free
 // boundary between the node's processing thread and a transport's network
 // thread. The engine defines it; a transport (anc::net, ZeroMQ) lives above

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One node of a networked run (SPEC §13): its own one-node Engine<T> (the
 // reference kernels, identity combination, so the engine's own combine is
 // w = φ) and, at every combine step m, the network combine
