@@ -102,8 +102,10 @@ struct EngineConfig {
   /// true: the scalar reference path (one node after the other), kept as the
   /// tested reference; false: the structure-of-arrays path (vector lanes run nodes).
   bool reference = false;
-  /// Instruction set of the structure-of-arrays path; falls back to the best
-  /// one the CPU has.
+  /// Instruction set of the optimized paths, a cap on the Highway target the
+  /// dispatcher picks from those the CPU has: best and avx512 the best one,
+  /// avx2 none better than AVX2 (x86), generic the 128-bit baseline (SSE4 or
+  /// below on x86, NEON on Arm).
   enum class Simd : std::uint8_t { best, generic, avx2, avx512 };
   Simd simd = Simd::best;
   /// Structure-of-arrays path only. false: dot products with partial sums and
@@ -203,8 +205,10 @@ class Engine {
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
   /// "reference", "soa-generic", "soa-avx2" or "soa-avx512" ("-exact" appended
-  /// when EngineConfig::bit_exact), or "taps-generic", "taps-avx2",
-  /// "taps-avx512" (EngineConfig::Layout::tap_lanes).
+  /// when EngineConfig::bit_exact), or "taps-" and the Highway target the
+  /// dispatcher picked (EngineConfig::Layout::tap_lanes): "taps-avx512"
+  /// (Highway's AVX3), "taps-avx2", "taps-sse4", "taps-neon", "taps-sve",
+  /// "taps-sve2", "taps-sve_256", "taps-sve2_128", "taps-scalar".
   const char* kernel_name() const noexcept;
 
  private:
