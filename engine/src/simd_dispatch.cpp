@@ -7,7 +7,7 @@ namespace {
 
 /// The targets `want` admits: those no better than its cap (a smaller HWY_*
 /// bit is a better target).
-std::int64_t admitted(EngineConfig::Simd want) noexcept {
+[[maybe_unused]] std::int64_t admitted(EngineConfig::Simd want) noexcept {
   using Simd = EngineConfig::Simd;
   const std::int64_t all = ~std::int64_t{0};
 #if HWY_ARCH_X86
@@ -24,12 +24,19 @@ std::int64_t admitted(EngineConfig::Simd want) noexcept {
 }  // namespace
 
 std::int64_t simd_choose(EngineConfig::Simd want) noexcept {
+#if (HWY_TARGETS & (HWY_TARGETS - 1)) == 0
+  // One target compiled (e.g. HWY_COMPILE_ONLY_STATIC, tools/cross-check's
+  // armhf build without libhwy): nothing to choose.
+  (void)want;
+  return HWY_STATIC_TARGET;
+#else
   const std::int64_t usable = hwy::SupportedTargets() & HWY_TARGETS;
   const std::int64_t pick = usable & admitted(want);
   // The best admitted target; none (a cap below every compiled target, e.g.
   // generic in a build whose baseline is AVX2): the least compiled one.
   if (pick != 0) return pick & -pick;
   return HWY_STATIC_TARGET;
+#endif
 }
 
 SimdNames simd_names(std::int64_t target) noexcept {
