@@ -107,7 +107,8 @@ void BM_Combine(benchmark::State& st) {
   std::vector<T> cv;
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t l = 0; l < n; ++l)
-      if (c.combination(l, k) != 0.0) col.push_back(static_cast<std::uint32_t>(l)), cv.push_back(T(c.combination(l, k)));
+      if (c.combination(l, k) != 0.0)
+        col.push_back(static_cast<std::uint32_t>(l)), cv.push_back(T(c.combination(l, k)));
     row[k + 1] = static_cast<std::uint32_t>(col.size());
   }
   std::vector<T> phi(n * m, T(0.1)), w(n * m);
@@ -265,12 +266,21 @@ int main(int argc, char** argv) {
 #endif
   for (long block : {1L, 64L}) {
     benchmark::RegisterBenchmark("BM_Latency<f32>", BM_Latency<float>)
-        ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
+        ->ArgNames({"size", "N", "B"})
+        ->Args({0, 10, block})
+        ->Iterations(1)
+        ->UseRealTime();
     benchmark::RegisterBenchmark("BM_Latency<f64>", BM_Latency<double>)
-        ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
+        ->ArgNames({"size", "N", "B"})
+        ->Args({0, 10, block})
+        ->Iterations(1)
+        ->UseRealTime();
     if (block == 1)  // (B = 64: 10⁵ calls of the Q15 engine take ~15 s)
       benchmark::RegisterBenchmark("BM_LatencyQ15", BM_LatencyQ15)
-          ->ArgNames({"size", "N", "B"})->Args({0, 10, block})->Iterations(1)->UseRealTime();
+          ->ArgNames({"size", "N", "B"})
+          ->Args({0, 10, block})
+          ->Iterations(1)
+          ->UseRealTime();
   }
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();

@@ -26,8 +26,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "anc/engine/engine.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/engine/engine.hpp"
 #include "anc/sim/scenario.hpp"
 
 namespace anc::bench {
@@ -64,9 +64,9 @@ inline double flops_per_node_sample(const EngineConfig& c) {
   const double m = static_cast<double>(c.fast_taps + c.slow_taps);
   const bool filtered = c.mode != Mode::estimation;
   const double ld = static_cast<double>(decimator_taps_for(c).size());
-  const double ls = filtered ? static_cast<double>(c.secondary_model.empty() ? c.secondary[0].size()
-                                                                             : c.secondary_model[0].size())
-                             : 0.0;
+  const double ls =
+      filtered ? static_cast<double>(c.secondary_model.empty() ? c.secondary[0].size() : c.secondary_model[0].size())
+               : 0.0;
   const double lp = c.mode == Mode::anc_offline ? static_cast<double>(c.secondary[0].size()) : 0.0;
   double f = 0.0;
   if (c.slow_taps > 0) f += 2.0 * ld / static_cast<double>(c.decimation);

@@ -16,25 +16,25 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 #if defined(__x86_64__) || defined(__i386__)
-#  define ANC_PEAK_KERNEL(NAME, TARGET, VT, SET1, FMA, ADDV, LANES, ET)                 \
-    __attribute__((target(TARGET))) double NAME(std::uint64_t iters) {                     \
-      /* Distinct start values: with equal ones the compiler merges the */                 \
-      /* twelve identical chains into one (GCC 12 did), which then runs */                 \
-      /* latency-bound while twelve are counted. */                                        \
-      VT a0 = SET1(ET(1.00)), a1 = SET1(ET(1.01)), a2 = SET1(ET(1.02)), a3 = SET1(ET(1.03)), \
-         a4 = SET1(ET(1.04)), a5 = SET1(ET(1.05)), a6 = SET1(ET(1.06)), a7 = SET1(ET(1.07)), \
-         a8 = SET1(ET(1.08)), a9 = SET1(ET(1.09)), a10 = SET1(ET(1.10)), a11 = SET1(ET(1.11)); \
-      const VT m = SET1(ET(0.999999)), c = SET1(ET(1e-7));                                 \
-      for (std::uint64_t i = 0; i < iters; ++i) {                                          \
-        a0 = FMA(a0, m, c), a1 = FMA(a1, m, c), a2 = FMA(a2, m, c), a3 = FMA(a3, m, c);    \
-        a4 = FMA(a4, m, c), a5 = FMA(a5, m, c), a6 = FMA(a6, m, c), a7 = FMA(a7, m, c);    \
-        a8 = FMA(a8, m, c), a9 = FMA(a9, m, c), a10 = FMA(a10, m, c), a11 = FMA(a11, m, c); \
-      }                                                                                    \
-      VT s = ADDV(ADDV(ADDV(a0, a1), ADDV(a2, a3)), ADDV(ADDV(a4, a5), ADDV(a6, a7)));      \
-      s = ADDV(s, ADDV(ADDV(a8, a9), ADDV(a10, a11)));                                     \
-      ET out[LANES];                                                                       \
-      __builtin_memcpy(out, &s, sizeof out);                                               \
-      return static_cast<double>(out[0]) * 1e-30;                                          \
+#  define ANC_PEAK_KERNEL(NAME, TARGET, VT, SET1, FMA, ADDV, LANES, ET)                                           \
+    __attribute__((target(TARGET))) double NAME(std::uint64_t iters) {                                            \
+      /* Distinct start values: with equal ones the compiler merges the */                                        \
+      /* twelve identical chains into one (GCC 12 did), which then runs */                                        \
+      /* latency-bound while twelve are counted. */                                                               \
+      VT a0 = SET1(ET(1.00)), a1 = SET1(ET(1.01)), a2 = SET1(ET(1.02)), a3 = SET1(ET(1.03)), a4 = SET1(ET(1.04)), \
+         a5 = SET1(ET(1.05)), a6 = SET1(ET(1.06)), a7 = SET1(ET(1.07)), a8 = SET1(ET(1.08)), a9 = SET1(ET(1.09)), \
+         a10 = SET1(ET(1.10)), a11 = SET1(ET(1.11));                                                              \
+      const VT m = SET1(ET(0.999999)), c = SET1(ET(1e-7));                                                        \
+      for (std::uint64_t i = 0; i < iters; ++i) {                                                                 \
+        a0 = FMA(a0, m, c), a1 = FMA(a1, m, c), a2 = FMA(a2, m, c), a3 = FMA(a3, m, c);                           \
+        a4 = FMA(a4, m, c), a5 = FMA(a5, m, c), a6 = FMA(a6, m, c), a7 = FMA(a7, m, c);                           \
+        a8 = FMA(a8, m, c), a9 = FMA(a9, m, c), a10 = FMA(a10, m, c), a11 = FMA(a11, m, c);                       \
+      }                                                                                                           \
+      VT s = ADDV(ADDV(ADDV(a0, a1), ADDV(a2, a3)), ADDV(ADDV(a4, a5), ADDV(a6, a7)));                            \
+      s = ADDV(s, ADDV(ADDV(a8, a9), ADDV(a10, a11)));                                                            \
+      ET out[LANES];                                                                                              \
+      __builtin_memcpy(out, &s, sizeof out);                                                                      \
+      return static_cast<double>(out[0]) * 1e-30;                                                                 \
     }
 
 #  define ANC_MUL_ADD_PS(a, m, c) _mm_add_ps(_mm_mul_ps(a, m), c)

@@ -76,7 +76,9 @@ struct Audio {
   int format = 0;
   std::vector<double> samples;  // frames × channels, interleaved
   std::size_t frames() const { return channels ? samples.size() / static_cast<std::size_t>(channels) : 0; }
-  double at(std::size_t frame, int ch) const { return samples[frame * static_cast<std::size_t>(channels) + static_cast<std::size_t>(ch)]; }
+  double at(std::size_t frame, int ch) const {
+    return samples[frame * static_cast<std::size_t>(channels) + static_cast<std::size_t>(ch)];
+  }
 };
 
 /// Writes `planar` (channel c at [c·frames, (c+1)·frames)) to a WAV file.
@@ -142,7 +144,7 @@ inline RunResult run_anc(const std::vector<std::string>& args, const ScratchDir&
   const std::string out_path = dir / ".stdout", err_path = dir / ".stderr";
   const pid_t pid = spawn_anc(args, out_path, err_path);
   int status = 0;
-  struct rusage ru {};
+  struct rusage ru{};
   ::wait4(pid, &status, 0, &ru);  // the usage of this child alone
   RunResult r;
   r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

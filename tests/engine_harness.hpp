@@ -7,8 +7,8 @@
 #include <cstddef>
 #include <vector>
 
-#include "anc/engine/engine.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/engine/engine.hpp"
 
 namespace anc::test {
 

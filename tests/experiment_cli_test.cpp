@@ -53,10 +53,10 @@ TEST(ExperimentCli, PlotScriptDrawsEveryFigure) {
   const fs::path dir = fs::path(testing::TempDir()) / "anc_experiment_plot_test";
   fs::remove_all(dir);
   ASSERT_EQ(run("experiment all --trials 1 --iterations 200 --threads 2 --out " + dir.string()), 0);
-  for (const char* name : {"fig3_e1_topology.png", "fig4_e1_variance_snr.png", "fig5_e1_stepsize.png",
-                           "fig5b_e1_stepsize_all.png", "fig6_e1_emse.png", "fig6b_e1_msd.png", "fig6c_e1_update.png",
-                           "fig7_e3_topology.png", "fig8_e3_variance.png", "fig_e3_paths.png", "fig9_e3_residual.png",
-                           "fig9b_e3_kernels.png", "fig10_e3_stepsize.png"}) {
+  for (const char* name :
+       {"fig3_e1_topology.png", "fig4_e1_variance_snr.png", "fig5_e1_stepsize.png", "fig5b_e1_stepsize_all.png",
+        "fig6_e1_emse.png", "fig6b_e1_msd.png", "fig6c_e1_update.png", "fig7_e3_topology.png", "fig8_e3_variance.png",
+        "fig_e3_paths.png", "fig9_e3_residual.png", "fig9b_e3_kernels.png", "fig10_e3_stepsize.png"}) {
     const std::string png = slurp(dir / name);
     ASSERT_GT(png.size(), 8u) << name;
     EXPECT_EQ(png.substr(1, 3), "PNG") << name;
@@ -74,9 +74,9 @@ TEST(ExperimentCli, BadErrorSnrFailsBeforeRunning) {
   const fs::path dir = fs::path(testing::TempDir()) / "anc_bad_snr";
   fs::remove_all(dir);
   for (const char* bad : {"abc", "25:15", "20:", "nan"})
-    EXPECT_NE(run(std::string("experiment e3-learning --trials 1 --no-plot --error-snr ") + bad + " --out " +
-                  dir.string()),
-              0)
+    EXPECT_NE(
+        run(std::string("experiment e3-learning --trials 1 --no-plot --error-snr ") + bad + " --out " + dir.string()),
+        0)
         << bad;
   EXPECT_FALSE(fs::exists(dir / "summary.md"));
   fs::remove_all(dir);

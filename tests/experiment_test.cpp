@@ -13,9 +13,9 @@
 #include <vector>
 
 #include "anc/dsp/kernels.hpp"
+#include "anc/dsp/random.hpp"
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/sim/experiment.hpp"
-#include "anc/dsp/random.hpp"
 
 namespace ex = anc::experiment;
 
@@ -286,8 +286,8 @@ TEST(E3ErrorNoise, DrawnPerNodeAtTheRequestedSnr) {
     }
     // The noise power of the record against the exact σ²_k ‖P‖² / 10^(SNR/10)
     // (1 % standard error at 20000 samples), and the SNR against the record's d.
-    EXPECT_NEAR(db(vp / static_cast<double>(frames)),
-                db(sc.anc.variance[k] * p_energy) - sc.error_snr_db[k], 0.2) << "node " << k;
+    EXPECT_NEAR(db(vp / static_cast<double>(frames)), db(sc.anc.variance[k] * p_energy) - sc.error_snr_db[k], 0.2)
+        << "node " << k;
     EXPECT_NEAR(db(dp / vp), sc.error_snr_db[k], 0.5) << "node " << k;
   }
   EXPECT_TRUE(spread);

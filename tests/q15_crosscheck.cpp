@@ -117,7 +117,8 @@ int main() {
     const std::size_t frames = 2000;
     Vec xs(5 * frames), ds(5 * frames), e(5 * frames);
     for (auto& v : xs) v = g.next(13);
-    for (std::size_t i = 0; i < ds.size(); ++i) ds[i] = static_cast<std::int16_t>((xs[i] / 2) + (i % frames ? xs[i - 1] / 4 : 0));
+    for (std::size_t i = 0; i < ds.size(); ++i)
+      ds[i] = static_cast<std::int16_t>((xs[i] / 2) + (i % frames ? xs[i - 1] / 4 : 0));
     anc::BlockIoQ15 io;
     io.frames = frames;
     io.x = {xs.data(), frames};

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
+#include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/dsp/random.hpp"
 #include "anc/sim/scenario.hpp"
 #include "q15_reference.hpp"
 
@@ -59,8 +59,10 @@ TEST(EngineQ15, BitExactAgainstReferenceNetwork) {
     std::size_t m1, m2, factor, phase;
     int p;
   };
-  const Case cases[] = {{true, false, 0.0, 13, 2, 2, 1, 2},  {true, true, 0.01, 2, 13, 3, 2, 1},
-                        {false, false, 0.05, 1, 0, 1, 0, 0}, {false, true, 0.0, 33, 1, 2, 0, 3},
+  const Case cases[] = {{true, false, 0.0, 13, 2, 2, 1, 2},
+                        {true, true, 0.01, 2, 13, 3, 2, 1},
+                        {false, false, 0.05, 1, 0, 1, 0, 0},
+                        {false, true, 0.0, 33, 1, 2, 0, 3},
                         {true, false, 0.0, 13, 13, 2, 0, 0}};
   for (const Case& cs : cases) {
     anc::EngineConfig c;
@@ -218,8 +220,8 @@ TEST(EngineQ15, E3AttenuationWithinOneAndAHalfDbOfDoubleAtMinus20dBFS) {
   for (const Case cs : {Case{2, 0}, Case{1, 4}}) {
     const Outcome r = run_e3(cs.seed, cs.delay, 0.1, 0.005 / (0.1 * 0.1), frames);
     const double a64 = attenuation_db([&](std::size_t i) { return r.e64[i]; }, r.d, nodes, frames, 30000, frames);
-    const double a15 = attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes,
-                                      frames, 30000, frames);
+    const double a15 =
+        attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes, frames, 30000, frames);
     std::printf("[q15 E3] seed %llu delay %zu: f64 %.2f dB, q15 %.2f dB\n", static_cast<unsigned long long>(cs.seed),
                 cs.delay, a64, a15);
     EXPECT_LT(a64, -10.0) << "the scenario must attenuate for the comparison to mean anything";
@@ -237,16 +239,16 @@ TEST(EngineQ15, StableForAMillionSamplesAtFullScaleWithSaturation) {
   const std::size_t nodes = 10;
   std::uint64_t rails = 0;
   for (q15_t v : r.e15) rails += (v == 32767 || v == -32768);
-  const double a_first = attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes,
-                                        frames, 0, 10000);
-  const double a_last = attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes,
-                                       frames, frames - 10000, frames);
+  const double a_first =
+      attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes, frames, 0, 10000);
+  const double a_last = attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes, frames,
+                                       frames - 10000, frames);
   std::printf("[q15 full scale] saturated samples %llu, residual at rails %llu, first %.2f dB, last %.2f dB\n",
               static_cast<unsigned long long>(r.saturations), static_cast<unsigned long long>(rails), a_first, a_last);
   EXPECT_GT(r.saturations, 0u) << "the test must drive the engine into saturation";
   EXPECT_EQ(r.resets, 0u);
-  EXPECT_LT(a_last, -10.0);     // still controlling, not diverged
-  EXPECT_LT(a_last, a_first);   // and better than at the start
+  EXPECT_LT(a_last, -10.0);    // still controlling, not diverged
+  EXPECT_LT(a_last, a_first);  // and better than at the start
 }
 
 TEST(EngineQ15, ResidualKeepsFallingAsLongAsDoubleDoes) {
@@ -260,8 +262,8 @@ TEST(EngineQ15, ResidualKeepsFallingAsLongAsDoubleDoes) {
   std::vector<double> c64s, c15s;
   for (std::size_t a = 0; a < frames; a += window) {
     const double c64 = attenuation_db([&](std::size_t i) { return r.e64[i]; }, r.d, nodes, frames, a, a + window);
-    const double c15 = attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes,
-                                      frames, a, a + window);
+    const double c15 =
+        attenuation_db([&](std::size_t i) { return anc::dsp::from_q15(r.e15[i]); }, r.d, nodes, frames, a, a + window);
     csv << a + window << ',' << c64 << ',' << c15 << '\n';
     if (a == 0) first64 = c64;
     c64s.push_back(c64);
@@ -282,9 +284,10 @@ TEST(EngineQ15, ResidualKeepsFallingAsLongAsDoubleDoes) {
     if (best15 > last64 + 0.5) worst_rise = std::max(worst_rise, c - best15);
     best15 = std::min(best15, c);
   }
-  std::printf("[q15 learning] f64 %.2f -> %.2f dB, q15 -> %.2f dB; largest transient lag of q15 behind f64 %.2f dB; "
-              "largest rise before the floor %.2f dB (curves in q15_learning_curve.csv)\n",
-              first64, last64, last15, worst_gap, worst_rise);
+  std::printf(
+      "[q15 learning] f64 %.2f -> %.2f dB, q15 -> %.2f dB; largest transient lag of q15 behind f64 %.2f dB; "
+      "largest rise before the floor %.2f dB (curves in q15_learning_curve.csv)\n",
+      first64, last64, last15, worst_gap, worst_rise);
   EXPECT_LT(last64 - first64, -20.0) << "the f64 curve must fall a long way";
   EXPECT_NEAR(last15, last64, 0.5) << "the Q15 curve must reach the f64 floor, not stall above it";
   EXPECT_LT(worst_rise, 0.3) << "the Q15 curve must keep falling on the way down";
@@ -341,7 +344,8 @@ TEST(EngineQ15, NodeResetKeepsTheSlowScheduleOnGlobalTime) {
     std::size_t nonzero = 0;
     for (std::size_t k = 0; k < c.nodes; ++k) {
       for (std::size_t t = n0; t < frames; ++t) {
-        ASSERT_EQ(e_reset[k * frames + t], e_zero[k * frames + t]) << "slow_rate=" << slow_rate << " k=" << k << " t=" << t;
+        ASSERT_EQ(e_reset[k * frames + t], e_zero[k * frames + t])
+            << "slow_rate=" << slow_rate << " k=" << k << " t=" << t;
         nonzero += e_zero[k * frames + t] != 0;
       }
     }

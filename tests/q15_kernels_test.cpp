@@ -136,14 +136,14 @@ TEST(Q15Decimator, HandComputedCmsisArithmetic) {
   Vec st(anc::dsp::DecimatorQ15::state_size(2)), u(3);
   anc::dsp::DecimatorQ15 d0(b, 2, 0, st);  // arm_fir_decimate_q15: outputs at n = 0, 2, 4
   ASSERT_EQ(d0.process(x, u), 3u);
-  EXPECT_EQ(u[0], 50);     // 100/2
-  EXPECT_EQ(u[1], 99);     // (−3 + 201)/2
-  EXPECT_EQ(u[2], 16381);  // (32767 − 4)/2 = 16381.5 → 16381
+  EXPECT_EQ(u[0], 50);                     // 100/2
+  EXPECT_EQ(u[1], 99);                     // (−3 + 201)/2
+  EXPECT_EQ(u[2], 16381);                  // (32767 − 4)/2 = 16381.5 → 16381
   anc::dsp::DecimatorQ15 d1(b, 2, 1, st);  // phase 1: n = 1, 3, 5
   ASSERT_EQ(d1.process(x, u), 3u);
-  EXPECT_EQ(u[0], 150);    // 301/2 = 150.5 → 150
-  EXPECT_EQ(u[1], -4);     // −7/2 = −3.5 → −4 (floor)
-  EXPECT_EQ(u[2], 32767);  // (32767 + 32767)/2 exactly
+  EXPECT_EQ(u[0], 150);                   // 301/2 = 150.5 → 150
+  EXPECT_EQ(u[1], -4);                    // −7/2 = −3.5 → −4 (floor)
+  EXPECT_EQ(u[2], 32767);                 // (32767 + 32767)/2 exactly
   const Vec big = {32767, 32767, 32767};  // gain 3 saturates
   Vec st3(anc::dsp::DecimatorQ15::state_size(3));
   anc::dsp::DecimatorQ15 d3(big, 3, 2, st3);
@@ -223,8 +223,8 @@ TEST(Q15Lms, OutputAndUpdateBitExactIncludingSaturation) {
         const std::int64_t power = anc::dsp::energy_q15(x.data(), n) + anc::dsp::energy_q15(u.data(), u.size());
         const std::int64_t eps = 1 + static_cast<std::int64_t>(rng.next() >> 50);
         const std::int64_t lam = anc::dsp::leak_q47(mu, gamma);
-        const auto st = normalized ? anc::dsp::nlms_step_q15(mu, e, power, eps, lam, p)
-                                   : anc::dsp::lms_step_q15(mu, e, lam, p);
+        const auto st =
+            normalized ? anc::dsp::nlms_step_q15(mu, e, power, eps, lam, p) : anc::dsp::lms_step_q15(mu, e, lam, p);
         ASSERT_EQ(st.shift, q15ref::update_shift(normalized, power, eps, p));
         Vec got(n);
         anc::dsp::lms_update_q15(got.data(), w.data(), x.data(), n, st);
@@ -266,8 +266,8 @@ TEST(Q15Mac, BitExactAgainstInt64LoopIncludingTheWrappingPair) {
 // around the 8-tap vectors, in place too.
 TEST(Q15Lms, FastUpdateBitExactAgainstScalar) {
   anc::Rng rng(11);
-  const std::int32_t alphas[] = {0, 1, -1, 32767 * 32767, -32767 * 32768, 32767 * -32768 + 1, 1 << 15,
-                                 -(1 << 15), (1 << 15) - 1, 12345 * 678};
+  const std::int32_t alphas[] = {
+      0, 1, -1, 32767 * 32767, -32767 * 32768, 32767 * -32768 + 1, 1 << 15, -(1 << 15), (1 << 15) - 1, 12345 * 678};
   std::size_t checked = 0;
   for (int shift = 14; shift <= 42; ++shift) {
     for (std::size_t n : {1u, 7u, 8u, 9u, 16u, 24u, 37u}) {
@@ -405,7 +405,8 @@ TEST(Q15Accuracy, FirAndDecimatorSnrAgainstDouble) {
     ASSERT_TRUE(ok);
     auto ref_at = [&](std::size_t n) {
       double acc = 0;
-      for (std::size_t i = 0; i < b.size() && i <= n; ++i) acc += anc::dsp::from_q15(b[i]) * anc::dsp::from_q15(x[n - i]);
+      for (std::size_t i = 0; i < b.size() && i <= n; ++i)
+        acc += anc::dsp::from_q15(b[i]) * anc::dsp::from_q15(x[n - i]);
       return acc;
     };
     // FIR

@@ -170,8 +170,8 @@ struct NetworkSpec {
   i16 mu1 = 0, mu2 = 0;
   std::uint32_t gamma_q32 = 0;
   i64 eps = 1;
-  std::vector<i16> dec, path;                 // decimator, secondary path (= model)
-  std::vector<std::vector<std::int32_t>> c;   // c[k][l] = c_lk, quantized
+  std::vector<i16> dec, path;                // decimator, secondary path (= model)
+  std::vector<std::vector<std::int32_t>> c;  // c[k][l] = c_lk, quantized
 };
 
 /// Returns e_k(n) for node k at [k·len + n]; x, d planar likewise.

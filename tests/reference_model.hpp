@@ -17,12 +17,12 @@ namespace anc::test {
 struct ReferenceModel {
   using Vec = std::vector<double>;
   EngineConfig c;
-  Vec b;                        // decimator taps
-  std::vector<Vec> s, shat;     // plant and model per node
-  std::vector<Vec> x, src, d;   // inputs per node (whole signals)
-  std::vector<Vec> u;           // slow samples per node
-  std::vector<Vec> y, e;        // outputs per node
-  std::vector<Vec> w, h;        // weights per node
+  Vec b;                       // decimator taps
+  std::vector<Vec> s, shat;    // plant and model per node
+  std::vector<Vec> x, src, d;  // inputs per node (whole signals)
+  std::vector<Vec> u;          // slow samples per node
+  std::vector<Vec> y, e;       // outputs per node
+  std::vector<Vec> w, h;       // weights per node
   std::size_t adaptations = 0;
 
   ReferenceModel(const EngineConfig& cfg, const std::vector<double>& dec) : c(cfg), b(dec) {
@@ -57,8 +57,7 @@ struct ReferenceModel {
   Vec filtered_fast_reg(std::size_t k, long t) const {
     Vec r(c.fast_taps, 0.0);
     for (std::size_t i = 0; i < c.fast_taps; ++i)
-      for (std::size_t j = 0; j < shat[k].size(); ++j)
-        r[i] += shat[k][j] * at(x[k], t - static_cast<long>(i + j));
+      for (std::size_t j = 0; j < shat[k].size(); ++j) r[i] += shat[k][j] * at(x[k], t - static_cast<long>(i + j));
     return r;
   }
   Vec filtered_slow_reg(std::size_t k, long t) const {
@@ -110,8 +109,8 @@ struct ReferenceModel {
       e[k].push_back(ek);
       err[k] = ek;
     }
-    const bool slow_instant = t >= static_cast<long>(c.phase) &&
-                              (t - static_cast<long>(c.phase)) % static_cast<long>(c.decimation) == 0;
+    const bool slow_instant =
+        t >= static_cast<long>(c.phase) && (t - static_cast<long>(c.phase)) % static_cast<long>(c.decimation) == 0;
     if (c.update == Update::slow_rate && !slow_instant) return;
 
     std::vector<Vec> phi(n), psi(n);

@@ -60,8 +60,9 @@ namespace {
 /// ephemeral range (32768 on): distinct for distinct (pid mod 128, case).
 int base_port(int case_index) { return 20000 + 96 * static_cast<int>(::getpid() % 128) + 12 * case_index; }
 
-std::string e3_config(const std::string& kernel, int combine_every, int port, const std::string& combination = "metropolis",
-                      double mu = 0.005, const std::string& network_extra = "", const std::string& transport_extra = "") {
+std::string e3_config(const std::string& kernel, int combine_every, int port,
+                      const std::string& combination = "metropolis", double mu = 0.005,
+                      const std::string& network_extra = "", const std::string& transport_extra = "") {
   std::mt19937_64 rng(3);
   std::normal_distribution<double> g(0.0, 1.0);
   auto path = [&](int taps, double decay) {
@@ -82,11 +83,13 @@ std::string e3_config(const std::string& kernel, int combine_every, int port, co
   c << "[audio]\nblock_size = 64\n"
     << "[rates]\ndecimation = 2\n"
     << "[network]\nnodes = 10\ntopology = \"geometric\"\nradius = 0.45\nseed = 1\ncombination = \"" << combination
-    << "\"\ncombine_every = " << combine_every << "\n" << network_extra
-    << "[filter]\nkernel = \"" << kernel << "\"\nlayout = \"reference\"\nfast_taps = 16\nslow_taps = 8\n"
+    << "\"\ncombine_every = " << combine_every << "\n"
+    << network_extra << "[filter]\nkernel = \"" << kernel
+    << "\"\nlayout = \"reference\"\nfast_taps = 16\nslow_taps = 8\n"
     << "mu_fast = " << mu << "\nmu_slow = 0.005\n"
     << "[paths]\nprimary = " << path(16, 0.2) << "\nsecondary = " << path(8, 0.3) << "\n"
-    << "[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 1000\n" << transport_extra;
+    << "[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 1000\n"
+    << transport_extra;
   return c.str();
 }
 
@@ -123,10 +126,11 @@ Outcome run_both(const std::string& config, std::size_t frames) {
   ScratchDir dir;
   write_text(dir / "c.toml", config);
   write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
-  const RunResult p = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
+  const RunResult p =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
   EXPECT_EQ(p.status, 0) << p.err;
-  const RunResult c =
-      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  const RunResult c = run_anc(
+      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
   EXPECT_EQ(c.status, 0) << c.err << c.out;
   Outcome o;
   if (p.status != 0 || c.status != 0) return o;
@@ -177,7 +181,8 @@ TEST(Cluster, LockstepEqualsOneProcessE3F32) {
   ScratchDir dir;
   write_text(dir / "none.toml", e3_config("f32", 16, base_port(3), "none"));
   write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(20000));
-  const RunResult p = run_anc({"process", "--config", dir / "none.toml", dir / "in.wav", dir / "none.wav", "--quiet"}, dir);
+  const RunResult p =
+      run_anc({"process", "--config", dir / "none.toml", dir / "in.wav", dir / "none.wav", "--quiet"}, dir);
   ASSERT_EQ(p.status, 0) << p.err;
   EXPECT_GT(relative_rms(read_audio(dir / "none.wav"), single), 1e-3);
 }
@@ -192,7 +197,9 @@ TEST(Cluster, NodesWithDifferentConfigurationsRefuseToStart) {
   std::vector<pid_t> kids;
   for (int k = 1; k < 10; ++k) {
     const std::string out = dir / "e.wav";
-    std::vector<std::string> args{ANC_EXE, "node", "--config", dir / "b.toml", "--node", std::to_string(k),
+    std::vector<std::string> args{ANC_EXE,        "node",
+                                  "--config",     dir / "b.toml",
+                                  "--node",       std::to_string(k),
                                   dir / "in.wav", out + std::to_string(k)};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -227,15 +234,16 @@ TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) {
   write_text(dir / "oracle.toml", e3_config("f64", every, port, "metropolis", 0.005, drops.str()));
   write_text(dir / "intact.toml", e3_config("f64", every, port));
   write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
-  const RunResult c =
-      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  const RunResult c = run_anc(
+      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
   ASSERT_EQ(c.status, 4) << c.err;
   EXPECT_NE(c.err.find("node(s) 3 lost"), std::string::npos) << c.err;
   EXPECT_NE(c.err.find("lost neighbour 3 at step 200"), std::string::npos) << c.err;
   EXPECT_NE(read_text(dir / "s.json").find("\"nodes_lost\""), std::string::npos);
   for (const char* name : {"oracle", "intact"}) {
     const RunResult p = run_anc({"process", "--config", dir / (std::string(name) + ".toml"), dir / "in.wav",
-                                 dir / (std::string(name) + ".wav"), "--quiet"}, dir);
+                                 dir / (std::string(name) + ".wav"), "--quiet"},
+                                dir);
     ASSERT_EQ(p.status, 0) << p.err;
   }
   const Audio cl = read_audio(dir / "cluster.wav"), oracle = read_audio(dir / "oracle.wav"),
@@ -332,12 +340,13 @@ TEST(Cluster, HostileTrafficChangesNothing) {
   std::atomic<bool> stop{false};
   std::size_t flooded = 0;
   std::thread attacker([&] { flooded = flood("tcp://127.0.0.1:" + std::to_string(port), g.adjacency[0][0], stop); });
-  const RunResult c =
-      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  const RunResult c = run_anc(
+      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
   stop = true;
   attacker.join();
   ASSERT_EQ(c.status, 0) << c.err;
-  const RunResult p = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
+  const RunResult p =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
   ASSERT_EQ(p.status, 0) << p.err;
   const Audio cl = read_audio(dir / "cluster.wav"), single = read_audio(dir / "single.wav");
   EXPECT_EQ(relative_rms(cl, single), 0.0);
@@ -363,15 +372,16 @@ TEST(Cluster, LatestWithLossyLateLinksCompletes) {
   write_text(dir / "c.toml", e3_config("f64", 16, base_port(7), "metropolis", 0.005, "",
                                        "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\n"));
   write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(8000));
-  const RunResult c =
-      run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  const RunResult c = run_anc(
+      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
   ASSERT_EQ(c.status, 0) << c.err;
   const Audio cl = read_audio(dir / "cluster.wav");
   ASSERT_EQ(cl.frames(), 8000u);
   for (double v : cl.samples) ASSERT_TRUE(std::isfinite(v));
   const std::string json = read_text(dir / "s.json");
   std::uint64_t dropped = 0;
-  for (std::size_t q = json.find("\"fault_dropped\": "); q != std::string::npos; q = json.find("\"fault_dropped\": ", q + 1))
+  for (std::size_t q = json.find("\"fault_dropped\": "); q != std::string::npos;
+       q = json.find("\"fault_dropped\": ", q + 1))
     dropped += std::stoull(json.substr(q + 17));
   EXPECT_GT(dropped, 0u);
 }

@@ -19,7 +19,7 @@
 #include "anc/io/config.hpp"
 #include "anc/io/toml_section.hpp"
 #ifdef ANC_TEST_LIVE_KEYS
-#include "live_config.hpp"
+#  include "live_config.hpp"
 #endif
 
 namespace {
@@ -64,8 +64,8 @@ TEST(ConfigDocs, EveryParserKeyIsDocumentedAndNoOther) {
     if (!doc.count(k)) undocumented.insert(k);
   for (const auto& k : doc)
     if (!parser.count(k)) unknown.insert(k);
-  EXPECT_TRUE(undocumented.empty()) << "keys the parser accepts but " << kPage << " does not document:"
-                                    << join(undocumented);
+  EXPECT_TRUE(undocumented.empty()) << "keys the parser accepts but " << kPage
+                                    << " does not document:" << join(undocumented);
   EXPECT_TRUE(unknown.empty()) << "keys " << kPage << " documents but the parser rejects:" << join(unknown);
 }
 

@@ -112,16 +112,22 @@ INSTANTIATE_TEST_SUITE_P(
         Case{"est_d2p0", Mode::estimation, 2, 0, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false},
         Case{"est_d2p1", Mode::estimation, 2, 1, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false},
         Case{"est_d3p2_slowrate", Mode::estimation, 3, 2, Update::slow_rate, 1, false, 0.0, Strategy::diffusion, false},
-        Case{"est_d3p1_combine3", Mode::estimation, 3, 1, Update::every_sample, 3, false, 0.0, Strategy::diffusion, false},
+        Case{"est_d3p1_combine3", Mode::estimation, 3, 1, Update::every_sample, 3, false, 0.0, Strategy::diffusion,
+             false},
         Case{"est_nlms_leak", Mode::estimation, 2, 1, Update::every_sample, 1, true, 0.05, Strategy::diffusion, false},
-        Case{"est_centralized", Mode::estimation, 2, 0, Update::every_sample, 1, false, 0.0, Strategy::centralized, false},
-        Case{"est_central_nlms", Mode::estimation, 3, 1, Update::slow_rate, 1, true, 0.01, Strategy::centralized, false},
-        Case{"est_separate_slow", Mode::estimation, 4, 3, Update::every_sample, 2, false, 0.0, Strategy::diffusion, true},
+        Case{"est_centralized", Mode::estimation, 2, 0, Update::every_sample, 1, false, 0.0, Strategy::centralized,
+             false},
+        Case{"est_central_nlms", Mode::estimation, 3, 1, Update::slow_rate, 1, true, 0.01, Strategy::centralized,
+             false},
+        Case{"est_separate_slow", Mode::estimation, 4, 3, Update::every_sample, 2, false, 0.0, Strategy::diffusion,
+             true},
         Case{"anc_d2p0", Mode::anc_offline, 2, 0, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false},
         Case{"anc_d3p2", Mode::anc_offline, 3, 2, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false},
-        Case{"anc_d2p1_slowrate_c2", Mode::anc_offline, 2, 1, Update::slow_rate, 2, false, 0.0, Strategy::diffusion, false},
+        Case{"anc_d2p1_slowrate_c2", Mode::anc_offline, 2, 1, Update::slow_rate, 2, false, 0.0, Strategy::diffusion,
+             false},
         Case{"anc_nlms_leak", Mode::anc_offline, 4, 2, Update::every_sample, 1, true, 0.02, Strategy::diffusion, false},
-        Case{"anc_centralized", Mode::anc_offline, 2, 1, Update::every_sample, 1, false, 0.0, Strategy::centralized, false},
+        Case{"anc_centralized", Mode::anc_offline, 2, 1, Update::every_sample, 1, false, 0.0, Strategy::centralized,
+             false},
         Case{"anc_d1", Mode::anc_offline, 1, 0, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false},
         Case{"live_d2p1", Mode::anc_live, 2, 1, Update::every_sample, 1, false, 0.0, Strategy::diffusion, false}),
     [](const ::testing::TestParamInfo<Case>& p) { return p.param.name; });
@@ -430,7 +436,8 @@ TEST(Control, NodeResetKeepsTheSlowScheduleOnGlobalTime) {
     const auto out = run_blocks(zeroed, xz, dz, frames, frames);
     for (std::size_t k = 0; k < c.nodes; ++k) {
       for (std::size_t t = n0; t < frames; ++t) {
-        ASSERT_EQ(e_reset[k * frames + t], out.e[k * frames + t]) << "reference=" << reference << " k=" << k << " t=" << t;
+        ASSERT_EQ(e_reset[k * frames + t], out.e[k * frames + t])
+            << "reference=" << reference << " k=" << k << " t=" << t;
       }
     }
   }

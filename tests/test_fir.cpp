@@ -7,8 +7,8 @@
 
 #include "anc/dsp/arena.hpp"
 #include "anc/dsp/fir.hpp"
-#include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/dsp/two_rate_regressor.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;

@@ -6,8 +6,8 @@
 
 #include <vector>
 
-#include "anc/dsp/two_rate_regressor.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/dsp/two_rate_regressor.hpp"
 #include "engine_harness.hpp"
 
 using namespace anc;
@@ -18,11 +18,14 @@ struct Naive {
   std::vector<double> x, b, s;
   std::size_t m1, m2, D, ph;
   double xat(long t) const { return t < 0 ? 0.0 : x[static_cast<std::size_t>(t)]; }
-  long m_of(long t) const { return t < static_cast<long>(ph) ? -1 : (t - static_cast<long>(ph)) / static_cast<long>(D); }
+  long m_of(long t) const {
+    return t < static_cast<long>(ph) ? -1 : (t - static_cast<long>(ph)) / static_cast<long>(D);
+  }
   double u(long m) const {
     if (m < 0) return 0.0;
     double acc = 0.0;
-    for (std::size_t i = 0; i < b.size(); ++i) acc += b[i] * xat(static_cast<long>(D) * m + static_cast<long>(ph) - static_cast<long>(i));
+    for (std::size_t i = 0; i < b.size(); ++i)
+      acc += b[i] * xat(static_cast<long>(D) * m + static_cast<long>(ph) - static_cast<long>(i));
     return acc;
   }
   double y(const std::vector<double>& w, const std::vector<double>& h, long t) const {
@@ -107,7 +110,8 @@ TEST(FilteredRegressorGradient, SlowRateFilteringIsNotTheGradient) {
     hp[i] = 1.0;
     const double g = nv.plant(w0, hp, n);
     double slow_filtered = 0.0;  // Σ_j s_j u(m(n) − i − j)
-    for (std::size_t j = 0; j < nv.s.size(); ++j) slow_filtered += nv.s[j] * nv.u(nv.m_of(n) - static_cast<long>(i + j));
+    for (std::size_t j = 0; j < nv.s.size(); ++j)
+      slow_filtered += nv.s[j] * nv.u(nv.m_of(n) - static_cast<long>(i + j));
     worst = std::max(worst, std::abs(g - slow_filtered));
   }
   EXPECT_GT(worst, 1e-3);

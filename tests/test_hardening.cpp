@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Issue 19 (hardening): the anc binary as a hostile but realistic user runs
+// Hardening: the anc binary as a hostile but realistic user runs
 // it. Each test is one class of failure found: a user's file destroyed, a
 // partial result left behind or a failed write reported as success, NaN
 // written, a WAV beyond 4 GiB, crashes on CLI numbers, unbounded inputs,
@@ -26,16 +26,20 @@ namespace {
 
 using namespace anc_test;
 
-std::string config_text(const std::string& extra_filter = "", const std::string& paths = "secondary = [0.9, 0.3, -0.1]\n",
+std::string config_text(const std::string& extra_filter = "",
+                        const std::string& paths = "secondary = [0.9, 0.3, -0.1]\n",
                         const std::string& audio = "block_size = 64\n") {
-  return "[audio]\n" + audio + "[network]\nnodes = 2\n[filter]\nfast_taps = 8\nslow_taps = 4\nmu_fast = 0.01\n"
-         "mu_slow = 0.01\n" + extra_filter + "[paths]\n" + paths;
+  return "[audio]\n" + audio +
+         "[network]\nnodes = 2\n[filter]\nfast_taps = 8\nslow_taps = 4\nmu_fast = 0.01\n"
+         "mu_slow = 0.01\n" +
+         extra_filter + "[paths]\n" + paths;
 }
 
 /// A 2-node input (x_1, x_2, d_1, d_2) of `frames` frames, float WAV.
 void write_input(const std::string& path, std::size_t frames = 4000, int subtype = SF_FORMAT_FLOAT) {
   std::vector<double> s(4 * frames);
-  for (std::size_t i = 0; i < s.size(); ++i) s[i] = 0.3 * std::sin(0.37 * static_cast<double>(i)) * ((i * 7919) % 13 < 6 ? 1 : -1);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    s[i] = 0.3 * std::sin(0.37 * static_cast<double>(i)) * ((i * 7919) % 13 < 6 ? 1 : -1);
   write_wav(path, 4, 16000, subtype, s);
 }
 
@@ -85,9 +89,9 @@ TEST(SameFile, OutputThatIsTheInputIsRefusedAndTheInputKept) {
 TEST(SameFile, AntiNoiseJsonAndConfigCollisionsAreRefused) {
   Files f;
   const std::string in_before = bytes_of(f.in), cfg_before = bytes_of(f.cfg);
-  const std::vector<std::vector<std::string>> cases = {
-      {"--anti-noise", f.in}, {"--json", f.in}, {"--json", f.out}, {"--anti-noise", f.out}, {"--anti-noise", f.cfg},
-      {"--json", f.cfg}};
+  const std::vector<std::vector<std::string>> cases = {{"--anti-noise", f.in},  {"--json", f.in},
+                                                       {"--json", f.out},       {"--anti-noise", f.out},
+                                                       {"--anti-noise", f.cfg}, {"--json", f.cfg}};
   for (const auto& c : cases) {
     const RunResult r = f.process(c);
     EXPECT_EQ(r.status, 1) << c[0] << " " << c[1];
@@ -110,7 +114,7 @@ TEST(SameFile, DevicesAndFifosAreNeverReplaced) {
     EXPECT_EQ(r.status, 1) << dest;
     EXPECT_NE(r.err.find("refusing"), std::string::npos) << r.err;
   }
-  struct stat st {};
+  struct stat st{};
   ASSERT_EQ(::stat("/dev/null", &st), 0);
   EXPECT_TRUE(S_ISCHR(st.st_mode));
   ASSERT_EQ(::stat(fifo.c_str(), &st), 0);
@@ -156,7 +160,7 @@ TEST(AllOrNothing, WriteErrorOnAnOutputFileIsExitOneAndNothingLeft) {
   Files f("", 0);
   write_text(f.cfg, config_text());
   write_input(f.in, 200000);  // 3.2 MB in, 1.6 MB of float residual out
-  struct rlimit old {};
+  struct rlimit old{};
   ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
   void (*old_handler)(int) = ::signal(SIGXFSZ, SIG_IGN);  // inherited: write() fails with EFBIG
   struct rlimit small = old;
@@ -197,8 +201,9 @@ TEST(NoNanOut, WriterTurnsNonFiniteSamplesIntoZerosAndCountsThem) {
   ScratchDir dir;
   for (const int sub : {SF_FORMAT_FLOAT, SF_FORMAT_PCM_16}) {
     const std::string path = dir / (sub == SF_FORMAT_FLOAT ? "f.wav" : "i.wav");
-    std::vector<float> planar = {0.5f, std::numeric_limits<float>::quiet_NaN(), -0.25f,
-                                 std::numeric_limits<float>::infinity(), 0.125f, -std::numeric_limits<float>::infinity()};
+    std::vector<float> planar = {0.5f,   std::numeric_limits<float>::quiet_NaN(),
+                                 -0.25f, std::numeric_limits<float>::infinity(),
+                                 0.125f, -std::numeric_limits<float>::infinity()};
     anc::io::SoundWriter w(path, 2, 16000, SF_FORMAT_WAV | sub);
     w.write(planar.data(), 3, 3);  // channel 0: 0.5, NaN, -0.25; channel 1: Inf, 0.125, -Inf
     EXPECT_EQ(w.nonfinite(0), 1u);
@@ -252,9 +257,12 @@ TEST(Rf64, Rf64WriterOfASmallFileGivesAPlainWav) {
 TEST(CliNumbers, NonFiniteAndHugeNumbersAreUsageErrors) {
   ScratchDir dir;
   const std::vector<std::vector<std::string>> cases = {
-      {"demo", "--seconds", "nan", "--out", dir / "d"},   {"demo", "--seconds", "inf", "--out", dir / "d"},
-      {"demo", "--seconds", "1e12", "--out", dir / "d"},  {"demo", "--seconds", "-1", "--out", dir / "d"},
-      {"bench", "--seconds", "nan"},                       {"bench", "--seconds", "1e400"},
+      {"demo", "--seconds", "nan", "--out", dir / "d"},
+      {"demo", "--seconds", "inf", "--out", dir / "d"},
+      {"demo", "--seconds", "1e12", "--out", dir / "d"},
+      {"demo", "--seconds", "-1", "--out", dir / "d"},
+      {"bench", "--seconds", "nan"},
+      {"bench", "--seconds", "1e400"},
       {"experiment", "e1-topology", "--out", dir / "e", "--threads", "100000"}};
   for (const auto& c : cases) {
     const RunResult r = run_anc(c, dir);

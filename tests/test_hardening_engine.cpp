@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// Issue 19 (hardening), the engine's and simulator's part: a burst of
+// Hardening, the engine's and simulator's part: a burst of
 // non-finite input is one watchdog reset per block and node, not one per
 // sample; a worker thread that cannot be created does not abort.
 #include <gtest/gtest.h>
@@ -95,7 +95,7 @@ TEST(ExperimentThreads, WorkerThatCannotStartIsNotACrash) {
     for (std::string line; std::getline(status, line);)
       if (line.rfind("VmSize:", 0) == 0) vm_kb = std::stol(line.substr(7));
     const rlim_t cap = static_cast<rlim_t>(vm_kb + 24 * 1024) * 1024;  // room for ~2 thread stacks
-    const struct rlimit rl {cap, cap};
+    const struct rlimit rl{cap, cap};
     if (vm_kb == 0 || ::setrlimit(RLIMIT_AS, &rl) != 0) ::_exit(4);
     const std::size_t trials = 64;
     const auto mean = experiment::mean_over_trials(

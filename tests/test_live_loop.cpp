@@ -17,8 +17,8 @@
 #include <initializer_list>
 #include <vector>
 
-#include "anc/engine/engine.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/engine/engine.hpp"
 #include "anc/sim/room.hpp"
 #include "anc/sim/scenario.hpp"
 #include "live_common.hpp"
@@ -63,7 +63,8 @@ std::vector<double> rotated_model(const Room& room, std::size_t taps, double deg
   std::vector<double> out(taps);
   for (std::size_t i = 0; i < taps; ++i) {
     double v = H[0].real() + H[n / 2].real() * ((i % 2) ? -1.0 : 1.0);
-    for (std::size_t f = 1; f < n / 2; ++f) v += 2.0 * (H[f] * std::polar(1.0, 2.0 * kPi * double(f * i) / double(n))).real();
+    for (std::size_t f = 1; f < n / 2; ++f)
+      v += 2.0 * (H[f] * std::polar(1.0, 2.0 * kPi * double(f * i) / double(n))).real();
     out[i] = v / double(n);
   }
   return out;
@@ -125,8 +126,10 @@ LoopResult run_loop(double model_deg, double mu, double seconds, const cli::Supe
       TelemetryRecord tr;
       while (engine.telemetry().try_pop(tr)) {
         if (tr.kind != TelemetryRecord::Kind::node_block) continue;
-        if (b < 2 * second) ref[tr.node] += tr.error_power;
-        else sup.add(tr.node, tr.error_power);
+        if (b < 2 * second)
+          ref[tr.node] += tr.error_power;
+        else
+          sup.add(tr.node, tr.error_power);
       }
       switch (sup.poll(t)) {
         case cli::LiveSupervisor::Action::stop_and_reset:
@@ -138,8 +141,11 @@ LoopResult run_loop(double model_deg, double mu, double seconds, const cli::Supe
           (void)engine.control().try_push({ControlMessage::Kind::set_mu_slow, -1, sup.mu_slow()});
           (void)engine.control().try_push({ControlMessage::Kind::bypass_off, -1, 0.0});
           break;
-        case cli::LiveSupervisor::Action::give_up: res.gave_up = true; break;
-        case cli::LiveSupervisor::Action::none: break;
+        case cli::LiveSupervisor::Action::give_up:
+          res.gave_up = true;
+          break;
+        case cli::LiveSupervisor::Action::none:
+          break;
       }
     }
     if (b >= tail_from)
@@ -213,7 +219,7 @@ TEST(LiveSupervisor, StateMachine) {
   sup.start(1.0, {1.0, 2.0});
   double t = 1.0;
   const auto feed = [&](double p0, double p1, double until) { return run_until(sup, t, until, {p0, p1}); };
-  EXPECT_EQ(feed(0.1, 7.0, 3.0), A::none);  // node 2 at +5.4 dB: below the threshold
+  EXPECT_EQ(feed(0.1, 7.0, 3.0), A::none);            // node 2 at +5.4 dB: below the threshold
   EXPECT_EQ(feed(0.1, 9.0, 4.0), A::stop_and_reset);  // +6.5 dB
   EXPECT_EQ(sup.diverged_node(), 1);
   EXPECT_DOUBLE_EQ(sup.mu_fast(), 0.02);
@@ -221,7 +227,7 @@ TEST(LiveSupervisor, StateMachine) {
   const double stopped = t;
   EXPECT_EQ(feed(100.0, 100.0, 10.0), A::resume);  // ignored while flushing
   EXPECT_NEAR(t - stopped, 0.2, 0.005);
-  sup.set_mu(0.08, 0.08);  // a key press: later back-offs start there
+  sup.set_mu(0.08, 0.08);                              // a key press: later back-offs start there
   EXPECT_EQ(feed(5.0, 1.0, 10.0), A::stop_and_reset);  // node 1 at +7 dB
   EXPECT_EQ(sup.diverged_node(), 0);
   EXPECT_DOUBLE_EQ(sup.mu_fast(), 0.04);
@@ -283,9 +289,9 @@ TEST(LiveSummary, TailWithAndWithoutTheXrunRows) {
   std::vector<double> t(10);
   for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.1 * static_cast<double>(i);
   const double from = t[5];
-  rows[2] = {5.0, 5.0};  // before the tail: ignored
-  rows[7] = {1.0, 2.0};  // the glitch of an xrun ...
-  rows[9] = {0.04, 0.08};  // after it: stays
+  rows[2] = {5.0, 5.0};                                                     // before the tail: ignored
+  rows[7] = {1.0, 2.0};                                                     // the glitch of an xrun ...
+  rows[9] = {0.04, 0.08};                                                   // after it: stays
   const std::vector<std::uint64_t> xruns = {1, 1, 1, 1, 1, 1, 1, 1, 2, 2};  // ... counted in row 8
   const std::vector<double> ref = {1.0, 2.0};
 

@@ -52,9 +52,9 @@ TEST(Memory, PeakRssDoesNotGrowWithFileLength) {
   for (int i = 0; i < 2; ++i) {
     const std::size_t frames = minutes[i] * 60 * kRate;
     write_noise_wav(dir / "in.wav", frames);
-    const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--quiet",
-                                 "--json", dir / "s.json"},
-                                dir);
+    const RunResult r = run_anc(
+        {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--quiet", "--json", dir / "s.json"},
+        dir);
     ASSERT_EQ(r.status, 0) << r.err;
     EXPECT_NE(read_text(dir / "s.json").find("\"frames\": " + std::to_string(frames) + ","), std::string::npos);
     rss[i] = r.max_rss_kb;

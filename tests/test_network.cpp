@@ -17,16 +17,22 @@ bool adjacent(const Graph& g, std::size_t a, std::size_t b) {
 }
 
 std::vector<Graph> sample_graphs() {
-  return {make_ring(7), make_line(5), make_star(6), make_full(4), make_geometric(20, 0.3, 1),
-          make_geometric(10, 0.45, 7), make_explicit(4, {{0, 1}, {1, 2}, {1, 3}}), make_ring(1)};
+  return {make_ring(7),
+          make_line(5),
+          make_star(6),
+          make_full(4),
+          make_geometric(20, 0.3, 1),
+          make_geometric(10, 0.45, 7),
+          make_explicit(4, {{0, 1}, {1, 2}, {1, 3}}),
+          make_ring(1)};
 }
 
 }  // namespace
 
 TEST(Combination, ColumnsSumToOneNonNegativeAndZeroOffTheGraph) {
   for (const Graph& g : sample_graphs())
-    for (Combination rule : {Combination::metropolis, Combination::uniform, Combination::relative_degree,
-                             Combination::none}) {
+    for (Combination rule :
+         {Combination::metropolis, Combination::uniform, Combination::relative_degree, Combination::none}) {
       const CombinationMatrix c = combination_matrix(g, rule);
       for (std::size_t k = 0; k < g.nodes; ++k) {
         double sum = 0.0;

@@ -5,11 +5,11 @@
 // The output must equal the engine run directly on the same samples.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
 #include <cmath>
 #include <filesystem>
 #include <random>
 #include <string>
-#include <unistd.h>
 
 #include "anc/engine/engine.hpp"
 #include "anc/io/config.hpp"
@@ -34,7 +34,8 @@ TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
   for (double& v : x) v = g(rng);
   const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
   {
-    anc::io::SoundWriter w(in, n, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, n, 16000));
+    anc::io::SoundWriter w(
+        in, n, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, n, 16000));
     w.write(x.data(), frames, frames);
     w.commit();
   }

@@ -65,10 +65,9 @@ TEST_P(FrameCount, OutputHasExactlyTheInputFrames) {
   ScratchDir dir;
   write_text(dir / "c.toml", config_text(2));
   write_wav(dir / "in.wav", 4, 16000, SF_FORMAT_FLOAT, make_signals(2, frames, 1));
-  const RunResult r =
-      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise", dir / "y.wav",
-               "--quiet", "--json", dir / "s.json"},
-              dir);
+  const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
+                               dir / "y.wav", "--quiet", "--json", dir / "s.json"},
+                              dir);
   ASSERT_EQ(r.status, 0) << r.err;
   const Audio e = read_audio(dir / "out.wav");
   const Audio y = read_audio(dir / "y.wav");
@@ -237,12 +236,13 @@ TEST(Process, FlacAndAiffInAndOut) {
     ASSERT_EQ(e.frames(), frames);
     std::size_t mismatches = 0;
     for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t t = 0; t < frames; ++t) mismatches += e.at(t, static_cast<int>(k)) != in.at(t, static_cast<int>(n + k));
+      for (std::size_t t = 0; t < frames; ++t)
+        mismatches += e.at(t, static_cast<int>(k)) != in.at(t, static_cast<int>(n + k));
     EXPECT_EQ(mismatches, 0u) << name;
   }
   // FLAC cannot hold 32-bit float: a clear error, nothing written.
-  const RunResult r = run_anc(
-      {"process", "--config", dir / "c.toml", dir / "in.flac", dir / "f.flac", "--format", "float"}, dir);
+  const RunResult r =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.flac", dir / "f.flac", "--format", "float"}, dir);
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("f.flac: this container cannot hold"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "f.flac"));
@@ -270,8 +270,8 @@ struct BadInput : ::testing::Test {
     write_wav(dir / "in.wav", 4, 16000, SF_FORMAT_FLOAT, make_signals(2, 1000, 6));
   }
   std::vector<std::string> args(const std::string& in = "in.wav", const std::string& cfg = "c.toml") const {
-    return {"process", "--config", dir / cfg, dir / in, dir / "out.wav", "--anti-noise", dir / "y.wav",
-            "--json", dir / "s.json"};
+    return {"process",      "--config",    dir / cfg, dir / in,      dir / "out.wav",
+            "--anti-noise", dir / "y.wav", "--json",  dir / "s.json"};
   }
 };
 
@@ -335,9 +335,9 @@ TEST_F(BadInput, DisconnectedExplicitGraph) {
 }
 
 TEST_F(BadInput, AntiNoiseSameAsOutput) {
-  expect_rejected(dir, {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
-                        dir / "out.wav"},
-                  "out.wav (anti-noise output): is the same file as");
+  expect_rejected(
+      dir, {"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise", dir / "out.wav"},
+      "out.wav (anti-noise output): is the same file as");
 }
 
 TEST_F(BadInput, OutputFolderMissing) {
@@ -386,9 +386,11 @@ INSTANTIATE_TEST_SUITE_P(
         OutOfRange{"nodes_0", "nodes = 2", "nodes = 0", "network.nodes must be >= 1"},
         OutOfRange{"radius_0", "nodes = 2", "nodes = 2\ntopology = \"geometric\"\nradius = -0.5",
                    "network.radius must be > 0"},
-        OutOfRange{"combine_every_0", "nodes = 2", "nodes = 2\ncombine_every = 0", "network.combine_every must be >= 1"},
+        OutOfRange{"combine_every_0", "nodes = 2", "nodes = 2\ncombine_every = 0",
+                   "network.combine_every must be >= 1"},
         OutOfRange{"epsilon_0", "mu_fast = 0.01", "mu_fast = 0.01\nepsilon = 0", "filter.epsilon must be > 0"},
-        OutOfRange{"leakage_negative", "mu_fast = 0.01", "mu_fast = 0.01\nleakage = -0.1", "filter.leakage must be >= 0"},
+        OutOfRange{"leakage_negative", "mu_fast = 0.01", "mu_fast = 0.01\nleakage = -0.1",
+                   "filter.leakage must be >= 0"},
         OutOfRange{"post_shift_8", "mu_fast = 0.01", "mu_fast = 0.01\npost_shift = 8",
                    "filter.post_shift must be in 0..7"},
         OutOfRange{"edge_index", "nodes = 2", "nodes = 2\ntopology = \"explicit\"\nedges = [[0, 2]]",

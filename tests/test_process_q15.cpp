@@ -23,10 +23,10 @@
 #include <vector>
 
 #include "anc/dsp/q15.hpp"
-#include "anc/engine/engine_q15.hpp"
 #include "anc/dsp/random.hpp"
-#include "anc/sim/scenario.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/io/config.hpp"
+#include "anc/sim/scenario.hpp"
 #include "anc_cli.hpp"
 
 namespace {
@@ -239,21 +239,21 @@ TEST(ProcessQ15, PrimaryPathSynthesizesDInQ15) {
 TEST(ProcessQ15, OtherFormatsAreConvertedAtTheReaderAndWriter) {
   ScratchDir dir;
   const std::size_t frames = 200;
-  write_text(dir / "c.toml", "[network]\nnodes = 1\n[filter]\nkernel = \"q15\"\nmu_fast = 0\nmu_slow = 0\n"
-                             "[paths]\nsecondary = [0.5]\n");
+  write_text(dir / "c.toml",
+             "[network]\nnodes = 1\n[filter]\nkernel = \"q15\"\nmu_fast = 0\nmu_slow = 0\n"
+             "[paths]\nsecondary = [0.5]\n");
   // Float input: d holds values beyond full scale (clipped and counted) and
   // values between LSBs (rounded to nearest).
   std::vector<double> sig(2 * frames, 0.0);
   for (std::size_t t = 0; t < frames; ++t) sig[frames + t] = (static_cast<double>(t) - 100.0) * 0.00731;
   sig[frames + 3] = 1.5;
   sig[frames + 4] = -2.0;
-  sig[frames + 5] = 1.0;                    // full scale: saturates to 32767, not counted
-  sig[frames + 6] = 3.4 / 32768.0;          // rounds to 3
-  sig[frames + 7] = -3.6 / 32768.0;         // rounds to −4
+  sig[frames + 5] = 1.0;             // full scale: saturates to 32767, not counted
+  sig[frames + 6] = 3.4 / 32768.0;   // rounds to 3
+  sig[frames + 7] = -3.6 / 32768.0;  // rounds to −4
   write_wav(dir / "in.wav", 2, 16000, SF_FORMAT_FLOAT, sig);
-  const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--json",
-                               dir / "s.json"},
-                              dir);
+  const RunResult r =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--json", dir / "s.json"}, dir);
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(json_value(read_text(dir / "s.json"), "clipped_input"), 2.0);
   EXPECT_NE(r.err.find("2 input sample(s) beyond full scale were clipped converting to int16"), std::string::npos)
@@ -274,11 +274,11 @@ TEST(ProcessQ15, OtherFormatsAreConvertedAtTheReaderAndWriter) {
   EXPECT_EQ(e.at(3, 0) * 32768.0, 32767.0);
   EXPECT_EQ(e.at(4, 0) * 32768.0, -32768.0);
   // PCM24 output of the same: int16 · 2^8 exactly.
-  ASSERT_EQ(run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "o24.wav", "--format", "pcm24",
-                     "--quiet"},
-                    dir)
-                .status,
-            0);
+  ASSERT_EQ(
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "o24.wav", "--format", "pcm24", "--quiet"},
+              dir)
+          .status,
+      0);
   const Audio e24 = read_audio(dir / "o24.wav");
   ASSERT_EQ(e24.format & SF_FORMAT_SUBMASK, SF_FORMAT_PCM_24);
   for (std::size_t t = 0; t < frames; ++t) ASSERT_EQ(e24.at(t, 0), e.at(t, 0)) << t;
@@ -370,7 +370,8 @@ TEST(ProcessQ15Bad, TapThatDoesNotFitQ15NamesTheKey) {
   std::string text = q15_config(2);
   text.replace(text.find("secondary = [0.9, 0.3, -0.1]"), 28, "secondary = [0.9, 1.3, -0.1]");
   expect_rejected(dir, text, "c.toml: paths.secondary: tap 1 (1.300000) does not fit Q15");
-  std::string prim = "[network]\nnodes = 2\n[filter]\nkernel = \"q15\"\n[paths]\nsecondary = [0.5]\nprimary = [0.5, 1.0]\n";
+  std::string prim =
+      "[network]\nnodes = 2\n[filter]\nkernel = \"q15\"\n[paths]\nsecondary = [0.5]\nprimary = [0.5, 1.0]\n";
   write_text(dir / "p.toml", prim);
   write_wav16(dir / "x.wav", 2, 16000, I16(2 * 100, 0));
   const auto before = dir.entries();

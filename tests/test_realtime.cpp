@@ -119,9 +119,7 @@ TEST(Realtime, ProcessNeverAllocatesFloat) {
   EXPECT_EQ(allocations_during_process<float>(Mode::anc_live), 0);
 }
 
-TEST(Realtime, ProcessNeverAllocatesDouble) {
-  EXPECT_EQ(allocations_during_process<double>(Mode::anc_offline), 0);
-}
+TEST(Realtime, ProcessNeverAllocatesDouble) { EXPECT_EQ(allocations_during_process<double>(Mode::anc_offline), 0); }
 
 TEST(Realtime, TapLanesLayoutNeverAllocates) {
   for (Mode m : {Mode::anc_offline, Mode::estimation, Mode::anc_live}) {

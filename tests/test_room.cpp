@@ -277,7 +277,7 @@ TEST(PathIdentifier, ConvergesToTheDelayedSecondaryPath) {
     ref2 += ref * ref;
   }
   EXPECT_LT(10.0 * std::log10(err2 / ref2), -30.0);  // misalignment
-  EXPECT_LT(id.residual_db(0), -10.0);  // averaged over the whole run, convergence included
+  EXPECT_LT(id.residual_db(0), -10.0);               // averaged over the whole run, convergence included
   // Finished: the probe stops.
   id.process(std::span<const float* const>(ep, 1), std::span<float* const>(yp, 1), B);
   for (float v : y) EXPECT_EQ(v, 0.f);

@@ -36,9 +36,9 @@
 #include <string>
 #include <vector>
 
+#include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/dsp/random.hpp"
 #include "layout_policy.hpp"  // engine/src: the internal layout policy
 
 using namespace anc;
@@ -103,7 +103,7 @@ struct RunOut {
 
 template <class T>
 RunOut<T> run(const EngineConfig& c, const std::vector<T>& x, const std::vector<T>& d, const std::vector<T>& s,
-           std::size_t frames, const std::vector<std::size_t>& blocks) {
+              std::size_t frames, const std::vector<std::size_t>& blocks) {
   Engine<T> engine(c);
   RunOut<T> r;
   const std::size_t n = c.nodes;
@@ -211,7 +211,8 @@ void check_case(const Case& cs) {
   for (auto& v : d) v = static_cast<T>(0.7 * rng.gaussian());
   for (auto& v : s) v = static_cast<T>(0.7 * rng.gaussian());
   if (cs.nan_inputs) {
-    // At instants n with (n − δ) mod Δ == 0 (see docs/performance.md, "Known differences from the reference path", on the decimator phase after a reset).
+    // At instants n with (n − δ) mod Δ == 0 (see docs/performance.md, "Known differences from the reference path", on
+    // the decimator phase after a reset).
     x[2 * frames + 400] = std::numeric_limits<T>::quiet_NaN();
     d[0 * frames + 600] = std::numeric_limits<T>::infinity();
     if (cs.separate_slow) s[(c.nodes - 1) * frames + 800] = -std::numeric_limits<T>::infinity();
@@ -228,92 +229,91 @@ void check_case(const Case& cs) {
   std::size_t split_checks = 0;
   using Layout = EngineConfig::Layout;
   for (Layout layout : {Layout::node_lanes, Layout::tap_lanes})
-  for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
-    for (bool exact : {true, false}) {
-      if (layout == Layout::tap_lanes && exact) continue;  // the node-major layout has no exact variant
-      c.reference = false;
-      c.simd = simd;
-      c.bit_exact = exact;
-      c.layout = layout;
-      Engine<T> probe(c);
-      const std::string variant = probe.kernel_name();
-      if (layout == Layout::tap_lanes) {
-        // Diffusion runs node-major; centralized falls back to the SoA layout (tested above).
-        ASSERT_EQ(variant.rfind(cs.strategy == Strategy::diffusion ? "taps-" : "soa-", 0), 0u) << variant;
-        if (cs.strategy != Strategy::diffusion) continue;
-      }
-      std::vector<RunOut<T>> opts;
-      for (std::size_t b = 0; b < splits.size(); ++b) {
-        const std::vector<std::size_t>& blocks = splits[b];
-        const RunOut<T>& ref = refs[b];
-        opts.push_back(run(c, x, d, s, frames, blocks));
-        const RunOut<T>& opt = opts.back();
-        SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
+    for (auto simd : {EngineConfig::Simd::generic, EngineConfig::Simd::avx2, EngineConfig::Simd::best})
+      for (bool exact : {true, false}) {
+        if (layout == Layout::tap_lanes && exact) continue;  // the node-major layout has no exact variant
+        c.reference = false;
+        c.simd = simd;
+        c.bit_exact = exact;
+        c.layout = layout;
+        Engine<T> probe(c);
+        const std::string variant = probe.kernel_name();
+        if (layout == Layout::tap_lanes) {
+          // Diffusion runs node-major; centralized falls back to the SoA layout (tested above).
+          ASSERT_EQ(variant.rfind(cs.strategy == Strategy::diffusion ? "taps-" : "soa-", 0), 0u) << variant;
+          if (cs.strategy != Strategy::diffusion) continue;
+        }
+        std::vector<RunOut<T>> opts;
+        for (std::size_t b = 0; b < splits.size(); ++b) {
+          const std::vector<std::size_t>& blocks = splits[b];
+          const RunOut<T>& ref = refs[b];
+          opts.push_back(run(c, x, d, s, frames, blocks));
+          const RunOut<T>& opt = opts.back();
+          SCOPED_TRACE(cs.name + " " + variant + " first block " + std::to_string(blocks[0]));
 #ifdef ANC_TEST_SOA_EXACT
-        const bool identical = exact;  // portable build: the exact variant is the reference bit for bit
+          const bool identical = exact;  // portable build: the exact variant is the reference bit for bit
 #else
-        const bool identical = false;  // ANC_NATIVE: the reference itself may be contracted
+          const bool identical = false;  // ANC_NATIVE: the reference itself may be contracted
 #endif
-        if (chaotic && !identical) {
-          ASSERT_GT(trip0, 10u);
-          ASSERT_LT(trip0, frames);
-          EXPECT_LE(prefix_diff(ref.e, opt.e, c.nodes, frames, trip0), tol);
-          EXPECT_LE(prefix_diff(ref.y, opt.y, c.nodes, frames, trip0), tol);
-          std::uint32_t total = 0;
-          for (auto r : opt.resets) total += r;
-          EXPECT_GT(total, 0u);
+          if (chaotic && !identical) {
+            ASSERT_GT(trip0, 10u);
+            ASSERT_LT(trip0, frames);
+            EXPECT_LE(prefix_diff(ref.e, opt.e, c.nodes, frames, trip0), tol);
+            EXPECT_LE(prefix_diff(ref.y, opt.y, c.nodes, frames, trip0), tol);
+            std::uint32_t total = 0;
+            for (auto r : opt.resets) total += r;
+            EXPECT_GT(total, 0u);
+            for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
+            for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+            if (same(refs[0], ref)) {
+              EXPECT_TRUE(same(opts[0], opt)) << "block split changes the " << variant << " result";
+            }
+            continue;
+          }
+          ASSERT_EQ(ref.resets, opt.resets);
+          ASSERT_EQ(ref.divergences, opt.divergences);
+          if (!opt.telemetry.empty()) {
+            ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
+          }
+#ifdef ANC_TEST_SOA_EXACT
+          if (exact) {
+            for (std::size_t i = 0; i < ref.e.size(); ++i)
+              if (ref.e[i] != opt.e[i]) {
+                ADD_FAILURE() << "first difference at node " << i / frames << " frame " << i % frames << ": "
+                              << ref.e[i] << " vs " << opt.e[i] << " (max relative " << max_rel_diff(ref.e, opt.e)
+                              << ")";
+                break;
+              }
+            EXPECT_TRUE(ref.e == opt.e);
+            EXPECT_TRUE(ref.y == opt.y);
+            EXPECT_TRUE(ref.w == opt.w);
+            EXPECT_TRUE(ref.h == opt.h);
+            for (std::size_t i = 0; i < opt.telemetry.size(); ++i) {  // same split: the block sums agree
+              EXPECT_EQ(ref.telemetry[i].error_power, opt.telemetry[i].error_power);
+              EXPECT_EQ(ref.telemetry[i].weight_norm, opt.telemetry[i].weight_norm);
+            }
+          }
+#endif
+          const double de = max_diff_over_rms(ref.e, opt.e), dy = max_diff_over_rms(ref.y, opt.y),
+                       dw = max_diff_over_rms(ref.w, opt.w), dh = max_diff_over_rms(ref.h, opt.h);
+          EXPECT_LE(de, tol);
+          EXPECT_LE(dy, tol);
+          EXPECT_LE(dw, tol);
+          EXPECT_LE(dh, tol);
+          if (!exact) worst = std::max({worst, de, dy, dw, dh});
           for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
           for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
+          // Block-split invariance of the SoA path itself.
           if (same(refs[0], ref)) {
             EXPECT_TRUE(same(opts[0], opt)) << "block split changes the " << variant << " result";
+            ++split_checks;
           }
-          continue;
-        }
-        ASSERT_EQ(ref.resets, opt.resets);
-        ASSERT_EQ(ref.divergences, opt.divergences);
-        if (!opt.telemetry.empty()) {
-          ASSERT_EQ(ref.telemetry.size(), opt.telemetry.size());
-        }
-#ifdef ANC_TEST_SOA_EXACT
-        if (exact) {
-          for (std::size_t i = 0; i < ref.e.size(); ++i)
-            if (ref.e[i] != opt.e[i]) {
-              ADD_FAILURE() << "first difference at node " << i / frames << " frame " << i % frames << ": "
-                            << ref.e[i] << " vs " << opt.e[i] << " (max relative " << max_rel_diff(ref.e, opt.e)
-                            << ")";
-              break;
-            }
-          EXPECT_TRUE(ref.e == opt.e);
-          EXPECT_TRUE(ref.y == opt.y);
-          EXPECT_TRUE(ref.w == opt.w);
-          EXPECT_TRUE(ref.h == opt.h);
-          for (std::size_t i = 0; i < opt.telemetry.size(); ++i) {  // same split: the block sums agree
-            EXPECT_EQ(ref.telemetry[i].error_power, opt.telemetry[i].error_power);
-            EXPECT_EQ(ref.telemetry[i].weight_norm, opt.telemetry[i].weight_norm);
-          }
-        }
-#endif
-        const double de = max_diff_over_rms(ref.e, opt.e), dy = max_diff_over_rms(ref.y, opt.y),
-                     dw = max_diff_over_rms(ref.w, opt.w), dh = max_diff_over_rms(ref.h, opt.h);
-        EXPECT_LE(de, tol);
-        EXPECT_LE(dy, tol);
-        EXPECT_LE(dw, tol);
-        EXPECT_LE(dh, tol);
-        if (!exact) worst = std::max({worst, de, dy, dw, dh});
-        for (T v : opt.e) ASSERT_TRUE(std::isfinite(v));
-        for (T v : opt.y) ASSERT_TRUE(std::isfinite(v));
-        // Block-split invariance of the SoA path itself.
-        if (same(refs[0], ref)) {
-          EXPECT_TRUE(same(opts[0], opt)) << "block split changes the " << variant << " result";
-          ++split_checks;
         }
       }
-    }
   if (!chaotic) {
     EXPECT_GT(split_checks, 0u);  // the invariance check must not be vacuous
   }
-  std::printf("%s: fast variants, max |opt - ref| / RMS(ref) = %.2e (tolerance %.0e)\n", cs.name.c_str(), worst,
-              tol);
+  std::printf("%s: fast variants, max |opt - ref| / RMS(ref) = %.2e (tolerance %.0e)\n", cs.name.c_str(), worst, tol);
 }
 
 std::vector<Case> cases() {
@@ -372,7 +372,8 @@ std::vector<Case> cases() {
     add(nan);
     Case nanc = nan;
     // Δ = 1: a centralized trip resets nodes already stepped in that sample,
-    // which shifts the reference's per-node decimator phase (docs/performance.md, "Known differences from the reference path").
+    // which shifts the reference's per-node decimator phase (docs/performance.md, "Known differences from the reference
+    // path").
     nanc.strategy = Strategy::centralized, nanc.decimation = 1, nanc.name = mn + "_nan_inputs_central";
     add(nanc);
   }

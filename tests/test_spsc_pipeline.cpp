@@ -121,13 +121,14 @@ TEST(StreamPipeline, RunsTwiceOnTheSameBlocks) {
   anc::StreamPipeline<float> pipe({1, 1, 8, 2});
   for (int rep = 0; rep < 2; ++rep) {
     std::size_t left = 100, got = 0;
-    pipe.run([&](anc::PipelineBlock<float>&) {
-               const std::size_t n = std::min<std::size_t>(left, 8);
-               left -= n;
-               return n;
-             },
-             [](anc::PipelineBlock<float>&) {}, [&](const anc::PipelineBlock<float>& b) { got += b.frames; },
-             [](std::uint64_t) {});
+    pipe.run(
+        [&](anc::PipelineBlock<float>&) {
+          const std::size_t n = std::min<std::size_t>(left, 8);
+          left -= n;
+          return n;
+        },
+        [](anc::PipelineBlock<float>&) {}, [&](const anc::PipelineBlock<float>& b) { got += b.frames; },
+        [](std::uint64_t) {});
     EXPECT_EQ(got, 100u);
   }
 }
@@ -140,9 +141,13 @@ TEST(StreamPipeline, AnErrorInAnyStageStopsAllAndIsRethrown) {
       if (s == stage && ++blocks == 50) throw std::runtime_error("stage " + std::to_string(s));
     };
     try {
-      pipe.run([&](anc::PipelineBlock<float>&) { boom(0); return std::size_t{4}; },  // endless stream
-               [&](anc::PipelineBlock<float>&) { boom(1); }, [&](const anc::PipelineBlock<float>&) { boom(2); },
-               [](std::uint64_t) {});
+      pipe.run(
+          [&](anc::PipelineBlock<float>&) {
+            boom(0);
+            return std::size_t{4};
+          },  // endless stream
+          [&](anc::PipelineBlock<float>&) { boom(1); }, [&](const anc::PipelineBlock<float>&) { boom(2); },
+          [](std::uint64_t) {});
       ADD_FAILURE() << "no exception from stage " << stage;
     } catch (const std::runtime_error& e) {
       EXPECT_EQ(std::string(e.what()), "stage " + std::to_string(stage));

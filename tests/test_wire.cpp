@@ -167,9 +167,9 @@ TEST(Wire, NonFinitePayloadsAreRejected) {
 
 TEST(Wire, SendersAndTargetsAreChecked) {
   std::vector<double> out;
-  EXPECT_EQ(decode_d(estimate(2, 9, kValues), expect_for(0), out), Reject::unknown_sender);   // no neighbour
-  EXPECT_EQ(decode_d(estimate(7, 9, kValues), expect_for(0), out), Reject::unknown_sender);   // no such node
-  EXPECT_EQ(decode_d(estimate(0, 9, kValues), expect_for(0), out), Reject::unknown_sender);   // itself
+  EXPECT_EQ(decode_d(estimate(2, 9, kValues), expect_for(0), out), Reject::unknown_sender);  // no neighbour
+  EXPECT_EQ(decode_d(estimate(7, 9, kValues), expect_for(0), out), Reject::unknown_sender);  // no such node
+  EXPECT_EQ(decode_d(estimate(0, 9, kValues), expect_for(0), out), Reject::unknown_sender);  // itself
   auto other = estimate(1, 9, kValues);
   const std::uint32_t target = 3;
   std::memcpy(other.data() + 12, &target, 4);

@@ -28,7 +28,6 @@
 
 namespace anc::detail {
 
-
 template <class T>
 class Backend {
  public:

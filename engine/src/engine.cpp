@@ -102,9 +102,7 @@ struct Engine<T>::State {
   }
 
   /// ‖w_k‖² + ‖h_k‖² in T.
-  T weight_energy(std::size_t k) const noexcept {
-    return energy_valid ? energy[k] : backend->weight_energy(k);
-  }
+  T weight_energy(std::size_t k) const noexcept { return energy_valid ? energy[k] : backend->weight_energy(k); }
 
   static void trip_thunk(void* self, std::size_t k) noexcept { static_cast<State*>(self)->trip(k); }
 
@@ -205,9 +203,12 @@ Engine<T>::Engine(const EngineConfig& config) {
 
 std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept {
   switch (detail::resolve_simd(simd)) {
-    case EngineConfig::Simd::avx512: return 64;
-    case EngineConfig::Simd::avx2: return 32;
-    default: return 0;
+    case EngineConfig::Simd::avx512:
+      return 64;
+    case EngineConfig::Simd::avx2:
+      return 32;
+    default:
+      return 0;
   }
 }
 
@@ -257,11 +258,17 @@ ANC_REALTIME bool Engine<T>::load_weights(std::size_t k, std::span<const T> w, s
 }
 
 template <class T>
-platform::SpscQueue<ControlMessage>& Engine<T>::control() noexcept { return s_->control; }
+platform::SpscQueue<ControlMessage>& Engine<T>::control() noexcept {
+  return s_->control;
+}
 template <class T>
-platform::SpscQueue<TelemetryRecord>& Engine<T>::telemetry() noexcept { return s_->telemetry; }
+platform::SpscQueue<TelemetryRecord>& Engine<T>::telemetry() noexcept {
+  return s_->telemetry;
+}
 template <class T>
-const EngineConfig& Engine<T>::config() const noexcept { return s_->cfg; }
+const EngineConfig& Engine<T>::config() const noexcept {
+  return s_->cfg;
+}
 template <class T>
 std::span<const T> Engine<T>::fast_weights(std::size_t k) const noexcept {
   return s_->backend->weights(k, false);
@@ -271,15 +278,21 @@ std::span<const T> Engine<T>::slow_weights(std::size_t k) const noexcept {
   return s_->backend->weights(k, true);
 }
 template <class T>
-std::span<const T> Engine<T>::decimator_taps() const noexcept { return s_->dec_taps; }
+std::span<const T> Engine<T>::decimator_taps() const noexcept {
+  return s_->dec_taps;
+}
 template <class T>
 double Engine<T>::decimator_group_delay() const noexcept {
   return 0.5 * static_cast<double>(s_->dec_taps.size() - 1);
 }
 template <class T>
-std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
+std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept {
+  return s_->resets[k];
+}
 template <class T>
-std::uint64_t Engine<T>::samples_processed() const noexcept { return s_->samples; }
+std::uint64_t Engine<T>::samples_processed() const noexcept {
+  return s_->samples;
+}
 template <class T>
 const char* Engine<T>::kernel_name() const noexcept {
   return s_->backend->name();

@@ -96,12 +96,24 @@ ANC_REALTIME void drain_control(State& st, platform::SpscQueue<ControlMessage>& 
   ControlMessage m;
   while (queue.try_pop(m)) {
     switch (m.kind) {
-      case ControlMessage::Kind::set_mu_fast: st.set_mu(0, m.value); break;
-      case ControlMessage::Kind::set_mu_slow: st.set_mu(1, m.value); break;
-      case ControlMessage::Kind::freeze: st.frozen = true; break;
-      case ControlMessage::Kind::resume: st.frozen = false; break;
-      case ControlMessage::Kind::bypass_on: st.bypass = true; break;
-      case ControlMessage::Kind::bypass_off: st.bypass = false; break;
+      case ControlMessage::Kind::set_mu_fast:
+        st.set_mu(0, m.value);
+        break;
+      case ControlMessage::Kind::set_mu_slow:
+        st.set_mu(1, m.value);
+        break;
+      case ControlMessage::Kind::freeze:
+        st.frozen = true;
+        break;
+      case ControlMessage::Kind::resume:
+        st.frozen = false;
+        break;
+      case ControlMessage::Kind::bypass_on:
+        st.bypass = true;
+        break;
+      case ControlMessage::Kind::bypass_off:
+        st.bypass = false;
+        break;
       case ControlMessage::Kind::reset:
         if (m.node < 0) {
           for (std::size_t k = 0; k < st.n; ++k) st.reset_node(k);

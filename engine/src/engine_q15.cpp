@@ -53,8 +53,8 @@ ANC_REALTIME void combine_columns_q15(q15_t* out, std::size_t n, const q15_t* ph
       for (; j + 2 <= count; j += 2) {
         const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(phi + idx[j] * stride + done));
         const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(phi + idx[j + 1] * stride + done));
-        const __m128i cc = _mm_set1_epi32(static_cast<std::int32_t>(static_cast<std::uint32_t>(c[j]) |
-                                                                    (static_cast<std::uint32_t>(c[j + 1]) << 16)));
+        const __m128i cc = _mm_set1_epi32(
+            static_cast<std::int32_t>(static_cast<std::uint32_t>(c[j]) | (static_cast<std::uint32_t>(c[j + 1]) << 16)));
         lo = _mm_add_epi32(lo, _mm_madd_epi16(_mm_unpacklo_epi16(a, b), cc));
         hi = _mm_add_epi32(hi, _mm_madd_epi16(_mm_unpackhi_epi16(a, b), cc));
       }
@@ -141,11 +141,11 @@ struct EngineQ15::State {
   std::uint64_t samples = 0, blocks = 0;
 
   q15_t mu1 = 0, mu2 = 0;
-  std::uint32_t gamma_q32 = 0;       // γ·2^32
-  std::int64_t lam1 = 0, lam2 = 0;   // μγ·2^47
-  std::int64_t eps_q30 = 1;          // ε·2^30, >= 1
-  std::int64_t out_limit = 0;        // |y| limit in output LSBs (> 32767: never)
-  std::int64_t weight_limit2 = 0;    // (‖w‖² + ‖h‖²) limit in weight LSB²
+  std::uint32_t gamma_q32 = 0;      // γ·2^32
+  std::int64_t lam1 = 0, lam2 = 0;  // μγ·2^47
+  std::int64_t eps_q30 = 1;         // ε·2^30, >= 1
+  std::int64_t out_limit = 0;       // |y| limit in output LSBs (> 32767: never)
+  std::int64_t weight_limit2 = 0;   // (‖w‖² + ‖h‖²) limit in weight LSB²
   bool frozen = false, bypass = false;
 
   std::vector<std::uint32_t> resets;
@@ -238,8 +238,7 @@ struct EngineQ15::State {
         const q15_t d = io.d ? io.d.channel(k)[i] : q15_t{0};
         const q15_t s = cfg.separate_slow_input ? io.slow.channel(k)[i] : x;
         reg[k].step(x, s);
-        std::int64_t yw =
-            bypass ? 0 : dsp::lms_output_wide_q15(wk(k), reg[k].fast(), m1, hk(k), reg[k].slow(), m2, p);
+        std::int64_t yw = bypass ? 0 : dsp::lms_output_wide_q15(wk(k), reg[k].fast(), m1, hk(k), reg[k].slow(), m2, p);
         if (yw > out_limit || yw < -out_limit) {
           trip(k);
           yw = 0;
@@ -248,9 +247,15 @@ struct EngineQ15::State {
         const q15_t y = dsp::sat16(yw);
         std::int32_t ew;
         switch (cfg.mode) {
-          case Mode::estimation: ew = std::int32_t{d} - y; break;
-          case Mode::anc_offline: ew = std::int32_t{d} - plant[k].step(y); break;
-          default: ew = d; break;  // anc_live: d carries the measured error
+          case Mode::estimation:
+            ew = std::int32_t{d} - y;
+            break;
+          case Mode::anc_offline:
+            ew = std::int32_t{d} - plant[k].step(y);
+            break;
+          default:
+            ew = d;
+            break;  // anc_live: d carries the measured error
         }
         saturated = saturated || ew > dsp::kQ15Max || ew < dsp::kQ15Min;
         const q15_t e = dsp::sat16(ew);
@@ -345,8 +350,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   std::vector<double> col(st.n);
   std::vector<std::int32_t> qcol(st.n);
   for (std::size_t k = 0; k < st.n; ++k) {
-    for (std::size_t l = 0; l < st.n; ++l)
-      col[l] = detail::combination_weight(c, l, k);
+    for (std::size_t l = 0; l < st.n; ++l) col[l] = detail::combination_weight(c, l, k);
     if (!dsp::quantize_column_q15(col.data(), st.n, qcol.data()))
       bad("network: combination column " + std::to_string(k) + " must be non-negative and sum to 1");
     for (std::size_t l = 0; l < st.n; ++l) {
@@ -385,9 +389,7 @@ std::span<const std::int16_t> EngineQ15::slow_weights(std::size_t k) const noexc
 std::span<const std::int16_t> EngineQ15::decimator_taps() const noexcept { return s_->dec_taps; }
 int EngineQ15::post_shift() const noexcept { return s_->p; }
 double EngineQ15::weight_lsb() const noexcept { return std::ldexp(1.0, s_->p - 15); }
-double EngineQ15::decimator_group_delay() const noexcept {
-  return 0.5 * static_cast<double>(s_->dec_taps.size() - 1);
-}
+double EngineQ15::decimator_group_delay() const noexcept { return 0.5 * static_cast<double>(s_->dec_taps.size() - 1); }
 std::uint32_t EngineQ15::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
 std::uint64_t EngineQ15::saturations(std::size_t k) const noexcept { return s_->sat[k]; }
 std::uint64_t EngineQ15::samples_processed() const noexcept { return s_->samples; }

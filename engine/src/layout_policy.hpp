@@ -30,8 +30,7 @@ constexpr std::size_t tap_lanes_min_taps(std::size_t nodes, std::size_t vector_b
   constexpr std::size_t f32_64[9] = {48, 56, 80, 160, 280, 480, 600, 700, 128};
   constexpr std::size_t f64_64[9] = {16, 32, 104, 112, 320, 480, 600, 700, 96};
   constexpr std::size_t any_32[9] = {24, 24, 24, 24, 32, 40, 44, 48, 64};
-  if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0)
-    return nodes == 1 ? 48 : 160;
+  if ((vector_bytes != 64 && vector_bytes != 32) || sample_bytes == 0 || nodes == 0) return nodes == 1 ? 48 : 160;
   const std::size_t lanes = vector_bytes / sample_bytes;
   const std::size_t row = nodes > lanes ? 8 : (8 * nodes + lanes - 1) / lanes - 1;
   if (vector_bytes == 32) return any_32[row];

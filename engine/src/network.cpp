@@ -109,8 +109,8 @@ Graph make_geometric(std::size_t n, double radius, std::uint64_t seed, std::size
       return g;
     }
   }
-  throw std::invalid_argument("network.radius " + std::to_string(radius) +
-                              " gives no connected geometric graph of " + std::to_string(n) + " nodes");
+  throw std::invalid_argument("network.radius " + std::to_string(radius) + " gives no connected geometric graph of " +
+                              std::to_string(n) + " nodes");
 }
 
 Graph make_explicit(std::size_t n, const std::vector<std::pair<std::uint32_t, std::uint32_t>>& edges) {
@@ -119,7 +119,8 @@ Graph make_explicit(std::size_t n, const std::vector<std::pair<std::uint32_t, st
     if (a >= n || b >= n)
       throw std::invalid_argument("network.edges: edge [" + std::to_string(a) + ", " + std::to_string(b) +
                                   "] names a node >= nodes = " + std::to_string(n));
-    if (a == b) throw std::invalid_argument("network.edges: self-loop [" + std::to_string(a) + ", " + std::to_string(b) + "]");
+    if (a == b)
+      throw std::invalid_argument("network.edges: self-loop [" + std::to_string(a) + ", " + std::to_string(b) + "]");
     add_edge(g, a, b);
   }
   sort_adjacency(g);
@@ -149,22 +150,32 @@ Combination parse_combination(const std::string& name) {
 
 const char* to_string(Topology t) {
   switch (t) {
-    case Topology::ring: return "ring";
-    case Topology::line: return "line";
-    case Topology::star: return "star";
-    case Topology::full: return "full";
-    case Topology::geometric: return "geometric";
-    case Topology::explicit_edges: return "explicit";
+    case Topology::ring:
+      return "ring";
+    case Topology::line:
+      return "line";
+    case Topology::star:
+      return "star";
+    case Topology::full:
+      return "full";
+    case Topology::geometric:
+      return "geometric";
+    case Topology::explicit_edges:
+      return "explicit";
   }
   return "?";
 }
 
 const char* to_string(Combination c) {
   switch (c) {
-    case Combination::metropolis: return "metropolis";
-    case Combination::uniform: return "uniform";
-    case Combination::relative_degree: return "relative_degree";
-    case Combination::none: return "none";
+    case Combination::metropolis:
+      return "metropolis";
+    case Combination::uniform:
+      return "uniform";
+    case Combination::relative_degree:
+      return "relative_degree";
+    case Combination::none:
+      return "none";
   }
   return "?";
 }

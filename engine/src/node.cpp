@@ -52,11 +52,11 @@ struct NodeEngine<T>::State {
   std::size_t n, m1, m2, values;
   Engine<T> engine;
   std::vector<std::uint32_t> in_nb, out_nb;
-  std::vector<std::int32_t> index_of;  // node -> in-neighbour index, or -1
-  std::vector<double> col;             // c_·k, lost neighbours moved to c_kk
-  std::vector<double> step_col;        // the column of one combine
-  std::vector<std::int64_t> ring_step; // in-neighbour i, slot j: ring_step[i·kRing + j]
-  std::vector<T> ring;                 // the values of those slots
+  std::vector<std::int32_t> index_of;   // node -> in-neighbour index, or -1
+  std::vector<double> col;              // c_·k, lost neighbours moved to c_kk
+  std::vector<double> step_col;         // the column of one combine
+  std::vector<std::int64_t> ring_step;  // in-neighbour i, slot j: ring_step[i·kRing + j]
+  std::vector<T> ring;                  // the values of those slots
   std::vector<std::int64_t> newest_step;
   std::vector<char> lost_flag;
   std::vector<T> own, wout, hout;
@@ -117,8 +117,7 @@ struct NodeEngine<T>::State {
   bool store(std::size_t i, const EstimateMsg& msg) noexcept {
     const auto step = static_cast<std::int64_t>(msg.step);
     const std::int64_t newest = newest_step[i];
-    if (cfg.sync == SyncMode::latest ? step <= newest : step <= newest - static_cast<std::int64_t>(kRing))
-      return false;
+    if (cfg.sync == SyncMode::latest ? step <= newest : step <= newest - static_cast<std::int64_t>(kRing)) return false;
     const std::size_t j = i * kRing + msg.step % kRing;
     ring_step[j] = step;
     std::copy_n(ex.incoming_values(msg.slot), values, ring.data() + j * values);
@@ -226,11 +225,17 @@ std::size_t NodeEngine<T>::frames_to_combine() const noexcept {
   return s_->engine.frames_to_combine();
 }
 template <class T>
-std::uint64_t NodeEngine<T>::published() const noexcept { return s_->published; }
+std::uint64_t NodeEngine<T>::published() const noexcept {
+  return s_->published;
+}
 template <class T>
-bool NodeEngine<T>::combine_pending() const noexcept { return s_->pending; }
+bool NodeEngine<T>::combine_pending() const noexcept {
+  return s_->pending;
+}
 template <class T>
-ANC_REALTIME void NodeEngine<T>::collect() noexcept { s_->collect(); }
+ANC_REALTIME void NodeEngine<T>::collect() noexcept {
+  s_->collect();
+}
 template <class T>
 bool NodeEngine<T>::holds(std::size_t l, std::uint64_t step) const noexcept {
   return s_->slot_values(l, step) != nullptr;
@@ -251,21 +256,37 @@ void NodeEngine<T>::mark_lost(std::size_t l) noexcept {
   ++st.stats.lost;
 }
 template <class T>
-bool NodeEngine<T>::lost(std::size_t l) const noexcept { return s_->lost_flag[l] != 0; }
+bool NodeEngine<T>::lost(std::size_t l) const noexcept {
+  return s_->lost_flag[l] != 0;
+}
 template <class T>
-std::int64_t NodeEngine<T>::newest(std::size_t l) const noexcept { return s_->newest_step[l]; }
+std::int64_t NodeEngine<T>::newest(std::size_t l) const noexcept {
+  return s_->newest_step[l];
+}
 template <class T>
-std::span<const std::uint32_t> NodeEngine<T>::in_neighbours() const noexcept { return s_->in_nb; }
+std::span<const std::uint32_t> NodeEngine<T>::in_neighbours() const noexcept {
+  return s_->in_nb;
+}
 template <class T>
-std::span<const std::uint32_t> NodeEngine<T>::out_neighbours() const noexcept { return s_->out_nb; }
+std::span<const std::uint32_t> NodeEngine<T>::out_neighbours() const noexcept {
+  return s_->out_nb;
+}
 template <class T>
-Exchange<T>& NodeEngine<T>::exchange() noexcept { return s_->ex; }
+Exchange<T>& NodeEngine<T>::exchange() noexcept {
+  return s_->ex;
+}
 template <class T>
-Engine<T>& NodeEngine<T>::engine() noexcept { return s_->engine; }
+Engine<T>& NodeEngine<T>::engine() noexcept {
+  return s_->engine;
+}
 template <class T>
-const NodeConfig& NodeEngine<T>::config() const noexcept { return s_->cfg; }
+const NodeConfig& NodeEngine<T>::config() const noexcept {
+  return s_->cfg;
+}
 template <class T>
-NodeStats NodeEngine<T>::stats() const noexcept { return s_->stats; }
+NodeStats NodeEngine<T>::stats() const noexcept {
+  return s_->stats;
+}
 
 template class NodeEngine<float>;
 template class NodeEngine<double>;

@@ -84,23 +84,41 @@ void build(TapsStore<T>& st, const BackendInputs<T>& in) {
            in.acc_e, in.acc_d, in.cfg->simd);
 }
 template <class T>
-void reset_node(SoaCore<T>& c, std::size_t k) noexcept { soa_reset_lane(c, k); }
+void reset_node(SoaCore<T>& c, std::size_t k) noexcept {
+  soa_reset_lane(c, k);
+}
 template <class T>
-void reset_node(TapsCore<T>& c, std::size_t k) noexcept { taps_reset_node(c, k); }
+void reset_node(TapsCore<T>& c, std::size_t k) noexcept {
+  taps_reset_node(c, k);
+}
 template <class T>
-void reset_rest(SoaCore<T>& c) noexcept { soa_reset_all(c); }
+void reset_rest(SoaCore<T>& c) noexcept {
+  soa_reset_all(c);
+}
 template <class T>
-void reset_rest(TapsCore<T>& c) noexcept { taps_reset_all(c); }
+void reset_rest(TapsCore<T>& c) noexcept {
+  taps_reset_all(c);
+}
 template <class T>
-void weights_of(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept { soa_weights(c, k, slow, out); }
+void weights_of(const SoaCore<T>& c, std::size_t k, bool slow, T* out) noexcept {
+  soa_weights(c, k, slow, out);
+}
 template <class T>
-void weights_of(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexcept { taps_weights(c, k, slow, out); }
+void weights_of(const TapsCore<T>& c, std::size_t k, bool slow, T* out) noexcept {
+  taps_weights(c, k, slow, out);
+}
 template <class T>
-T energy_of(const SoaCore<T>& c, std::size_t k) noexcept { return soa_weight_energy(c, k); }
+T energy_of(const SoaCore<T>& c, std::size_t k) noexcept {
+  return soa_weight_energy(c, k);
+}
 template <class T>
-T energy_of(const TapsCore<T>& c, std::size_t k) noexcept { return taps_weight_energy(c, k); }
+T energy_of(const TapsCore<T>& c, std::size_t k) noexcept {
+  return taps_weight_energy(c, k);
+}
 template <class T>
-void energies_of(const SoaCore<T>& c, T* out, std::size_t) noexcept { soa_weight_energies(c, out); }  // all lanes at once
+void energies_of(const SoaCore<T>& c, T* out, std::size_t) noexcept {
+  soa_weight_energies(c, out);
+}  // all lanes at once
 template <class T>
 void energies_of(const TapsCore<T>& c, T* out, std::size_t nodes) noexcept {
   for (std::size_t k = 0; k < nodes; ++k) out[k] = taps_weight_energy(c, k);
@@ -147,9 +165,9 @@ std::unique_ptr<Backend<T>> make_optimized_backend(const BackendInputs<T>& in) {
   // no fusion centre.
   const bool long_filters =
       c.fast_taps + c.slow_taps >= tap_lanes_min_taps(c.nodes, simd_vector_bytes(c.simd), sizeof(T));
-  const bool tap_lanes = !c.bit_exact && c.strategy == Strategy::diffusion &&
-                         (c.layout == EngineConfig::Layout::tap_lanes ||
-                          (c.layout == EngineConfig::Layout::automatic && long_filters));
+  const bool tap_lanes =
+      !c.bit_exact && c.strategy == Strategy::diffusion &&
+      (c.layout == EngineConfig::Layout::tap_lanes || (c.layout == EngineConfig::Layout::automatic && long_filters));
   if (tap_lanes) return std::make_unique<StoreBackend<T, TapsStore<T>>>(in);
   return std::make_unique<StoreBackend<T, SoaStore<T>>>(in);
 }

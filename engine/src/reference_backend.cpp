@@ -96,9 +96,7 @@ class ReferenceBackend final : public Backend<T> {
   std::span<const T> weights(std::size_t k, bool slow) const noexcept override {
     return {slow ? hk(k) : wk(k), slow ? m2 : m1};
   }
-  T weight_energy(std::size_t k) const noexcept override {
-    return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2);
-  }
+  T weight_energy(std::size_t k) const noexcept override { return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2); }
   const char* name() const noexcept override { return "reference"; }
 
   // The members build_node_units fills (the same names as EngineQ15's state).
@@ -152,8 +150,7 @@ class ReferenceBackend final : public Backend<T> {
   T* hk(std::size_t k) const noexcept { return h + k * m2; }
 
   /// Output, plant and error of node k at frame i of the block.
-  void step_node(const BlockIo<T>& io, const BlockSched<T>& sched, std::size_t k, std::size_t i,
-                 T out_limit) noexcept {
+  void step_node(const BlockIo<T>& io, const BlockSched<T>& sched, std::size_t k, std::size_t i, T out_limit) noexcept {
     T x = io.x.channel(k)[i];
     T d = io.d ? io.d.channel(k)[i] : T{};
     T s = (cfg.separate_slow_input && io.slow) ? io.slow.channel(k)[i] : x;
@@ -171,9 +168,15 @@ class ReferenceBackend final : public Backend<T> {
     }
     T e;
     switch (cfg.mode) {
-      case Mode::estimation: e = d - y; break;
-      case Mode::anc_offline: e = d - plant[k].step(y); break;
-      default: e = d; break;  // anc_live: d carries the measured error
+      case Mode::estimation:
+        e = d - y;
+        break;
+      case Mode::anc_offline:
+        e = d - plant[k].step(y);
+        break;
+      default:
+        e = d;
+        break;  // anc_live: d carries the measured error
     }
     err[k] = e;
     if (io.e) io.e.channel(k)[i] = e;
@@ -182,12 +185,8 @@ class ReferenceBackend final : public Backend<T> {
     acc_d[k] += static_cast<double>(d) * static_cast<double>(d);
   }
 
-  const T* fast_regressor(std::size_t k) const noexcept {
-    return filtered ? reg[k].filtered_fast() : reg[k].fast();
-  }
-  const T* slow_regressor(std::size_t k) const noexcept {
-    return filtered ? reg[k].filtered_slow() : reg[k].slow();
-  }
+  const T* fast_regressor(std::size_t k) const noexcept { return filtered ? reg[k].filtered_fast() : reg[k].fast(); }
+  const T* slow_regressor(std::size_t k) const noexcept { return filtered ? reg[k].filtered_slow() : reg[k].slow(); }
 
   /// μ' scale for node k: 1 (plain) or 1/(ε + ‖r_fast‖² + ‖r_slow‖²) (NLMS).
   T norm_scale(std::size_t k) const noexcept {

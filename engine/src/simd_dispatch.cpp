@@ -43,20 +43,31 @@ SimdNames simd_names(std::int64_t target) noexcept {
   switch (target) {
 #if HWY_ARCH_X86
     case HWY_AVX3_DL:
-    case HWY_AVX3: return {"soa-avx512", "soa-avx512-exact", "taps-avx512"};
-    case HWY_AVX2: return {"soa-avx2", "soa-avx2-exact", "taps-avx2"};
-    case HWY_SSE4: return {"soa-sse4", "soa-sse4-exact", "taps-sse4"};
-    case HWY_SSSE3: return {"soa-ssse3", "soa-ssse3-exact", "taps-ssse3"};
+    case HWY_AVX3:
+      return {"soa-avx512", "soa-avx512-exact", "taps-avx512"};
+    case HWY_AVX2:
+      return {"soa-avx2", "soa-avx2-exact", "taps-avx2"};
+    case HWY_SSE4:
+      return {"soa-sse4", "soa-sse4-exact", "taps-sse4"};
+    case HWY_SSSE3:
+      return {"soa-ssse3", "soa-ssse3-exact", "taps-ssse3"};
 #endif
 #if HWY_ARCH_ARM
-    case HWY_SVE2_128: return {"soa-sve2_128", "soa-sve2_128-exact", "taps-sve2_128"};
-    case HWY_SVE_256: return {"soa-sve_256", "soa-sve_256-exact", "taps-sve_256"};
-    case HWY_SVE2: return {"soa-sve2", "soa-sve2-exact", "taps-sve2"};
-    case HWY_SVE: return {"soa-sve", "soa-sve-exact", "taps-sve"};
-    case HWY_NEON: return {"soa-neon", "soa-neon-exact", "taps-neon"};
+    case HWY_SVE2_128:
+      return {"soa-sve2_128", "soa-sve2_128-exact", "taps-sve2_128"};
+    case HWY_SVE_256:
+      return {"soa-sve_256", "soa-sve_256-exact", "taps-sve_256"};
+    case HWY_SVE2:
+      return {"soa-sve2", "soa-sve2-exact", "taps-sve2"};
+    case HWY_SVE:
+      return {"soa-sve", "soa-sve-exact", "taps-sve"};
+    case HWY_NEON:
+      return {"soa-neon", "soa-neon-exact", "taps-neon"};
 #endif
-    case HWY_EMU128: return {"soa-emu128", "soa-emu128-exact", "taps-emu128"};
-    default: return {"soa-scalar", "soa-scalar-exact", "taps-scalar"};
+    case HWY_EMU128:
+      return {"soa-emu128", "soa-emu128-exact", "taps-emu128"};
+    default:
+      return {"soa-scalar", "soa-scalar-exact", "taps-scalar"};
   }
 }
 

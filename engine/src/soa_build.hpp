@@ -72,9 +72,8 @@ class SoaStore {
  public:
   /// dec: ld shared taps; model: nodes × ls (row k = ŝ_k); plant: nodes × lp;
   /// comb: column-major c_lk (nodes × nodes).
-  void build(const SoaShape& shape, const std::vector<T>& dec, const std::vector<T>& model,
-             const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
-             EngineConfig::Simd simd, bool exact);
+  void build(const SoaShape& shape, const std::vector<T>& dec, const std::vector<T>& model, const std::vector<T>& plant,
+             const std::vector<double>& comb, double* acc_e, double* acc_d, EngineConfig::Simd simd, bool exact);
   SoaCore<T> core;
   SoaBlockFn<T> fn = nullptr;
   const char* isa = "";

@@ -100,7 +100,8 @@ SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name)
     case EngineConfig::Simd::avx2:
       *name = exact ? "soa-avx2-exact" : "soa-avx2";
       return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
-    default: break;
+    default:
+      break;
   }
 #else
   (void)want;
@@ -167,8 +168,8 @@ void SoaStore<T>::carve(const SoaWant<T>* lines, std::size_t nlines, bool own_s)
 
 /// The decimator, model, plant and combination coefficients in lane order.
 template <class T>
-void SoaStore<T>::load_coefficients(const std::vector<T>& dec, const std::vector<T>& model,
-                                    const std::vector<T>& plant, const std::vector<double>& comb) {
+void SoaStore<T>::load_coefficients(const std::vector<T>& dec, const std::vector<T>& model, const std::vector<T>& plant,
+                                    const std::vector<double>& comb) {
   SoaCore<T>& c = core;
   const std::size_t P = c.lanes;
   for (std::size_t j = 0; j < c.ld; ++j) c.dec[j] = dec[j];
@@ -389,7 +390,8 @@ void SoaStore<T>::write_slot_tables(const SlotPlan& best, const std::vector<std:
     fold_idx_.assign(64, 0);
     fold_keep_.assign(64, 0xFF);
     for (std::size_t k = 0; k < lanes; ++k) {
-      put_lane_index<T>(fold_idx_, k, (k < c.n && best.helper[k] != kNoLane) ? best.helper[k] : lanes);  // ≥ lanes: zero
+      put_lane_index<T>(fold_idx_, k,
+                        (k < c.n && best.helper[k] != kNoLane) ? best.helper[k] : lanes);  // ≥ lanes: zero
       if (node_of[k] != kNoLane) std::memset(&fold_keep_[k * sizeof(T)], 0, sizeof(T));
     }
     c.fold_idx = fold_idx_.data();

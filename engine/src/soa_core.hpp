@@ -29,19 +29,19 @@
 // The ISA-specific kernels (AVX2, AVX-512) are built, and selected at run
 // time, on x86 with GCC or Clang only; elsewhere only the generic ones exist.
 #if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-#define ANC_ISA_KERNELS 1
+#  define ANC_ISA_KERNELS 1
 #else
-#define ANC_ISA_KERNELS 0
+#  define ANC_ISA_KERNELS 0
 #endif
 
 namespace anc::detail {
 
 template <class T>
 struct SoaLine {
-  T* buf = nullptr;      // 2·cap·lanes elements
-  std::size_t len = 0;   // window length
-  std::size_t cap = 0;   // len + 1 (spare slot)
-  std::size_t pos = 0;   // newest slot
+  T* buf = nullptr;     // 2·cap·lanes elements
+  std::size_t len = 0;  // window length
+  std::size_t cap = 0;  // len + 1 (spare slot)
+  std::size_t pos = 0;  // newest slot
 };
 
 /// Frames per sub-block: inputs are transposed into SoA scratch rows of this
@@ -69,17 +69,17 @@ struct SoaCore : CoreOptions<T> {
   bool centralized = false;
 
   SoaLine<T> x, s, u, xf, ub, f, pl;  // s.buf == nullptr: the decimator reads x
-  T* w = nullptr;       // m1 rows
-  T* h = nullptr;       // m2 rows
-  T* dec = nullptr;     // ld scalars (shared)
-  T* model = nullptr;   // ls rows (per node)
-  T* plant = nullptr;   // lp rows (per node)
-  T* comb = nullptr;    // n rows: comb[l·lanes + k] = c_lk
-  T* err = nullptr;     // 1 row: e_k used for adaptation
-  T* held = nullptr;    // 1 row: ū_k(n)
-  T* tmp = nullptr;     // max(8, m1 + m2) rows: φ rows of the adapt-combine
-  T* steps = nullptr;   // 2 rows: μ1'·e, μ2'·e of the current adaptation
-  T* wenergy = nullptr; // 1 row: ‖w_k‖² + ‖h_k‖² at the end of the last block
+  T* w = nullptr;                     // m1 rows
+  T* h = nullptr;                     // m2 rows
+  T* dec = nullptr;                   // ld scalars (shared)
+  T* model = nullptr;                 // ls rows (per node)
+  T* plant = nullptr;                 // lp rows (per node)
+  T* comb = nullptr;                  // n rows: comb[l·lanes + k] = c_lk
+  T* err = nullptr;                   // 1 row: e_k used for adaptation
+  T* held = nullptr;                  // 1 row: ū_k(n)
+  T* tmp = nullptr;                   // max(8, m1 + m2) rows: φ rows of the adapt-combine
+  T* steps = nullptr;                 // 2 rows: μ1'·e, μ2'·e of the current adaptation
+  T* wenergy = nullptr;               // 1 row: ‖w_k‖² + ‖h_k‖² at the end of the last block
   // Block-sparse combine: for output chunk q (lanes [q·W, (q+1)·W)), the
   // neighbours l with a non-zero c_lk in that chunk are
   // chunk_l[chunk_row[q] .. chunk_row[q+1]), ascending.
@@ -98,13 +98,13 @@ struct SoaCore : CoreOptions<T> {
   // anything = zero) and fold_keep (all ones, or zero in the helper lanes)
   // clears the helper lanes, so padding lanes of w stay zero.
   std::uint32_t nslots = 0, nextra = 0, nhelp = 0;
-  const unsigned char* slot_idx = nullptr;  // nslots rows of 64 bytes
-  const T* slot_coef = nullptr;             // nslots rows
-  const std::uint32_t* extra_l = nullptr;   // nextra lanes
-  const T* extra_coef = nullptr;            // nextra rows
-  const unsigned char* fold_idx = nullptr;  // 64 bytes (integers of sizeof(T) bytes)
-  const unsigned char* fold_keep = nullptr; // 64 bytes
-  T* xin = nullptr;     // kSoaSubBlock rows each
+  const unsigned char* slot_idx = nullptr;   // nslots rows of 64 bytes
+  const T* slot_coef = nullptr;              // nslots rows
+  const std::uint32_t* extra_l = nullptr;    // nextra lanes
+  const T* extra_coef = nullptr;             // nextra rows
+  const unsigned char* fold_idx = nullptr;   // 64 bytes (integers of sizeof(T) bytes)
+  const unsigned char* fold_keep = nullptr;  // 64 bytes
+  T* xin = nullptr;                          // kSoaSubBlock rows each
   T* din = nullptr;
   T* sin = nullptr;
   T* eout = nullptr;
@@ -115,14 +115,13 @@ struct SoaCore : CoreOptions<T> {
   // rows [0, lin_pad) stay zero: the blocked filters' discarded outputs read
   // them), and one output row per frame.
   std::size_t lin_pad = 0;
-  T* xlin = nullptr;    // lin_pad + kSoaSubBlock + max(ld, ls) rows
-  T* slin = nullptr;    // the same, separate slow input (else nullptr)
-  T* ulin = nullptr;    // lin_pad + kSoaSubBlock + ls rows: ū per frame
-  T* xfpre = nullptr;   // kSoaSubBlock rows each: x′, ū (held), f
+  T* xlin = nullptr;   // lin_pad + kSoaSubBlock + max(ld, ls) rows
+  T* slin = nullptr;   // the same, separate slow input (else nullptr)
+  T* ulin = nullptr;   // lin_pad + kSoaSubBlock + ls rows: ū per frame
+  T* xfpre = nullptr;  // kSoaSubBlock rows each: x′, ū (held), f
   T* upre = nullptr;
   T* fpre = nullptr;
 };
-
 
 template <class T>
 using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;

@@ -154,7 +154,7 @@ inline bool all_set(IV<T> m) noexcept {
 }
 template <class T>
 inline bool finite(T v) noexcept {
-  return (v - v) == T{};  // false for ±Inf and NaN
+  return (v - v) == T{};  // NOLINT(misc-redundant-expression): false for ±Inf and NaN
 }
 
 /// Compile-time index packs (no standard-library templates in the kernels).

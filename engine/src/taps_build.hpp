@@ -25,9 +25,8 @@ template <class T>
 class TapsStore {
  public:
   /// The same inputs as SoaStore::build (comb: column-major c_lk).
-  void build(const SoaShape& shape, const std::vector<T>& dec, const std::vector<T>& model,
-             const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
-             EngineConfig::Simd simd);
+  void build(const SoaShape& shape, const std::vector<T>& dec, const std::vector<T>& model, const std::vector<T>& plant,
+             const std::vector<double>& comb, double* acc_e, double* acc_d, EngineConfig::Simd simd);
   TapsCore<T> core;
   TapsBlockFn<T> fn = nullptr;
   const char* isa = "";

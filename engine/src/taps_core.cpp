@@ -87,12 +87,13 @@ void TapsStore<T>::carve(std::vector<TapsWant<T>>& lines) {
     l.line->stride = round_up(l.line->room + U, U) + U;
     total += c.n * l.line->stride;
   }
-  total += c.n * (c.wstride + kTapsChunk * U);                   // w, φ chunk scratch
-  total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;                  // taps, masks
+  total += c.n * (c.wstride + kTapsChunk * U);     // w, φ chunk scratch
+  total += c.ldp + c.n * (c.lsp + c.lpp) + 2 * U;  // taps, masks
   c.wchunks = (c.m1p + kTapsChunk * U - 1) / (kTapsChunk * U);
   c.hchunks = (c.m2p + kTapsChunk * U - 1) / (kTapsChunk * U);
   const std::size_t nchunks = c.wchunks + c.hchunks;
-  total += 10 * round_up(c.n, U) + c.n * U * nchunks + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
+  total +=
+      10 * round_up(c.n, U) + c.n * U * nchunks + kSoaSubBlock + 4 * U;  // per-node scalars, y partial sums, f scratch
   AlignedCarver<T> carver(storage_, total);
   auto take = [&](std::size_t count) { return carver.take(count); };
   for (const TapsWant<T>& l : lines) {
@@ -180,8 +181,8 @@ void TapsStore<T>::build_neighbours(const std::vector<double>& comb) {
 
 template <class T>
 void TapsStore<T>::build(const SoaShape& sh, const std::vector<T>& dec, const std::vector<T>& model,
-                         const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e,
-                         double* acc_d, EngineConfig::Simd simd) {
+                         const std::vector<T>& plant, const std::vector<double>& comb, double* acc_e, double* acc_d,
+                         EngineConfig::Simd simd) {
   constexpr std::size_t U = pad_unit<T>();
   TapsCore<T>& c = core;
   c = TapsCore<T>{};

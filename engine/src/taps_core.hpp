@@ -73,24 +73,24 @@ struct TapsCore : CoreOptions<T> {
   TapsLine<T>* f = nullptr;         // `factor` phase lines of the filtered slow signal
   std::size_t fphase = 0;           // the phase line of the newest f value
 
-  T* w = nullptr;       // n × wstride, [w reversed | h reversed], front-padded
-  T* phi = nullptr;     // n × kTapsChunk pad units: φ of one chunk of taps (scratch)
+  T* w = nullptr;            // n × wstride, [w reversed | h reversed], front-padded
+  T* phi = nullptr;          // n × kTapsChunk pad units: φ of one chunk of taps (scratch)
   const T** rows = nullptr;  // 2n: the fast and slow regressor windows of the current sample
   T* steps = nullptr;        // 2n: μ1'e_k, μ2'e_k of the current sample
-  T* dec = nullptr;     // ldp shared decimator taps, reversed, front-padded
-  T* model = nullptr;   // n × lsp, ŝ_k reversed, front-padded
-  T* plant = nullptr;   // n × lpp: taps 1.. of s_k for the window ending one sample back (see build)
-  T* plant0 = nullptr;  // n: s_k,0 (the tap of the newest y, kept off the window)
-  T* mask = nullptr;    // 2 pad units: 1 where the first unit of the fast (0) / slow (1) row is a real tap
-  T* held = nullptr;    // n: ū_k(n)
-  T* err = nullptr;     // n: e_k used for adaptation
-  T* wenergy = nullptr; // n: ‖w_k‖² + ‖h_k‖² at the end of the last block
-  T* scratch = nullptr; // kSoaSubBlock + 4 pad units: f of one node over a sub-block
-  T* yk = nullptr;      // n: y_k of the current sample (phase-ordered path)
-  T* hk = nullptr;      // n: the plant's history term of the current sample
-  T* ynext = nullptr;   // n: y_k of the next frame, summed by the combine
-  T* hnext = nullptr;   // n: the plant's history term of the next frame (with ynext)
-  T* ypart = nullptr;   // n × (wchunks + hchunks) pad units: its partial sum per chunk
+  T* dec = nullptr;          // ldp shared decimator taps, reversed, front-padded
+  T* model = nullptr;        // n × lsp, ŝ_k reversed, front-padded
+  T* plant = nullptr;        // n × lpp: taps 1.. of s_k for the window ending one sample back (see build)
+  T* plant0 = nullptr;       // n: s_k,0 (the tap of the newest y, kept off the window)
+  T* mask = nullptr;         // 2 pad units: 1 where the first unit of the fast (0) / slow (1) row is a real tap
+  T* held = nullptr;         // n: ū_k(n)
+  T* err = nullptr;          // n: e_k used for adaptation
+  T* wenergy = nullptr;      // n: ‖w_k‖² + ‖h_k‖² at the end of the last block
+  T* scratch = nullptr;      // kSoaSubBlock + 4 pad units: f of one node over a sub-block
+  T* yk = nullptr;           // n: y_k of the current sample (phase-ordered path)
+  T* hk = nullptr;           // n: the plant's history term of the current sample
+  T* ynext = nullptr;        // n: y_k of the next frame, summed by the combine
+  T* hnext = nullptr;        // n: the plant's history term of the next frame (with ynext)
+  T* ypart = nullptr;        // n × (wchunks + hchunks) pad units: its partial sum per chunk
   std::size_t wchunks = 0, hchunks = 0;  // adapt-combine chunks over w and over h
   bool reverse = false;                  // the next adapt-combine runs its chunks in reverse
   // Combine in CSR form: for node k, entries [nb_row[k], nb_row[k+1]) of (nb_col, nb_c).

@@ -83,7 +83,7 @@ HWY_INLINE V<T> keep_where(const T* mask, V<T> v) noexcept {
 
 template <class T>
 inline bool finite(T v) noexcept {
-  return (v - v) == T{};  // false for ±Inf and NaN
+  return (v - v) == T{};  // NOLINT(misc-redundant-expression): false for ±Inf and NaN
 }
 
 #undef ANC_TAPS_PERMUTE
@@ -92,7 +92,7 @@ inline bool finite(T v) noexcept {
 /// vector (vpermt2ps/pd), instead of a 64-byte load across two cache lines,
 /// which costs about two loads (docs/performance.md). Highway 1.0 has no
 /// two-table lookup, so this one op is the intrinsic on Highway's vectors.
-#define ANC_TAPS_PERMUTE 1
+#  define ANC_TAPS_PERMUTE 1
 HWY_INLINE hn::Vec512<float> permute2(hn::Vec512<float> lo, hn::Vec512<float> hi,
                                       hn::Vec512<std::int32_t> idx) noexcept {
   return hn::Vec512<float>{_mm512_permutex2var_ps(lo.raw, idx.raw, hi.raw)};
@@ -102,7 +102,7 @@ HWY_INLINE hn::Vec512<double> permute2(hn::Vec512<double> lo, hn::Vec512<double>
   return hn::Vec512<double>{_mm512_permutex2var_pd(lo.raw, idx.raw, hi.raw)};
 }
 #else
-#define ANC_TAPS_PERMUTE 0
+#  define ANC_TAPS_PERMUTE 0
 #endif
 
 /// The consecutive vectors of a window that starts anywhere (the history
@@ -158,8 +158,7 @@ struct WinReader {
 /// Σ w[i]·r[i] over len (a multiple of the pad unit) into four partial sums,
 /// r a window (WinReader): the same sums as dot_acc.
 template <class T>
-HWY_INLINE void dot_acc_win(V<T>& a0, V<T>& a1, V<T>& a2, V<T>& a3, const T* w, const T* r,
-                            std::size_t len) noexcept {
+HWY_INLINE void dot_acc_win(V<T>& a0, V<T>& a1, V<T>& a2, V<T>& a3, const T* w, const T* r, std::size_t len) noexcept {
   const std::size_t W = lanes<T>();
   WinReader<T> rd(r);
   std::size_t i = 0;
@@ -321,9 +320,9 @@ HWY_INLINE V<T> probe_copy(V<T> probe, const T* src, T* dst, std::size_t n, T& t
 /// Vectors at a time (1, 4 or 8), and with next_y the partial sums of the
 /// next frame's y from the new weights against its window.
 template <class T, std::size_t Vectors>
-HWY_INLINE void combine_run(T* out, const T* tmp, const std::size_t* off, const T* cw, std::uint32_t b,
-                            std::uint32_t e, std::size_t i, bool next_y, WinReader<T>& rd, V<T>& y0, V<T>& y1,
-                            V<T>& y2, V<T>& y3) noexcept {
+HWY_INLINE void combine_run(T* out, const T* tmp, const std::size_t* off, const T* cw, std::uint32_t b, std::uint32_t e,
+                            std::size_t i, bool next_y, WinReader<T>& rd, V<T>& y0, V<T>& y1, V<T>& y2,
+                            V<T>& y3) noexcept {
   const std::size_t W = lanes<T>();
   V<T> a0 = vzero<T>(), a1 = vzero<T>(), a2 = vzero<T>(), a3 = vzero<T>();
   V<T> a4 = vzero<T>(), a5 = vzero<T>(), a6 = vzero<T>(), a7 = vzero<T>();
@@ -374,10 +373,10 @@ template <class T>
 struct TapsKernel {
   TapsCore<T>& c;
   BlockSched<T>& sc;
-  std::size_t nf = 0;      // frames of the current sub-block
-  std::size_t tfirst = 0;  // its first slow instant (frame index; >= nf: none)
-  std::size_t fphase0 = 0; // c.fphase at its start
-  bool ynext_ok = false;   // c.ynext holds this frame's y (summed by the last combine)
+  std::size_t nf = 0;       // frames of the current sub-block
+  std::size_t tfirst = 0;   // its first slow instant (frame index; >= nf: none)
+  std::size_t fphase0 = 0;  // c.fphase at its start
+  bool ynext_ok = false;    // c.ynext holds this frame's y (summed by the last combine)
 
   T* node(TapsLine<T>& L, std::size_t k) const noexcept { return L.buf + k * L.stride; }
   /// The window of length len of node k ending at the newest entry.
@@ -652,8 +651,8 @@ struct TapsKernel {
   /// into out; without leakage w + step·r, one rounding where the target
   /// has FMA. In the first pad unit the padding lanes stay zero.
   template <bool Leak>
-  static HWY_INLINE void adapt_chunk(T* out, const T* wk, const T* r, const T* mask, T keep, T step,
-                                     std::size_t i0, std::size_t nv) noexcept {
+  static HWY_INLINE void adapt_chunk(T* out, const T* wk, const T* r, const T* mask, T keep, T step, std::size_t i0,
+                                     std::size_t nv) noexcept {
     const std::size_t W = lanes<T>();
     WinReader<T> rk(r);
     const V<T> kv = splat(keep), sv = splat(step);
@@ -692,7 +691,7 @@ struct TapsKernel {
     const std::size_t n = c.n, len = c.wstride;
     prepare_steps();
     T* const w = c.w;
-    T* const tmp = c.phi;  // n × CW
+    T* const tmp = c.phi;                        // n × CW
     const bool tick_next = *sc.until_slow == 0;  // the next frame is a slow instant
     // Chunks 0 .. q1 − 1 cover w, q1 .. qn − 1 cover h; every other call in
     // reverse, the next frame's plant history at the end the next call starts from.

@@ -1,13 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "anc/io/config.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <span>
 #include <sstream>
 #include <string_view>
-#include <toml++/toml.h>
 
 #include "anc/dsp/q15.hpp"
 #include "anc/dsp/q15_lms.hpp"
@@ -23,23 +23,22 @@ namespace {
 // is a key that docs/configuration.md must document (test_config_docs).
 constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
 constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
-constexpr std::string_view kNetworkKeys[] = {"nodes", "topology", "radius", "seed", "edges", "combination",
-                                             "combine_every", "drop_link"};
+constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",        "seed",
+                                             "edges", "combination", "combine_every", "drop_link"};
 constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps", "slow_taps", "mu_fast",    "mu_slow", "normalized",
                                             "epsilon", "leakage",   "update",    "post_shift", "layout"};
-constexpr std::string_view kTransportKeys[] = {"kind",   "endpoints",    "base_port", "sync",  "timeout_ms",
-                                               "max_staleness", "heartbeat_ms", "drop", "delay", "seed",
-                                               "fault_exit_at_step", "fault_node"};
-constexpr std::string_view kPathsKeys[] = {"secondary",       "secondary_file", "secondary_model",
-                                           "secondary_model_file", "primary",    "primary_file"};
+constexpr std::string_view kTransportKeys[] = {"kind",       "endpoints",     "base_port",          "sync",
+                                               "timeout_ms", "max_staleness", "heartbeat_ms",       "drop",
+                                               "delay",      "seed",          "fault_exit_at_step", "fault_node"};
+constexpr std::string_view kPathsKeys[] = {"secondary", "secondary_file", "secondary_model", "secondary_model_file",
+                                           "primary",   "primary_file"};
 
 struct TableKeys {
   std::string_view table;
   std::span<const std::string_view> keys;
 };
-constexpr TableKeys kTables[] = {
-    {"audio", kAudioKeys}, {"rates", kRatesKeys}, {"network", kNetworkKeys}, {"filter", kFilterKeys},
-    {"paths", kPathsKeys}, {"transport", kTransportKeys}};
+constexpr TableKeys kTables[] = {{"audio", kAudioKeys},   {"rates", kRatesKeys}, {"network", kNetworkKeys},
+                                 {"filter", kFilterKeys}, {"paths", kPathsKeys}, {"transport", kTransportKeys}};
 
 std::span<const std::string_view> keys_of(std::string_view table) {
   for (const TableKeys& t : kTables)
@@ -47,11 +46,11 @@ std::span<const std::string_view> keys_of(std::string_view table) {
   throw std::logic_error("config: no key list for table " + std::string(table));
 }
 
-void check_rows(TomlSection& s, const std::string& key, const std::vector<std::vector<double>>& rows, std::size_t nodes) {
+void check_rows(TomlSection& s, const std::string& key, const std::vector<std::vector<double>>& rows,
+                std::size_t nodes) {
   if (rows.empty()) return;
   if (rows.size() != 1 && rows.size() != nodes)
-    s.fail(key, "must have 1 row or one per node (" + std::to_string(nodes) + "), got " +
-                    std::to_string(rows.size()));
+    s.fail(key, "must have 1 row or one per node (" + std::to_string(nodes) + "), got " + std::to_string(rows.size()));
 }
 
 }  // namespace
@@ -65,9 +64,12 @@ Kernel parse_kernel(const std::string& name) {
 
 const char* to_string(Kernel k) {
   switch (k) {
-    case Kernel::f32: return "f32";
-    case Kernel::f64: return "f64";
-    case Kernel::q15: return "q15";
+    case Kernel::f32:
+      return "f32";
+    case Kernel::f64:
+      return "f64";
+    case Kernel::q15:
+      return "q15";
   }
   return "?";
 }
@@ -81,7 +83,8 @@ toml::table parse_root(std::string_view text, const std::string& name) {
     root = toml::parse(text, name);
   } catch (const toml::parse_error& e) {
     std::ostringstream msg;
-    msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": " << printable(e.description(), 200);
+    msg << name << ":" << e.source().begin.line << ":" << e.source().begin.column << ": "
+        << printable(e.description(), 200);
     throw ConfigError(msg.str());
   }
   for (const auto& [k, v] : root) {
@@ -149,7 +152,8 @@ std::vector<DroppedLink> read_drop_links(TomlSection& net, std::size_t n) {
     const toml::array* t = e.as_array();
     if (!t || t->size() != 3 || !(*t)[0].is_integer() || !(*t)[1].is_integer() || !(*t)[2].is_integer())
       net.fail("drop_link", "must be an array of [node, neighbour, step] triples of integers");
-    const std::int64_t k = (*t)[0].as_integer()->get(), l = (*t)[1].as_integer()->get(), m = (*t)[2].as_integer()->get();
+    const std::int64_t k = (*t)[0].as_integer()->get(), l = (*t)[1].as_integer()->get(),
+                       m = (*t)[2].as_integer()->get();
     const auto nn = static_cast<std::int64_t>(n);
     if (k < 0 || l < 0 || k >= nn || l >= nn || k == l || m < 0)
       net.fail("drop_link", "needs two different nodes in 0.." + std::to_string(n - 1) + " and a step >= 0");
@@ -167,7 +171,8 @@ void read_transport(TomlSection& t, RunConfig& rc) {
   if (!ts.endpoints.empty() && ts.endpoints.size() != rc.engine.nodes)
     t.fail("endpoints", "must have one endpoint per node (" + std::to_string(rc.engine.nodes) + ")");
   ts.base_port = static_cast<int>(t.integer("base_port", 6000, 1, 65535 - static_cast<std::int64_t>(rc.engine.nodes)));
-  if (!ts.endpoints.empty() && t.has("base_port")) t.fail("base_port", "and transport.endpoints are both given; use one");
+  if (!ts.endpoints.empty() && t.has("base_port"))
+    t.fail("base_port", "and transport.endpoints are both given; use one");
   ts.sync = t.string("sync", "lockstep");
   if (ts.sync != "lockstep" && ts.sync != "latest") t.fail("sync", "must be lockstep or latest");
   ts.timeout_ms = static_cast<int>(t.integer("timeout_ms", 2000, 1, 3600000));
@@ -211,12 +216,24 @@ void read_network(TomlSection& net, const std::string& name, RunConfig& rc) {
   net.reject_unknown();
   try {
     switch (rc.topology) {
-      case Topology::ring: rc.graph = make_ring(n); break;
-      case Topology::line: rc.graph = make_line(n); break;
-      case Topology::star: rc.graph = make_star(n); break;
-      case Topology::full: rc.graph = make_full(n); break;
-      case Topology::geometric: rc.graph = make_geometric(n, radius, static_cast<std::uint64_t>(seed)); break;
-      case Topology::explicit_edges: rc.graph = make_explicit(n, edges); break;
+      case Topology::ring:
+        rc.graph = make_ring(n);
+        break;
+      case Topology::line:
+        rc.graph = make_line(n);
+        break;
+      case Topology::star:
+        rc.graph = make_star(n);
+        break;
+      case Topology::full:
+        rc.graph = make_full(n);
+        break;
+      case Topology::geometric:
+        rc.graph = make_geometric(n, radius, static_cast<std::uint64_t>(seed));
+        break;
+      case Topology::explicit_edges:
+        rc.graph = make_explicit(n, edges);
+        break;
     }
   } catch (const std::invalid_argument& e) {
     throw ConfigError(name + ": " + e.what());  // the messages name their network.* key
@@ -284,8 +301,9 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
 void check_sizes(const RunConfig& rc, const std::string& name) {
   const EngineConfig& c = rc.engine;
   const auto over = [&](const std::string& key, std::uint64_t v, std::uint64_t max) {
-    if (v > max) throw ConfigError(name + ": " + key + " = " + std::to_string(v) + " is too large (at most " +
-                                   std::to_string(max) + ")");
+    if (v > max)
+      throw ConfigError(name + ": " + key + " = " + std::to_string(v) + " is too large (at most " +
+                        std::to_string(max) + ")");
   };
   over("rates.decimation", c.decimation, kMaxDecimation);
   over("rates.decimator_taps", c.decimator_taps, kMaxTaps);
@@ -307,7 +325,8 @@ void check_sizes(const RunConfig& rc, const std::string& name) {
                       std::to_string(c.nodes * (c.fast_taps + c.slow_taps)) + " weights is too many (at most " +
                       std::to_string(kMaxWeights) + ")");
   if (const std::uint64_t w = work_per_frame(rc); w > kMaxWorkPerFrame)
-    throw ConfigError(name + ": about " + std::to_string(w) + " multiply-adds per frame (network.nodes, filter.fast_taps, "
+    throw ConfigError(name + ": about " + std::to_string(w) +
+                      " multiply-adds per frame (network.nodes, filter.fast_taps, "
                       "filter.slow_taps, the paths, the graph's degree) is too much (at most " +
                       std::to_string(kMaxWorkPerFrame) + ")");
 }

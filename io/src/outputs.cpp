@@ -71,14 +71,14 @@ void check_outputs(std::span<const NamedPath> inputs, std::span<const NamedPath>
   };
   std::vector<Seen> in;
   for (const NamedPath& p : inputs) {
-    struct stat st {};
+    struct stat st{};
     if (!p.path.empty() && stat_path(p.path, st)) in.push_back({&p, st});
   }
   std::vector<Seen> out_existing;
   std::vector<std::pair<const NamedPath*, fs::path>> out_new;
   for (const NamedPath& o : outputs) {
     if (o.path.empty()) continue;
-    struct stat st {};
+    struct stat st{};
     if (stat_path(o.path, st)) {
       if (S_ISDIR(st.st_mode)) throw OutputError(named(o) + ": is a directory; name a file to write");
       if (!S_ISREG(st.st_mode) && !(o.direct_ok && (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode))))
@@ -113,7 +113,7 @@ void check_outputs(std::span<const NamedPath> inputs, std::span<const NamedPath>
 // ---------------------------------------------------------------- TempFile
 
 TempFile::TempFile(std::string path, bool direct_ok) : path_(std::move(path)) {
-  struct stat st {};
+  struct stat st{};
   const bool exists = stat_path(path_, st);
   if (exists && !S_ISREG(st.st_mode)) {
     if (!direct_ok || !(S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)))

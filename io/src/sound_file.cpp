@@ -32,16 +32,22 @@ bool float_subtype(int format) {
 
 template <class T>
 sf_count_t readf(SNDFILE* sf, T* buf, sf_count_t frames) {
-  if constexpr (std::is_same_v<T, float>) return sf_readf_float(sf, buf, frames);
-  else if constexpr (std::is_same_v<T, double>) return sf_readf_double(sf, buf, frames);
-  else return sf_readf_short(sf, buf, frames);
+  if constexpr (std::is_same_v<T, float>)
+    return sf_readf_float(sf, buf, frames);
+  else if constexpr (std::is_same_v<T, double>)
+    return sf_readf_double(sf, buf, frames);
+  else
+    return sf_readf_short(sf, buf, frames);
 }
 
 template <class T>
 sf_count_t writef(SNDFILE* sf, const T* buf, sf_count_t frames) {
-  if constexpr (std::is_same_v<T, float>) return sf_writef_float(sf, buf, frames);
-  else if constexpr (std::is_same_v<T, double>) return sf_writef_double(sf, buf, frames);
-  else return sf_writef_short(sf, buf, frames);
+  if constexpr (std::is_same_v<T, float>)
+    return sf_writef_float(sf, buf, frames);
+  else if constexpr (std::is_same_v<T, double>)
+    return sf_writef_double(sf, buf, frames);
+  else
+    return sf_writef_short(sf, buf, frames);
 }
 
 }  // namespace
@@ -56,10 +62,14 @@ SampleFormat parse_sample_format(const std::string& name) {
 
 const char* to_string(SampleFormat f) {
   switch (f) {
-    case SampleFormat::same: return "same";
-    case SampleFormat::float32: return "float";
-    case SampleFormat::pcm16: return "pcm16";
-    case SampleFormat::pcm24: return "pcm24";
+    case SampleFormat::same:
+      return "same";
+    case SampleFormat::float32:
+      return "float";
+    case SampleFormat::pcm16:
+      return "pcm16";
+    case SampleFormat::pcm24:
+      return "pcm24";
   }
   return "?";
 }
@@ -70,8 +80,7 @@ SoundReader::SoundReader(const std::string& path) : path_(path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw SoundFileError(path + ": no such file");
   if (std::filesystem::is_directory(path, ec)) throw SoundFileError(path + ": is a directory, not a sound file");
-  if (::access(path.c_str(), R_OK) != 0)
-    throw SoundFileError(path + ": cannot read: " + std::strerror(errno));
+  if (::access(path.c_str(), R_OK) != 0) throw SoundFileError(path + ": cannot read: " + std::strerror(errno));
   SF_INFO info{};
   sf_ = sf_open(path.c_str(), SFM_READ, &info);
   if (!sf_) throw SoundFileError(path + ": not a readable sound file (" + sf_strerror(nullptr) + ")");
@@ -168,9 +177,12 @@ std::size_t SoundReader::read(T* out, std::size_t stride, std::size_t frames) {
     if ((format_ & SF_FORMAT_SUBMASK) != SF_FORMAT_PCM_16) return read_converted(out, stride, frames);
   }
   std::vector<T>* scratch = nullptr;
-  if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
-  else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;
-  else scratch = &scratch_s_;
+  if constexpr (std::is_same_v<T, float>)
+    scratch = &scratch_f_;
+  else if constexpr (std::is_same_v<T, double>)
+    scratch = &scratch_d_;
+  else
+    scratch = &scratch_s_;
   if (scratch->size() < frames * channels_) scratch->resize(frames * channels_);
   const sf_count_t got = readf(sf_, scratch->data(), static_cast<sf_count_t>(frames));
   if (got < 0 || sf_error(sf_) != SF_ERR_NO_ERROR)
@@ -227,40 +239,60 @@ std::uint64_t bytes_per_sample(int sub) {
     case SF_FORMAT_PCM_S8:
     case SF_FORMAT_PCM_U8:
     case SF_FORMAT_ULAW:
-    case SF_FORMAT_ALAW: return 1;
-    case SF_FORMAT_PCM_16: return 2;
-    case SF_FORMAT_PCM_24: return 3;
-    case SF_FORMAT_DOUBLE: return 8;
-    default: return 4;  // PCM_32, FLOAT; compressed subtypes are smaller
+    case SF_FORMAT_ALAW:
+      return 1;
+    case SF_FORMAT_PCM_16:
+      return 2;
+    case SF_FORMAT_PCM_24:
+      return 3;
+    case SF_FORMAT_DOUBLE:
+      return 8;
+    default:
+      return 4;  // PCM_32, FLOAT; compressed subtypes are smaller
   }
 }
 
 }  // namespace
 
-int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels,
-                  int sample_rate, std::int64_t frames) {
+int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels, int sample_rate,
+                  std::int64_t frames) {
   const std::string ext = lower_extension(out_path);
   int major = input_format & SF_FORMAT_TYPEMASK;
-  if (ext == ".wav") major = channels > 2 ? SF_FORMAT_WAVEX : SF_FORMAT_WAV;
-  else if (ext == ".flac") major = SF_FORMAT_FLAC;
-  else if (ext == ".aif" || ext == ".aiff") major = SF_FORMAT_AIFF;
-  else if (ext == ".caf") major = SF_FORMAT_CAF;
-  else if (ext == ".w64") major = SF_FORMAT_W64;
-  else if (ext == ".rf64") major = SF_FORMAT_RF64;
+  if (ext == ".wav")
+    major = channels > 2 ? SF_FORMAT_WAVEX : SF_FORMAT_WAV;
+  else if (ext == ".flac")
+    major = SF_FORMAT_FLAC;
+  else if (ext == ".aif" || ext == ".aiff")
+    major = SF_FORMAT_AIFF;
+  else if (ext == ".caf")
+    major = SF_FORMAT_CAF;
+  else if (ext == ".w64")
+    major = SF_FORMAT_W64;
+  else if (ext == ".rf64")
+    major = SF_FORMAT_RF64;
   int sub = input_format & SF_FORMAT_SUBMASK;
   switch (f) {
-    case SampleFormat::same: break;
-    case SampleFormat::float32: sub = SF_FORMAT_FLOAT; break;
-    case SampleFormat::pcm16: sub = SF_FORMAT_PCM_16; break;
-    case SampleFormat::pcm24: sub = SF_FORMAT_PCM_24; break;
+    case SampleFormat::same:
+      break;
+    case SampleFormat::float32:
+      sub = SF_FORMAT_FLOAT;
+      break;
+    case SampleFormat::pcm16:
+      sub = SF_FORMAT_PCM_16;
+      break;
+    case SampleFormat::pcm24:
+      sub = SF_FORMAT_PCM_24;
+      break;
   }
   // 32-bit size fields: a WAV that can outgrow them is written as RF64 (with
   // auto-downgrade), an AIFF is refused.
-  const bool large = frames > 0 && static_cast<std::uint64_t>(frames) * channels * bytes_per_sample(sub) > kMaxRiffDataBytes;
+  const bool large =
+      frames > 0 && static_cast<std::uint64_t>(frames) * channels * bytes_per_sample(sub) > kMaxRiffDataBytes;
   if (large && (major == SF_FORMAT_WAV || major == SF_FORMAT_WAVEX)) major = SF_FORMAT_RF64;
   if (large && major == SF_FORMAT_AIFF)
-    throw SoundFileError(out_path + ": more than 4 GiB of audio, which AIFF cannot hold (use a .wav name, written as "
-                                    "RF64, or .w64, .caf, .flac)");
+    throw SoundFileError(out_path +
+                         ": more than 4 GiB of audio, which AIFF cannot hold (use a .wav name, written as "
+                         "RF64, or .w64, .caf, .flac)");
   SF_INFO info{};
   info.channels = static_cast<int>(channels);
   info.samplerate = sample_rate;
@@ -269,8 +301,9 @@ int output_format(int input_format, SampleFormat f, const std::string& out_path,
     // A WAV of more than 2 channels falls back to plain WAV if WAVEX refuses.
     info.format = SF_FORMAT_WAV | sub;
     if (major == SF_FORMAT_WAVEX && sf_format_check(&info)) return info.format;
-    throw SoundFileError(out_path + ": this container cannot hold " + std::to_string(channels) +
-                         " channels of the requested sample format (try --format pcm16, pcm24 or float, or a .wav name)");
+    throw SoundFileError(
+        out_path + ": this container cannot hold " + std::to_string(channels) +
+        " channels of the requested sample format (try --format pcm16, pcm24 or float, or a .wav name)");
   }
   return info.format;
 }
@@ -331,9 +364,12 @@ void SoundWriter::write(const T* in, std::size_t stride, std::size_t frames) {
     }
   }
   std::vector<T>* scratch = nullptr;
-  if constexpr (std::is_same_v<T, float>) scratch = &scratch_f_;
-  else if constexpr (std::is_same_v<T, double>) scratch = &scratch_d_;
-  else scratch = &scratch_s_;
+  if constexpr (std::is_same_v<T, float>)
+    scratch = &scratch_f_;
+  else if constexpr (std::is_same_v<T, double>)
+    scratch = &scratch_d_;
+  else
+    scratch = &scratch_s_;
   if (scratch->size() < frames * channels_) scratch->resize(frames * channels_);
   T* out = scratch->data();
   for (std::size_t c = 0; c < channels_; ++c) {

@@ -32,7 +32,8 @@ std::vector<std::vector<double>> parse_taps_text(std::string_view text, const st
       double v = 0.0;
       const auto [end, ec] = std::from_chars(tok.data(), tok.data() + tok.size(), v);
       if (ec != std::errc{} || end != tok.data() + tok.size() || !std::isfinite(v))
-        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a finite number: '" + printable(tok) + "'");
+        throw std::runtime_error(path + ":" + std::to_string(lineno) + ": not a finite number: '" + printable(tok) +
+                                 "'");
       row.push_back(v);
       if (row.size() > kMaxTapsPerRow)
         throw std::runtime_error(path + ":" + std::to_string(lineno) + ": more than " + std::to_string(kMaxTapsPerRow) +

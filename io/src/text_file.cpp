@@ -16,7 +16,7 @@ namespace anc::io {
 std::string read_text_file(const std::string& path, const std::string& what, std::size_t max_bytes) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw std::runtime_error(path + ": cannot open " + what + ": " + std::strerror(errno));
-  struct stat st {};
+  struct stat st{};
   if (::fstat(fd, &st) != 0 || S_ISDIR(st.st_mode)) {
     ::close(fd);
     throw std::runtime_error(path + ": is a directory, not a " + what);

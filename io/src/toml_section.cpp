@@ -36,7 +36,8 @@ void TomlSection::fail(const std::string& key, const std::string& what) const {
 }
 
 const toml::node* TomlSection::get(const std::string& key) {
-  if (!declared(key)) throw std::logic_error("TomlSection: " + table_ + "." + key + " is read but not in the table's key list");
+  if (!declared(key))
+    throw std::logic_error("TomlSection: " + table_ + "." + key + " is read but not in the table's key list");
   seen_.insert(key);
   return t_ ? t_->get(key) : nullptr;
 }

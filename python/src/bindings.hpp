@@ -6,8 +6,8 @@
 
 #include <pybind11/pybind11.h>
 
-#include <string>
 #include <toml++/toml.h>
+#include <string>
 
 #include "anc/io/config.hpp"
 

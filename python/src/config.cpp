@@ -60,11 +60,13 @@ TomlValue to_toml_value(py::handle v, const std::string& where) {
 toml::table dict_to_table(py::handle dict, const std::string& where) {
   toml::table t;
   for (auto [k, v] : py::reinterpret_borrow<py::dict>(dict)) {
-    if (!py::isinstance<py::str>(k)) throw py::type_error((where.empty() ? "tables" : where) + ": keys must be strings");
+    if (!py::isinstance<py::str>(k))
+      throw py::type_error((where.empty() ? "tables" : where) + ": keys must be strings");
     const auto key = k.cast<std::string>();
     std::visit(
         [&](auto&& x) {
-          if constexpr (!std::is_same_v<std::decay_t<decltype(x)>, std::monostate>) t.insert_or_assign(key, std::move(x));
+          if constexpr (!std::is_same_v<std::decay_t<decltype(x)>, std::monostate>)
+            t.insert_or_assign(key, std::move(x));
         },
         to_toml_value(v, where.empty() ? key : where + "." + key));
   }
@@ -192,40 +194,56 @@ directory.)")
             return Config{std::move(rc), toml::parse(text, name)};
           },
           py::arg("text"), py::arg("name") = "text", "Parses TOML text (messages start with `name`).")
-      .def("to_toml", [](const Config& c) { return toml_text(c.table); },
-           "The configuration as TOML text, the keys as given (absent keys take their defaults).")
-      .def("to_dict", [](const Config& c) { return from_toml_node(c.table); },
-           "The configuration as nested dicts, the keys as given; Config.from_dict(c.to_dict()) is c.")
-      .def_property_readonly("source", [](const Config& c) { return c.run.source; },
-                             "The name that messages start with (the file path, or the from_dict name).")
-      .def_property_readonly("nodes", [](const Config& c) { return c.run.engine.nodes; }, "network.nodes (N)")
-      .def_property_readonly("kernel", [](const Config& c) { return std::string(io::to_string(c.run.kernel)); },
-                             "filter.kernel: 'f32', 'f64' or 'q15'")
-      .def_property_readonly("block_size", [](const Config& c) { return c.run.block_size; },
-                             "audio.block_size: frames per engine call in process_file")
-      .def_property_readonly("sample_rate", [](const Config& c) { return c.run.sample_rate; },
-                             "audio.sample_rate, or None (any rate)")
-      .def_property_readonly("fast_taps", [](const Config& c) { return c.run.engine.fast_taps; }, "filter.fast_taps (M1)")
-      .def_property_readonly("slow_taps", [](const Config& c) { return c.run.engine.slow_taps; }, "filter.slow_taps (M2)")
-      .def_property_readonly("mu_fast", [](const Config& c) { return c.run.engine.mu_fast; }, "filter.mu_fast (μ1)")
-      .def_property_readonly("mu_slow", [](const Config& c) { return c.run.engine.mu_slow; }, "filter.mu_slow (μ2)")
-      .def_property_readonly("decimation", [](const Config& c) { return c.run.engine.decimation; }, "rates.decimation (Δ)")
-      .def_property_readonly("phase", [](const Config& c) { return c.run.engine.phase; }, "rates.phase (δ)")
-      .def_property_readonly("post_shift", [](const Config& c) { return c.run.post_shift; },
-                             "filter.post_shift (Q15 weight headroom)")
-      .def_property_readonly("input_channels", [](const Config& c) { return c.run.input_channels(); },
-                             "Channels process_file expects: 2N (x, then d), or N with paths.primary")
-      .def_property_readonly("secondary", [](const Config& c) { return rows_array(c.run.engine.secondary); },
-                             "paths.secondary: the plant s, (rows, taps), one row or one per node")
-      .def_property_readonly("secondary_model",
-                             [](const Config& c) { return rows_array(c.run.engine.secondary_model); },
-                             "paths.secondary_model: the model ŝ, or None (ŝ = s)")
-      .def_property_readonly("primary", [](const Config& c) { return rows_array(c.run.primary); },
-                             "paths.primary: P (process_file synthesizes d = P ∗ x), or None")
-      .def_property_readonly("edges", [](const Config& c) { return c.run.graph.edges(); },
-                             "The network's edges (a, b), a < b")
-      .def_property_readonly("combination", [](const Config& c) { return combination_array(c.run.engine.combination); },
-                             "The combination matrix C, C[l, k] = c_lk (columns sum to one)")
+      .def(
+          "to_toml", [](const Config& c) { return toml_text(c.table); },
+          "The configuration as TOML text, the keys as given (absent keys take their defaults).")
+      .def(
+          "to_dict", [](const Config& c) { return from_toml_node(c.table); },
+          "The configuration as nested dicts, the keys as given; Config.from_dict(c.to_dict()) is c.")
+      .def_property_readonly(
+          "source", [](const Config& c) { return c.run.source; },
+          "The name that messages start with (the file path, or the from_dict name).")
+      .def_property_readonly(
+          "nodes", [](const Config& c) { return c.run.engine.nodes; }, "network.nodes (N)")
+      .def_property_readonly(
+          "kernel", [](const Config& c) { return std::string(io::to_string(c.run.kernel)); },
+          "filter.kernel: 'f32', 'f64' or 'q15'")
+      .def_property_readonly(
+          "block_size", [](const Config& c) { return c.run.block_size; },
+          "audio.block_size: frames per engine call in process_file")
+      .def_property_readonly(
+          "sample_rate", [](const Config& c) { return c.run.sample_rate; }, "audio.sample_rate, or None (any rate)")
+      .def_property_readonly(
+          "fast_taps", [](const Config& c) { return c.run.engine.fast_taps; }, "filter.fast_taps (M1)")
+      .def_property_readonly(
+          "slow_taps", [](const Config& c) { return c.run.engine.slow_taps; }, "filter.slow_taps (M2)")
+      .def_property_readonly(
+          "mu_fast", [](const Config& c) { return c.run.engine.mu_fast; }, "filter.mu_fast (μ1)")
+      .def_property_readonly(
+          "mu_slow", [](const Config& c) { return c.run.engine.mu_slow; }, "filter.mu_slow (μ2)")
+      .def_property_readonly(
+          "decimation", [](const Config& c) { return c.run.engine.decimation; }, "rates.decimation (Δ)")
+      .def_property_readonly(
+          "phase", [](const Config& c) { return c.run.engine.phase; }, "rates.phase (δ)")
+      .def_property_readonly(
+          "post_shift", [](const Config& c) { return c.run.post_shift; }, "filter.post_shift (Q15 weight headroom)")
+      .def_property_readonly(
+          "input_channels", [](const Config& c) { return c.run.input_channels(); },
+          "Channels process_file expects: 2N (x, then d), or N with paths.primary")
+      .def_property_readonly(
+          "secondary", [](const Config& c) { return rows_array(c.run.engine.secondary); },
+          "paths.secondary: the plant s, (rows, taps), one row or one per node")
+      .def_property_readonly(
+          "secondary_model", [](const Config& c) { return rows_array(c.run.engine.secondary_model); },
+          "paths.secondary_model: the model ŝ, or None (ŝ = s)")
+      .def_property_readonly(
+          "primary", [](const Config& c) { return rows_array(c.run.primary); },
+          "paths.primary: P (process_file synthesizes d = P ∗ x), or None")
+      .def_property_readonly(
+          "edges", [](const Config& c) { return c.run.graph.edges(); }, "The network's edges (a, b), a < b")
+      .def_property_readonly(
+          "combination", [](const Config& c) { return combination_array(c.run.engine.combination); },
+          "The combination matrix C, C[l, k] = c_lk (columns sum to one)")
       .def("__repr__", [](const Config& c) {
         return "<anc.Config " + c.run.source + ": " + std::to_string(c.run.engine.nodes) + " nodes, kernel " +
                io::to_string(c.run.kernel) + ">";

@@ -84,9 +84,9 @@ Planar<S> planar(py::handle obj, const char* name, std::size_t nodes, bool writa
 // so it is compiled for AVX-512 and AVX2 too, picked at load time by the CPU
 // (target_clones), and costs under 1 % of the engine's time (docs/python.md).
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define ANC_PY_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
+#  define ANC_PY_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
 #else
-#define ANC_PY_SCAN_CLONES
+#  define ANC_PY_SCAN_CLONES
 #endif
 ANC_PY_SCAN_CLONES bool row_nonfinite(const float* row, std::size_t n) {
   std::uint32_t bad = 0;
@@ -129,8 +129,7 @@ void check_finite(const Planar<S>& p, const char* name, std::size_t nodes) {
     std::size_t k = 0, i = 0;
     if (find_nonfinite(p, nodes, k, i))
       throw py::value_error(std::string(name) + "[" + std::to_string(k) + ", " + std::to_string(i) + "] is " +
-                            (std::isnan(p.data[k * p.stride + i]) ? "NaN" : "infinite") +
-                            " (inputs must be finite)");
+                            (std::isnan(p.data[k * p.stride + i]) ? "NaN" : "infinite") + " (inputs must be finite)");
   }
 }
 
@@ -151,9 +150,15 @@ class PyEngine {
     ec.q15_post_shift = c.run.post_shift;
     try {
       switch (kind_) {
-        case io::Kernel::f32: engine_ = std::make_unique<Engine<float>>(ec); break;
-        case io::Kernel::f64: engine_ = std::make_unique<Engine<double>>(ec); break;
-        case io::Kernel::q15: engine_ = std::make_unique<EngineQ15>(ec); break;
+        case io::Kernel::f32:
+          engine_ = std::make_unique<Engine<float>>(ec);
+          break;
+        case io::Kernel::f64:
+          engine_ = std::make_unique<Engine<double>>(ec);
+          break;
+        case io::Kernel::q15:
+          engine_ = std::make_unique<EngineQ15>(ec);
+          break;
       }
     } catch (const std::invalid_argument& e) {
       throw py::value_error(c.run.source + ": " + e.what());  // names the key
@@ -162,9 +167,12 @@ class PyEngine {
 
   py::tuple process(py::handle x, py::handle d, py::handle out) {
     switch (kind_) {
-      case io::Kernel::f32: return process_as<float>(x, d, out);
-      case io::Kernel::f64: return process_as<double>(x, d, out);
-      case io::Kernel::q15: return process_as<std::int16_t>(x, d, out);
+      case io::Kernel::f32:
+        return process_as<float>(x, d, out);
+      case io::Kernel::f64:
+        return process_as<double>(x, d, out);
+      case io::Kernel::q15:
+        return process_as<std::int16_t>(x, d, out);
     }
     throw std::logic_error("kernel");
   }
@@ -174,9 +182,12 @@ class PyEngine {
   /// blocks of x, d into e, y in a C++ loop; returns the seconds it took.
   double time_blocks(py::handle x, py::handle d, py::handle e, py::handle y, std::size_t block) {
     switch (kind_) {
-      case io::Kernel::f32: return time_blocks_as<float>(x, d, e, y, block);
-      case io::Kernel::f64: return time_blocks_as<double>(x, d, e, y, block);
-      case io::Kernel::q15: return time_blocks_as<std::int16_t>(x, d, e, y, block);
+      case io::Kernel::f32:
+        return time_blocks_as<float>(x, d, e, y, block);
+      case io::Kernel::f64:
+        return time_blocks_as<double>(x, d, e, y, block);
+      case io::Kernel::q15:
+        return time_blocks_as<std::int16_t>(x, d, e, y, block);
     }
     throw std::logic_error("kernel");
   }
@@ -188,8 +199,8 @@ class PyEngine {
 
   py::tuple weights(std::size_t k) {
     Busy b(busy_);
-    if (k >= nodes()) throw py::index_error("node " + std::to_string(k) + " out of range (nodes = " +
-                                            std::to_string(nodes()) + ")");
+    if (k >= nodes())
+      throw py::index_error("node " + std::to_string(k) + " out of range (nodes = " + std::to_string(nodes()) + ")");
     return std::visit(
         [k](auto& e) {
           const auto w = e->fast_weights(k), h = e->slow_weights(k);
@@ -201,7 +212,11 @@ class PyEngine {
 
   std::vector<std::uint32_t> watchdog_resets() const {
     std::vector<std::uint32_t> r(nodes());
-    std::visit([&](auto& e) { for (std::size_t k = 0; k < r.size(); ++k) r[k] = e->watchdog_resets(k); }, engine_);
+    std::visit(
+        [&](auto& e) {
+          for (std::size_t k = 0; k < r.size(); ++k) r[k] = e->watchdog_resets(k);
+        },
+        engine_);
     return r;
   }
   std::uint64_t samples_processed() const {
@@ -267,8 +282,8 @@ class PyEngine {
     const Planar<S> y = planar<S>(y_obj, "out[1] (y)", n, true, kname);
     if (e.frames != x.frames || y.frames != x.frames)
       throw py::value_error("out arrays must have shape (" + std::to_string(n) + ", " + std::to_string(x.frames) + ")");
-    if (x.frames > 0 && (overlap(e, y, n) || overlap(e, x, n) || overlap(e, d, n) || overlap(y, x, n) ||
-                         overlap(y, d, n)))
+    if (x.frames > 0 &&
+        (overlap(e, y, n) || overlap(e, x, n) || overlap(e, d, n) || overlap(y, x, n) || overlap(y, d, n)))
       throw py::value_error("out arrays must not overlap each other or the inputs");
     check_finite(x, "x", n);
     check_finite(d, "d", n);

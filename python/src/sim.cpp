@@ -52,20 +52,19 @@ Config e3_config(const ex::E3Scenario& sc) {
   const AncScenarioOptions& o = sc.options.scenario;
   toml::array s;
   for (double v : sc.anc.secondary) s.push_back(v);
-  toml::table t{
-      {"rates", toml::table{{"decimation", static_cast<std::int64_t>(o.decimation)},
-                            {"phase", static_cast<std::int64_t>(o.phase)}}},
-      {"network", toml::table{{"nodes", static_cast<std::int64_t>(o.nodes)},
-                              {"topology", "geometric"},
-                              {"radius", o.radius},
-                              {"seed", static_cast<std::int64_t>(o.seed)},
-                              {"combination", "metropolis"}}},
-      {"filter", toml::table{{"kernel", "f64"},
-                             {"fast_taps", static_cast<std::int64_t>(o.fast_taps)},
-                             {"slow_taps", static_cast<std::int64_t>(o.slow_taps)},
-                             {"mu_fast", o.mu},
-                             {"mu_slow", o.mu}}},
-      {"paths", toml::table{{"secondary", std::move(s)}}}};
+  toml::table t{{"rates", toml::table{{"decimation", static_cast<std::int64_t>(o.decimation)},
+                                      {"phase", static_cast<std::int64_t>(o.phase)}}},
+                {"network", toml::table{{"nodes", static_cast<std::int64_t>(o.nodes)},
+                                        {"topology", "geometric"},
+                                        {"radius", o.radius},
+                                        {"seed", static_cast<std::int64_t>(o.seed)},
+                                        {"combination", "metropolis"}}},
+                {"filter", toml::table{{"kernel", "f64"},
+                                       {"fast_taps", static_cast<std::int64_t>(o.fast_taps)},
+                                       {"slow_taps", static_cast<std::int64_t>(o.slow_taps)},
+                                       {"mu_fast", o.mu},
+                                       {"mu_slow", o.mu}}},
+                {"paths", toml::table{{"secondary", std::move(s)}}}};
   return config_from_table(std::move(t), "scenario e3");
 }
 
@@ -137,8 +136,8 @@ py::dict e1_scenario_dict(const ex::E1Scenario& sc) {
 
 py::dict wiener_floor(const py::array_t<double, py::array::c_style | py::array::forcecast>& x,
                       const py::array_t<double, py::array::c_style | py::array::forcecast>& d,
-                      const py::array_t<double, py::array::c_style | py::array::forcecast>& secondary,
-                      const Config& c, std::size_t skip) {
+                      const py::array_t<double, py::array::c_style | py::array::forcecast>& secondary, const Config& c,
+                      std::size_t skip) {
   if (x.ndim() != 1 || d.ndim() != 1 || secondary.ndim() != 1)
     throw py::value_error("wiener_floor: x, d and secondary must be one-dimensional (one node)");
   if (x.size() != d.size()) throw py::value_error("wiener_floor: x and d must have the same length");

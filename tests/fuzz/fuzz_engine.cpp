@@ -33,11 +33,16 @@ double sample(Bytes& b) {
   const std::uint8_t tag = b.next();
   const auto v = static_cast<std::int8_t>(b.next());
   switch (tag) {
-    case 0xFF: return std::numeric_limits<double>::quiet_NaN();
-    case 0xFE: return std::numeric_limits<double>::infinity();
-    case 0xFD: return -std::numeric_limits<double>::infinity();
-    case 0xFC: return 1e30 * v;
-    default: return (tag & 1 ? 4.0 : 0.5) * v / 128.0;
+    case 0xFF:
+      return std::numeric_limits<double>::quiet_NaN();
+    case 0xFE:
+      return std::numeric_limits<double>::infinity();
+    case 0xFD:
+      return -std::numeric_limits<double>::infinity();
+    case 0xFC:
+      return 1e30 * v;
+    default:
+      return (tag & 1 ? 4.0 : 0.5) * v / 128.0;
   }
 }
 

@@ -74,7 +74,8 @@ void run_bench(const BenchOptions& o) {
   const double per_call_s = best_ns * 1e-9 * static_cast<double>(o.block);
   const auto fit = static_cast<std::size_t>(std::min(1e7, 0.2 * o.seconds / std::max(per_call_s, 1e-9)));
   const std::size_t lat_calls = std::max<std::size_t>(100, fit);
-  const bench::Latency lat = bench::measure_latency(engine, sig, o.block, lat_calls, std::min<std::size_t>(10000, lat_calls / 10));
+  const bench::Latency lat =
+      bench::measure_latency(engine, sig, o.block, lat_calls, std::min<std::size_t>(10000, lat_calls / 10));
 
   const double flops = bench::flops_per_node_sample(c) * static_cast<double>(o.nodes);
   const double gflops = flops / best_ns;
@@ -110,18 +111,20 @@ void add_bench(CLI::App& app) {
   sub->add_option("--block", o->block, "Block size B in frames")->check(CLI::Range(1, 65536))->capture_default_str();
   sub->add_option("--fast-taps", o->m1, "M1")->check(CLI::Range(1, 65536))->capture_default_str();
   sub->add_option("--slow-taps", o->m2, "M2")->check(CLI::Range(1, 65536))->capture_default_str();
-  sub->add_option("--secondary-taps", o->ls, "Ls (secondary path and its model)")->check(CLI::Range(1, 65536))
+  sub->add_option("--secondary-taps", o->ls, "Ls (secondary path and its model)")
+      ->check(CLI::Range(1, 65536))
       ->capture_default_str();
-  sub->add_option("--seconds", o->seconds, "Approximate run time")->check(FiniteRange(0.1, 3600.0))
+  sub->add_option("--seconds", o->seconds, "Approximate run time")
+      ->check(FiniteRange(0.1, 3600.0))
       ->capture_default_str();
-  sub->add_flag("--reference", o->reference,
-                "Time the scalar reference path instead of the optimized one (f32, f64)");
+  sub->add_flag("--reference", o->reference, "Time the scalar reference path instead of the optimized one (f32, f64)");
   sub->add_flag("--exact", o->exact,
                 "Time the bit-exact SoA variant (reference summation order, no FMA) instead of the fast one");
-  sub->add_option("--layout", o->layout,
-                  "Optimized path layout: auto (taps from an M1 + M2 that grows with the fraction of the "
-                  "vector lanes the nodes fill; docs/performance.md, \"Layout policy\"), lanes (nodes in vector lanes), "
-                      "taps (node-major, taps in lanes; diffusion, fast variant)")
+  sub->add_option(
+         "--layout", o->layout,
+         "Optimized path layout: auto (taps from an M1 + M2 that grows with the fraction of the "
+         "vector lanes the nodes fill; docs/performance.md, \"Layout policy\"), lanes (nodes in vector lanes), "
+         "taps (node-major, taps in lanes; diffusion, fast variant)")
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");

@@ -27,7 +27,7 @@ extern "C" inline void anc_on_cancel_signal(int sig) {
 }
 
 inline void install_cancel_signals() {
-  struct sigaction sa {};
+  struct sigaction sa{};
   sa.sa_handler = anc_on_cancel_signal;
   sigemptyset(&sa.sa_mask);
   for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGPIPE}) ::sigaction(sig, &sa, nullptr);

@@ -156,7 +156,7 @@ int run_cluster(const ClusterOptions& o) {
   Scratch scratch(o.output);
   const std::string exe = self_exe();
 
-  struct sigaction sa {};
+  struct sigaction sa{};
   sa.sa_handler = anc_cluster_on_signal;
   ::sigemptyset(&sa.sa_mask);
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
@@ -167,8 +167,8 @@ int run_cluster(const ClusterOptions& o) {
     e_parts.push_back(scratch / ("e_" + std::to_string(k) + ".wav"));
     y_parts.push_back(scratch / ("y_" + std::to_string(k) + ".wav"));
     stats.push_back(scratch / ("node_" + std::to_string(k) + ".json"));
-    std::vector<std::string> args{exe, "node", "--config", o.config, "--node", std::to_string(k), o.input, e_parts[k],
-                                  "--stats", stats[k]};
+    std::vector<std::string> args{exe,     "node",     "--config", o.config, "--node", std::to_string(k),
+                                  o.input, e_parts[k], "--stats",  stats[k]};
     if (!o.anti_noise.empty()) {
       args.emplace_back("--anti-noise");
       args.push_back(y_parts[k]);
@@ -246,19 +246,22 @@ int run_cluster(const ClusterOptions& o) {
                   static_cast<unsigned long long>(j.value("sent", std::uint64_t{0})),
                   static_cast<unsigned long long>(j.value("received", std::uint64_t{0})),
                   static_cast<unsigned long long>(j.value("send_full", std::uint64_t{0})),
-                  static_cast<unsigned long long>(rejected), static_cast<unsigned long long>(j.value("late", std::uint64_t{0})),
+                  static_cast<unsigned long long>(rejected),
+                  static_cast<unsigned long long>(j.value("late", std::uint64_t{0})),
                   lost.empty() ? "-" : lost.c_str());
     }
   }
   if (!o.json.empty()) {
     nlohmann::json j = nlohmann::json::parse(io::summary_json(s));
     nlohmann::json tr = nlohmann::json::array();
-    for (std::size_t k = 0; k < n; ++k) tr.push_back(node_stats[k].is_object() ? node_stats[k] : nlohmann::json{{"node", k}});
+    for (std::size_t k = 0; k < n; ++k)
+      tr.push_back(node_stats[k].is_object() ? node_stats[k] : nlohmann::json{{"node", k}});
     j["transport"] = tr;
     nlohmann::json lost = nlohmann::json::array();
     for (std::size_t k : dead) {
       const nlohmann::json& st = node_stats[k];
-      lost.push_back({{"node", k}, {"frame", st.is_object() ? st.value("frames", std::uint64_t{0}) : 0},
+      lost.push_back({{"node", k},
+                      {"frame", st.is_object() ? st.value("frames", std::uint64_t{0}) : 0},
                       {"step", st.is_object() ? st.value("died_at_step", std::int64_t{-1}) : -1}});
     }
     j["nodes_lost"] = lost;
@@ -283,9 +286,11 @@ int run_cluster(const ClusterOptions& o) {
 
 void add_cluster(CLI::App& app) {
   auto o = std::make_shared<ClusterOptions>();
-  CLI::App* sub = app.add_subcommand("cluster", "Every node as its own process over [transport]; the same outputs as anc process");
+  CLI::App* sub =
+      app.add_subcommand("cluster", "Every node as its own process over [transport]; the same outputs as anc process");
   sub->add_option("--config", o->config, "TOML configuration file")->required();
-  sub->add_option("input", o->input, "Input sound file (x_1..x_N, then d_1..d_N unless paths.primary is set)")->required();
+  sub->add_option("input", o->input, "Input sound file (x_1..x_N, then d_1..d_N unless paths.primary is set)")
+      ->required();
   sub->add_option("output", o->output, "Output sound file: the residual e_1..e_N")->required();
   sub->add_option("--anti-noise", o->anti_noise, "Also write the controller output y_1..y_N to this file");
   sub->add_option("--json", o->json, "Write the summary and the transport statistics as JSON to this file");

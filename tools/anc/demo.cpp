@@ -24,13 +24,13 @@
 
 #include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
-#include "anc/sim/scenario.hpp"
-#include "anc/sim/wiener.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
-#include "anc/io/sound_file.hpp"
 #include "anc/io/outputs.hpp"
+#include "anc/io/sound_file.hpp"
 #include "anc/io/stream_pipeline.hpp"
+#include "anc/sim/scenario.hpp"
+#include "anc/sim/wiener.hpp"
 #include "cancel_signals.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
@@ -189,11 +189,12 @@ void run_demo(const DemoOptions& o) {
     throw CLI::RuntimeError(130);
   }
 
-  std::printf("anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
-              "delta = %zu, mu = %g, %.1f s at %.0f Hz, kernel %s%s\n",
-              n, so.radius, static_cast<unsigned long long>(sc.graph.seed_used), sc.config.fast_taps,
-              sc.config.slow_taps, sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate, o.kernel.c_str(),
-              o.kernel == "q15" ? " (PCM16 recording at -20 dBFS, mu scaled by 100)" : "");
+  std::printf(
+      "anc demo: E3 FxDMLMS, %zu nodes (geometric r = %.2f, seed %llu), M1 = %zu, M2 = %zu, "
+      "delta = %zu, mu = %g, %.1f s at %.0f Hz, kernel %s%s\n",
+      n, so.radius, static_cast<unsigned long long>(sc.graph.seed_used), sc.config.fast_taps, sc.config.slow_taps,
+      sc.config.decimation, sc.config.mu_fast, o.seconds, o.rate, o.kernel.c_str(),
+      o.kernel == "q15" ? " (PCM16 recording at -20 dBFS, mu scaled by 100)" : "");
   std::printf("wrote %s and %s; processing as: anc process --config %s %s %s --anti-noise %s\n\n", cfg_path.c_str(),
               rec_path.c_str(), cfg_path.c_str(), rec_path.c_str(), (dir / "residual.wav").string().c_str(),
               (dir / "anti_noise.wav").string().c_str());
@@ -233,8 +234,9 @@ void run_demo(const DemoOptions& o) {
     std::printf("%7zu %16.2f %12.2f\n", k + 1, s.node[k].attenuation_tail_db(), w.attenuation_db());
   }
   std::printf("%7s %16.2f %12.2f\n", "network", s.attenuation_tail_db(), db(sum_floor / sum_d));
-  std::printf("\nnetwork attenuation: %.2f dB over the last 10 %% (%.2f dB over the whole file); Wiener floor %.2f dB\n",
-              s.attenuation_tail_db(), s.attenuation_db(), db(sum_floor / sum_d));
+  std::printf(
+      "\nnetwork attenuation: %.2f dB over the last 10 %% (%.2f dB over the whole file); Wiener floor %.2f dB\n",
+      s.attenuation_tail_db(), s.attenuation_db(), db(sum_floor / sum_d));
   std::printf("outputs in %s: recording.wav, config.toml, residual.wav, anti_noise.wav, summary.txt, summary.json\n",
               dir.string().c_str());
 }

@@ -10,8 +10,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -30,7 +30,7 @@
 #include "commands.hpp"
 
 #ifndef ANC_SOURCE_DIR
-#define ANC_SOURCE_DIR "."
+#  define ANC_SOURCE_DIR "."
 #endif
 
 extern char** environ;
@@ -218,8 +218,8 @@ void error_noise_line(Context& cx, const ex::E3Scenario& sc) {
   if (o.error_snr_lo_db == o.error_snr_hi_db)
     s << "= " << o.error_snr_lo_db << " dB at every node";
   else
-    s << "~ U[" << o.error_snr_lo_db << ", " << o.error_snr_hi_db << "] dB per node (drawn from the seed): "
-      << vec_str(sc.error_snr_db, "%.1f");
+    s << "~ U[" << o.error_snr_lo_db << ", " << o.error_snr_hi_db
+      << "] dB per node (drawn from the seed): " << vec_str(sc.error_snr_db, "%.1f");
   s << "; the controllers adapt on the noisy e_k, every residual below is the acoustic one (e_k − v_k)\n";
 }
 
@@ -294,12 +294,13 @@ void run_e1_stepsize(Context& cx) {
   // The paper's best cell, μ1 = μ2 = 0.4 (an entry of the grid).
   const auto p4 = static_cast<std::size_t>(std::find(mu.begin(), mu.end(), 0.4) - mu.begin());
   s << "\n**Best cell: μ1 = " << mu[g.best_fast] << ", μ2 = " << mu[g.best_slow] << ", steady-state EMSE "
-    << db2(g.emse[g.best_fast * n + g.best_slow]) << " dB** (the paper reports μ1 = μ2 = 0.4; our μ1 = μ2 = 0.4 cell: "
-    << db2(g.emse[p4 * n + p4]) << " dB). Watchdog resets over the whole grid: " << resets << ".\n\n"
+    << db2(g.emse[g.best_fast * n + g.best_slow])
+    << " dB** (the paper reports μ1 = μ2 = 0.4; our μ1 = μ2 = 0.4 cell: " << db2(g.emse[p4 * n + p4])
+    << " dB). Watchdog resets over the whole grid: " << resets << ".\n\n"
     << "Averaged over all " << sc.options.iterations << " iterations instead (a figure of merit that also rewards "
     << "fast convergence), the best cell is μ1 = " << mu[g.best_fast_all] << ", μ2 = " << mu[g.best_slow_all] << " ("
-    << db2(g.emse_all[g.best_fast_all * n + g.best_slow_all]) << " dB; the 0.4/0.4 cell: " << db2(g.emse_all[p4 * n + p4])
-    << " dB).\n\n"
+    << db2(g.emse_all[g.best_fast_all * n + g.best_slow_all])
+    << " dB; the 0.4/0.4 cell: " << db2(g.emse_all[p4 * n + p4]) << " dB).\n\n"
     << "Figure: `fig5_e1_stepsize.png`; data: `e1_stepsize.csv`.\n\n";
 }
 
@@ -347,8 +348,8 @@ void e3_parameters(Context& cx, const ex::E3Scenario& sc) {
   cx.e3_listed = true;
   s << "- Network: geometric, radius " << o.radius << ", " << graph_summary(sc.anc.graph)
     << "; Metropolis combination\n"
-    << "- Controller: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", Δ = " << o.decimation << ", δ = "
-    << o.phase << ", default decimator (" << decimator_taps_for(sc.anc.config).size()
+    << "- Controller: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", Δ = " << o.decimation
+    << ", δ = " << o.phase << ", default decimator (" << decimator_taps_for(sc.anc.config).size()
     << " taps), plain filtered-x LMS, μ1 = μ2 = " << o.mu << ", ŝ = s\n"
     << "- Paths (common to all nodes, drawn from the seed " << o.seed << "): P " << o.primary_taps << " taps, S "
     << o.secondary_taps << " taps, Gaussian under exp(−3i/L), unit energy\n"
@@ -361,10 +362,10 @@ void e3_parameters(Context& cx, const ex::E3Scenario& sc) {
     << "]; d_k = P ∗ x_k; trial t draws x_k from Rng(seed, t)\n"
     << "- Wiener floor (two-rate M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << "): per node from a separate "
     << sc.options.floor_record << "-sample record, **" << db2(sc.mean_floor() / sc.mean_d_power())
-    << " dB** relative to E[d²] (mean residual floor " << db2(sc.mean_floor()) << " dB); single-rate floor (M2 = 0): "
-    << db2(sc.mean_floor_single() / sc.mean_d_power()) << " dB\n"
-    << "- Iterations: " << sc.options.iterations << "; steady state = last 10 % ("
-    << (sc.options.iterations + 9) / 10 << " iterations)\n";
+    << " dB** relative to E[d²] (mean residual floor " << db2(sc.mean_floor())
+    << " dB); single-rate floor (M2 = 0): " << db2(sc.mean_floor_single() / sc.mean_d_power()) << " dB\n"
+    << "- Iterations: " << sc.options.iterations << "; steady state = last 10 % (" << (sc.options.iterations + 9) / 10
+    << " iterations)\n";
 }
 
 void run_e3_topology(Context& cx) {
@@ -441,8 +442,8 @@ void run_e3_learning(Context& cx) {
 /// One sweep of e3-stepsize: the scenario, the search for FxDMLMS's limit and
 /// the grid up to it.
 struct SweepRun {
-  std::string tag;        // "clean" or "snr<DB>"
-  std::string snr;        // "" or the --error-snr text
+  std::string tag;  // "clean" or "snr<DB>"
+  std::string snr;  // "" or the --error-snr text
   ex::E3Scenario sc;
   ex::StepLimit limit;
   ex::E3Sweep sweep;
@@ -458,12 +459,11 @@ SweepRun e3_sweep(const Context& cx, const std::string& snr) {
   const ex::RunOptions run = cx.run();
   std::fprintf(stderr, "  e3-stepsize %s: the largest μ at which FxDMLMS converges, %zu trials per probe\n",
                r.tag.c_str(), run.trials);
-  r.limit = ex::find_e3_step_limit(r.sc, r.variants[0], run, kMuStart, kMuSearchMax, kMuTolerance,
-                                   [&](const ex::StepProbe& p) {
-                                     std::fprintf(stderr, "    μ = %.5f: %s (%zu of %zu trials diverged)\n", p.mu,
-                                                  p.converged ? "converges" : "diverges", p.diverged_trials,
-                                                  run.trials);
-                                   });
+  r.limit = ex::find_e3_step_limit(
+      r.sc, r.variants[0], run, kMuStart, kMuSearchMax, kMuTolerance, [&](const ex::StepProbe& p) {
+        std::fprintf(stderr, "    μ = %.5f: %s (%zu of %zu trials diverged)\n", p.mu,
+                     p.converged ? "converges" : "diverges", p.diverged_trials, run.trials);
+      });
   if (r.limit.mu_max == 0.0)
     throw std::runtime_error("e3-stepsize: FxDMLMS does not converge even at μ = " + fmt("%g", kMuStart) +
                              " (--iterations too small?)");
@@ -530,8 +530,8 @@ void run_e3_stepsize(Context& cx) {
             << "\n";
       }
     for (const auto& p : r.limit.probes)
-      search << r.tag << ',' << r.snr << ',' << g17(p.mu) << ',' << (p.converged ? 1 : 0) << ','
-             << p.diverged_trials << ',' << cx.opt.trials << "\n";
+      search << r.tag << ',' << r.snr << ',' << g17(p.mu) << ',' << (p.converged ? 1 : 0) << ',' << p.diverged_trials
+             << ',' << cx.opt.trials << "\n";
   }
   write_file(cx.dir, "e3_stepsize.csv", csv.str());
   write_file(cx.dir, "e3_stepsize_search.csv", search.str());
@@ -554,8 +554,7 @@ void run_e3_stepsize(Context& cx) {
     << "at which the 200-sample moving average of the trial-averaged ρ(n) is within 1 dB of its own steady state\n\n";
   for (const SweepRun& r : runs) {
     const ex::E3Sweep& sw = r.sweep;
-    s << "### " << (r.snr.empty() ? "Noiseless error microphones" : "Error-microphone SNR " + r.snr + " dB")
-      << "\n\n";
+    s << "### " << (r.snr.empty() ? "Noiseless error microphones" : "Error-microphone SNR " + r.snr + " dB") << "\n\n";
     error_noise_line(cx, r.sc);
     s << "- μ_max = **" << fmt("%.4g", r.limit.mu_max) << "** (FxDMLMS converges in all " << sw.trials
       << " trials; at μ = " << (r.limit.mu_fail > 0 ? fmt("%.4g", r.limit.mu_fail) : std::string("—"))
@@ -606,8 +605,9 @@ void run_plot_script(const fs::path& dir) {
 void check_out_dir(const fs::path& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw std::runtime_error(dir.string() + " (--out): cannot create the folder" +
-                                                             (ec ? ": " + ec.message() : std::string()));
+  if (ec || !fs::is_directory(dir))
+    throw std::runtime_error(dir.string() + " (--out): cannot create the folder" +
+                             (ec ? ": " + ec.message() : std::string()));
   if (::access(dir.c_str(), W_OK | X_OK) != 0)
     throw std::runtime_error(dir.string() + " (--out): cannot write in the folder: " + std::strerror(errno));
 }
@@ -624,26 +624,32 @@ void run_experiment(const ExperimentOptions& o) {
   const std::vector<std::string> names = o.name == "all" ? kExperiments : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
-             << "Command options: trials = " << o.trials << ", seed = " << o.seed << ", iterations = "
-             << (o.iterations ? std::to_string(o.iterations) : std::string("experiment default")) << ", threads = "
-             << threads << " (results do not depend on the thread count)"
+             << "Command options: trials = " << o.trials << ", seed = " << o.seed
+             << ", iterations = " << (o.iterations ? std::to_string(o.iterations) : std::string("experiment default"))
+             << ", threads = " << threads << " (results do not depend on the thread count)"
              << (o.error_snr.empty() ? std::string() : ", error SNR = " + o.error_snr + " dB") << "\n\n";
   std::ostringstream timing;
   const auto t_all = std::chrono::steady_clock::now();
   for (const auto& name : names) {
     const auto t0 = std::chrono::steady_clock::now();
-    if (name == "e1-topology") run_e1_topology(cx);
-    else if (name == "e1-stepsize") run_e1_stepsize(cx);
-    else if (name == "e1-learning") run_e1_learning(cx);
-    else if (name == "e3-topology") run_e3_topology(cx);
-    else if (name == "e3-learning") run_e3_learning(cx);
-    else if (name == "e3-stepsize") run_e3_stepsize(cx);
+    if (name == "e1-topology")
+      run_e1_topology(cx);
+    else if (name == "e1-stepsize")
+      run_e1_stepsize(cx);
+    else if (name == "e1-learning")
+      run_e1_learning(cx);
+    else if (name == "e3-topology")
+      run_e3_topology(cx);
+    else if (name == "e3-learning")
+      run_e3_learning(cx);
+    else if (name == "e3-stepsize")
+      run_e3_stepsize(cx);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     timing << "- " << name << ": " << fmt("%.1f", secs) << " s\n";
   }
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_all).count();
-  cx.summary << "## Wall time (simulation, without plotting)\n\n" << timing.str() << "- total: " << fmt("%.1f", total)
-             << " s on " << threads << " threads\n";
+  cx.summary << "## Wall time (simulation, without plotting)\n\n"
+             << timing.str() << "- total: " << fmt("%.1f", total) << " s on " << threads << " threads\n";
   write_file(cx.dir, "summary.md", cx.summary.str());
   if (!o.no_plot) run_plot_script(cx.dir);
   std::printf("anc experiment %s: %zu trials, %.1f s; results in %s\n", o.name.c_str(), o.trials, total,
@@ -660,7 +666,8 @@ void add_experiment(CLI::App& app) {
   sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
   sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::Range(1, 1000000))->capture_default_str();
   sub->add_option("--out", opt->out, "Output directory")->required();
-  sub->add_option("--threads", opt->threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024))
+  sub->add_option("--threads", opt->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario and trial seed")->capture_default_str();
   sub->add_option("--iterations", opt->iterations, "Iterations per trial (0 = E1 2000, E3 20000)")
@@ -669,7 +676,8 @@ void add_experiment(CLI::App& app) {
   sub->add_flag("--no-plot", opt->no_plot, "Write CSV and summary.md only, no PNG");
   sub->add_option("--error-snr", opt->error_snr,
                   "E3: white noise on each error microphone at this SNR over d_k [dB], or LO:HI for per-node SNRs "
-                  "drawn uniformly (e3-stepsize: its second sweep, default " + std::string(kStepsizeErrorSnr) + ")");
+                  "drawn uniformly (e3-stepsize: its second sweep, default " +
+                      std::string(kStepsizeErrorSnr) + ")");
   sub->callback([opt] { run_experiment(*opt); });
 }
 

@@ -14,9 +14,9 @@
 #include <thread>
 #include <vector>
 
-#include "anc/sim/path_identifier.hpp"
-#include "anc/io/taps_file.hpp"
 #include "anc/audio/audio_stream.hpp"
+#include "anc/io/taps_file.hpp"
+#include "anc/sim/path_identifier.hpp"
 #include "commands.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
@@ -73,7 +73,9 @@ void run_identify(const IdentifyOptions& o) {
   so.frames_per_block = lc.live.frames_per_block;
   audio::DuplexStream stream(audio, so, proc);
   install_stop_signals();
-  std::fprintf(stderr, "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz; waiting for signal on the error inputs\n",
+  std::fprintf(stderr,
+               "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz; waiting for signal on the "
+               "error inputs\n",
                n, s.level, s.taps, seconds, rate);
   stream.start();
   const auto t0 = std::chrono::steady_clock::now();
@@ -89,11 +91,13 @@ void run_identify(const IdentifyOptions& o) {
       announced = true;
     }
     if (g_stop_requested.load()) throw std::runtime_error("anc identify: interrupted; no model written");
-    if (!stream.active()) throw std::runtime_error("anc identify: the audio stream stopped (server gone?); no model written");
+    if (!stream.active())
+      throw std::runtime_error("anc identify: the audio stream stopped (server gone?); no model written");
     if (wall > seconds + 30.0)
-      throw std::runtime_error(proc.identifier().active_samples() == 0
-                                   ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
-                                   : "anc identify: the audio stream stalled");
+      throw std::runtime_error(
+          proc.identifier().active_samples() == 0
+              ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
+              : "anc identify: the audio stream stalled");
   }
   stream.stop();
   std::vector<std::vector<double>> rows;
@@ -117,7 +121,8 @@ void run_identify(const IdentifyOptions& o) {
 
 void add_identify(CLI::App& app) {
   auto o = std::make_shared<IdentifyOptions>();
-  CLI::App* cmd = app.add_subcommand("identify", "Measure the secondary paths (incl. audio I/O delay) with white noise");
+  CLI::App* cmd =
+      app.add_subcommand("identify", "Measure the secondary paths (incl. audio I/O delay) with white noise");
   cmd->add_option("--config", o->config, "TOML configuration (see docs/live.md)")->required();
   cmd->add_option("--out", o->out, "taps file to write (one row per node)")->required();
   cmd->add_option("--seconds", o->seconds, "length of the measurement (default [identify] seconds)")

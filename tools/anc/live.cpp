@@ -172,7 +172,8 @@ class LiveSession {
     stream_.stop();
     if (tty_status_) std::fprintf(stderr, "\n");
     if (gave_up_ && !exit_code_) {
-      stop_reason_ = "the adaptation diverged " + std::to_string(supervisor_.recoveries()) + " times and ANC was left off";
+      stop_reason_ =
+          "the adaptation diverged " + std::to_string(supervisor_.recoveries()) + " times and ANC was left off";
       exit_code_ = 1;
     }
     audio::CallbackRecord r;
@@ -209,8 +210,8 @@ class LiveSession {
         ++divergences_;
         supervisor_.watchdog_reset(t);
         if (divergences_ <= 10)
-          std::fprintf(stderr, "%sanc live: watchdog reset node %u at %.2f s (non-finite input or divergence)%s\n", nl(),
-                       tr.node + 1, t, divergences_ == 10 ? "; further resets not shown" : "");
+          std::fprintf(stderr, "%sanc live: watchdog reset node %u at %.2f s (non-finite input or divergence)%s\n",
+                       nl(), tr.node + 1, t, divergences_ == 10 ? "; further resets not shown" : "");
         continue;
       }
       if (tr.node >= n_) continue;
@@ -265,7 +266,8 @@ class LiveSession {
 
   void supervise(double t) {
     switch (supervisor_.poll(t)) {
-      case LiveSupervisor::Action::none: break;
+      case LiveSupervisor::Action::none:
+        break;
       case LiveSupervisor::Action::stop_and_reset:
         push({ControlMessage::Kind::bypass_on, -1, 0.0});
         push({ControlMessage::Kind::reset, -1, 0.0});
@@ -281,8 +283,8 @@ class LiveSession {
         push({ControlMessage::Kind::set_mu_fast, -1, mu1_});
         push({ControlMessage::Kind::set_mu_slow, -1, mu2_});
         if (!bypass_) push({ControlMessage::Kind::bypass_off, -1, 0.0});
-        std::fprintf(stderr, "%sanc live: ANC on again at %.2f s with mu_fast %.4g, mu_slow %.4g (recovery %zu)\n", nl(),
-                     t, mu1_, mu2_, supervisor_.recoveries());
+        std::fprintf(stderr, "%sanc live: ANC on again at %.2f s with mu_fast %.4g, mu_slow %.4g (recovery %zu)\n",
+                     nl(), t, mu1_, mu2_, supervisor_.recoveries());
         break;
       case LiveSupervisor::Action::give_up:
         gave_up_ = true;
@@ -363,8 +365,11 @@ class LiveSession {
         bypass_ = !bypass_;
         push({bypass_ ? ControlMessage::Kind::bypass_on : ControlMessage::Kind::bypass_off, -1, 0.0});
         break;
-      case 'q': g_stop_requested.store(true); break;
-      default: break;
+      case 'q':
+        g_stop_requested.store(true);
+        break;
+      default:
+        break;
     }
   }
 

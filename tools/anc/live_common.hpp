@@ -24,7 +24,7 @@ extern "C" inline void anc_on_stop_signal(int) { g_stop_requested.store(true); }
 
 /// SIGINT / SIGTERM set g_stop_requested (no SA_RESTART, so sleeps wake up).
 inline void install_stop_signals() {
-  struct sigaction sa {};
+  struct sigaction sa{};
   sa.sa_handler = &anc_on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = 0;
@@ -79,8 +79,8 @@ inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, con
 /// q in [0, 1] of an unsorted sample (copied); 0 for an empty one.
 inline double percentile(std::vector<float> v, double q) {
   if (v.empty()) return 0.0;
-  const auto i = static_cast<std::size_t>(std::min(q * static_cast<double>(v.size() - 1) + 0.5,
-                                                   static_cast<double>(v.size() - 1)));
+  const auto i = static_cast<std::size_t>(
+      std::min(q * static_cast<double>(v.size() - 1) + 0.5, static_cast<double>(v.size() - 1)));
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
   return static_cast<double>(v[i]);
 }

@@ -45,7 +45,8 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     v.flush_seconds = t.number("recovery_flush", v.flush_seconds, 0.0, false, 60.0);
     v.backoff = t.number("mu_backoff", v.backoff, 0.0, true, 1.0);
     if (!(v.backoff < 1.0)) t.fail("mu_backoff", "must be < 1");
-    v.max_recoveries = static_cast<std::size_t>(t.integer("max_recoveries", static_cast<std::int64_t>(v.max_recoveries), 0, 1000));
+    v.max_recoveries =
+        static_cast<std::size_t>(t.integer("max_recoveries", static_cast<std::int64_t>(v.max_recoveries), 0, 1000));
     t.reject_unknown();
   }
   {
@@ -79,8 +80,10 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   lc.run = io::parse_config(text.str(), path);
   EngineConfig& c = lc.run.engine;
   if (lc.run.kernel != io::Kernel::f32)
-    throw io::ConfigError(path + ": filter.kernel = \"" + to_string(lc.run.kernel) + "\": anc live runs the f32 kernel only");
-  if (!lc.run.primary.empty()) throw io::ConfigError(path + ": paths.primary is not used live (the room is the primary path)");
+    throw io::ConfigError(path + ": filter.kernel = \"" + to_string(lc.run.kernel) +
+                          "\": anc live runs the f32 kernel only");
+  if (!lc.run.primary.empty())
+    throw io::ConfigError(path + ": paths.primary is not used live (the room is the primary path)");
   if (lc.run.sample_rate) lc.sample_rate = *lc.run.sample_rate;
 
   c.mode = Mode::anc_live;
@@ -92,8 +95,8 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   if (!model_file.empty()) c.secondary_model = io::read_taps_file(model_file);
   if (!c.secondary_model.empty() && c.secondary_model.size() != 1 && c.secondary_model.size() != c.nodes)
     throw io::ConfigError((model_file.empty() ? path : model_file) + ": the secondary-path model has " +
-                    std::to_string(c.secondary_model.size()) + " rows; expected 1 or network.nodes = " +
-                    std::to_string(c.nodes));
+                          std::to_string(c.secondary_model.size()) +
+                          " rows; expected 1 or network.nodes = " + std::to_string(c.nodes));
   return lc;
 }
 

@@ -16,23 +16,23 @@
 namespace anc::cli {
 
 struct LiveSettings {
-  std::string device;                // [live] device: "" = default duplex device
+  std::string device;                    // [live] device: "" = default duplex device
   std::string client_name = "anc_live";  // JACK client name
-  std::size_t frames_per_block = 0;  // 0 = the host's period
-  double warmup_seconds = 1.0;       // bypass at start: measures the ANC-off residual
-  double status_interval = 0.25;     // seconds between status lines
-  double telemetry_interval = 0.1;   // seconds per CSV row
-  double mu_step = 2.0;              // factor of the μ up/down keys
-  std::string secondary_model_file;  // ŝ taps file (relative to the config)
-  SupervisorSettings supervisor;     // divergence detection and recovery (live_supervisor.hpp)
+  std::size_t frames_per_block = 0;      // 0 = the host's period
+  double warmup_seconds = 1.0;           // bypass at start: measures the ANC-off residual
+  double status_interval = 0.25;         // seconds between status lines
+  double telemetry_interval = 0.1;       // seconds per CSV row
+  double mu_step = 2.0;                  // factor of the μ up/down keys
+  std::string secondary_model_file;      // ŝ taps file (relative to the config)
+  SupervisorSettings supervisor;         // divergence detection and recovery (live_supervisor.hpp)
 };
 
 struct IdentifySettings {
   std::string client_name = "anc_identify";
-  double seconds = 5.0;   // default length of the measurement
-  double level = 0.05;    // RMS of the probe noise on each output
-  std::size_t taps = 128; // length of ŝ (must cover the audio path's delay)
-  double mu = 0.05;       // NLMS step for the first half
+  double seconds = 5.0;     // default length of the measurement
+  double level = 0.05;      // RMS of the probe noise on each output
+  std::size_t taps = 128;   // length of ŝ (must cover the audio path's delay)
+  double mu = 0.05;         // NLMS step for the first half
   double mu_final = 0.005;  // NLMS step for the second half (lower misadjustment)
   std::uint64_t seed = 1;
 };

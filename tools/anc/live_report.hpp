@@ -15,22 +15,22 @@ namespace anc::cli {
 
 struct LiveResult {
   std::size_t nodes = 0;
-  double rate = 0.0;          // Hz
-  std::uint64_t period = 0;   // frames of the last callback
-  double t_end = 0.0;         // audio seconds at the end
-  double on_at = 0.0;         // audio seconds when ANC went on (after the warm-up)
-  double row_s = 0.0;         // seconds per telemetry row
+  double rate = 0.0;                         // Hz
+  std::uint64_t period = 0;                  // frames of the last callback
+  double t_end = 0.0;                        // audio seconds at the end
+  double on_at = 0.0;                        // audio seconds when ANC went on (after the warm-up)
+  double row_s = 0.0;                        // seconds per telemetry row
   std::vector<std::vector<double>> history;  // per telemetry row: node mean e²
-  std::vector<double> history_t;            // the row's time
+  std::vector<double> history_t;             // the row's time
   std::vector<std::uint64_t> history_xruns;  // the stream's xrun count at the row
   std::vector<double> reference;             // ANC-off mean e² per node (0: unknown)
   std::vector<float> callback_us;            // every callback's duration
   std::uint64_t xruns = 0, dropped_records = 0, nonfinite_outputs = 0, silent_events = 0, divergences = 0;
   std::uint32_t watchdog_resets = 0;
   std::size_t recoveries = 0;
-  bool gave_up = false;             // the supervisor left ANC off
+  bool gave_up = false;                 // the supervisor left ANC off
   double mu_fast = 0.0, mu_slow = 0.0;  // the steps at the end
-  std::size_t loop_delay = 0;       // samples (bulk delay of the model)
+  std::size_t loop_delay = 0;           // samples (bulk delay of the model)
   int exit_code = 0;
   std::string stop_reason;
 };

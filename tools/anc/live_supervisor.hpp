@@ -35,10 +35,10 @@ namespace anc::cli {
 
 struct SupervisorSettings {
   bool enabled = true;
-  double divergence_db = 6.0;    // residual above the ANC-off level that counts as divergence
-  double window_seconds = 0.2;   // mean residual over this window
-  double flush_seconds = 0.2;    // ANC off after the reset, before adapting again
-  double backoff = 0.5;          // step-size factor per recovery, in (0, 1)
+  double divergence_db = 6.0;      // residual above the ANC-off level that counts as divergence
+  double window_seconds = 0.2;     // mean residual over this window
+  double flush_seconds = 0.2;      // ANC off after the reset, before adapting again
+  double backoff = 0.5;            // step-size factor per recovery, in (0, 1)
   std::size_t max_recoveries = 4;  // then ANC stays off
 };
 
@@ -94,7 +94,8 @@ class LiveSupervisor {
     now_ = t;
     switch (state_) {
       case State::idle:
-      case State::gave_up: return Action::none;
+      case State::gave_up:
+        return Action::none;
       case State::flushing:
         if (t < until_) return Action::none;
         if (recoveries_ > s_.max_recoveries) {
@@ -104,7 +105,8 @@ class LiveSupervisor {
         state_ = State::running;
         open_window(t);
         return Action::resume;
-      case State::running: break;
+      case State::running:
+        break;
     }
     if (t < window_start_ + s_.window_seconds) return Action::none;
     const double factor = std::pow(10.0, s_.divergence_db / 10.0);
@@ -145,7 +147,7 @@ class LiveSupervisor {
   double mu_fast() const { return mu1_; }
   double mu_slow() const { return mu2_; }
   int diverged_node() const { return diverged_node_; }  // of the last stop_and_reset
-  double excess_db() const { return excess_db_; }        // its residual over the ANC-off level
+  double excess_db() const { return excess_db_; }       // its residual over the ANC-off level
 
  private:
   void open_window(double t) {

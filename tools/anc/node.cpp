@@ -68,8 +68,9 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
     primary = dsp::Fir<T>(ptaps, pstate);
   }
 
-  auto transport = net::make_zmq_transport<T>(node, rc.transport, net::config_hash(text),
-                                              [](const std::string& line) { std::fprintf(stderr, "anc: %s\n", line.c_str()); });
+  auto transport = net::make_zmq_transport<T>(node, rc.transport, net::config_hash(text), [](const std::string& line) {
+    std::fprintf(stderr, "anc: %s\n", line.c_str());
+  });
   transport->start();
 
   const std::size_t block = rc.block_size, channels = in.channels();
@@ -89,7 +90,8 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
       transport->finish(true);
       out.commit();
       if (yout) yout->commit();
-      write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), static_cast<std::uint64_t>(fault_step));
+      write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(),
+                       static_cast<std::uint64_t>(fault_step));
       std::fprintf(stderr, "anc: node %zu: fault injection: stopped at step %lld (frame %llu)\n", k,
                    static_cast<long long>(fault_step), static_cast<unsigned long long>(frames));
       return 4;

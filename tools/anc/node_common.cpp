@@ -52,8 +52,12 @@ void write_node_stats(const std::string& path, std::size_t node, std::uint64_t f
     received += l.received;
     send_full += l.send_full;
     dropped += l.dropped;
-    links.push_back({{"neighbour", l.node}, {"sent", l.sent}, {"received", l.received}, {"send_full", l.send_full},
-                     {"dropped", l.dropped}, {"lost", l.lost}});
+    links.push_back({{"neighbour", l.node},
+                     {"sent", l.sent},
+                     {"received", l.received},
+                     {"send_full", l.send_full},
+                     {"dropped", l.dropped},
+                     {"lost", l.lost}});
     if (l.lost) lost.push_back({{"neighbour", l.node}, {"step", l.lost_at_step}});
   }
   j["sent"] = sent;
@@ -63,7 +67,8 @@ void write_node_stats(const std::string& path, std::size_t node, std::uint64_t f
   j["lost_neighbours"] = lost;
   j["links"] = links;
   nlohmann::json rej;
-  for (std::size_t i = 1; i < net::kRejectClasses; ++i) rej[net::to_string(static_cast<net::Reject>(i))] = t.rejected.n[i];
+  for (std::size_t i = 1; i < net::kRejectClasses; ++i)
+    rej[net::to_string(static_cast<net::Reject>(i))] = t.rejected.n[i];
   j["rejected"] = rej;
   const std::string tmp = path + ".tmp";
   {

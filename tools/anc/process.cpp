@@ -8,14 +8,15 @@
 // interrupted (SIGINT; 128 + the signal for a second one).
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
 
-#include "anc/io/stream_pipeline.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
+#include "anc/io/stream_pipeline.hpp"
 #include "cancel_signals.hpp"
 #include "commands.hpp"
 
@@ -30,7 +31,7 @@ struct ProcessOptions {
 
 std::string clock_text(double s) {
   if (!(s >= 0.0) || s > 359999.0) return "--:--";
-  const auto t = static_cast<long>(s + 0.5);
+  const long t = std::lround(s);
   char buf[32];
   if (t >= 3600) {
     std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", t / 3600, (t / 60) % 60, t % 60);
@@ -51,15 +52,16 @@ class ProgressBar {
     const double frac = p.frames_total ? static_cast<double>(p.frames_done) / static_cast<double>(p.frames_total) : 0.0;
     const double audio_s = static_cast<double>(p.frames_done) / p.sample_rate;
     const double rtf = p.elapsed_s > 0.0 ? audio_s / p.elapsed_s : 0.0;
-    const double eta = rtf > 0.0 ? (static_cast<double>(p.frames_total - std::min(p.frames_total, p.frames_done)) /
-                                    p.sample_rate) / rtf
-                                 : -1.0;
+    const double eta =
+        rtf > 0.0
+            ? (static_cast<double>(p.frames_total - std::min(p.frames_total, p.frames_done)) / p.sample_rate) / rtf
+            : -1.0;
     constexpr int width = 30;
-    const int fill = static_cast<int>(frac * width + 0.5);
+    const int fill = static_cast<int>(std::lround(frac * width));
     std::string bar(static_cast<std::size_t>(std::min(fill, width)), '#');
     bar.resize(width, '.');
-    std::fprintf(stderr, "%s[%s] %5.1f%%  %llu/%llu frames  %.1fx real time  ETA %s%s", tty_ ? "\r" : "",
-                 bar.c_str(), 100.0 * frac, static_cast<unsigned long long>(p.frames_done),
+    std::fprintf(stderr, "%s[%s] %5.1f%%  %llu/%llu frames  %.1fx real time  ETA %s%s", tty_ ? "\r" : "", bar.c_str(),
+                 100.0 * frac, static_cast<unsigned long long>(p.frames_done),
                  static_cast<unsigned long long>(p.frames_total), rtf, clock_text(eta).c_str(), tty_ ? "  " : "\n");
     std::fflush(stderr);
     drawn_ = true;
@@ -110,23 +112,27 @@ int run_process(const ProcessOptions& o) {
   if (!o.quiet) std::fputs(io::summary_table(s).c_str(), stdout);
 
   if (s.clipped())
-    std::fprintf(stderr, "anc: warning: %llu sample(s) beyond full scale were clipped in the integer output "
-                         "(use --format float to keep them)\n",
+    std::fprintf(stderr,
+                 "anc: warning: %llu sample(s) beyond full scale were clipped in the integer output "
+                 "(use --format float to keep them)\n",
                  static_cast<unsigned long long>(s.clipped()));
   if (s.clipped_input())
-    std::fprintf(stderr, "anc: warning: %llu input sample(s) beyond full scale were clipped converting to int16 for "
-                         "filter.kernel = \"q15\" (scale the recording below 0 dBFS)\n",
+    std::fprintf(stderr,
+                 "anc: warning: %llu input sample(s) beyond full scale were clipped converting to int16 for "
+                 "filter.kernel = \"q15\" (scale the recording below 0 dBFS)\n",
                  static_cast<unsigned long long>(s.clipped_input()));
   if (s.nonfinite())
-    std::fprintf(stderr, "anc: warning: %llu non-finite output sample(s) were written as 0 (an engine fault: "
-                         "please report it with the configuration)\n",
+    std::fprintf(stderr,
+                 "anc: warning: %llu non-finite output sample(s) were written as 0 (an engine fault: "
+                 "please report it with the configuration)\n",
                  static_cast<unsigned long long>(s.nonfinite()));
   if (s.watchdog_resets()) {
     std::string nodes;
     for (std::size_t k = 0; k < s.node.size(); ++k)
       if (s.node[k].watchdog_resets) nodes += (nodes.empty() ? "" : ", ") + std::to_string(k + 1);
-    std::fprintf(stderr, "anc: warning: the watchdog reset node(s) %s %llu time(s) in total: unstable settings "
-                         "(lower filter.mu_fast / filter.mu_slow, or set filter.normalized = true)\n",
+    std::fprintf(stderr,
+                 "anc: warning: the watchdog reset node(s) %s %llu time(s) in total: unstable settings "
+                 "(lower filter.mu_fast / filter.mu_slow, or set filter.normalized = true)\n",
                  nodes.c_str(), static_cast<unsigned long long>(s.watchdog_resets()));
     return 3;
   }
@@ -137,9 +143,11 @@ int run_process(const ProcessOptions& o) {
 
 void add_process(CLI::App& app) {
   auto o = std::make_shared<ProcessOptions>();
-  CLI::App* sub = app.add_subcommand("process", "Offline ANC of a recording: x_1..x_N, d_1..d_N in, residual e_1..e_N out");
+  CLI::App* sub =
+      app.add_subcommand("process", "Offline ANC of a recording: x_1..x_N, d_1..d_N in, residual e_1..e_N out");
   sub->add_option("--config", o->config, "TOML configuration file")->required();
-  sub->add_option("input", o->input, "Input sound file (x_1..x_N, then d_1..d_N unless paths.primary is set)")->required();
+  sub->add_option("input", o->input, "Input sound file (x_1..x_N, then d_1..d_N unless paths.primary is set)")
+      ->required();
   sub->add_option("output", o->output, "Output sound file: the residual e_1..e_N")->required();
   sub->add_option("--anti-noise", o->anti_noise, "Also write the controller output y_1..y_N to this file");
   sub->add_option("--format", o->format, "Output sample format")

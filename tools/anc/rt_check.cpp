@@ -54,7 +54,8 @@ void exit_rt() noexcept { --rt_depth; }
 
 void report() {
   const unsigned long a = allocations.load(), f = frees.load(), l = locks.load(), c = callbacks.load();
-  std::fprintf(stderr, "rt-check: %lu callbacks checked: %lu allocations, %lu frees, %lu lock operations\n", c, a, f, l);
+  std::fprintf(stderr, "rt-check: %lu callbacks checked: %lu allocations, %lu frees, %lu lock operations\n", c, a, f,
+               l);
   if (a || f || l) {
     std::fprintf(stderr, "rt-check: FAILED: the real-time callback allocated or locked\n");
     std::fflush(stderr);

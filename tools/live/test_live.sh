@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# The live tests of issue 6 against a JACK dummy server (4 nodes, 16 kHz,
+# The live tests against a JACK dummy server (4 nodes, 16 kHz,
 # period 64). Usage: test_live.sh ANC ANC_RTCHECK. Each part starts its own
 # jackd under a unique server name and stops it. Fails (non-zero) on:
 #  1. tonal attenuation < 20 dB, white (with primary delay) < 10 dB;

@@ -69,7 +69,8 @@ char* put_hex(char* p, std::uint32_t v) {
 char* put_dec(char* p, std::uint64_t v) {
   char tmp[24];
   int n = 0;
-  do tmp[n++] = static_cast<char>('0' + v % 10); while ((v /= 10) != 0);
+  do tmp[n++] = static_cast<char>('0' + v % 10);
+  while ((v /= 10) != 0);
   while (n) *p++ = tmp[--n];
   return p;
 }

@@ -51,7 +51,9 @@ class Node {
   Node(const q15_t* decimator, const q15_t* model, std::size_t neighbours, const std::int32_t* c, q15_t mu,
        int post_shift) noexcept
       : reg_(kShape, std::span<const q15_t>(decimator, Ld), std::span<const q15_t>(model, Ls), regressor_),
-        neighbours_(neighbours > K ? K : neighbours), mu_(mu), p_(post_shift) {
+        neighbours_(neighbours > K ? K : neighbours),
+        mu_(mu),
+        p_(post_shift) {
     for (std::size_t j = 0; j <= neighbours_; ++j) {
       c_[j] = c[j];
       idx_[j] = static_cast<std::uint32_t>(j);

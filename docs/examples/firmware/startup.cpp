@@ -26,7 +26,8 @@ int semihost(int op, const void* arg) {
 }
 
 [[noreturn]] void semihost_exit(bool ok) {
-  semihost(0x18, reinterpret_cast<const void*>(ok ? 0x20026u : 0x20023u));  // SYS_EXIT: ApplicationExit / RunTimeErrorUnknown
+  semihost(0x18,
+           reinterpret_cast<const void*>(ok ? 0x20026u : 0x20023u));  // SYS_EXIT: ApplicationExit / RunTimeErrorUnknown
   for (;;) {
   }
 }
@@ -48,10 +49,19 @@ extern "C" [[noreturn]] void Reset_Handler() {
 }
 
 // Initial stack pointer, then the reset vector and the fault handlers.
-__attribute__((section(".vectors"), used)) void* const vector_table[16] = {
-    &__stack_top, reinterpret_cast<void*>(Reset_Handler),
-    reinterpret_cast<void*>(Default_Handler), reinterpret_cast<void*>(Default_Handler),
-    reinterpret_cast<void*>(Default_Handler), reinterpret_cast<void*>(Default_Handler),
-    reinterpret_cast<void*>(Default_Handler), nullptr, nullptr, nullptr, nullptr,
-    reinterpret_cast<void*>(Default_Handler), reinterpret_cast<void*>(Default_Handler), nullptr,
-    reinterpret_cast<void*>(Default_Handler), reinterpret_cast<void*>(Default_Handler)};
+__attribute__((section(".vectors"), used)) void* const vector_table[16] = {&__stack_top,
+                                                                           reinterpret_cast<void*>(Reset_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           nullptr,
+                                                                           nullptr,
+                                                                           nullptr,
+                                                                           nullptr,
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           nullptr,
+                                                                           reinterpret_cast<void*>(Default_Handler),
+                                                                           reinterpret_cast<void*>(Default_Handler)};

@@ -99,9 +99,12 @@ const std::vector<double>& Curves::at(const std::string& name) const {
 
 const char* to_string(Kernel k) {
   switch (k) {
-    case Kernel::f64: return "f64";
-    case Kernel::f32: return "f32";
-    case Kernel::q15: return "q15";
+    case Kernel::f64:
+      return "f64";
+    case Kernel::f32:
+      return "f32";
+    case Kernel::q15:
+      return "q15";
   }
   return "?";
 }

@@ -115,8 +115,8 @@ E1Signals make_e1_signals(const E1Scenario& sc, std::uint64_t trial) {
     for (std::size_t t = 0; t < frames; ++t) {
       const double xv = s.x[k * frames + t];
       reg.step(xv, xv);
-      const double z = dsp::dot(sc.w_opt.data(), reg.fast(), o.fast_taps) +
-                       dsp::dot(sc.h_opt.data(), reg.slow(), o.slow_taps);
+      const double z =
+          dsp::dot(sc.w_opt.data(), reg.fast(), o.fast_taps) + dsp::dot(sc.h_opt.data(), reg.slow(), o.slow_taps);
       s.z[k * frames + t] = z;
       s.d[k * frames + t] = z + sv * rng.gaussian();
     }

@@ -147,9 +147,7 @@ double measured(const E3Trial& t, std::size_t i) {
   return t.error_noise.empty() ? t.signals.d[i] : t.signals.d[i] + t.error_noise[i];
 }
 /// The acoustic residual e_k − v_k from the measured one.
-double acoustic(const E3Trial& t, std::size_t i, double e) {
-  return t.error_noise.empty() ? e : e - t.error_noise[i];
-}
+double acoustic(const E3Trial& t, std::size_t i, double e) { return t.error_noise.empty() ? e : e - t.error_noise[i]; }
 
 /// Acoustic residual power (1/N) Σ_k e_k(n)² of one run into `rho`; returns
 /// the watchdog resets summed over the nodes.
@@ -216,9 +214,12 @@ std::uint32_t anc_residual_q15(EngineConfig c, const E3Trial& t, double* rho) {
 
 std::uint32_t run_anc_trial(const Variant& v, const E3Trial& t, double* rho) {
   switch (v.kernel) {
-    case Kernel::f64: return anc_residual<double>(v.config, t, rho);
-    case Kernel::f32: return anc_residual<float>(v.config, t, rho);
-    case Kernel::q15: return anc_residual_q15(v.config, t, rho);
+    case Kernel::f64:
+      return anc_residual<double>(v.config, t, rho);
+    case Kernel::f32:
+      return anc_residual<float>(v.config, t, rho);
+    case Kernel::q15:
+      return anc_residual_q15(v.config, t, rho);
   }
   throw std::invalid_argument("e3: kernel " + std::string(to_string(v.kernel)) + " is not available");
 }
@@ -323,15 +324,16 @@ E3Sweep run_e3_stepsize(const E3Scenario& sc, const std::vector<Variant>& varian
   }
   const std::size_t n = sc.anc.config.nodes, frames = sc.options.iterations, g = mu.size();
   const std::size_t np = variants.size() * g;  // point p = v·g + i
-  const auto tail = std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(0.1 * static_cast<double>(frames))), 1,
-                                            frames);
+  const auto tail =
+      std::clamp<std::size_t>(static_cast<std::size_t>(std::ceil(0.1 * static_cast<double>(frames))), 1, frames);
   // Per trial: the ρ(n) of every converged point (zeros if diverged), then a
   // converged flag and the watchdog resets per point, then the primary tail.
   auto trial = [&](std::uint64_t t, std::span<double> out) {
     const E3Trial tr = make_e3_trial(sc, t);
     double prim = 0.0;
     for (std::size_t k = 0; k < n; ++k)
-      for (std::size_t i = frames - tail; i < frames; ++i) prim += tr.signals.d[k * frames + i] * tr.signals.d[k * frames + i];
+      for (std::size_t i = frames - tail; i < frames; ++i)
+        prim += tr.signals.d[k * frames + i] * tr.signals.d[k * frames + i];
     prim /= static_cast<double>(n * tail);
     std::vector<double> rho(frames);
     for (std::size_t v = 0; v < variants.size(); ++v)
@@ -375,8 +377,7 @@ E3Sweep run_e3_stepsize(const E3Scenario& sc, const std::vector<Variant>& varian
   return r;
 }
 
-StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu,
-                          double rel_tol) {
+StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu, double rel_tol) {
   if (!(start > 0.0) || !(max_mu >= start) || !std::isfinite(max_mu) || !(rel_tol > 0.0))
     throw std::invalid_argument("step limit: needs 0 < start <= max_mu and rel_tol > 0");
   StepLimit r;

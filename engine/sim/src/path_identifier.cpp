@@ -7,14 +7,23 @@
 namespace anc {
 
 PathIdentifier::PathIdentifier(const PathIdentifierConfig& c)
-    : n_(c.nodes), taps_(c.taps), level_(c.level), mu_(c.mu), mu_final_(c.mu_final), total_(c.samples),
-      w_(c.nodes * c.taps, 0.0), hist_(c.nodes * 2 * c.taps, 0.0), energy_(c.nodes, 0.0), pos_(c.nodes, 0),
-      err2_(c.nodes, 0.0), tgt2_(c.nodes, 0.0) {
+    : n_(c.nodes),
+      taps_(c.taps),
+      level_(c.level),
+      mu_(c.mu),
+      mu_final_(c.mu_final),
+      total_(c.samples),
+      w_(c.nodes * c.taps, 0.0),
+      hist_(c.nodes * 2 * c.taps, 0.0),
+      energy_(c.nodes, 0.0),
+      pos_(c.nodes, 0),
+      err2_(c.nodes, 0.0),
+      tgt2_(c.nodes, 0.0) {
   for (std::size_t k = 0; k < c.nodes; ++k) rng_.emplace_back(c.seed, 7000 + k);
 }
 
 ANC_REALTIME void PathIdentifier::process(std::span<const float* const> e_in, std::span<float* const> y_out,
-                             std::size_t frames) noexcept {
+                                          std::size_t frames) noexcept {
   const std::uint64_t done = active_.load(std::memory_order_relaxed);
   if (done >= total_) {  // finished: silence, the model stays as it is
     for (std::size_t k = 0; k < n_; ++k)
@@ -58,7 +67,8 @@ ANC_REALTIME void PathIdentifier::process(std::span<const float* const> e_in, st
 }
 
 std::vector<double> PathIdentifier::model(std::size_t k) const {
-  return {w_.begin() + static_cast<std::ptrdiff_t>(k * taps_), w_.begin() + static_cast<std::ptrdiff_t>((k + 1) * taps_)};
+  return {w_.begin() + static_cast<std::ptrdiff_t>(k * taps_),
+          w_.begin() + static_cast<std::ptrdiff_t>((k + 1) * taps_)};
 }
 
 double PathIdentifier::residual_db(std::size_t k) const {

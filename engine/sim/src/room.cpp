@@ -43,7 +43,8 @@ RoomNoiseSource::RoomNoiseSource(const RoomConfig& c, std::size_t k)
 
 double RoomNoiseSource::raw() noexcept {
   switch (type_) {
-    case RoomSource::white: return rng_.gaussian();
+    case RoomSource::white:
+      return rng_.gaussian();
     case RoomSource::pink: {  // Paul Kellet's refined pink filter
       const double w = rng_.gaussian();
       b_[0] = 0.99886 * b_[0] + w * 0.0555179;
@@ -120,7 +121,7 @@ std::vector<double> Room::secondary_response(std::size_t k) const {
 }
 
 ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float* const> x, std::span<float* const> e,
-                   std::size_t frames, RoomBlock& b) noexcept {
+                                std::size_t frames, RoomBlock& b) noexcept {
   b = RoomBlock{};
   b.block = block_;
   b.frames = static_cast<std::uint32_t>(frames);
@@ -152,8 +153,11 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
 }
 
 RoomStatistics::RoomStatistics(std::size_t nodes, double sample_rate, double interval_seconds, double anc_off_seconds)
-    : n_(nodes), rate_(sample_rate), anc_off_(anc_off_seconds),
-      interval_len_(static_cast<std::uint64_t>(interval_seconds * sample_rate)), off_d2_(nodes, 0.0) {
+    : n_(nodes),
+      rate_(sample_rate),
+      anc_off_(anc_off_seconds),
+      interval_len_(static_cast<std::uint64_t>(interval_seconds * sample_rate)),
+      off_d2_(nodes, 0.0) {
   cur_.d2.assign(n_, 0.0);
   cur_.e2.assign(n_, 0.0);
   cur_.y2.assign(n_, 0.0);

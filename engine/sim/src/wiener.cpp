@@ -8,8 +8,8 @@
 
 namespace anc {
 
-WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double> d,
-                              std::span<const double> secondary, const EngineConfig& c, std::size_t skip) {
+WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double> d, std::span<const double> secondary,
+                              const EngineConfig& c, std::size_t skip) {
   if (x.size() != d.size()) throw std::invalid_argument("wiener: x and d differ in length");
   if (secondary.empty()) throw std::invalid_argument("wiener: empty secondary path");
   const std::vector<double> dec = decimator_taps_for(c);

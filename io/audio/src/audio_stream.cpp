@@ -11,8 +11,8 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -28,8 +28,8 @@ void check(PaError err, const std::string& what) {
 
 int trampoline(const void* in, void* out, unsigned long frames, const PaStreamCallbackTimeInfo*,
                PaStreamCallbackFlags status, void* user) {
-  return static_cast<DuplexStream*>(user)->callback(static_cast<const float*>(in), static_cast<float*>(out),
-                                                     frames, status);
+  return static_cast<DuplexStream*>(user)->callback(static_cast<const float*>(in), static_cast<float*>(out), frames,
+                                                    status);
 }
 
 }  // namespace
@@ -171,7 +171,8 @@ void DuplexStream::stop() {
 
 bool DuplexStream::active() const { return Pa_IsStreamActive(static_cast<PaStream*>(stream_)) == 1; }
 
-ANC_REALTIME int DuplexStream::callback(const float* in, float* out, unsigned long frames, unsigned long status) noexcept {
+ANC_REALTIME int DuplexStream::callback(const float* in, float* out, unsigned long frames,
+                                        unsigned long status) noexcept {
   platform::rt_enter();
   const auto t0 = std::chrono::steady_clock::now();
   {

@@ -14,9 +14,7 @@ namespace {
 jack_client_t* jc(void* c) { return static_cast<jack_client_t*>(c); }
 jack_port_t* jp(void* p) { return static_cast<jack_port_t*>(p); }
 
-int process_trampoline(jack_nframes_t frames, void* arg) {
-  return static_cast<JackClient*>(arg)->on_process(frames);
-}
+int process_trampoline(jack_nframes_t frames, void* arg) { return static_cast<JackClient*>(arg)->on_process(frames); }
 int xrun_trampoline(void* arg) {
   static_cast<JackClient*>(arg)->on_xrun();
   return 0;
@@ -29,8 +27,9 @@ JackClient::JackClient(const std::string& name) {
   jack_status_t status{};
   client_ = jack_client_open(name.c_str(), JackNoStartServer, &status);
   if (!client_)
-    throw std::runtime_error("cannot connect to the JACK server (is jackd running? JACK_DEFAULT_SERVER=" +
-                             std::string(std::getenv("JACK_DEFAULT_SERVER") ? std::getenv("JACK_DEFAULT_SERVER") : "default") + ")");
+    throw std::runtime_error(
+        "cannot connect to the JACK server (is jackd running? JACK_DEFAULT_SERVER=" +
+        std::string(std::getenv("JACK_DEFAULT_SERVER") ? std::getenv("JACK_DEFAULT_SERVER") : "default") + ")");
 }
 
 JackClient::~JackClient() {
@@ -91,7 +90,8 @@ ANC_REALTIME int JackClient::on_process(std::uint32_t frames) noexcept {
 
 std::vector<std::string> JackClient::find_ports(const std::string& pattern, bool inputs) const {
   std::vector<std::string> out;
-  if (const char** ports = jack_get_ports(jc(client_), pattern.c_str(), nullptr, inputs ? JackPortIsInput : JackPortIsOutput)) {
+  if (const char** ports =
+          jack_get_ports(jc(client_), pattern.c_str(), nullptr, inputs ? JackPortIsInput : JackPortIsOutput)) {
     for (const char** p = ports; *p; ++p) out.emplace_back(*p);
     jack_free(ports);
   }
@@ -111,7 +111,8 @@ bool JackClient::connect_only_source(const std::string& src, const std::string& 
       if (src != *q) jack_disconnect(c, *q, dst.c_str());
     jack_free(conns);
   }
-  if (!jack_port_connected_to(jack_port_by_name(c, src.c_str()), dst.c_str())) jack_connect(c, src.c_str(), dst.c_str());
+  if (!jack_port_connected_to(jack_port_by_name(c, src.c_str()), dst.c_str()))
+    jack_connect(c, src.c_str(), dst.c_str());
   return true;
 }
 

@@ -18,9 +18,7 @@ V get(const unsigned char* p) noexcept {
   return v;
 }
 
-std::size_t value_size(SampleType t) noexcept {
-  return t == SampleType::f32 ? 4 : t == SampleType::f64 ? 8 : 0;
-}
+std::size_t value_size(SampleType t) noexcept { return t == SampleType::f32 ? 4 : t == SampleType::f64 ? 8 : 0; }
 
 }  // namespace
 
@@ -85,7 +83,8 @@ Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader&
     return Reject::wrong_size;
   }
   if (!estimate && (h.m1 != 0 || h.m2 != 0 || h.type != SampleType::none)) return Reject::wrong_size;
-  const std::size_t want = kWireHeader + (estimate ? (std::size_t{h.m1} + h.m2) * value_size(h.type) : 0) + kWireTrailer;
+  const std::size_t want =
+      kWireHeader + (estimate ? (std::size_t{h.m1} + h.m2) * value_size(h.type) : 0) + kWireTrailer;
   if (b.size() < want) return Reject::truncated;
   if (b.size() > want) return Reject::oversized;
   if (get<std::uint32_t>(p + want - kWireTrailer) != fnv1a(p, want - kWireTrailer)) return Reject::bad_checksum;
@@ -102,18 +101,30 @@ Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader&
 
 const char* to_string(Reject r) noexcept {
   switch (r) {
-    case Reject::ok: return "ok";
-    case Reject::truncated: return "truncated";
-    case Reject::oversized: return "oversized";
-    case Reject::bad_magic: return "bad_magic";
-    case Reject::wrong_version: return "wrong_version";
-    case Reject::bad_kind: return "bad_kind";
-    case Reject::bad_checksum: return "bad_checksum";
-    case Reject::wrong_size: return "wrong_size";
-    case Reject::non_finite: return "non_finite";
-    case Reject::unknown_sender: return "unknown_sender";
-    case Reject::wrong_target: return "wrong_target";
-    case Reject::count_: break;
+    case Reject::ok:
+      return "ok";
+    case Reject::truncated:
+      return "truncated";
+    case Reject::oversized:
+      return "oversized";
+    case Reject::bad_magic:
+      return "bad_magic";
+    case Reject::wrong_version:
+      return "wrong_version";
+    case Reject::bad_kind:
+      return "bad_kind";
+    case Reject::bad_checksum:
+      return "bad_checksum";
+    case Reject::wrong_size:
+      return "wrong_size";
+    case Reject::non_finite:
+      return "non_finite";
+    case Reject::unknown_sender:
+      return "unknown_sender";
+    case Reject::wrong_target:
+      return "wrong_target";
+    case Reject::count_:
+      break;
   }
   return "?";
 }

@@ -123,7 +123,8 @@ class ZmqTransport final : public Transport<T> {
           p.lost_at = step;
           ++lost_now;
           log("node " + std::to_string(self_) + ": lost neighbour " + std::to_string(p.node) + " at step " +
-              std::to_string(step) + (p.bye.load() ? " (it said goodbye)" : " (silent for " + std::to_string(s_.timeout_ms) + " ms)"));
+              std::to_string(step) +
+              (p.bye.load() ? " (it said goodbye)" : " (silent for " + std::to_string(s_.timeout_ms) + " ms)"));
         } else {
           next_deadline = std::min(next_deadline, heard + timeout);
         }

@@ -32,9 +32,7 @@ inline const char* decimator_config_error(std::size_t factor, std::size_t phase,
 template <class T, class Arith = FloatArith<T>>
 class PolyphaseDecimator {
  public:
-  static constexpr std::size_t state_size(std::size_t taps) noexcept {
-    return DelayLine<T>::storage_size(taps);
-  }
+  static constexpr std::size_t state_size(std::size_t taps) noexcept { return DelayLine<T>::storage_size(taps); }
   /// Most outputs a call with `frames` fast samples can produce.
   static constexpr std::size_t max_outputs(std::size_t frames, std::size_t factor) noexcept {
     return (frames + factor - 1) / factor;

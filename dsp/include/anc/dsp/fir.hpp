@@ -20,13 +20,10 @@ namespace anc::dsp {
 template <class T, class Arith = FloatArith<T>>
 class Fir {
  public:
-  static constexpr std::size_t state_size(std::size_t taps) noexcept {
-    return DelayLine<T>::storage_size(taps);
-  }
+  static constexpr std::size_t state_size(std::size_t taps) noexcept { return DelayLine<T>::storage_size(taps); }
 
   Fir() noexcept = default;
-  Fir(std::span<const T> taps, std::span<T> state) noexcept
-      : taps_(taps), line_(state, taps.size()) {}
+  Fir(std::span<const T> taps, std::span<T> state) noexcept : taps_(taps), line_(state, taps.size()) {}
 
   void reset() noexcept { line_.reset(); }
 

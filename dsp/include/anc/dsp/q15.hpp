@@ -74,8 +74,7 @@ ANC_REALTIME constexpr std::int64_t mac_q15(std::int64_t acc, const q15_t* a, co
 /// Same as mac_q15 with a strided second operand b[i·stride].
 ANC_REALTIME constexpr std::int64_t mac_q15_strided(std::int64_t acc, const q15_t* a, const q15_t* b,
                                                     std::size_t stride, std::size_t n) noexcept {
-  for (std::size_t i = 0; i < n; ++i)
-    acc += static_cast<std::int32_t>(a[i]) * static_cast<std::int32_t>(b[i * stride]);
+  for (std::size_t i = 0; i < n; ++i) acc += static_cast<std::int32_t>(a[i]) * static_cast<std::int32_t>(b[i * stride]);
   return acc;
 }
 

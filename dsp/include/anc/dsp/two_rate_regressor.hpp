@@ -76,8 +76,8 @@ class TwoRateRegressor {
     x_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.fast_history())), shape.fast_history());
     u_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.slow_taps)), shape.slow_taps);
     if (shape.slow_taps > 0)
-      dec_ = Decimator(decimator_taps, shape.factor, shape.phase,
-                                   arena.take(Decimator::state_size(shape.decimator_taps)));
+      dec_ =
+          Decimator(decimator_taps, shape.factor, shape.phase, arena.take(Decimator::state_size(shape.decimator_taps)));
     if (shape.filtered()) {
       xf_ = DelayLine<T>(arena.take(DelayLine<T>::storage_size(shape.fast_taps)), shape.fast_taps);
       if (shape.slow_taps > 0) {
@@ -139,10 +139,10 @@ class TwoRateRegressor {
   /// ū(n) = u(m(n)), zero before the first slow sample.
   T held_slow() const noexcept { return held_; }
 
-  const T* fast() const noexcept { return x_.window(); }           // M1 values
-  const T* slow() const noexcept { return u_.window(); }           // M2 values
-  const T* filtered_fast() const noexcept { return xf_.window(); } // M1 values (filtered shapes)
-  const T* filtered_slow() const noexcept { return uf_; }          // M2 values (filtered shapes)
+  const T* fast() const noexcept { return x_.window(); }            // M1 values
+  const T* slow() const noexcept { return u_.window(); }            // M2 values
+  const T* filtered_fast() const noexcept { return xf_.window(); }  // M1 values (filtered shapes)
+  const T* filtered_slow() const noexcept { return uf_; }           // M2 values (filtered shapes)
 
   const TwoRateShape& shape() const noexcept { return shape_; }
   /// False when the storage given to the constructor was smaller than

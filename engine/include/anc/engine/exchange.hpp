@@ -77,9 +77,7 @@ class Exchange {
   /// The next estimate that arrived, or false. Its values stay valid until
   /// release_incoming(msg.slot).
   ANC_REALTIME bool next_incoming(EstimateMsg& msg) noexcept { return inbox_.try_pop(msg); }
-  ANC_REALTIME const T* incoming_values(std::uint32_t slot) const noexcept {
-    return in_pool_.data() + slot * values_;
-  }
+  ANC_REALTIME const T* incoming_values(std::uint32_t slot) const noexcept { return in_pool_.data() + slot * values_; }
   ANC_REALTIME void release_incoming(std::uint32_t slot) noexcept { (void)in_free_.try_push(slot); }
 
   // --- network side (the transport's thread) ---

@@ -37,12 +37,12 @@ struct TransportSettings {
   std::string kind = "inproc";         // inproc (one process, the default) or zeromq
   std::vector<std::string> endpoints;  // one per node; empty: tcp://127.0.0.1:(base_port + k)
   int base_port = 6000;
-  std::string sync = "lockstep";       // lockstep or latest
-  int timeout_ms = 2000;               // a neighbour silent this long is lost
-  std::size_t max_staleness = 2;       // latest: combine steps
+  std::string sync = "lockstep";  // lockstep or latest
+  int timeout_ms = 2000;          // a neighbour silent this long is lost
+  std::size_t max_staleness = 2;  // latest: combine steps
   int heartbeat_ms = 100;
-  double drop = 0.0;                   // fault injection on sending (tests): probability
-  std::size_t delay = 0;               // combine steps
+  double drop = 0.0;      // fault injection on sending (tests): probability
+  std::size_t delay = 0;  // combine steps
   std::uint64_t seed = 1;
   std::int64_t fault_exit_at_step = -1;  // the node exits abruptly before publishing this step
   std::int64_t fault_node = -1;          // which node does (-1: every node)
@@ -58,10 +58,10 @@ struct RunConfig {
   EngineConfig engine;
 
   Kernel kernel = Kernel::f32;
-  std::size_t block_size = 64;           // [audio] block_size, frames per Engine::process
-  std::optional<double> sample_rate;     // [audio] sample_rate: must match the input file
+  std::size_t block_size = 64;               // [audio] block_size, frames per Engine::process
+  std::optional<double> sample_rate;         // [audio] sample_rate: must match the input file
   std::vector<std::vector<double>> primary;  // [paths] primary: d = P ∗ x (empty: d is read)
-  int post_shift = 0;                    // [filter] post_shift (Q15 headroom, 0..15)
+  int post_shift = 0;                        // [filter] post_shift (Q15 headroom, 0..15)
 
   Graph graph;
   std::string source;  // the file name messages start with
@@ -71,18 +71,16 @@ struct RunConfig {
 
   /// Number of input channels the configuration expects: 2N, or N with a
   /// primary path.
-  std::size_t input_channels() const noexcept {
-    return primary.empty() ? 2 * engine.nodes : engine.nodes;
-  }
+  std::size_t input_channels() const noexcept { return primary.empty() ? 2 * engine.nodes : engine.nodes; }
 };
 
 // Upper bounds on the sizes (docs/configuration.md, "Size limits").
-inline constexpr std::uint64_t kMaxTaps = 65536;            // any filter or path length, decimator taps
-inline constexpr std::uint64_t kMaxDecimation = 1024;       // rates.decimation
-inline constexpr std::uint64_t kMaxCombineEvery = 1u << 20; // network.combine_every
-inline constexpr std::uint64_t kMaxBlockSamples = 1u << 22; // audio.block_size × network.nodes
-inline constexpr std::uint64_t kMaxWeights = 1u << 24;      // network.nodes × (fast_taps + slow_taps)
-inline constexpr std::uint64_t kMaxWorkPerFrame = 1u << 28; // work_per_frame()
+inline constexpr std::uint64_t kMaxTaps = 65536;             // any filter or path length, decimator taps
+inline constexpr std::uint64_t kMaxDecimation = 1024;        // rates.decimation
+inline constexpr std::uint64_t kMaxCombineEvery = 1u << 20;  // network.combine_every
+inline constexpr std::uint64_t kMaxBlockSamples = 1u << 22;  // audio.block_size × network.nodes
+inline constexpr std::uint64_t kMaxWeights = 1u << 24;       // network.nodes × (fast_taps + slow_taps)
+inline constexpr std::uint64_t kMaxWorkPerFrame = 1u << 28;  // work_per_frame()
 
 /// An estimate of the engine's multiply-adds per frame for the whole network
 /// (filters, adaptation, paths, decimator, combination over the graph).

@@ -59,11 +59,11 @@ struct NodeSummary {
   double d_power_tail = 0.0, e_power_tail = 0.0;  // over the last 10 % of the frames
   std::uint32_t watchdog_resets = 0;
   std::uint64_t clipped_e = 0, clipped_y = 0;  // samples clipped in integer output
-  std::uint64_t clipped_in = 0;  // q15: input samples (x_k, d_k) beyond full scale clipped to int16
-  std::uint64_t saturated = 0;   // q15: samples whose y or e saturated at the int16 rails
-  std::uint64_t nonfinite = 0;   // e or y samples that were NaN/Inf, written as 0 (an engine fault)
-  double attenuation_db() const;       // 10·log10(e_power / d_power)
-  double attenuation_tail_db() const;  // same over the last 10 %
+  std::uint64_t clipped_in = 0;                // q15: input samples (x_k, d_k) beyond full scale clipped to int16
+  std::uint64_t saturated = 0;                 // q15: samples whose y or e saturated at the int16 rails
+  std::uint64_t nonfinite = 0;                 // e or y samples that were NaN/Inf, written as 0 (an engine fault)
+  double attenuation_db() const;               // 10·log10(e_power / d_power)
+  double attenuation_tail_db() const;          // same over the last 10 %
 };
 
 struct OfflineSummary {

@@ -111,8 +111,8 @@ class SoundReader {
 /// WAV whose data can exceed 4 GiB becomes RF64 (SoundWriter sets libsndfile's
 /// auto-downgrade, so a file that stays smaller is still a plain WAV); an
 /// AIFF that large is refused (its sizes are 32-bit).
-int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels,
-                  int sample_rate, std::int64_t frames = -1);
+int output_format(int input_format, SampleFormat f, const std::string& out_path, std::size_t channels, int sample_rate,
+                  std::int64_t frames = -1);
 
 /// The largest data chunk a 32-bit RIFF/AIFF size field holds, with room for
 /// the header chunks.

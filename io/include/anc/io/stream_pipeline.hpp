@@ -87,8 +87,7 @@ class StreamPipeline {
   ///   monitor(frames_written)       calling thread, about every `tick` until the end
   /// Each callable runs on exactly one thread. Rethrows the first exception.
   template <class Read, class Process, class Write, class Monitor>
-  void run(Read&& read, Process&& process, Write&& write, Monitor&& monitor,
-           const std::atomic<bool>* cancel = nullptr,
+  void run(Read&& read, Process&& process, Write&& write, Monitor&& monitor, const std::atomic<bool>* cancel = nullptr,
            std::chrono::milliseconds tick = std::chrono::milliseconds(100)) {
     stop_.store(false);
     finished_.store(false);

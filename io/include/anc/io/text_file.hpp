@@ -17,8 +17,7 @@ inline constexpr std::size_t kMaxTextFileBytes = std::size_t{16} << 20;
 /// The whole of `path` ("what" names it in messages: "configuration file",
 /// "taps file"). A missing, unreadable or directory path, or one larger than
 /// `max_bytes`, is an error naming the file.
-std::string read_text_file(const std::string& path, const std::string& what,
-                           std::size_t max_bytes = kMaxTextFileBytes);
+std::string read_text_file(const std::string& path, const std::string& what, std::size_t max_bytes = kMaxTextFileBytes);
 
 /// `text` fit for a one-line message: control and non-ASCII bytes as \xNN,
 /// cut to `max` characters with "...".

@@ -11,6 +11,7 @@
 // Set-up code only (allocates, throws); never on the audio path.
 #pragma once
 
+#include <toml++/toml.h>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -19,7 +20,6 @@
 #include <span>
 #include <string>
 #include <string_view>
-#include <toml++/toml.h>
 #include <vector>
 
 #include "anc/io/config_error.hpp"

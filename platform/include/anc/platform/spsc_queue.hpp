@@ -29,8 +29,7 @@ class SpscQueue {
 
  public:
   explicit SpscQueue(std::size_t min_capacity)
-      : mask_(round_up_pow2(min_capacity < 1 ? 1 : min_capacity) - 1),
-        slots_(std::make_unique<T[]>(mask_ + 1)) {}
+      : mask_(round_up_pow2(min_capacity < 1 ? 1 : min_capacity) - 1), slots_(std::make_unique<T[]>(mask_ + 1)) {}
   SpscQueue(const SpscQueue&) = delete;
   SpscQueue& operator=(const SpscQueue&) = delete;
 

@@ -16,9 +16,9 @@
 
 #include <complex>
 #include <cstddef>
-#include <limits>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -79,7 +79,7 @@ struct E1Options {
   double var_lo = 0.1, var_hi = 0.4;      // σ²_k of the white input x_k
   double snr_lo_db = 10, snr_hi_db = 30;  // SNR of z_k over v_k
   std::size_t iterations = 2000;
-  double mu_fast = 0.4, mu_slow = 0.4;    // learning curves (the paper's best cell)
+  double mu_fast = 0.4, mu_slow = 0.4;  // learning curves (the paper's best cell)
   std::uint64_t seed = 7;
 };
 
@@ -156,7 +156,7 @@ struct E3Scenario {
   std::vector<double> error_snr_db, error_noise_variance;
   std::vector<std::complex<double>> secondary_zeros;  // zeros of S(z), |z| descending
   bool secondary_minimum_phase = false;               // every zero strictly inside |z| = 1
-  double mean_floor() const;         // (1/N) Σ_k J_min,k
+  double mean_floor() const;                          // (1/N) Σ_k J_min,k
   double mean_floor_single() const;
   double mean_d_power() const;
 };
@@ -177,8 +177,8 @@ std::vector<Variant> e3_learning_variants(const E3Scenario& sc);
 std::vector<Variant> e3_kernel_variants(const E3Scenario& sc);
 
 struct E3Result {
-  Curves residual;                // ρ(n) = (1/N) Σ_k e_k(n)²; variants whose kernel is unavailable are absent
-  std::vector<double> primary;    // (1/N) Σ_k d_k(n)², the uncontrolled noise
+  Curves residual;                   // ρ(n) = (1/N) Σ_k e_k(n)²; variants whose kernel is unavailable are absent
+  std::vector<double> primary;       // (1/N) Σ_k d_k(n)², the uncontrolled noise
   std::vector<std::string> skipped;  // variant names left out (kernel unavailable)
 };
 E3Result run_e3(const E3Scenario& sc, const std::vector<Variant>& variants, const RunOptions& run);
@@ -212,10 +212,10 @@ struct E3SweepPoint {
 };
 
 struct E3Sweep {
-  std::vector<double> mu;          // μ1 = μ2 = mu[i]
-  std::vector<std::string> names;  // the variants' names
+  std::vector<double> mu;                         // μ1 = μ2 = mu[i]
+  std::vector<std::string> names;                 // the variants' names
   std::vector<std::vector<E3SweepPoint>> points;  // [variant][mu]
-  double primary = 0.0;            // steady-state (1/N) Σ_k d_k² over all trials (linear)
+  double primary = 0.0;                           // steady-state (1/N) Σ_k d_k² over all trials (linear)
   std::size_t trials = 0;
   const std::vector<E3SweepPoint>& at(const std::string& name) const;  // throws if absent
 };
@@ -233,17 +233,16 @@ struct StepProbe {
   std::size_t diverged_trials = 0;  // filled by find_e3_step_limit
 };
 struct StepLimit {
-  double mu_max = 0.0;   // largest probe that converged
-  double mu_fail = 0.0;  // smallest probe that failed; 0 if none up to max_mu
+  double mu_max = 0.0;            // largest probe that converged
+  double mu_fail = 0.0;           // smallest probe that failed; 0 if none up to max_mu
   std::vector<StepProbe> probes;  // in the order probed
 };
-StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu,
-                          double rel_tol);
+StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double start, double max_mu, double rel_tol);
 /// The search on `variant` of E3: a probe converges when no trial diverged
 /// (E3SweepPoint's test) over all run.trials trials. `on_probe` is called
 /// after each probe.
-StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const RunOptions& run,
-                             double start = 0.0025, double max_mu = 1.0, double rel_tol = 0.02,
+StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const RunOptions& run, double start = 0.0025,
+                             double max_mu = 1.0, double rel_tol = 0.02,
                              const std::function<void(const StepProbe&)>& on_probe = {});
 
 /// Zeros of the FIR Σ_j b_j z^{−j} (roots of b_0 z^{L−1} + … + b_{L−1}),

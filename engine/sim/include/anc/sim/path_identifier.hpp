@@ -18,8 +18,8 @@
 #include <span>
 #include <vector>
 
-#include "anc/dsp/realtime.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/dsp/realtime.hpp"
 
 namespace anc {
 

@@ -27,8 +27,8 @@
 
 #include "anc/dsp/delay_line.hpp"
 #include "anc/dsp/fir.hpp"
-#include "anc/dsp/realtime.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/dsp/realtime.hpp"
 
 namespace anc {
 
@@ -40,11 +40,11 @@ struct RoomConfig {
   std::size_t nodes = 4;  // 1..kRoomMaxNodes
   double sample_rate = 48000.0;
   RoomSource source = RoomSource::tonal;
-  double level = 0.1;       // RMS of each source (measured on 2^16 samples)
-  double frequency = 150.0; // tonal: fundamental in Hz
-  std::size_t harmonics = 4;  // tonal: harmonics h = 1.. (amplitude 1/h) below 0.45 fs
+  double level = 0.1;               // RMS of each source (measured on 2^16 samples)
+  double frequency = 150.0;         // tonal: fundamental in Hz
+  std::size_t harmonics = 4;        // tonal: harmonics h = 1.. (amplitude 1/h) below 0.45 fs
   std::vector<float> file_samples;  // file: the looped recording (node k starts at k/N of it)
-  double sensor_noise = 0.0;  // RMS of white noise added to every x_k
+  double sensor_noise = 0.0;        // RMS of white noise added to every x_k
   /// 1 row (shared) or one per node; the acoustic responses without the bulk delays.
   std::vector<std::vector<double>> primary, secondary;
   std::size_t primary_delay = 96, secondary_delay = 4;
@@ -119,7 +119,7 @@ class Room {
 
 /// Per-interval mean powers, as reported by `anc plant`.
 struct RoomInterval {
-  double t = 0.0;  // seconds at the end of the interval
+  double t = 0.0;                  // seconds at the end of the interval
   std::vector<double> d2, e2, y2;  // mean squares per node
 };
 

@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <vector>
 
+#include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
-#include "anc/dsp/random.hpp"
 
 namespace anc {
 

@@ -31,7 +31,7 @@ struct HostApiInfo {
   int index = 0;
   std::string name;
   int device_count = 0;
-  int default_input = -1;   // global device index, -1 = none
+  int default_input = -1;  // global device index, -1 = none
   int default_output = -1;
 };
 
@@ -89,7 +89,7 @@ struct CallbackRecord {
 };
 
 struct StreamOptions {
-  int device = -1;               // from AudioSystem::find_device
+  int device = -1;  // from AudioSystem::find_device
   double sample_rate = 16000.0;
   int inputs = 2;
   int outputs = 1;

@@ -41,13 +41,13 @@ class JackClient {
   JackClient& operator=(const JackClient&) = delete;
 
   double sample_rate() const;
-  std::size_t period() const;   // the server's buffer size
-  std::string name() const;     // the name JACK gave the client (may differ from the requested one)
+  std::size_t period() const;  // the server's buffer size
+  std::string name() const;    // the name JACK gave the client (may differ from the requested one)
 
   /// Registers a port "name:port"; returns its index among the inputs or outputs.
   std::size_t add_input(const std::string& port);
   std::size_t add_output(const std::string& port);
-  std::string input_name(std::size_t i) const;   // full name "client:port"
+  std::string input_name(std::size_t i) const;  // full name "client:port"
   std::string output_name(std::size_t i) const;
 
   /// Starts calling `p` (which must outlive deactivate()); ports are fixed from here on.
@@ -73,7 +73,7 @@ class JackClient {
   void on_shutdown() noexcept { shutdown_.store(true); }
 
  private:
-  void* client_ = nullptr;  // jack_client_t
+  void* client_ = nullptr;                   // jack_client_t
   std::vector<void*> in_ports_, out_ports_;  // jack_port_t
   std::vector<const float*> in_buf_;
   std::vector<float*> out_buf_;

@@ -33,10 +33,10 @@ namespace anc::net {
 
 struct LinkStats {
   std::uint32_t node = 0;
-  std::uint64_t sent = 0;          // estimates handed to the socket
-  std::uint64_t send_full = 0;     // estimates not sent: the send queue was full
-  std::uint64_t dropped = 0;       // estimates dropped by fault injection (transport.drop)
-  std::uint64_t received = 0;      // valid estimates from this neighbour
+  std::uint64_t sent = 0;       // estimates handed to the socket
+  std::uint64_t send_full = 0;  // estimates not sent: the send queue was full
+  std::uint64_t dropped = 0;    // estimates dropped by fault injection (transport.drop)
+  std::uint64_t received = 0;   // valid estimates from this neighbour
   bool lost = false;
   std::uint64_t lost_at_step = 0;
 };

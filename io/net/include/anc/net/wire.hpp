@@ -68,16 +68,16 @@ void encode(const WireHeader& h, const T* values, std::vector<unsigned char>& ou
 /// Why a message was dropped.
 enum class Reject : std::uint8_t {
   ok = 0,
-  truncated,      // shorter than header + trailer, or than its sizes say
-  oversized,      // longer than its sizes say, or than any valid message
+  truncated,  // shorter than header + trailer, or than its sizes say
+  oversized,  // longer than its sizes say, or than any valid message
   bad_magic,
   wrong_version,
   bad_kind,
   bad_checksum,
-  wrong_size,     // m1, m2 or sample type not this network's
-  non_finite,     // NaN or Inf in the payload
-  unknown_sender, // not a neighbour of this node (or the node itself)
-  wrong_target,   // addressed to another node
+  wrong_size,      // m1, m2 or sample type not this network's
+  non_finite,      // NaN or Inf in the payload
+  unknown_sender,  // not a neighbour of this node (or the node itself)
+  wrong_target,    // addressed to another node
   count_
 };
 inline constexpr std::size_t kRejectClasses = static_cast<std::size_t>(Reject::count_);
