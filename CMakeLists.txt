@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.25)
-project(anc VERSION 0.1.0 LANGUAGES CXX)
+project(anc VERSION 0.2.0 LANGUAGES CXX)
 
 # Active noise control over acoustic sensor networks: diffusion multi-rate LMS.
 # One target per layer, pointing one way: anc::dsp <- anc::platform <-
@@ -16,12 +16,26 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(ANC_BUILD_TESTS "Build the unit tests" ON)
-option(ANC_BUILD_BENCH "Build the Google Benchmark suite" ON)
-option(ANC_BUILD_TOOLS "Build the anc command-line tool" ON)
-option(ANC_BUILD_IO "Build anc::io and anc::audio (files, devices); OFF: runtime, simulator and their tests only" ON)
-if(NOT ANC_BUILD_IO)
-  set(ANC_BUILD_TOOLS OFF)  # the tool needs files and devices
+# Built from another project (add_subdirectory), the tests, benchmarks and
+# tool are off unless asked for; with every ANC_WITH_* off only anc::dsp,
+# anc::platform and anc::engine are built, and only a compiler is needed.
+option(ANC_BUILD_TESTS "Build the unit tests" ${PROJECT_IS_TOP_LEVEL})
+option(ANC_BUILD_BENCH "Build the Google Benchmark suite" ${PROJECT_IS_TOP_LEVEL})
+option(ANC_BUILD_TOOLS "Build the anc command-line tool" ${PROJECT_IS_TOP_LEVEL})
+set(anc_with_io_default ON)
+if(DEFINED ANC_BUILD_IO)  # the option's former name
+  set(anc_with_io_default ${ANC_BUILD_IO})
+endif()
+option(ANC_WITH_IO "Build anc::io (files, TOML; libsndfile, toml++, nlohmann-json)" ${anc_with_io_default})
+option(ANC_WITH_AUDIO "Build anc::audio (devices; PortAudio, JACK)" ${anc_with_io_default})
+option(ANC_WITH_SIM "Build anc::sim (simulator, experiments; Eigen)" ON)
+set(ANC_BUILD_IO ${ANC_WITH_IO})  # for the code that reads the former name
+if(NOT (ANC_WITH_IO AND ANC_WITH_AUDIO AND ANC_WITH_SIM))
+  set(ANC_BUILD_TOOLS OFF)  # the tool needs files, devices and the simulator
+endif()
+if(NOT ANC_WITH_SIM)
+  set(ANC_BUILD_TESTS OFF)  # the tests and benchmarks need the simulator
+  set(ANC_BUILD_BENCH OFF)
 endif()
 option(ANC_NATIVE "Optimise for the build machine (-march=native); default is portable x86-64" OFF)
 set(ANC_SANITIZE "" CACHE STRING
@@ -54,8 +68,10 @@ endif()
 add_subdirectory(dsp)
 add_subdirectory(platform)
 add_subdirectory(engine)
-if(ANC_BUILD_IO)
+if(ANC_WITH_IO)
   add_subdirectory(io)
+elseif(ANC_WITH_AUDIO)
+  add_subdirectory(io/audio)
 endif()
 
 if(ANC_BUILD_TOOLS)
@@ -73,3 +89,6 @@ endif()
 if(ANC_BUILD_BENCH OR ANC_BUILD_TOOLS)
   add_subdirectory(bench)
 endif()
+
+# Install rules, CMake and pkg-config packages, the Debian package.
+include(tools/package/install.cmake)

@@ -21,6 +21,8 @@ target_include_directories(anc_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # toml++ is public: anc/io/toml_section.hpp hands out toml::table.
 target_link_libraries(anc_io PUBLIC anc::engine Threads::Threads tomlplusplus::tomlplusplus
   PRIVATE anc::options PkgConfig::SNDFILE nlohmann_json::nlohmann_json)
-add_subdirectory(audio)
+if(ANC_WITH_AUDIO)
+  add_subdirectory(audio)
+endif()
 # The transports of networked nodes (anc::net, ZeroMQ).
 add_subdirectory(net)

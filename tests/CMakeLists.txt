@@ -148,6 +148,11 @@ add_test(NAME layering_detects_violations COMMAND ${CMAKE_COMMAND}
   -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layers.cmake)
 set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESSION "check_layers: 10 violation")
 
+# The bash completion (anc --bash-completion) against the CLI's help texts.
+if(TARGET anc)
+  add_test(NAME bash_completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion_test.sh $<TARGET_FILE:anc>)
+endif()
+
 # Fuzzing (issue 19): the libFuzzer targets of tests/fuzz, Clang only; built
 # and run by tools/fuzz (and a short run in tools/test).
 option(ANC_FUZZ "Build the libFuzzer targets of tests/fuzz (Clang)" OFF)

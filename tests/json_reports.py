@@ -38,14 +38,14 @@ SUMMARY_NODE = {
 
 KINDS = {
     "summary": {
-        "schema": "int", "input": "str", "output": "str", "anti_noise": Opt("str"), "kernel": "str",
+        "schema": "int", "version": "str", "input": "str", "output": "str", "anti_noise": Opt("str"), "kernel": "str",
         "output_format": "str", "nodes": "int", "block_size": "int", "sample_rate": NUM_OR_NULL,
         "frames": "int", "tail_frames": "int", "elapsed_s": NUM_OR_NULL, "realtime_factor": NUM_OR_NULL,
         "attenuation_db": NUM_OR_NULL, "attenuation_tail_db": NUM_OR_NULL, "watchdog_resets": "int",
         "clipped": "int", "clipped_input": "int", "saturated": "int", "node": [SUMMARY_NODE],
     },
     "live": {
-        "schema": "int", "ok": "bool", "seconds": NUM_OR_NULL, "sample_rate": NUM_OR_NULL, "nodes": "int",
+        "schema": "int", "version": "str", "ok": "bool", "seconds": NUM_OR_NULL, "sample_rate": NUM_OR_NULL, "nodes": "int",
         "period": "int", "period_us": NUM_OR_NULL, "attenuation_db": [NUM_OR_NULL],
         "total_attenuation_db": NUM_OR_NULL, "tail_seconds_all": NUM_OR_NULL,
         "attenuation_xrun_free_db": Opt([NUM_OR_NULL]), "total_attenuation_xrun_free_db": NUM_OR_NULL,
@@ -56,7 +56,7 @@ KINDS = {
         "mu_fast": NUM_OR_NULL, "mu_slow": NUM_OR_NULL, "loop_delay": "int",
     },
     "plant": {
-        "schema": "int", "ok": "bool", "stop_reason": "str", "sample_rate": NUM_OR_NULL, "period": "int",
+        "schema": "int", "version": "str", "ok": "bool", "stop_reason": "str", "sample_rate": NUM_OR_NULL, "period": "int",
         "nodes": "int", "source": "str", "level": NUM_OR_NULL, "primary_delay": "int", "secondary_delay": "int",
         "secondary_bulk_delay": "int", "secondary": [[NUM_OR_NULL]],
         "anc_off": {"seconds": NUM_OR_NULL, "d_power_db": [NUM_OR_NULL]},

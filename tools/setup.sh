@@ -16,13 +16,16 @@ ANC_DEMO_PACKAGES=(
 # The test set is what only tools/test (and the benchmark tools) use: the test
 # and benchmark libraries, liquid-dsp for the benchmark's peer row, matplotlib
 # for `anc experiment`'s figures, the cross compilers and qemu of
-# tools/cross-check, the JACK server of the live loopback test, Clang 19
+# tools/cross-check and of the firmware example (qemu-system-arm), help2man
+# and man-db for the man page (tools/package/check), the JACK server of the
+# live loopback test, Clang 19
 # with its sanitizer runtimes, llvm-symbolizer (llvm-19) and format/tidy tools,
 # and the Python module's build and tests (python3-dev, pybind11, NumPy, pytest).
 ANC_TEST_PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev libliquid-dev python3-matplotlib
   python3-dev pybind11-dev python3-pybind11 python3-numpy python3-pytest
-  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user
+  gcc-arm-none-eabi libstdc++-arm-none-eabi-newlib g++-arm-linux-gnueabihf qemu-user qemu-system-arm
+  help2man man-db
   jackd2
   clang-19 libclang-rt-19-dev llvm-19 clang-format-19 clang-tidy-19 libfuzzer-19-dev
 )

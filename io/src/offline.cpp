@@ -18,6 +18,7 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
+#include "anc/version.hpp"
 #include "anc/io/outputs.hpp"
 #include "anc/io/stream_pipeline.hpp"
 
@@ -454,6 +455,7 @@ std::string summary_table(const OfflineSummary& s) {
 std::string summary_json(const OfflineSummary& s) {
   Json j;
   j["schema"] = kSummarySchema;
+  j["version"] = kVersion;
   j["input"] = s.input;
   j["output"] = s.output;
   j["anti_noise"] = s.anti_noise.empty() ? Json(nullptr) : Json(s.anti_noise);

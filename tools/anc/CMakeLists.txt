@@ -13,6 +13,12 @@ target_include_directories(anc_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(anc_cli PUBLIC anc::sim anc::io anc::net anc::audio anc::bench_support CLI11::CLI11
   tomlplusplus::tomlplusplus PRIVATE anc::options nlohmann_json::nlohmann_json)
 target_compile_definitions(anc_cli PRIVATE ANC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# anc --version (version.cpp) names the versions of the libraries it links.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ANC_CLI_LINKED REQUIRED IMPORTED_TARGET sndfile portaudio-2.0 jack)
+target_sources(anc_cli PRIVATE version.cpp completion.cpp)
+target_link_libraries(anc_cli PRIVATE Eigen3::Eigen PkgConfig::ANC_CLI_LINKED)
 
 add_executable(anc main.cpp)
 target_link_libraries(anc PRIVATE anc_cli anc::options)

@@ -3,12 +3,18 @@
 // runs when selected; errors are reported as one line on stderr.
 #pragma once
 
+#include <string>
+
 #include <CLI/CLI.hpp>
 
 namespace anc::cli {
 
 /// Parses argv, runs the chosen subcommand and returns the exit status.
 int run(int argc, char** argv);
+/// The text of `anc --version`: version, git revision, kernels, libraries.
+std::string version_text();
+/// The bash completion script for `app` (anc --bash-completion).
+std::string bash_completion(const CLI::App& app);
 
 void add_demo(CLI::App& app);
 void add_experiment(CLI::App& app);

@@ -14,6 +14,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "anc/version.hpp"  // "version" of every report: anc::kVersion
+
 namespace anc::cli {
 
 using Json = nlohmann::ordered_json;

@@ -63,6 +63,7 @@ std::string live_summary_json(const LiveResult& r) {
   const LiveTotals tl = totals(r);
   Json js;
   js["schema"] = kReportSchema;
+  js["version"] = kVersion;
   js["ok"] = r.exit_code == 0;
   js["seconds"] = json_number(r.t_end);
   js["sample_rate"] = json_number(r.rate);

@@ -367,6 +367,7 @@ std::string PlantLoop::report_json(const Room& room) const {
   for (std::size_t k = 0; k < n_; ++k) off_db[k] = stats_.anc_off_samples() ? power_db(off_d2[k]) : 0.0;
   Json js;
   js["schema"] = kReportSchema;
+  js["version"] = kVersion;
   js["ok"] = exit_code_ == 0;
   js["stop_reason"] = stop_reason_;
   js["sample_rate"] = json_number(rate_);
