@@ -33,7 +33,8 @@ target_compile_definitions(anc_engine PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 
 # The reference backend is the oracle of the exact variants, and soa_core.cpp
 # sums the weight energies after a trip in its order: no FP contraction there
-# either, so that on targets with FMA in the base instruction set (aarch64)
+# either (nor in the networked node's combine, which sums as the reference
+# does), so that on targets with FMA in the base instruction set (aarch64)
 # they do not fuse what the exact kernels round twice (GCC contracts by
 # default in C++ even with -std=c++20).
 set_source_files_properties(src/reference_backend.cpp src/soa_core.cpp src/node.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
