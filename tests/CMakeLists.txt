@@ -31,7 +31,7 @@ anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp 
 # Replaces global operator new/malloc: its own executable, nothing else linked in.
 anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine LABEL replaces_allocator)
 
-# Q15 fixed-point path (issue 5).
+# Q15 fixed-point path.
 anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
 anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::sim)
 # Self-contained Q15 checker (no gtest): also cross-built for armhf and run
@@ -45,7 +45,7 @@ find_package(hwy REQUIRED CONFIG)  # Highway's target names
 add_executable(kernel_report kernel_report.cpp)
 target_link_libraries(kernel_report PRIVATE anc::options anc::engine hwy::hwy)
 add_test(NAME kernel_report COMMAND kernel_report)
-# Paper experiments (issue 4): the science on few trials, and the CLI's
+# Paper experiments: the science on few trials, and the CLI's
 # thread-count invariance.
 anc_add_test(experiment_test experiment_test.cpp LIBS anc::sim)
 if(TARGET anc)
@@ -81,7 +81,7 @@ if(TARGET anc_io)
   anc_add_test(test_offline_inproc test_offline_inproc.cpp LIBS anc::io)
   anc_add_test(test_wire test_wire.cpp LIBS anc::net)  # the node exchange's wire format
   if(TARGET anc)
-    # Issue 19 (hardening): anc as a hostile but realistic user runs it.
+    # Hardening: anc as a hostile but realistic user runs it.
     anc_add_test(test_hardening test_hardening.cpp LIBS anc::io anc::sim PkgConfig::ANC_TEST_SNDFILE LABEL timing)
     target_compile_definitions(test_hardening PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
     add_dependencies(test_hardening anc)
@@ -108,7 +108,7 @@ if(NOT ANC_NATIVE)
   target_compile_definitions(test_soa PRIVATE ANC_TEST_SOA_EXACT)
 endif()
 
-# Live (issue 6): the JACK dummy-server loopback, identify, rt-check, robustness.
+# Live: the JACK dummy-server loopback, identify, rt-check, robustness.
 if(ANC_BUILD_TOOLS)
   add_test(NAME live_loopback
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
@@ -123,7 +123,7 @@ if(TARGET anc)
   add_dependencies(test_process_q15 anc)
 endif()
 
-# Issue 19 (hardening): the watchdog's burst counting; experiment threads.
+# Hardening: the watchdog's burst counting; experiment threads.
 anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
 
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
@@ -153,7 +153,7 @@ if(TARGET anc)
   add_test(NAME bash_completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion_test.sh $<TARGET_FILE:anc>)
 endif()
 
-# Fuzzing (issue 19): the libFuzzer targets of tests/fuzz, Clang only; built
+# Fuzzing: the libFuzzer targets of tests/fuzz, Clang only; built
 # and run by tools/fuzz (and a short run in tools/test).
 option(ANC_FUZZ "Build the libFuzzer targets of tests/fuzz (Clang)" OFF)
 if(ANC_FUZZ AND TARGET anc_io)

@@ -22,7 +22,7 @@ int main() {
   c.decimation = 2;
   c.mu_fast = c.mu_slow = 0.01;
   c.combination = anc::combination_matrix(anc::make_ring(kNodes), anc::Combination::metropolis);
-  c.secondary = {{0.8, 0.4, -0.2, 0.1}};  // S, one row for all nodes
+  c.secondary = {{0.8, 0.4, -0.2, 0.1}};                                     // S, one row for all nodes
   const std::vector<double> primary = {0.0, 0.3, 0.9, 0.5, -0.3, 0.2, 0.1};  // P
   anc::Engine<float> engine(c);
 
@@ -47,7 +47,7 @@ int main() {
     io.x = {x.data(), kBlock};
     io.d = {d.data(), kBlock};
     io.e = {e.data(), kBlock};
-    engine.process(io);  // real-time safe: no allocation, lock or system call
+    engine.process(io);     // real-time safe: no allocation, lock or system call
     if (b >= kBlocks - 62)  // about the last second at 16 kHz
       for (std::size_t i = 0; i < kNodes * kBlock; ++i) {
         d2[i / kBlock] += double(d[i]) * d[i];

@@ -31,7 +31,9 @@ int main() {
   std::vector<std::vector<double>> history(kNodes, std::vector<double>(primary.size(), 0.0));
   std::mt19937 rng(1);
   std::normal_distribution<double> noise(0.0, 0.08);
-  auto q15 = [](double v) { return static_cast<std::int16_t>(std::lround(std::fmax(-1.0, std::fmin(v, 0.99997)) * 32768.0)); };
+  auto q15 = [](double v) {
+    return static_cast<std::int16_t>(std::lround(std::fmax(-1.0, std::fmin(v, 0.99997)) * 32768.0));
+  };
   std::vector<double> d2(kNodes, 0.0), e2(kNodes, 0.0);
   for (std::size_t b = 0; b < kBlocks; ++b) {
     for (std::size_t k = 0; k < kNodes; ++k)

@@ -18,9 +18,9 @@
 #include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/engine.hpp"
 #include "anc/engine/engine_q15.hpp"
-#include "anc/version.hpp"
 #include "anc/io/outputs.hpp"
 #include "anc/io/stream_pipeline.hpp"
+#include "anc/version.hpp"
 
 namespace anc::io {
 namespace {
@@ -46,8 +46,9 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
     const std::string layout = rc.primary.empty()
                                    ? "x_1..x_" + std::to_string(n) + ", d_1..d_" + std::to_string(n)
                                    : "x_1..x_" + std::to_string(n) + "; d is synthesized from paths.primary";
-    throw std::runtime_error(in.path() + ": has " + std::to_string(in.channels()) + " channel(s), but network.nodes = " +
-                             std::to_string(n) + " needs " + std::to_string(want) + " (" + layout + ")");
+    throw std::runtime_error(in.path() + ": has " + std::to_string(in.channels()) +
+                             " channel(s), but network.nodes = " + std::to_string(n) + " needs " +
+                             std::to_string(want) + " (" + layout + ")");
   }
   if (rc.sample_rate && std::abs(*rc.sample_rate - in.sample_rate()) > 1e-9) {
     char want_hz[32];
@@ -63,8 +64,8 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
 /// summary may go to a device or FIFO, written directly).
 void check_job_files(const RunConfig& rc, const OfflineJob& job) {
   const NamedPath inputs[] = {{job.input, "input"}, {rc.source, "configuration"}};
-  const NamedPath outputs[] = {{job.output, "output"}, {job.anti_noise, "anti-noise output"},
-                               {job.json, "JSON summary", true}};
+  const NamedPath outputs[] = {
+      {job.output, "output"}, {job.anti_noise, "anti-noise output"}, {job.json, "JSON summary", true}};
   check_outputs(inputs, outputs);
 }
 
@@ -267,7 +268,8 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   reader.set_channel_names(input_names(n, !synth_d));
   reader.reserve(rc.block_size);
 
-  const int out_format = output_format(reader.format(), job.format, job.output, n, reader.sample_rate(), reader.frames());
+  const int out_format =
+      output_format(reader.format(), job.format, job.output, n, reader.sample_rate(), reader.frames());
   SoundWriter out_e(job.output, n, reader.sample_rate(), out_format);
   out_e.reserve(rc.block_size);
   std::optional<SoundWriter> out_y;
@@ -402,8 +404,10 @@ std::uint64_t OfflineSummary::clipped() const {
 
 OfflineSummary process_offline(const RunConfig& rc, const OfflineJob& job) {
   switch (rc.kernel) {
-    case Kernel::f32: return run_kernel<float>(rc, job, std::make_unique<Engine<float>>(rc.engine));
-    case Kernel::f64: return run_kernel<double>(rc, job, std::make_unique<Engine<double>>(rc.engine));
+    case Kernel::f32:
+      return run_kernel<float>(rc, job, std::make_unique<Engine<float>>(rc.engine));
+    case Kernel::f64:
+      return run_kernel<double>(rc, job, std::make_unique<Engine<double>>(rc.engine));
     case Kernel::q15: {
       EngineConfig c = rc.engine;
       c.q15_post_shift = rc.post_shift;  // [filter] post_shift
@@ -422,7 +426,8 @@ OfflineSummary process_offline(const RunConfig& rc, const OfflineJob& job) {
 std::string summary_table(const OfflineSummary& s) {
   std::ostringstream o;
   char line[256];
-  std::snprintf(line, sizeof line, "%s -> %s: %zu nodes, kernel %s, %llu frames at %.0f Hz (%.2f s), %.2f s wall, %.1fx real time\n",
+  std::snprintf(line, sizeof line,
+                "%s -> %s: %zu nodes, kernel %s, %llu frames at %.0f Hz (%.2f s), %.2f s wall, %.1fx real time\n",
                 s.input.c_str(), s.output.c_str(), s.nodes, s.kernel.c_str(), static_cast<unsigned long long>(s.frames),
                 s.sample_rate, static_cast<double>(s.frames) / s.sample_rate, s.elapsed_s, s.realtime_factor);
   o << line;
@@ -435,17 +440,20 @@ std::string summary_table(const OfflineSummary& s) {
     sd += n.d_power;
     se += n.e_power;
     std::snprintf(line, sizeof line, "%7zu %12s %12s %12s %14s %9u %9llu\n", k + 1, fmt_db(db(n.d_power)).c_str(),
-                  fmt_db(db(n.e_power)).c_str(), fmt_db(n.attenuation_db()).c_str(), fmt_db(n.attenuation_tail_db()).c_str(),
-                  n.watchdog_resets, static_cast<unsigned long long>(n.clipped_e + n.clipped_y));
+                  fmt_db(db(n.e_power)).c_str(), fmt_db(n.attenuation_db()).c_str(),
+                  fmt_db(n.attenuation_tail_db()).c_str(), n.watchdog_resets,
+                  static_cast<unsigned long long>(n.clipped_e) + n.clipped_y);
     o << line;
   }
   const double nn = s.node.empty() ? 1.0 : static_cast<double>(s.node.size());
   std::snprintf(line, sizeof line, "%7s %12s %12s %12s %14s %9llu %9llu\n", "network", fmt_db(db(sd / nn)).c_str(),
-                fmt_db(db(se / nn)).c_str(), fmt_db(s.attenuation_db()).c_str(), fmt_db(s.attenuation_tail_db()).c_str(),
-                static_cast<unsigned long long>(s.watchdog_resets()), static_cast<unsigned long long>(s.clipped()));
+                fmt_db(db(se / nn)).c_str(), fmt_db(s.attenuation_db()).c_str(),
+                fmt_db(s.attenuation_tail_db()).c_str(), static_cast<unsigned long long>(s.watchdog_resets()),
+                static_cast<unsigned long long>(s.clipped()));
   o << line;
   if (s.kernel == to_string(Kernel::q15)) {
-    std::snprintf(line, sizeof line, "q15: %llu input sample(s) clipped converting to int16, %llu sample(s) with y or e saturated\n",
+    std::snprintf(line, sizeof line,
+                  "q15: %llu input sample(s) clipped converting to int16, %llu sample(s) with y or e saturated\n",
                   static_cast<unsigned long long>(s.clipped_input()), static_cast<unsigned long long>(s.saturated()));
     o << line;
   }

@@ -72,10 +72,13 @@ std::string bash_completion(const CLI::App& app) {
          "    case ${COMP_WORDS[i]} in -*) ;; *) sub=${COMP_WORDS[i]}; break ;; esac\n"
          "  done\n"
          "  if [[ -z $sub ]]; then\n"
-         "    COMPREPLY=($(compgen -W \"" + words(subs) + "\" -- \"$cur\"))\n"
+         "    COMPREPLY=($(compgen -W \"" +
+         words(subs) +
+         "\" -- \"$cur\"))\n"
          "    return\n"
          "  fi\n"
-         "  case $sub in\n" + arms +
+         "  case $sub in\n" +
+         arms +
          "    *) return ;;\n"
          "  esac\n"
          "  if [[ $cur == -* ]]; then\n"

@@ -40,8 +40,6 @@ inline Json json_array(const std::vector<double>& v, const char* fmt = "%.6g") {
 
 /// The document as written to a file: two-space indent, a final newline;
 /// bytes that are not UTF-8 (in a path or name) become U+FFFD, not an error.
-inline std::string json_text(const Json& j) {
-  return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";
-}
+inline std::string json_text(const Json& j) { return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n"; }
 
 }  // namespace anc::cli

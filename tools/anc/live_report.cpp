@@ -44,17 +44,21 @@ void print_live_summary(const LiveResult& r) {
   std::printf("  attenuation vs ANC off (last third, from %.1f s):", tl.tail_from);
   print_tail(tl.all);
   if (tl.clean.rows != tl.all.rows) {
-    std::printf("  without the %.1f s near xruns (%.1f s left):", static_cast<double>(tl.all.rows - tl.clean.rows) * r.row_s,
-                static_cast<double>(tl.clean.rows) * r.row_s);
-    if (tl.clean.rows) print_tail(tl.clean); else std::printf(" none\n");
+    std::printf(
+        "  without the %.1f s near xruns (%.1f s left):", static_cast<double>(tl.all.rows - tl.clean.rows) * r.row_s,
+        static_cast<double>(tl.clean.rows) * r.row_s);
+    if (tl.clean.rows)
+      print_tail(tl.clean);
+    else
+      std::printf(" none\n");
   }
   std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
               tl.p50, tl.p99, tl.max_us, pus > 0 ? tl.p50 / pus : 0.0, pus > 0 ? tl.p99 / pus : 0.0,
               pus > 0 ? tl.max_us / pus : 0.0, r.callback_us.size());
-  std::printf("  xruns %llu, watchdog resets %u, non-finite outputs %llu, silent-input events %llu, dropped records %llu\n",
-              static_cast<unsigned long long>(r.xruns), r.watchdog_resets,
-              static_cast<unsigned long long>(r.nonfinite_outputs), static_cast<unsigned long long>(r.silent_events),
-              static_cast<unsigned long long>(r.dropped_records));
+  std::printf(
+      "  xruns %llu, watchdog resets %u, non-finite outputs %llu, silent-input events %llu, dropped records %llu\n",
+      static_cast<unsigned long long>(r.xruns), r.watchdog_resets, static_cast<unsigned long long>(r.nonfinite_outputs),
+      static_cast<unsigned long long>(r.silent_events), static_cast<unsigned long long>(r.dropped_records));
   std::printf("  divergence recoveries %zu%s; steps at the end: mu_fast %.4g, mu_slow %.4g (loop delay %zu samples)\n",
               r.recoveries, r.gave_up ? " (then ANC left off)" : "", r.mu_fast, r.mu_slow, r.loop_delay);
 }

@@ -26,13 +26,13 @@
 #include <thread>
 #include <vector>
 
+#include "anc/audio/jack_client.hpp"
 #include "anc/dsp/random.hpp"
-#include "anc/sim/room.hpp"
-#include "anc/sim/scenario.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/toml_section.hpp"
-#include "anc/audio/jack_client.hpp"
 #include "anc/platform/spsc_queue.hpp"
+#include "anc/sim/room.hpp"
+#include "anc/sim/scenario.hpp"
 #include "commands.hpp"
 #include "json_report.hpp"
 #include "live_common.hpp"
@@ -205,8 +205,8 @@ std::unique_ptr<audio::JackClient> open_client(const PlantConfig& c, const std::
     throw std::runtime_error(config_path + ": plant.sample_rate = " + std::to_string(c.sample_rate) +
                              " but the JACK server runs at " + std::to_string(rate) + " Hz");
   if (file_rate && std::abs(file_rate - rate) > 0.5)
-    throw std::runtime_error(c.file + ": sample rate " + std::to_string(file_rate) + " Hz differs from the JACK server's " +
-                             std::to_string(rate) + " Hz");
+    throw std::runtime_error(c.file + ": sample rate " + std::to_string(file_rate) +
+                             " Hz differs from the JACK server's " + std::to_string(rate) + " Hz");
   return jc;
 }
 
@@ -231,7 +231,13 @@ void activate_ports(audio::JackClient& jc, std::size_t n, RoomProcessor& proc) {
 class PlantLoop {
  public:
   PlantLoop(const PlantConfig& c, audio::JackClient& jc, RoomProcessor& proc, double rate, std::size_t period)
-      : c_(c), jc_(jc), proc_(proc), n_(c.room.nodes), rate_(rate), period_(period), self_(jc.name()),
+      : c_(c),
+        jc_(jc),
+        proc_(proc),
+        n_(c.room.nodes),
+        rate_(rate),
+        period_(period),
+        self_(jc.name()),
         stats_(n_, rate, c.report_interval, c.anc_off_seconds) {}
 
   /// Until --duration (0: none), a signal, the server's end or a stall.
@@ -291,8 +297,10 @@ class PlantLoop {
       if (!found.empty()) break;
     }
     if (found != connected_) {
-      if (!found.empty()) std::fprintf(stderr, "anc plant: connected to %s at %.2f s\n", found.c_str(), t);
-      else std::fprintf(stderr, "anc plant: %s left at %.2f s\n", connected_.c_str(), t);
+      if (!found.empty())
+        std::fprintf(stderr, "anc plant: connected to %s at %.2f s\n", found.c_str(), t);
+      else
+        std::fprintf(stderr, "anc plant: %s left at %.2f s\n", connected_.c_str(), t);
       connected_ = found;
     }
   }
@@ -423,7 +431,8 @@ void run_plant(const PlantOptions& o) {
 
 void add_plant(CLI::App& app) {
   auto o = std::make_shared<PlantOptions>();
-  CLI::App* cmd = app.add_subcommand("plant", "Virtual acoustic room as a JACK client (sources, primary and secondary paths)");
+  CLI::App* cmd =
+      app.add_subcommand("plant", "Virtual acoustic room as a JACK client (sources, primary and secondary paths)");
   cmd->add_option("--config", o->config, "plant TOML (see docs/live.md)")->required();
   cmd->add_option("--duration", o->duration, "seconds to run (default: until SIGINT/SIGTERM)")
       ->check(CLI::NonNegativeNumber);

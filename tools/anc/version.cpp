@@ -3,13 +3,13 @@
 // from, the kernels and vector instruction set it runs on this CPU, and the
 // versions of the libraries it links (run-time versions where the library
 // reports one, else the version of the headers it was built with).
-#include <CLI/Version.hpp>
-#include <Eigen/Core>  // EIGEN_*_VERSION
 #include <jack/jack.h>
-#include <nlohmann/detail/abi_macros.hpp>
 #include <portaudio.h>
 #include <sndfile.h>
 #include <toml++/impl/version.h>
+#include <CLI/Version.hpp>
+#include <Eigen/Core>  // EIGEN_*_VERSION
+#include <nlohmann/detail/abi_macros.hpp>
 
 #include <string>
 
@@ -25,10 +25,14 @@ namespace {
 
 std::string isa_name(std::size_t vector_bytes) {
   switch (vector_bytes) {
-    case 64: return "avx512 (64-byte vectors)";
-    case 32: return "avx2 (32-byte vectors)";
-    case 16: return "128-bit vectors";
-    default: return "generic (scalar, auto-vectorized)";
+    case 64:
+      return "avx512 (64-byte vectors)";
+    case 32:
+      return "avx2 (32-byte vectors)";
+    case 16:
+      return "128-bit vectors";
+    default:
+      return "generic (scalar, auto-vectorized)";
   }
 }
 
