@@ -47,7 +47,8 @@ TomlValue to_toml_value(py::handle v, const std::string& where) {
     for (py::handle item : v) {
       std::visit(
           [&](auto&& x) {
-            if constexpr (!std::is_same_v<std::decay_t<decltype(x)>, std::monostate>) a.push_back(std::move(x));
+            if constexpr (!std::is_same_v<std::decay_t<decltype(x)>, std::monostate>)
+              a.push_back(std::forward<decltype(x)>(x));
           },
           to_toml_value(item, where + "[" + std::to_string(i++) + "]"));
     }
@@ -66,7 +67,7 @@ toml::table dict_to_table(py::handle dict, const std::string& where) {
     std::visit(
         [&](auto&& x) {
           if constexpr (!std::is_same_v<std::decay_t<decltype(x)>, std::monostate>)
-            t.insert_or_assign(key, std::move(x));
+            t.insert_or_assign(key, std::forward<decltype(x)>(x));
         },
         to_toml_value(v, where.empty() ? key : where + "." + key));
   }
