@@ -32,8 +32,8 @@ anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp 
 anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine LABEL replaces_allocator)
 
 # Q15 fixed-point path.
-anc_add_test(q15_kernels_test q15_kernels_test.cpp LIBS anc::dsp anc::engine)
-anc_add_test(q15_engine_test q15_engine_test.cpp LIBS anc::sim)
+anc_add_test(test_q15_kernels test_q15_kernels.cpp LIBS anc::dsp anc::engine)
+anc_add_test(test_q15_engine test_q15_engine.cpp LIBS anc::sim)
 # Self-contained Q15 checker (no gtest): also cross-built for armhf and run
 # under qemu-user by tools/cross-check, which compares its hashes with this build's.
 add_executable(q15_crosscheck q15_crosscheck.cpp)
@@ -47,11 +47,11 @@ target_link_libraries(kernel_report PRIVATE anc::options anc::engine hwy::hwy)
 add_test(NAME kernel_report COMMAND kernel_report)
 # Paper experiments: the science on few trials, and the CLI's
 # thread-count invariance.
-anc_add_test(experiment_test experiment_test.cpp LIBS anc::sim)
+anc_add_test(test_experiment test_experiment.cpp LIBS anc::sim)
 if(TARGET anc)
-  anc_add_test(experiment_cli_test experiment_cli_test.cpp)
-  target_compile_definitions(experiment_cli_test PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
-  add_dependencies(experiment_cli_test anc)
+  anc_add_test(test_experiment_cli test_experiment_cli.cpp)
+  target_compile_definitions(test_experiment_cli PRIVATE ANC_BINARY="$<TARGET_FILE:anc>")
+  add_dependencies(test_experiment_cli anc)
 endif()
 
 # Offline processing: configuration, sound files, pipeline, `anc process`
@@ -150,7 +150,7 @@ set_tests_properties(layering_detects_violations PROPERTIES PASS_REGULAR_EXPRESS
 
 # The bash completion (anc --bash-completion) against the CLI's help texts.
 if(TARGET anc)
-  add_test(NAME bash_completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion_test.sh $<TARGET_FILE:anc>)
+  add_test(NAME bash_completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_completion.sh $<TARGET_FILE:anc>)
 endif()
 
 # Fuzzing: the libFuzzer targets of tests/fuzz, Clang only; built

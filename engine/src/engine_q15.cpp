@@ -32,7 +32,7 @@ using dsp::q15_t;
 /// the quantized combination matrix are non-negative and sum to exactly 2^15
 /// (dsp::quantize_column_q15), so |Σ| <= 2^15·2^15 = 2^30: the int32 sum is
 /// exact, the result bit for bit that of combine_q15 (int64, taps outermost),
-/// and the inner loop vectorizes (q15_engine_test compares with the scalar
+/// and the inner loop vectorizes (test_q15_engine compares with the scalar
 /// model). Chunks of 64 taps keep the sums on the stack.
 ///
 /// With SSE2 (every x86-64) and all c[j] < 2^15 (pairs16): 8 taps at a time,

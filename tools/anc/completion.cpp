@@ -2,7 +2,7 @@
 // `anc --bash-completion` (not in the help): writes the bash completion
 // script from the CLI's own subcommand and option list, so it cannot fall
 // out of step with the tool. The build runs it (tools/package/install.cmake);
-// tests/completion_test.sh drives the result with compgen.
+// tests/test_completion.sh drives the result with compgen.
 #include <string>
 #include <vector>
 

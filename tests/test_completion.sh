@@ -6,7 +6,7 @@
 # `anc SUB --<TAB>` every option that `anc SUB --help` lists; an option with a
 # fixed set of values completes to that set. Drives the completion function
 # the way bash does (COMP_WORDS, COMP_CWORD, then COMPREPLY).
-# Usage: tests/completion_test.sh ANC_BINARY
+# Usage: tests/test_completion.sh ANC_BINARY
 set -uo pipefail
 anc=$1
 script=$(mktemp)
@@ -50,7 +50,7 @@ if echo "$subs" | grep -qx process; then
   [ -n "$want" ] && [ "$got" = "$want" ] || fail "anc process --format <TAB>: got [$(echo $got)], want [$(echo $want)]"
 fi
 if ((fails)); then
-  echo "completion_test: $fails failure(s)"
+  echo "test_completion: $fails failure(s)"
   exit 1
 fi
-echo "completion_test: $(echo "$subs" | wc -l) subcommands and their options complete as the help lists them"
+echo "test_completion: $(echo "$subs" | wc -l) subcommands and their options complete as the help lists them"

@@ -29,7 +29,7 @@ int run(const std::string& args) {
 }  // namespace
 
 TEST(ExperimentCli, ThreadCountDoesNotChangeTheCsvs) {
-  const fs::path root = fs::path(testing::TempDir()) / "anc_experiment_cli_test";
+  const fs::path root = fs::path(testing::TempDir()) / "anc_test_experiment_cli";
   fs::remove_all(root);
   const std::string common = " --trials 5 --iterations 400 --seed 7 --no-plot --out ";
   ASSERT_EQ(run("experiment all --threads 1" + common + (root / "t1").string()), 0);
