@@ -128,6 +128,8 @@ anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
 
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
 anc_add_test(test_room test_room.cpp LIBS anc::sim)
+# The image-source room model against closed forms.
+anc_add_test(test_image_source test_image_source.cpp LIBS anc::sim)
 
 # The live loop without JACK: room + engine with one period of loop delay, the
 # default step's margin against model phase errors, anc live's divergence supervisor.

@@ -8,6 +8,7 @@ add_library(anc_sim
   src/experiment.cpp
   src/experiment_e1.cpp
   src/experiment_e3.cpp
+  src/image_source.cpp
   src/path_identifier.cpp
   src/room.cpp
   src/scenario.cpp
