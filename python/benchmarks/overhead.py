@@ -5,13 +5,17 @@ B frames with preallocated out= arrays, against the C++ engine alone on the
 same blocks (a C++ loop over Engine::process, Engine._time_blocks), in one
 run. E3 (N = 10, M1 = 16, M2 = 8, Δ = 2), kernel f32 by default.
 
-    PYTHONPATH=build/python python3 python/benchmarks/overhead.py [--frames 16384] [--repeats 50]
+    PYTHONPATH=build/python python3 python/benchmarks/overhead.py [--frames 16384] [--repeats 200]
 
-Prints a Markdown table: per block size the best of `repeats` interleaved
-runs of each, in ns per frame (all N nodes), and the overhead in per cent.
+Prints a Markdown table: per block size the best of `repeats` passes of each
+over the record, in ns per frame (all N nodes), and the overhead in per cent:
+the median over the passes of the ratio of a Python pass to the C++ pass run
+right before or after it (alternating), which cancels the load and clock
+changes that slow both alike.
 """
 
 import argparse
+import statistics
 import time
 
 import numpy as np
@@ -22,7 +26,7 @@ import anc
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--frames", type=int, default=1 << 14)
-    p.add_argument("--repeats", type=int, default=50)
+    p.add_argument("--repeats", type=int, default=200)
     p.add_argument("--blocks", default="64,256,4096")
     p.add_argument("--kernel", default="f32", choices=["f32", "f64"])
     a = p.parse_args()
@@ -40,16 +44,29 @@ def main():
         frames = a.frames - a.frames % b
         blocks = [(x[:, i:i + b], d[:, i:i + b], (e[:, i:i + b], y[:, i:i + b])) for i in range(0, frames, b)]
         process = engine.process
-        cpp, py = [], []
-        for _ in range(a.repeats):
-            cpp.append(engine._time_blocks(x[:, :frames], d[:, :frames], e[:, :frames], y[:, :frames], b))
+
+        def python_pass():
             t0 = time.perf_counter()
             for xb, db, out in blocks:
                 process(xb, db, out)
-            py.append(time.perf_counter() - t0)
-        c, q = min(cpp) / frames * 1e9, min(py) / frames * 1e9
-        print(f"| {b} | {c:.1f} | {q:.1f} | {100 * (q - c) / c:+.1f} % |")
+            return time.perf_counter() - t0
 
+        def cpp_pass():
+            return engine._time_blocks(x[:, :frames], d[:, :frames], e[:, :frames], y[:, :frames], b)
+
+        cpp, py, ratio = [], [], []
+        for r in range(a.repeats):
+            # Back to back, in alternating order: the ratio of a pair cancels
+            # the load and clock changes that move both alike.
+            if r % 2:
+                q, c = python_pass(), cpp_pass()
+            else:
+                c, q = cpp_pass(), python_pass()
+            cpp.append(c)
+            py.append(q)
+            ratio.append(q / c)
+        c, q = min(cpp) / frames * 1e9, min(py) / frames * 1e9
+        print(f"| {b} | {c:.1f} | {q:.1f} | {100 * (statistics.median(ratio) - 1):+.1f} % |")
 
 if __name__ == "__main__":
     main()

@@ -7,10 +7,11 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 
 #include "anc/engine/engine.hpp"
@@ -79,57 +80,31 @@ Planar<S> planar(py::handle obj, const char* name, std::size_t nodes, bool writa
   return p;
 }
 
-// Whether a row holds a NaN or Inf: the exponent bits all set, OR-reduced
-// without branches. This runs on every process() call over all of x and d,
-// so it is compiled for AVX-512 and AVX2 too, picked at load time by the CPU
-// (target_clones), and costs under 1 % of the engine's time (docs/python.md).
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#  define ANC_PY_SCAN_CLONES __attribute__((target_clones("avx512f", "avx2", "default")))
-#else
-#  define ANC_PY_SCAN_CLONES
-#endif
-ANC_PY_SCAN_CLONES bool row_nonfinite(const float* row, std::size_t n) {
-  std::uint32_t bad = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t bits;
-    std::memcpy(&bits, row + i, sizeof bits);
-    bad |= static_cast<std::uint32_t>((bits & 0x7f800000u) == 0x7f800000u);
-  }
-  return bad != 0;
-}
-ANC_PY_SCAN_CLONES bool row_nonfinite(const double* row, std::size_t n) {
-  std::uint64_t bad = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint64_t bits;
-    std::memcpy(&bits, row + i, sizeof bits);
-    bad |= static_cast<std::uint64_t>((bits & 0x7ff0000000000000ull) == 0x7ff0000000000000ull);
-  }
-  return bad != 0;
-}
-
 /// The first non-finite sample of a float block, or false.
 template <class S>
 bool find_nonfinite(const Planar<S>& p, std::size_t nodes, std::size_t& node, std::size_t& frame) {
-  for (std::size_t k = 0; k < nodes; ++k) {
-    const S* row = p.data + k * p.stride;
-    if (!row_nonfinite(row, p.frames)) continue;
+  for (std::size_t k = 0; k < nodes; ++k)
     for (std::size_t i = 0; i < p.frames; ++i)
-      if (!std::isfinite(row[i])) {
+      if (!std::isfinite(p.data[k * p.stride + i])) {
         node = k;
         frame = i;
         return true;
       }
-  }
   return false;
 }
 
+/// After a block in which the watchdog fired: raises ValueError naming the
+/// first NaN or Inf of x or d, if there is one (the trip was then the
+/// engine's own non-finite-input handling, not a diverged node).
 template <class S>
-void check_finite(const Planar<S>& p, const char* name, std::size_t nodes) {
-  if constexpr (std::is_floating_point_v<S>) {
+void raise_if_nonfinite(const Planar<S>& x, const Planar<S>& d, std::size_t nodes) {
+  for (const auto& [p, name] : {std::pair{&x, "x"}, std::pair{&d, "d"}}) {
     std::size_t k = 0, i = 0;
-    if (find_nonfinite(p, nodes, k, i))
-      throw py::value_error(std::string(name) + "[" + std::to_string(k) + ", " + std::to_string(i) + "] is " +
-                            (std::isnan(p.data[k * p.stride + i]) ? "NaN" : "infinite") + " (inputs must be finite)");
+    if (!find_nonfinite(*p, nodes, k, i)) continue;
+    throw py::value_error(std::string(name) + "[" + std::to_string(k) + ", " + std::to_string(i) + "] is " +
+                          (std::isnan(p->data[k * p->stride + i]) ? "NaN" : "infinite") +
+                          " (inputs must be finite; the block was processed with it as 0 and node " +
+                          std::to_string(k) + " reset, counted in watchdog_resets)");
   }
 }
 
@@ -252,6 +227,13 @@ class PyEngine {
     std::atomic<bool>& flag;
   };
 
+  template <class E>
+  std::uint64_t total_resets(const E& engine) const {
+    std::uint64_t t = 0;
+    for (std::size_t k = 0; k < nodes(); ++k) t += engine.watchdog_resets(k);
+    return t;
+  }
+
   static io::Kernel parse_kernel_arg(const std::string& name) {
     try {
       return io::parse_kernel(name);
@@ -285,8 +267,6 @@ class PyEngine {
     if (x.frames > 0 &&
         (overlap(e, y, n) || overlap(e, x, n) || overlap(e, d, n) || overlap(y, x, n) || overlap(y, d, n)))
       throw py::value_error("out arrays must not overlap each other or the inputs");
-    check_finite(x, "x", n);
-    check_finite(d, "d", n);
 
     BlockIo<S> io;
     io.frames = x.frames;
@@ -295,10 +275,18 @@ class PyEngine {
     io.e = {e.data, e.stride};
     io.y = {y.data, y.stride};
     auto& engine = *std::get<std::unique_ptr<EngineOf<S>>>(engine_);
+    // A NaN or Inf input is found by the engine itself as it copies the
+    // block into its histories (it takes the sample as 0 and resets the
+    // node, a watchdog trip): no second pass over x and d here. Only when a
+    // trip happened are the inputs searched for the sample to name.
+    const std::uint64_t trips = total_resets(engine);
     {
       Busy b(busy_);
       py::gil_scoped_release release;
       if (io.frames > 0) engine.process(io);
+    }
+    if constexpr (std::is_floating_point_v<S>) {
+      if (total_resets(engine) != trips) raise_if_nonfinite(x, d, n);
     }
     return result;
   }
@@ -353,9 +341,11 @@ split of a signal into blocks gives the same output as one call.
 Inputs are not copied (C-contiguous, or a slice of columns of one). The GIL
 is released while the engine runs.
 Raises TypeError for a wrong dtype, ValueError for a wrong shape,
-non-contiguous frames, a read-only or overlapping out array, or a NaN/Inf
-input (nothing is processed then); RuntimeError if another thread is inside
-process() of the same engine.)")
+non-contiguous frames or a read-only or overlapping out array (nothing is
+processed then); RuntimeError if another thread is inside process() of the
+same engine. A NaN or Inf input raises ValueError naming the first one after
+the block is processed: the engine takes such a sample as 0 and resets the
+node (counted in watchdog_resets); the outputs are finite.)")
       .def("_time_blocks", &PyEngine::time_blocks, py::arg("x"), py::arg("d"), py::arg("e"), py::arg("y"),
            py::arg("block"), "Benchmark reference: the C++ engine alone on the same blocks; returns seconds.")
       .def("reset", &PyEngine::reset, "Clears every node's weights and histories (and the simulated plant).")

@@ -132,12 +132,6 @@ def test_bad_inputs_raise_and_process_nothing(engine):
     rejects(ValueError, "same number of frames", x, d[:, :50])
     rejects(ValueError, "contiguous frames", x[:, ::2], d[:, ::2])
     rejects(ValueError, "contiguous frames", np.asfortranarray(x), d)
-    bad = x.copy()
-    bad[1, 17] = np.nan
-    rejects(ValueError, r"x\[1, 17\] is NaN", bad, d)
-    bad = d.copy()
-    bad[2, 99] = -np.inf
-    rejects(ValueError, r"d\[2, 99\] is infinite", x, bad)
     e, y = np.zeros_like(x), np.zeros_like(x)
     rejects(TypeError, "out must be a tuple", x, d, out=e)
     rejects(TypeError, "out.0. .e. must be a numpy array of float32", x, d, out=(e.astype(np.float64), y))
@@ -150,6 +144,33 @@ def test_bad_inputs_raise_and_process_nothing(engine):
     assert not e.any() and not y.any()
     engine.process(x, d, out=(e, y))  # and the engine still works
     assert engine.samples_processed == 100
+
+
+@pytest.mark.parametrize("kernel", ["f32", "f64"])
+def test_nonfinite_inputs_raise_after_the_block(kernel):
+    # The engine's own handling: the sample taken as 0, the node reset (one
+    # watchdog reset per block and node), finite outputs; then ValueError
+    # naming the first bad sample. Up to that frame the outputs are a clean
+    # run's.
+    dtype = np.float32 if kernel == "f32" else np.float64
+    c = anc.Config.from_dict(small_tables(3, kernel))
+    x, d = signals(3, 300, dtype)
+    for name, node, frame, value in (("x", 1, 17, np.nan), ("d", 2, 99, -np.inf), ("x", 0, 0, np.inf)):
+        bad_x, bad_d = x.copy(), d.copy()
+        (bad_x if name == "x" else bad_d)[node, frame] = value
+        engine = anc.Engine(c)
+        e, y = np.zeros_like(x), np.zeros_like(x)
+        kind = "NaN" if np.isnan(value) else "infinite"
+        with pytest.raises(ValueError, match=r"%s\[%d, %d\] is %s" % (name, node, frame, kind)):
+            engine.process(bad_x, bad_d, out=(e, y))
+        assert engine.samples_processed == 300
+        assert engine.watchdog_resets == [1 if k == node else 0 for k in range(3)]
+        assert np.isfinite(e).all() and np.isfinite(y).all()
+        # Before the bad frame the block equals a clean run's.
+        clean_e, clean_y = anc.Engine(c).process(x, d)
+        np.testing.assert_array_equal(e[:, :frame], clean_e[:, :frame])
+        np.testing.assert_array_equal(y[:, :frame], clean_y[:, :frame])
+        engine.process(x, d)  # the engine goes on; a clean block raises nothing
 
 
 def test_gil_is_released_and_threads_equal_serial_runs():
