@@ -19,7 +19,7 @@ from . import _anc
 from . import scenario
 from ._anc import Config, ConfigError, Engine, wiener_floor
 
-__all__ = ["Config", "ConfigError", "Engine", "process_file", "wiener_floor", "experiment", "scenario"]
+__all__ = ["Config", "ConfigError", "Engine", "EXPERIMENTS", "process_file", "wiener_floor", "experiment", "scenario"]
 
 
 def process_file(config, input, output, anti_noise=None, format="same", progress=None):
@@ -37,13 +37,23 @@ def process_file(config, input, output, anti_noise=None, format="same", progress
     return _json.loads(text)
 
 
-def experiment(name, trials=100, seed=7, threads=0, iterations=None, progress=None):
-    """Runs the experiment `name` of `anc experiment` (e1-topology, e1-stepsize,
-    e1-learning, e3-topology, e3-learning) and returns
-    {"curves": {name: numpy array}, "summary": {...}}: the trial-averaged curves
-    in linear units (the CLI's CSV has them in dB, 10·log10), and the
-    scenario, steady states and labels. Results do not depend on `threads`
-    (0 = all cores). `iterations` (None: E1 2000, E3 20000) is the CLI's
-    --iterations; `progress(done, total)` is called after each trial.
+#: The experiments of `anc experiment NAME` (anc.experiment's names).
+EXPERIMENTS = tuple(_anc._experiment_names())
+
+
+def experiment(name, trials=100, seed=7, threads=0, iterations=None, error_snr=None, progress=None):
+    """Runs the experiment `name` of `anc experiment` (one of EXPERIMENTS:
+    e1-topology, e1-stepsize, e1-learning, e3-topology, e3-learning,
+    e3-stepsize) and returns {"curves": {name: numpy array}, "summary": {...}}:
+    the trial-averaged curves in linear units (the CLI's CSV has them in dB,
+    10·log10), and the scenario, steady states and labels. Results do not
+    depend on `threads` (0 = all cores). `iterations` (None: E1 2000, E3
+    20000) is the CLI's --iterations; `error_snr` (E3 only: None, a number or
+    (lo, hi) in dB) its --error-snr; `progress(done, total)` is called after
+    each trial.
+
+    e3-stepsize is one sweep: the search for FxDMLMS's largest converging
+    step, then every curve on the step grid up to it; `anc experiment
+    e3-stepsize` runs it with error_snr=None and again with error_snr=20.
     """
-    return _anc._experiment(name, trials, seed, threads, iterations or 0, progress)
+    return _anc._experiment(name, trials, seed, threads, iterations or 0, error_snr, progress)

@@ -21,11 +21,13 @@ def e3(seed=7, trial=0, frames=20000, floor_record=200000):
     return _Namespace(**_anc._scenario_e3(seed, trial, frames, floor_record))
 
 
-def e1(seed=7):
+def e1(seed=7, trial=0, frames=2000):
     """E1 (estimation): N = 20 nodes (radius 0.3), M1 = 5, M2 = 4, Δ = 2.
 
-    Returns a namespace with graph, variance (σ²_k), snr_db, noise_variance,
-    the unknown system w_opt, h_opt and output_gain (E[z_k²] = σ²_k ·
-    output_gain).
+    Returns a namespace with x, z, d (nodes, frames) float64: trial `trial`'s
+    white inputs x_k, the unknown two-rate system's noiseless output z_k and
+    d_k = z_k + v_k (the signals of `anc experiment e1-learning` for that
+    trial); graph, variance (σ²_k), snr_db, noise_variance, the unknown system
+    w_opt, h_opt and output_gain (E[z_k²] = σ²_k · output_gain).
     """
-    return _Namespace(**_anc._scenario_e1(seed))
+    return _Namespace(**_anc._scenario_e1(seed, trial, frames))

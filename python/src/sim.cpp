@@ -7,6 +7,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -155,6 +156,44 @@ py::dict wiener_floor(const py::array_t<double, py::array::c_style | py::array::
   return out;
 }
 
+/// anc.scenario.e1: the scenario and one trial's signals.
+py::dict scenario_e1(std::uint64_t seed, std::uint64_t trial, std::size_t frames) {
+  ex::E1Scenario sc;
+  ex::E1Signals s;
+  {
+    py::gil_scoped_release release;
+    sc = ex::make_e1_scenario(e1_options(seed, frames));
+    s = ex::make_e1_signals(sc, trial);
+  }
+  py::dict d = e1_scenario_dict(sc);
+  const std::size_t n = sc.options.nodes;
+  d["x"] = array2(s.x, n, s.frames);
+  d["z"] = array2(s.z, n, s.frames);
+  d["d"] = array2(s.d, n, s.frames);
+  d["trial"] = trial;
+  return d;
+}
+
+/// error_snr: None (noiseless error microphones), a number (dB, every node)
+/// or (lo, hi) (dB, per node ~ U[lo, hi]), as --error-snr DB or LO:HI.
+void set_error_snr(ex::E3Options& o, const py::object& snr) {
+  if (snr.is_none()) return;
+  double lo = 0.0, hi = 0.0;
+  if (py::isinstance<py::tuple>(snr) || py::isinstance<py::list>(snr)) {
+    const auto t = snr.cast<std::vector<double>>();
+    if (t.size() != 2) throw py::value_error("experiment: error_snr must be a number or (lo, hi) in dB");
+    lo = t[0];
+    hi = t[1];
+  } else {
+    lo = hi = snr.cast<double>();
+  }
+  if (!std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
+    throw py::value_error("experiment: error_snr must be finite, lo <= hi");
+  o.error_noise = true;
+  o.error_snr_lo_db = lo;
+  o.error_snr_hi_db = hi;
+}
+
 /// The progress callback on the worker threads: with the GIL.
 ex::RunOptions run_options(std::size_t trials, std::size_t threads, const py::object& progress) {
   ex::RunOptions r;
@@ -171,24 +210,72 @@ ex::RunOptions run_options(std::size_t trials, std::size_t threads, const py::ob
 /// The experiments of `anc experiment NAME` (tools/anc/experiment.cpp runs
 /// the same variants and writes these curves to CSV in dB).
 py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t seed, std::size_t threads,
-                    std::size_t iterations, const py::object& progress) {
+                    std::size_t iterations, const py::object& error_snr, const py::object& progress) {
   if (trials < 1) throw py::value_error("experiment: trials must be >= 1");
   const ex::RunOptions run = run_options(trials, threads, progress);
   py::dict curves, summary;
   summary["name"] = name;
   summary["trials"] = trials;
   summary["seed"] = seed;
-  if (name == "e3-learning" || name == "e3-topology") {
+  const auto& names = ex::experiment_names();
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw py::value_error("experiment: unknown name '" + name + "' (" + list + ")");
+  }
+  if (!error_snr.is_none() && name.rfind("e3-", 0) != 0)
+    throw py::value_error("experiment: error_snr applies to the E3 experiments only");
+  ex::E3Options e3o = e3_options(seed, iterations, 0);
+  set_error_snr(e3o, error_snr);
+  if (name == "e3-stepsize") {
+    ex::E3Scenario sc;
+    ex::E3StepsizeExperiment r;
+    {
+      py::gil_scoped_release release;
+      sc = ex::make_e3_scenario(e3o);
+      ex::RunOptions search = run;
+      search.progress = {};
+      r = ex::run_e3_stepsize_experiment(sc, search, run);
+    }
+    summary["scenario"] = e3_scenario_dict(sc);
+    summary["error_snr_db"] = error_snr.is_none() ? py::object(py::none()) : py::cast(sc.error_snr_db);
+    const ex::E3Sweep& sw = r.sweep;
+    curves["mu"] = array1(sw.mu);
+    py::dict labels;
+    for (std::size_t v = 0; v < sw.names.size(); ++v) {
+      std::vector<double> residual, settle;
+      std::vector<std::uint64_t> diverged, resets;
+      for (const auto& p : sw.points[v]) {
+        residual.push_back(p.residual);
+        settle.push_back(p.settle);
+        diverged.push_back(p.diverged_trials);
+        resets.push_back(p.resets);
+      }
+      const std::string& n = sw.names[v];
+      curves[py::str("residual_" + n)] = array1(residual);
+      curves[py::str("settle_" + n)] = array1(settle);
+      curves[py::str("diverged_trials_" + n)] = py::array_t<std::uint64_t>(diverged.size(), diverged.data());
+      curves[py::str("watchdog_resets_" + n)] = py::array_t<std::uint64_t>(resets.size(), resets.data());
+    }
+    for (const auto& v : r.variants) labels[py::str(v.name)] = v.label;
+    py::list probes;
+    for (const auto& p : r.limit.probes)
+      probes.append(py::dict(py::arg("mu") = p.mu, py::arg("converged") = p.converged,
+                             py::arg("diverged_trials") = p.diverged_trials));
+    summary["mu_max"] = r.limit.mu_max;
+    summary["mu_fail"] = r.limit.mu_fail;
+    summary["probes"] = probes;
+    summary["primary"] = sw.primary;
+    summary["labels"] = labels;
+  } else if (name == "e3-learning" || name == "e3-topology") {
     ex::E3Scenario sc;
     std::vector<ex::Variant> variants;
     ex::E3Result r;
     {
       py::gil_scoped_release release;
-      sc = ex::make_e3_scenario(e3_options(seed, iterations, 0));
+      sc = ex::make_e3_scenario(e3o);
       if (name == "e3-learning") {
-        variants = ex::e3_learning_variants(sc);
-        for (auto& v : ex::e3_kernel_variants(sc))  // f64 FxDMLMS is the first learning curve
-          if (v.kernel != ex::Kernel::f64) variants.push_back(v);
+        variants = ex::e3_learning_experiment_variants(sc);
         r = ex::run_e3(sc, variants, run);
       }
     }
@@ -212,7 +299,7 @@ py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t s
     std::vector<ex::Variant> variants;
     ex::E1Result r;
     ex::StepsizeGrid g;
-    const std::vector<double> mu = {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6};  // the paper's grid (Fig. 5)
+    const std::vector<double> mu = ex::e1_stepsize_grid();
     {
       py::gil_scoped_release release;
       sc = ex::make_e1_scenario(e1_options(seed, iterations));
@@ -248,9 +335,6 @@ py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t s
       summary["best_all"] = py::make_tuple(g.mu[g.best_fast_all], g.mu[g.best_slow_all]);
       summary["tail_fraction"] = g.tail_fraction;
     }
-  } else {
-    throw py::value_error("experiment: unknown name '" + name +
-                          "' (e1-topology, e1-stepsize, e1-learning, e3-topology, e3-learning)");
   }
   return py::dict(py::arg("curves") = curves, py::arg("summary") = summary);
 }
@@ -259,17 +343,7 @@ py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t s
 
 void bind_sim(py::module_& m) {
   m.def("_scenario_e3", &scenario_e3, py::arg("seed"), py::arg("trial"), py::arg("frames"), py::arg("floor_record"));
-  m.def(
-      "_scenario_e1",
-      [](std::uint64_t seed) {
-        ex::E1Scenario sc;
-        {
-          py::gil_scoped_release release;
-          sc = ex::make_e1_scenario(e1_options(seed, 0));
-        }
-        return e1_scenario_dict(sc);
-      },
-      py::arg("seed"));
+  m.def("_scenario_e1", &scenario_e1, py::arg("seed"), py::arg("trial"), py::arg("frames"));
   m.def("wiener_floor", &wiener_floor, py::arg("x"), py::arg("d"), py::arg("secondary"), py::arg("config"),
         py::arg("skip") = 0,
         R"(The Wiener bound of one node (SPEC §6): the least mean-square residual
@@ -278,7 +352,8 @@ decimator) reaches on the record x, d (1-D) with the secondary path
 `secondary`, leaving out `skip` leading samples. Returns a dict: d_power,
 floor_power, theta (the optimal [w; h]) and attenuation_db.)");
   m.def("_experiment", &experiment, py::arg("name"), py::arg("trials"), py::arg("seed"), py::arg("threads"),
-        py::arg("iterations"), py::arg("progress"));
+        py::arg("iterations"), py::arg("error_snr"), py::arg("progress"));
+  m.def("_experiment_names", &ex::experiment_names);
 }
 
 }  // namespace anc::python

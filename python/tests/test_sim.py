@@ -101,9 +101,63 @@ def test_scenario_e1():
     assert sc.graph["positions"].shape == (20, 2) and len(sc.graph["degree"]) == 20
 
 
+def test_scenario_e1_signals():
+    frames = 4000
+    sc = anc.scenario.e1(seed=7, trial=3, frames=frames)
+    assert sc.x.shape == sc.z.shape == sc.d.shape == (20, frames) and sc.trial == 3
+    # Per node: E[x²] = σ²_k, E[z²] = σ²_k · output_gain, E[(d − z)²] = σ²_v,k;
+    # 4000 samples: a relative standard error of √(2/4000) ≈ 2.2 % (4.5 σ below).
+    np.testing.assert_allclose(np.mean(sc.x ** 2, axis=1), sc.variance, rtol=0.1)
+    np.testing.assert_allclose(np.mean(sc.z ** 2, axis=1) / (sc.variance * sc.output_gain), 1, atol=0.15)
+    np.testing.assert_allclose(np.mean((sc.d - sc.z) ** 2, axis=1), sc.noise_variance, rtol=0.1)
+    # The signals of the experiment's trial: its first EMSE sample (all weights
+    # zero, y = 0) is (1/N) Σ_k z_k(0)², bit for bit; trial 0 here.
+    first = anc.scenario.e1(seed=7, trial=0, frames=50)
+    ex = anc.experiment("e1-learning", trials=1, iterations=50)["curves"]
+    acc = 0.0
+    for k in range(20):
+        acc += first.z[k, 0] ** 2
+    assert ex["emse_dmlms"][0] == acc * (1 / 20)
+    assert not np.array_equal(first.x, anc.scenario.e1(seed=7, trial=1, frames=50).x)
+
+
+def test_e3_stepsize_equals_the_cli_csv(tmp_path, anc_exe):
+    it = 2000
+    r = run_anc(anc_exe, "experiment", "e3-stepsize", "--trials", 2, "--iterations", it, "--out", tmp_path,
+                "--no-plot", "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "e3_stepsize.csv") as f:
+        rows = list(csv.DictReader(f))
+    for tag, snr in (("clean", None), ("snr20", 20)):
+        got = anc.experiment("e3-stepsize", trials=2, iterations=it, threads=1, error_snr=snr)
+        c, s = got["curves"], got["summary"]
+        want = [row for row in rows if row["sweep"] == tag]
+        names = list(s["labels"])
+        assert names == ["fxdmlms", "centralized", "fxlms_noncooperative", "fxdlms_single_rate"]
+        assert len(want) == len(names) * len(c["mu"])
+        for row in want:
+            i = [f"{m:.17g}" for m in c["mu"]].index(row["mu"])
+            n = row["curve"]
+            assert f"{s['mu_max']:.17g}" == row["mu_max"]
+            assert int(row["diverged_trials"]) == c["diverged_trials_" + n][i]
+            assert int(row["watchdog_resets"]) == c["watchdog_resets_" + n][i]
+            if row["attenuation_db"]:
+                assert f"{10 * math.log10(c['residual_' + n][i] / s['primary']):.6f}" == row["attenuation_db"]
+                assert f"{c['settle_' + n][i]:.0f}" == row["settle_iterations"]
+            else:
+                assert math.isnan(c["residual_" + n][i])
+        assert s["probes"][0]["mu"] == 0.0025 and s["probes"][0]["converged"]
+
+
 def test_experiment_bad_name():
-    with pytest.raises(ValueError, match="unknown name 'e9'"):
+    assert anc.EXPERIMENTS == ("e1-topology", "e1-stepsize", "e1-learning", "e3-topology", "e3-learning",
+                               "e3-stepsize")
+    with pytest.raises(ValueError, match="unknown name 'e9' .*e3-stepsize"):
         anc.experiment("e9")
+    with pytest.raises(ValueError, match="E3 experiments only"):
+        anc.experiment("e1-learning", error_snr=20)
+    with pytest.raises(ValueError, match="lo <= hi"):
+        anc.experiment("e3-learning", error_snr=(30, 20))
 
 
 def test_example_runs(tmp_path):

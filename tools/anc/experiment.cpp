@@ -41,15 +41,14 @@ namespace {
 namespace fs = std::filesystem;
 namespace ex = anc::experiment;
 
-const std::vector<std::string> kExperiments = {"e1-topology", "e1-stepsize", "e1-learning",
-                                               "e3-topology", "e3-learning", "e3-stepsize"};
-
+/// e3-stepsize's search and grid (the library's defaults).
+const ex::E3StepsizeSearch kStepsizeSearch{};
 /// The error-microphone SNR of e3-stepsize's second sweep when --error-snr is absent.
-constexpr const char* kStepsizeErrorSnr = "20";
-/// e3-stepsize's grid: from kMuStart, kPerOctave points per octave up to the
-/// largest step at which FxDMLMS converges (found to kMuTolerance).
-constexpr double kMuStart = 0.0025, kMuSearchMax = 1.0, kMuTolerance = 0.02;
-constexpr std::size_t kPerOctave = 4;
+std::string stepsize_error_snr() {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", ex::kE3StepsizeErrorSnrDb);
+  return buf;
+}
 
 struct ExperimentOptions {
   std::string name;
@@ -257,7 +256,7 @@ void run_e1_topology(Context& cx) {
 
 void run_e1_stepsize(Context& cx) {
   const ex::E1Scenario sc = ex::make_e1_scenario(e1_options(cx));
-  const std::vector<double> mu = {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
+  const std::vector<double> mu = ex::e1_stepsize_grid();
   ex::RunOptions run = cx.run();
   run.progress = progress_bar("e1-stepsize");
   const ex::StepsizeGrid g = ex::run_e1_stepsize(sc, mu, run);
@@ -391,10 +390,7 @@ void run_e3_topology(Context& cx) {
 
 void run_e3_learning(Context& cx) {
   const ex::E3Scenario sc = ex::make_e3_scenario(e3_options(cx));
-  std::vector<ex::Variant> variants = ex::e3_learning_variants(sc);
-  // f64 FxDMLMS is the first learning curve; add the other kernels.
-  for (auto& v : ex::e3_kernel_variants(sc))
-    if (v.kernel != ex::Kernel::f64) variants.push_back(v);
+  const std::vector<ex::Variant> variants = ex::e3_learning_experiment_variants(sc);
   ex::RunOptions run = cx.run();
   run.progress = progress_bar("e3-learning");
   const ex::E3Result r = ex::run_e3(sc, variants, run);
@@ -455,21 +451,18 @@ SweepRun e3_sweep(const Context& cx, const std::string& snr) {
   o.error_noise = false;
   if (!snr.empty()) set_error_snr(o, snr);
   SweepRun r{snr.empty() ? "clean" : "snr" + snr, snr, ex::make_e3_scenario(o), {}, {}, {}};
-  r.variants = ex::e3_stepsize_variants(r.sc);
   const ex::RunOptions run = cx.run();
   std::fprintf(stderr, "  e3-stepsize %s: the largest μ at which FxDMLMS converges, %zu trials per probe\n",
                r.tag.c_str(), run.trials);
-  r.limit = ex::find_e3_step_limit(
-      r.sc, r.variants[0], run, kMuStart, kMuSearchMax, kMuTolerance, [&](const ex::StepProbe& p) {
-        std::fprintf(stderr, "    μ = %.5f: %s (%zu of %zu trials diverged)\n", p.mu,
-                     p.converged ? "converges" : "diverges", p.diverged_trials, run.trials);
-      });
-  if (r.limit.mu_max == 0.0)
-    throw std::runtime_error("e3-stepsize: FxDMLMS does not converge even at μ = " + fmt("%g", kMuStart) +
-                             " (--iterations too small?)");
   ex::RunOptions sweep_run = run;
   sweep_run.progress = progress_bar("e3-stepsize " + r.tag);
-  r.sweep = ex::run_e3_stepsize(r.sc, r.variants, ex::log_grid(kMuStart, r.limit.mu_max, kPerOctave), sweep_run);
+  ex::E3StepsizeExperiment e = ex::run_e3_stepsize_experiment(r.sc, run, sweep_run, [&](const ex::StepProbe& p) {
+    std::fprintf(stderr, "    μ = %.5f: %s (%zu of %zu trials diverged)\n", p.mu,
+                 p.converged ? "converges" : "diverges", p.diverged_trials, run.trials);
+  });
+  r.limit = std::move(e.limit);
+  r.sweep = std::move(e.sweep);
+  r.variants = std::move(e.variants);
   return r;
 }
 
@@ -512,7 +505,7 @@ std::string three_db_point(const ex::E3Sweep& sw) {
 void run_e3_stepsize(Context& cx) {
   std::vector<SweepRun> runs;
   runs.push_back(e3_sweep(cx, ""));
-  runs.push_back(e3_sweep(cx, cx.opt.error_snr.empty() ? kStepsizeErrorSnr : cx.opt.error_snr));
+  runs.push_back(e3_sweep(cx, cx.opt.error_snr.empty() ? stepsize_error_snr() : cx.opt.error_snr));
   std::ostringstream csv, search;
   csv << "sweep,error_snr_db,mu,curve,attenuation_db,residual_db,above_floor_db,floor_attenuation_db,"
          "settle_iterations,diverged_trials,trials,watchdog_resets,mu_max\n";
@@ -542,11 +535,13 @@ void run_e3_stepsize(Context& cx) {
   s << "- Curves: FxDMLMS (Metropolis), centralized FxLMS (fusion centre, w ← w + (μ1/N) Σ_k e_k x'_k), "
     << "non-cooperative FxLMS (combination = none), single-rate FxDLMS (M2 = 0, Metropolis); μ1 = μ2 = μ; "
     << cx.opt.trials << " trials per point, the same trials for every curve and μ\n"
-    << "- Grid: μ = " << kMuStart << " · 2^(i/" << kPerOctave << ") up to μ_max, the largest step at which "
+    << "- Grid: μ = " << kStepsizeSearch.mu_start << " · 2^(i/" << kStepsizeSearch.per_octave
+    << ") up to μ_max, the largest step at which "
     << "FxDMLMS converges in every trial, and μ_max itself\n"
-    << "- Search for μ_max: from μ = " << kMuStart << " the step doubles until a probe fails, then geometric "
-    << "bisection (√(lo·hi)) until hi/lo ≤ " << 1.0 + kMuTolerance << "; every probe runs all " << cx.opt.trials
-    << " trials of FxDMLMS\n"
+    << "- Search for μ_max: from μ = " << kStepsizeSearch.mu_start
+    << " the step doubles until a probe fails, then geometric "
+    << "bisection (√(lo·hi)) until hi/lo ≤ " << 1.0 + kStepsizeSearch.tolerance << "; every probe runs all "
+    << cx.opt.trials << " trials of FxDMLMS\n"
     << "- A trial **diverged** when the watchdog reset a node, or ρ in its steady-state window is non-finite or "
     << "not below the primary noise there; a point with diverged trials is shown as diverged (never averaged in), "
     << "the mean of its converged trials is in the CSV\n"
@@ -621,7 +616,7 @@ void run_experiment(const ExperimentOptions& o) {
     set_error_snr(check, o.error_snr);
   }
   check_out_dir(cx.dir);  // before the simulation, not after it
-  const std::vector<std::string> names = o.name == "all" ? kExperiments : std::vector<std::string>{o.name};
+  const std::vector<std::string> names = o.name == "all" ? ex::experiment_names() : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
              << "Command options: trials = " << o.trials << ", seed = " << o.seed
@@ -661,7 +656,7 @@ void run_experiment(const ExperimentOptions& o) {
 void add_experiment(CLI::App& app) {
   auto opt = std::make_shared<ExperimentOptions>();
   CLI::App* sub = app.add_subcommand("experiment", "Reproduce the paper's experiments: CSV, PNG figures, summary.md");
-  std::vector<std::string> choices = kExperiments;
+  std::vector<std::string> choices = ex::experiment_names();
   choices.push_back("all");
   sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
   sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::Range(1, 1000000))->capture_default_str();
@@ -677,7 +672,7 @@ void add_experiment(CLI::App& app) {
   sub->add_option("--error-snr", opt->error_snr,
                   "E3: white noise on each error microphone at this SNR over d_k [dB], or LO:HI for per-node SNRs "
                   "drawn uniformly (e3-stepsize: its second sweep, default " +
-                      std::string(kStepsizeErrorSnr) + ")");
+                      stepsize_error_snr() + ")");
   sub->callback([opt] { run_experiment(*opt); });
 }
 

@@ -85,13 +85,7 @@ std::vector<Variant> e1_learning_variants(const E1Scenario& sc) {
   return v;
 }
 
-namespace {
-
-/// One E1 trial's signals: x_k, the noiseless output z_k and d_k = z_k + v_k.
-struct E1Signals {
-  std::size_t frames = 0;
-  std::vector<double> x, z, d;
-};
+std::vector<double> e1_stepsize_grid() { return {0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6}; }
 
 E1Signals make_e1_signals(const E1Scenario& sc, std::uint64_t trial) {
   const E1Options& o = sc.options;
@@ -123,6 +117,8 @@ E1Signals make_e1_signals(const E1Scenario& sc, std::uint64_t trial) {
   }
   return s;
 }
+
+namespace {
 
 /// Squared distance of node k's weights to [w°; h°] (missing taps count as zero).
 double node_msd(const E1Scenario& sc, std::span<const double> w, std::span<const double> h) {

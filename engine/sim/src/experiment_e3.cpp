@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -131,6 +132,19 @@ std::vector<Variant> e3_kernel_variants(const E3Scenario& sc) {
   return {{"fxdmlms_f64", "FxDMLMS, f64 kernels", sc.anc.config, Kernel::f64},
           {"fxdmlms_f32", "FxDMLMS, f32 kernels", sc.anc.config, Kernel::f32},
           {"fxdmlms_q15", "FxDMLMS, Q15 kernels", sc.anc.config, Kernel::q15}};
+}
+
+std::vector<Variant> e3_learning_experiment_variants(const E3Scenario& sc) {
+  std::vector<Variant> v = e3_learning_variants(sc);
+  for (auto& k : e3_kernel_variants(sc))
+    if (k.kernel != Kernel::f64) v.push_back(k);
+  return v;
+}
+
+const std::vector<std::string>& experiment_names() {
+  static const std::vector<std::string> names = {"e1-topology", "e1-stepsize", "e1-learning",
+                                                 "e3-topology", "e3-learning", "e3-stepsize"};
+  return names;
 }
 
 std::vector<Variant> e3_stepsize_variants(const E3Scenario& sc) {
@@ -417,6 +431,24 @@ StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const
     return p;
   };
   return find_step_limit(probe, start, max_mu, rel_tol);
+}
+
+E3StepsizeExperiment run_e3_stepsize_experiment(const E3Scenario& sc, const RunOptions& search_run,
+                                                const RunOptions& sweep_run,
+                                                const std::function<void(const StepProbe&)>& on_probe,
+                                                const E3StepsizeSearch& search) {
+  E3StepsizeExperiment r;
+  r.variants = e3_stepsize_variants(sc);
+  r.limit = find_e3_step_limit(sc, r.variants[0], search_run, search.mu_start, search.mu_search_max, search.tolerance,
+                               on_probe);
+  if (r.limit.mu_max == 0.0) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%g", search.mu_start);
+    throw std::runtime_error(std::string("e3-stepsize: FxDMLMS does not converge even at μ = ") + buf +
+                             " (--iterations too small?)");
+  }
+  r.sweep = run_e3_stepsize(sc, r.variants, log_grid(search.mu_start, r.limit.mu_max, search.per_octave), sweep_run);
+  return r;
 }
 
 }  // namespace anc::experiment

@@ -98,6 +98,15 @@ struct E1Scenario {
 
 E1Scenario make_e1_scenario(const E1Options& options);
 
+/// One E1 trial's signals, planar node-major (node k at [k·frames,
+/// (k+1)·frames)): x_k (Rng(seed, trial)), the noiseless output z_k of the
+/// unknown two-rate system [w°; h°] and d_k = z_k + v_k.
+struct E1Signals {
+  std::size_t frames = 0;
+  std::vector<double> x, z, d;
+};
+E1Signals make_e1_signals(const E1Scenario& sc, std::uint64_t trial);
+
 /// Fig. 6 and beyond: dmlms, centralized, noncooperative, single_rate_dlms
 /// (M2 = 0) and dmlms_slow_rate (update = slow_rate), all at the scenario μ.
 std::vector<Variant> e1_learning_variants(const E1Scenario& sc);
@@ -107,6 +116,9 @@ struct E1Result {
   Curves msd;   // (1/N) Σ_k ‖w° − w_k‖² + ‖h° − h_k‖² after the update at n
 };
 E1Result run_e1(const E1Scenario& sc, const std::vector<Variant>& variants, const RunOptions& run);
+
+/// The μ grid of `anc experiment e1-stepsize` (the paper's Fig. 5), for μ1 and μ2.
+std::vector<double> e1_stepsize_grid();
 
 struct StepsizeGrid {
   std::vector<double> mu;    // the grid values, used for μ1 and μ2
@@ -176,6 +188,10 @@ std::vector<Variant> e3_learning_variants(const E3Scenario& sc);
 /// The FxDMLMS run on each kernel: fxdmlms_f64, fxdmlms_f32, fxdmlms_q15.
 std::vector<Variant> e3_kernel_variants(const E3Scenario& sc);
 
+/// The curves of `anc experiment e3-learning`: e3_learning_variants, then
+/// the f32 and Q15 FxDMLMS of e3_kernel_variants (its f64 one is fxdmlms).
+std::vector<Variant> e3_learning_experiment_variants(const E3Scenario& sc);
+
 struct E3Result {
   Curves residual;                   // ρ(n) = (1/N) Σ_k e_k(n)²; variants whose kernel is unavailable are absent
   std::vector<double> primary;       // (1/N) Σ_k d_k(n)², the uncontrolled noise
@@ -244,6 +260,32 @@ StepLimit find_step_limit(const std::function<StepProbe(double)>& probe, double 
 StepLimit find_e3_step_limit(const E3Scenario& sc, const Variant& variant, const RunOptions& run, double start = 0.0025,
                              double max_mu = 1.0, double rel_tol = 0.02,
                              const std::function<void(const StepProbe&)>& on_probe = {});
+
+/// `anc experiment e3-stepsize` (one sweep): the search for FxDMLMS's
+/// largest converging step from mu_start, then every e3_stepsize_variants
+/// curve on log_grid(mu_start, μ_max, per_octave). The CLI runs it on the
+/// noiseless scenario and again with error-microphone noise at
+/// kE3StepsizeErrorSnrDb (unless --error-snr gives another).
+struct E3StepsizeSearch {
+  double mu_start = 0.0025, mu_search_max = 1.0, tolerance = 0.02;
+  std::size_t per_octave = 4;
+};
+inline constexpr double kE3StepsizeErrorSnrDb = 20.0;
+struct E3StepsizeExperiment {
+  std::vector<Variant> variants;  // e3_stepsize_variants
+  StepLimit limit;
+  E3Sweep sweep;
+};
+/// `search_run` runs the probes, `sweep_run` the grid (the same trials;
+/// their progress callbacks differ). Throws std::runtime_error when
+/// FxDMLMS does not converge even at mu_start.
+E3StepsizeExperiment run_e3_stepsize_experiment(const E3Scenario& sc, const RunOptions& search_run,
+                                                const RunOptions& sweep_run,
+                                                const std::function<void(const StepProbe&)>& on_probe = {},
+                                                const E3StepsizeSearch& search = {});
+
+/// The experiments of `anc experiment NAME`, in the order of `all`.
+const std::vector<std::string>& experiment_names();
 
 /// Zeros of the FIR Σ_j b_j z^{−j} (roots of b_0 z^{L−1} + … + b_{L−1}),
 /// from the eigenvalues of the companion matrix; trailing zero taps dropped.
