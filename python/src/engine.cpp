@@ -278,15 +278,18 @@ class PyEngine {
     // A NaN or Inf input is found by the engine itself as it copies the
     // block into its histories (it takes the sample as 0 and resets the
     // node, a watchdog trip): no second pass over x and d here. Only when a
-    // trip happened are the inputs searched for the sample to name.
-    const std::uint64_t trips = total_resets(engine);
+    // trip happened are the inputs searched for the sample to name. The
+    // counters only move inside process(), so the last call's total is the
+    // total before this one.
     {
       Busy b(busy_);
       py::gil_scoped_release release;
       if (io.frames > 0) engine.process(io);
     }
-    if constexpr (std::is_floating_point_v<S>) {
-      if (total_resets(engine) != trips) raise_if_nonfinite(x, d, n);
+    const std::uint64_t trips = total_resets(engine);
+    if (trips != resets_seen_) {
+      resets_seen_ = trips;
+      if constexpr (std::is_floating_point_v<S>) raise_if_nonfinite(x, d, n);
     }
     return result;
   }
@@ -319,6 +322,7 @@ class PyEngine {
   io::Kernel kind_ = io::Kernel::f32;
   std::variant<std::unique_ptr<Engine<float>>, std::unique_ptr<Engine<double>>, std::unique_ptr<EngineQ15>> engine_;
   std::atomic<bool> busy_{false};
+  std::uint64_t resets_seen_ = 0;  // the watchdog resets of all nodes after the last process()
 };
 
 }  // namespace
