@@ -20,6 +20,7 @@
 #include "commands.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
+#include "stream_watch.hpp"
 
 namespace anc::cli {
 namespace {
@@ -79,6 +80,7 @@ void run_identify(const IdentifyOptions& o) {
                n, s.level, s.taps, seconds, rate);
   stream.start();
   const auto t0 = std::chrono::steady_clock::now();
+  StreamWatch watch(stream);
   bool announced = false;
   while (!proc.identifier().finished()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -91,15 +93,20 @@ void run_identify(const IdentifyOptions& o) {
       announced = true;
     }
     if (g_stop_requested.load()) throw std::runtime_error("anc identify: interrupted; no model written");
-    if (!stream.active())
-      throw std::runtime_error("anc identify: the audio stream stopped (server gone?); no model written");
+    if (const std::string lost = watch.lost(); !lost.empty()) {
+      stream.abandon();  // PortAudio's stop would wait on the lost server for good
+      throw std::runtime_error("anc identify: " + lost + "; no model written");
+    }
     if (wall > seconds + 30.0)
       throw std::runtime_error(
           proc.identifier().active_samples() == 0
               ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
               : "anc identify: the audio stream stalled");
   }
-  stream.stop();
+  if (!stream.stop())
+    throw std::runtime_error(
+        "anc identify: the audio stream did not stop within 2 s (JACK server gone?); no model "
+        "written");
   std::vector<std::vector<double>> rows;
   for (std::size_t k = 0; k < n; ++k) {
     rows.push_back(proc.identifier().model(k));

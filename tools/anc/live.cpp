@@ -28,6 +28,7 @@
 #include "live_report.hpp"
 #include "live_supervisor.hpp"
 #include "raw_terminal.hpp"
+#include "stream_watch.hpp"
 
 namespace anc::cli {
 namespace {
@@ -38,6 +39,7 @@ struct LiveOptions {
 };
 
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kStopSeconds = 2.0;                 // deadline on PortAudio's stop
 constexpr double kPhaseMargin = 50.0 * kPi / 180.0;  // model phase error the step warning allows for
 
 struct NodeAccum {
@@ -156,7 +158,7 @@ class LiveSession {
                  dev_.rate, warmup_ ? "ANC off for the warm-up, then on" : "ANC on",
                  term.active() ? "; keys: f freeze/resume, r reset, +/- mu, b bypass, q quit" : "");
     stream_.start();
-    wall0_ = std::chrono::steady_clock::now();
+    StreamWatch watch(stream_);
     for (;;) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
       drain_callbacks();
@@ -167,9 +169,15 @@ class LiveSession {
       if (warm_done_ && t >= on_at_ + next_csv_) telemetry_row(t);
       if (warm_done_ && t >= on_at_ + next_status_) status_line(t);
       handle_key(term.key(), t);
-      if (should_stop(t)) break;
+      if (should_stop(t, watch)) break;
     }
-    stream_.stop();
+    // A lost server: never call PortAudio's stop (it would wait for good).
+    if (exit_code_) {
+      stream_.abandon();
+    } else if (!stream_.stop(kStopSeconds)) {
+      stop_reason_ = "the audio stream did not stop within 2 s (JACK server gone?)";
+      exit_code_ = 1;
+    }
     if (tty_status_) std::fprintf(stderr, "\n");
     if (gave_up_ && !exit_code_) {
       stop_reason_ =
@@ -375,20 +383,14 @@ class LiveSession {
 
   /// A stop request, the end of --duration, or a stream that stopped or
   /// stalled (exit status 1).
-  bool should_stop(double t) {
+  bool should_stop(double t, StreamWatch& watch) {
     if (g_stop_requested.load()) {
       stop_reason_ = "stopped by the user";
       return true;
     }
     if (o_.duration > 0.0 && t >= o_.duration) return true;
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
-    if (!stream_.active()) {
-      stop_reason_ = "the audio stream stopped by itself (server gone?)";
-      exit_code_ = 1;
-      return true;
-    }
-    if (wall > 2.0 && wall > t + 3.0) {
-      stop_reason_ = "the audio stream stalled (no callbacks for 3 s)";
+    if (std::string lost = watch.lost(); !lost.empty()) {
+      stop_reason_ = std::move(lost);
       exit_code_ = 1;
       return true;
     }
@@ -453,7 +455,6 @@ class LiveSession {
   double mu1_, mu2_, on_at_;
   std::string stop_reason_ = "end of --duration";
   int exit_code_ = 0;
-  std::chrono::steady_clock::time_point wall0_;
 };
 
 void run_live(const LiveOptions& o) {

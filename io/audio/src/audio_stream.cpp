@@ -12,15 +12,22 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <cstdlib>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 
 #include "anc/platform/denormals.hpp"
 #include "anc/platform/rt_check.hpp"
 
 namespace anc::audio {
 namespace {
+
+// Set once a stream was abandoned: PortAudio's state may then be blocked on a
+// lost server, so Pa_Terminate is not called.
+std::atomic<bool> g_abandoned{false};
 
 void check(PaError err, const std::string& what) {
   if (err != paNoError) throw std::runtime_error(what + ": " + Pa_GetErrorText(err));
@@ -58,7 +65,9 @@ AudioSystem::AudioSystem(const std::string& client_name) {
   check(err, "PortAudio initialisation");
 }
 
-AudioSystem::~AudioSystem() { Pa_Terminate(); }
+AudioSystem::~AudioSystem() {
+  if (!g_abandoned.load()) Pa_Terminate();
+}
 
 std::vector<HostApiInfo> AudioSystem::host_apis() const {
   std::vector<HostApiInfo> out;
@@ -157,19 +166,56 @@ DuplexStream::DuplexStream(const AudioSystem&, const StreamOptions& options, Blo
 
 DuplexStream::~DuplexStream() {
   if (!stream_) return;
-  PaStream* s = static_cast<PaStream*>(stream_);
-  if (Pa_IsStreamActive(s) == 1) Pa_StopStream(s);
-  Pa_CloseStream(s);
+  bool stopped = false;
+  try {
+    stopped = stop(2.0);
+  } catch (const std::runtime_error&) {
+    stopped = false;
+  }
+  if (!stopped) {
+    abandon();
+    return;
+  }
+  Pa_CloseStream(static_cast<PaStream*>(stream_));
+}
+
+void DuplexStream::abandon() noexcept {
+  abandoned_ = true;
+  g_abandoned.store(true);
 }
 
 void DuplexStream::start() { check(Pa_StartStream(static_cast<PaStream*>(stream_)), "starting the audio stream"); }
 
-void DuplexStream::stop() {
+bool DuplexStream::stop(double timeout_s) {
+  if (abandoned_) return false;
   PaStream* s = static_cast<PaStream*>(stream_);
-  if (Pa_IsStreamStopped(s) == 0) check(Pa_StopStream(s), "stopping the audio stream");
+  if (Pa_IsStreamStopped(s) != 0) return true;
+  // The helper thread owns a share of the state, so it may outlive this call
+  // (and this object) when the deadline passes.
+  struct Pending {
+    std::mutex m;
+    std::condition_variable cv;
+    bool done = false;
+    PaError err = paNoError;
+  };
+  auto pending = std::make_shared<Pending>();
+  std::thread([pending, s] {
+    const PaError err = Pa_StopStream(s);
+    const std::lock_guard<std::mutex> lock(pending->m);
+    pending->err = err;
+    pending->done = true;
+    pending->cv.notify_one();
+  }).detach();
+  std::unique_lock<std::mutex> lock(pending->m);
+  if (!pending->cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return pending->done; })) {
+    abandon();
+    return false;
+  }
+  check(pending->err, "stopping the audio stream");
+  return true;
 }
 
-bool DuplexStream::active() const { return Pa_IsStreamActive(static_cast<PaStream*>(stream_)) == 1; }
+bool DuplexStream::active() const { return !abandoned_ && Pa_IsStreamActive(static_cast<PaStream*>(stream_)) == 1; }
 
 ANC_REALTIME int DuplexStream::callback(const float* in, float* out, unsigned long frames,
                                         unsigned long status) noexcept {

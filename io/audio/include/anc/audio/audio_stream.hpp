@@ -13,6 +13,14 @@
 // status flags. Everything else (device lookup, open, start, stop) is set-up
 // code that may allocate and throws std::runtime_error with PortAudio's
 // message.
+//
+// Deadlines: PortAudio's stop (and close) wait on the JACK server without
+// one, so a lost server would block them for good. stop() runs PortAudio's
+// stop on a helper thread and waits for it at most its timeout; when that
+// passes, or after abandon() (the caller knows the server is gone), the
+// stream is abandoned: PortAudio is never called for it again, and neither
+// the stream's nor the AudioSystem's destructor calls into PortAudio, so the
+// process can write its results and exit.
 #pragma once
 
 #include <atomic>
@@ -106,7 +114,14 @@ class DuplexStream {
   DuplexStream& operator=(const DuplexStream&) = delete;
 
   void start();
-  void stop();  // idempotent; waits for the last callback
+  /// Stops the stream (idempotent), waiting at most `timeout_s` seconds for
+  /// PortAudio; false when it did not return in time (the stream is then
+  /// abandoned). Throws on a PortAudio error.
+  bool stop(double timeout_s = 2.0);
+  /// Gives the stream up without calling PortAudio (the server is gone).
+  void abandon() noexcept;
+  bool abandoned() const noexcept { return abandoned_; }
+  /// The stream is running (false once it stopped by itself or was abandoned).
   bool active() const;
 
   platform::SpscQueue<CallbackRecord>& records() noexcept { return records_; }
@@ -128,6 +143,7 @@ class DuplexStream {
   platform::SpscQueue<CallbackRecord> records_;
   std::atomic<std::uint64_t> callbacks_{0}, xruns_{0}, oversize_{0}, dropped_{0};
   void* stream_ = nullptr;
+  bool abandoned_ = false;
   double input_latency_ = 0.0, output_latency_ = 0.0;
 };
 

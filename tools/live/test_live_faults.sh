@@ -1,0 +1,140 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
+# Faults of the live loop against a JACK dummy server (16 kHz, period 64),
+# a few seconds each. Usage: test_live_faults.sh ANC CASE. Each case starts
+# its own jackd under a unique name and stops everything it started. The
+# model of anc live is the plant's true secondary path behind one JACK period
+# (what `anc identify` measures), read from a short plant run's report.
+#   server-kill  jackd killed (SIGKILL, SIGTERM) under anc live and anc
+#                identify: each exits non-zero within 5 s, says so, and anc
+#                live writes its summary ("ok": false).
+set -uo pipefail
+anc=$1 case=$2
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+cfg=$here/tools/live
+work=$(mktemp -d /tmp/anc_live_fault.XXXXXX)
+export JACK_NO_AUDIO_RESERVATION=1
+fail=0 pids=() jacks=() servers=()
+pass() { echo "PASS: $*"; }
+failed() { echo "FAIL: $*"; fail=1; }
+# A jackd killed with SIGKILL leaves its entry in JACK's shared server
+# registry (a handful of slots for every server of the user): a server
+# started under the same name takes the entry over and a SIGTERM removes it.
+release_server() {
+  local name=$1 p
+  JACK_DEFAULT_SERVER=$name jackd -n "$name" --no-realtime -d dummy -r 16000 -p 64 >/dev/null 2>&1 </dev/null &
+  p=$!
+  for _ in $(seq 50); do JACK_DEFAULT_SERVER=$name timeout 2 jack_lsp >/dev/null 2>&1 && break; sleep 0.1; done
+  kill -TERM "$p" 2>/dev/null; wait "$p" 2>/dev/null
+  rm -f /dev/shm/jack_sem.*_"${name}"_*
+}
+cleanup() {
+  local p s
+  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null; done
+  sleep 0.2
+  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null; done
+  for p in "${pids[@]}"; do wait "$p" 2>/dev/null; done
+  for p in "${jacks[@]}"; do kill -TERM "$p" 2>/dev/null; wait "$p" 2>/dev/null; done
+  for s in "${servers[@]}"; do release_server "$s"; done
+}
+trap cleanup EXIT
+json() {  # json FILE PYTHON-EXPRESSION-ON-r: exit status of the expression
+  /usr/bin/python3 -c "import json,sys; r=json.load(open('$1')); sys.exit(0 if ($2) else 1)" 2>/dev/null
+}
+
+# start_jack NAME [PERIOD [jackd options...]]: sets $jack and JACK_DEFAULT_SERVER.
+start_jack() {
+  local name=$1 period=${2:-64}
+  shift 2 2>/dev/null || shift $#
+  export JACK_DEFAULT_SERVER="anc_fault_${name}_$$"
+  servers+=("$JACK_DEFAULT_SERVER")
+  jackd -n "$JACK_DEFAULT_SERVER" --no-realtime "$@" -d dummy -r 16000 -p "$period" -C 8 -P 4 \
+    >"$work/jackd_$name.log" 2>&1 </dev/null &
+  jack=$!
+  jacks+=("$jack")
+  for _ in $(seq 50); do timeout 2 jack_lsp >/dev/null 2>&1 && return 0; sleep 0.1; done
+  echo "FAIL: jackd $name did not start"; cat "$work/jackd_$name.log"; exit 1
+}
+stop_jack() { kill -TERM "$jack" 2>/dev/null; wait "$jack" 2>/dev/null; }
+
+
+# start_plant NAME [PLANT.toml]: anc plant in the background, sets $plant.
+start_plant() {
+  "$anc" plant --config "${2:-$cfg/plant_tonal.toml}" --report "$work/$1_plant.json" \
+    >"$work/$1_plant.out" 2>"$work/$1_plant.err" &
+  plant=$!
+  pids+=("$plant")
+}
+stop_plant() { kill -TERM "$plant" 2>/dev/null; wait "$plant" 2>/dev/null; }
+
+# model: $work/model.txt, the plant's true secondary paths behind the server's period.
+model() {
+  "$anc" plant --config "$cfg/plant_tonal.toml" --duration 0.3 --report "$work/model_plant.json" >/dev/null 2>&1 ||
+    { echo "FAIL: plant run for the model"; exit 1; }
+  /usr/bin/python3 -c "
+import json; r = json.load(open('$work/model_plant.json'))
+for row in r['secondary']: print(' '.join(['0'] * r['period'] + ['%.17g' % v for v in row]))" >"$work/model.txt"
+}
+
+# wait_exit PID SECONDS: waits at most SECONDS for PID; sets $st (124: still running, killed).
+wait_exit() {
+  local i
+  for ((i = 0; i < $2 * 10; ++i)); do
+    kill -0 "$1" 2>/dev/null || { wait "$1"; st=$?; return; }
+    sleep 0.1
+  done
+  kill -KILL "$1" 2>/dev/null; wait "$1" 2>/dev/null; st=124
+}
+
+# The server dies under a running anc live / anc identify.
+server_kill_live() {  # server_kill_live SIGNAL [jackd options]
+  local sig=$1 tag=live_$1
+  start_jack "$tag" 64 "${@:2}"
+  model
+  start_plant "$tag"
+  "$anc" live --config "$cfg/live.toml" --secondary-model "$work/model.txt" --duration 20 \
+    --summary "$work/$tag.json" >"$work/$tag.out" 2>"$work/$tag.err" &
+  local live=$!
+  pids+=("$live")
+  sleep 3
+  kill -"$sig" "$jack"
+  wait_exit "$live" 5
+  stop_plant
+  [ "$st" -ne 124 ] && pass "anc live exits within 5 s of jackd's SIG$sig" ||
+    { failed "anc live still running 5 s after jackd's SIG$sig"; cat "$work/$tag.err"; }
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "anc live exit status $st (non-zero)" || failed "anc live exit status $st"
+  grep -q 'JACK server gone' "$work/$tag.err" && pass "anc live says the server is gone" ||
+    failed "anc live does not say what happened"
+  json "$work/$tag.json" "r['ok'] is False and r['seconds'] > 2" && pass "anc live wrote its summary, \"ok\": false" ||
+    failed "anc live summary missing or \"ok\" (SIG$sig)"
+}
+
+server_kill_identify() {
+  local tag=identify_KILL
+  start_jack "$tag"
+  start_plant "$tag"
+  "$anc" identify --config "$cfg/live.toml" --out "$work/$tag.txt" --seconds 20 >"$work/$tag.out" 2>"$work/$tag.err" &
+  local id=$!
+  pids+=("$id")
+  sleep 3
+  kill -KILL "$jack"
+  wait_exit "$id" 5
+  stop_plant
+  [ "$st" -ne 124 ] && pass "anc identify exits within 5 s of jackd's SIGKILL" ||
+    { failed "anc identify still running 5 s after jackd's SIGKILL"; cat "$work/$tag.err"; }
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "anc identify exit status $st (non-zero)" ||
+    failed "anc identify exit status $st"
+  grep -q 'JACK server gone.*no model written' "$work/$tag.err" && [ ! -e "$work/$tag.txt" ] &&
+    pass "anc identify says the server is gone and writes no model" || failed "anc identify message or model file"
+}
+
+case $case in
+  server-kill)
+    server_kill_live KILL
+    server_kill_live TERM -S  # synchronous mode, as tools/loopback runs it
+    server_kill_identify
+    ;;
+  *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
+esac
+[ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
+exit "$fail"
