@@ -8,6 +8,7 @@ add_library(anc_engine
   src/engine_q15.cpp
   src/node.cpp
   src/reference_backend.cpp
+  src/coupled_backend.cpp
   src/optimized_backends.cpp
   src/validate.cpp
   src/soa_core.cpp
@@ -37,7 +38,7 @@ target_compile_definitions(anc_engine PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 # does), so that on targets with FMA in the base instruction set (aarch64)
 # they do not fuse what the exact kernels round twice (GCC contracts by
 # default in C++ even with -std=c++20).
-set_source_files_properties(src/reference_backend.cpp src/soa_core.cpp src/node.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+set_source_files_properties(src/reference_backend.cpp src/coupled_backend.cpp src/soa_core.cpp src/node.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 # The SoA kernels: one translation unit per instruction set and variant,
 # dispatched at run time (soa_select). The exact variants have no FP
 # contraction, so they match the scalar reference path bit for bit on the

@@ -134,6 +134,8 @@ anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
 
 # The virtual room of `anc plant` (engine/room.hpp) against a naive model.
 anc_add_test(test_room test_room.cpp LIBS anc::sim)
+# The coupled plant and its controllers against a naive model.
+anc_add_test(test_coupled test_coupled.cpp LIBS anc::engine)
 # The image-source room model against closed forms.
 anc_add_test(test_image_source test_image_source.cpp LIBS anc::sim)
 

@@ -5,7 +5,8 @@
 // modes and both optimized layouts (nodes in lanes, taps in lanes), with
 // control messages, a node reset and telemetry flowing; and the networked
 // node's block path (NodeEngine::process with its exchange in use, both
-// synchronisation modes, blocks that span several combine steps).
+// synchronisation modes, blocks that span several combine steps); and the
+// coupled plant's four controllers.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -125,6 +126,66 @@ TEST(Realtime, TapLanesLayoutNeverAllocates) {
   for (Mode m : {Mode::anc_offline, Mode::estimation, Mode::anc_live}) {
     EXPECT_EQ(allocations_during_process<float>(m, EngineConfig::Layout::tap_lanes), 0);
     EXPECT_EQ(allocations_during_process<double>(m, EngineConfig::Layout::tap_lanes), 0);
+  }
+}
+
+namespace {
+
+/// The coupled plant (SPEC §12), N = 6 on a ring, every controller, with a
+/// control message, a node reset and telemetry flowing; offline (the plant
+/// simulated) and live (the model matrix only).
+template <class T>
+long allocations_during_coupled_process(Algorithm algorithm, Mode mode) {
+  EngineConfig c;
+  c.mode = mode;
+  c.nodes = 6;
+  c.normalized = true;
+  c.mu_fast = c.mu_slow = 0.05;
+  c.combine_every = 2;
+  c.algorithm = algorithm;
+  c.combination = combination_matrix(make_ring(6), Combination::metropolis);
+  std::vector<std::vector<double>> m;
+  for (std::size_t lk = 0; lk < 36; ++lk) m.push_back({0.5, 0.2 * static_cast<double>(lk % 5), -0.1, 0.05});
+  if (mode == Mode::anc_offline) {
+    c.secondary_matrix = m;
+  } else {
+    c.secondary_model_matrix = m;
+  }
+  c.telemetry_capacity = 64;
+  Engine<T> engine(c);
+  const std::size_t block = 64;
+  Rng rng(1);
+  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, block));
+  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
+  std::vector<T> e(c.nodes * block), y(c.nodes * block);
+  BlockIo<T> io;
+  io.frames = block;
+  io.x = {x.data(), block};
+  io.d = {d.data(), block};
+  io.e = {e.data(), block};
+  io.y = {y.data(), block};
+  TelemetryRecord r;
+  for (int i = 0; i < 50; ++i) engine.process(io);  // warm-up
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 2000; ++i) {
+    if (i % 100 == 0) (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, 0.05});
+    if (i == 1000) (void)engine.control().try_push({ControlMessage::Kind::reset, 3, 0.0});
+    engine.process(io);
+    while (engine.telemetry().try_pop(r)) {
+    }
+  }
+  g_counting = false;
+  return g_allocations.load();
+}
+
+}  // namespace
+
+TEST(Realtime, CoupledControllersNeverAllocate) {
+  for (Algorithm a : {Algorithm::fxdmlms, Algorithm::adfxlms, Algorithm::multichannel, Algorithm::none}) {
+    EXPECT_EQ(allocations_during_coupled_process<float>(a, Mode::anc_offline), 0) << to_string(a);
+    EXPECT_EQ(allocations_during_coupled_process<double>(a, Mode::anc_offline), 0) << to_string(a);
+    EXPECT_EQ(allocations_during_coupled_process<float>(a, Mode::anc_live), 0) << to_string(a);
   }
 }
 

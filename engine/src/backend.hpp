@@ -8,6 +8,8 @@
 // the per-block e² and d² sums and the telemetry. A backend owns the filter
 // state in its own layout and processes blocks:
 //   reference_backend.cpp   the scalar reference path, one node after the other
+//   coupled_backend.cpp     the coupled plant of SPEC §12 (N × N secondary
+//                           paths, shared reference) and its four controllers
 //   optimized_backends.cpp  StoreBackend over SoaStore: structure of arrays,
 //                           vector lanes run nodes (soa-*); over TapsStore:
 //                           node-major, vector lanes run taps (taps-*)
@@ -65,7 +67,8 @@ class Backend {
 
 /// What every backend is built from: the validated configuration, the
 /// decimator taps, the per-node model and plant rows (padded to ls_model and
-/// ls_plant) and the shell's e² and d² sums (n each).
+/// ls_plant; n² rows, l·n + k = ŝ_lk and s_lk, for a coupled plant) and the
+/// shell's e² and d² sums (n each).
 template <class T>
 struct BackendInputs {
   const EngineConfig* cfg = nullptr;
@@ -80,6 +83,9 @@ struct BackendInputs {
 
 template <class T>
 std::unique_ptr<Backend<T>> make_reference_backend(const BackendInputs<T>& in);
+/// The coupled plant (EngineConfig::coupled()), every filter.algorithm.
+template <class T>
+std::unique_ptr<Backend<T>> make_coupled_backend(const BackendInputs<T>& in);
 /// The optimized path: Layout::automatic picks the layout (layout_policy.hpp).
 template <class T>
 std::unique_ptr<Backend<T>> make_optimized_backend(const BackendInputs<T>& in);

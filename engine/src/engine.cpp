@@ -181,13 +181,23 @@ Engine<T>::Engine(const EngineConfig& config) {
   in.cfg = &st.cfg;
   in.dec_taps = st.dec_taps;
   std::vector<T> model_taps, plant_taps;
-  if (c.mode != Mode::estimation) {
+  if (c.coupled()) {  // N² rows, l·N + k
+    const auto& model = c.secondary_model_matrix.empty() ? c.secondary_matrix : c.secondary_model_matrix;
+    in.ls_model = detail::longest(model);
+    model_taps = per_node_rows<T>(model, st.n * st.n, in.ls_model);
+    in.model_taps = model_taps;
+    if (c.mode == Mode::anc_offline) {
+      in.ls_plant = detail::longest(c.secondary_matrix);
+      plant_taps = per_node_rows<T>(c.secondary_matrix, st.n * st.n, in.ls_plant);
+      in.plant_taps = plant_taps;
+    }
+  } else if (c.mode != Mode::estimation) {
     const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
     in.ls_model = detail::longest(model);
     model_taps = per_node_rows<T>(model, st.n, in.ls_model);
     in.model_taps = model_taps;
   }
-  if (c.mode == Mode::anc_offline) {
+  if (c.mode == Mode::anc_offline && !c.coupled()) {
     in.ls_plant = detail::longest(c.secondary);
     plant_taps = per_node_rows<T>(c.secondary, st.n, in.ls_plant);
     in.plant_taps = plant_taps;
@@ -196,7 +206,11 @@ Engine<T>::Engine(const EngineConfig& config) {
   in.acc_d = st.acc_d.data();
   // Dropped links (tests only) are a feature of the reference path.
   const bool reference = c.reference || !c.drop_links.empty();
-  st.backend = reference ? detail::make_reference_backend(in) : detail::make_optimized_backend(in);
+  if (c.coupled()) {
+    st.backend = detail::make_coupled_backend(in);
+  } else {
+    st.backend = reference ? detail::make_reference_backend(in) : detail::make_optimized_backend(in);
+  }
   s_ = std::move(s);
   reset();
 }
@@ -210,6 +224,28 @@ std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept {
     default:
       return 0;
   }
+}
+
+Algorithm parse_algorithm(const std::string& name) {
+  if (name == "fxdmlms") return Algorithm::fxdmlms;
+  if (name == "adfxlms") return Algorithm::adfxlms;
+  if (name == "multichannel") return Algorithm::multichannel;
+  if (name == "none") return Algorithm::none;
+  throw std::invalid_argument("unknown algorithm '" + name + "' (fxdmlms, adfxlms, multichannel, none)");
+}
+
+const char* to_string(Algorithm a) noexcept {
+  switch (a) {
+    case Algorithm::fxdmlms:
+      return "fxdmlms";
+    case Algorithm::adfxlms:
+      return "adfxlms";
+    case Algorithm::multichannel:
+      return "multichannel";
+    case Algorithm::none:
+      return "none";
+  }
+  return "?";
 }
 
 EngineConfig::Layout parse_layout(const std::string& name) {

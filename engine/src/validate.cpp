@@ -27,6 +27,49 @@ Issue check_paths(const std::vector<std::vector<double>>& rows, std::size_t node
   return {};
 }
 
+/// The coupled plant's matrices: N² rows (l·N + k), each a finite path.
+Issue check_matrix(const std::vector<std::vector<double>>& rows, std::size_t nodes, const char* key) {
+  if (rows.size() != nodes * nodes)
+    return issue(key, std::string(key) + ": expected N² = " + std::to_string(nodes * nodes) +
+                          " rows (row l·N + k: speaker k -> mic l), got " + std::to_string(rows.size()));
+  for (const auto& r : rows) {
+    if (r.empty()) return issue(key, std::string(key) + ": a path needs at least one tap");
+    for (double v : r)
+      if (!std::isfinite(v)) return issue(key, std::string(key) + ": taps must be finite");
+  }
+  return {};
+}
+
+/// The coupled plant (SPEC §12) and filter.algorithm.
+Issue check_coupled(const EngineConfig& c, SampleFormat f) {
+  if (!c.coupled()) {
+    if (c.algorithm != Algorithm::fxdmlms)
+      return issue("filter.algorithm", std::string("filter.algorithm = ") + to_string(c.algorithm) +
+                                           " needs a coupled plant (paths.secondary_matrix_file or [room])");
+    return {};
+  }
+  if (c.mode == Mode::estimation)
+    return issue("paths.secondary_matrix", "paths.secondary_matrix: the coupled plant is for ANC, not estimation");
+  if (!c.secondary.empty() || !c.secondary_model.empty())
+    return issue("paths.secondary_matrix",
+                 "paths.secondary_matrix and paths.secondary (the decoupled plant) are both given; use one");
+  if (c.mode == Mode::anc_offline && c.secondary_matrix.empty())
+    return issue("paths.secondary_matrix", "paths.secondary_matrix is required for the coupled plant offline");
+  if (!c.secondary_matrix.empty())
+    if (Issue i = check_matrix(c.secondary_matrix, c.nodes, "paths.secondary_matrix")) return i;
+  if (!c.secondary_model_matrix.empty())
+    if (Issue i = check_matrix(c.secondary_model_matrix, c.nodes, "paths.secondary_model_matrix")) return i;
+  if (f == SampleFormat::q15)
+    return issue("filter.kernel", "filter.kernel = q15 does not run the coupled plant (use f32 or f64)");
+  if (c.strategy != Strategy::diffusion)
+    return issue("network.strategy", "network.strategy: the coupled plant has its own controllers (filter.algorithm)");
+  if (c.separate_slow_input)
+    return issue("paths.secondary_matrix",
+                 "paths.secondary_matrix: the coupled plant's slow channel is the shared reference's");
+  if (!c.drop_links.empty()) return issue("network.drop_link", "network.drop_link: not with the coupled plant");
+  return {};
+}
+
 Issue check_combination(const EngineConfig& c) {
   if (c.combination.nodes == 0) return {};
   if (c.combination.nodes != c.nodes)
@@ -122,13 +165,14 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
     if (c.strategy != Strategy::diffusion || f == SampleFormat::q15)
       return issue("network.drop_link", "network.drop_link: only diffusion with kernel f32 or f64");
   }
-  if (c.mode == Mode::anc_offline && c.secondary.empty())
+  if (Issue i = check_coupled(c, f)) return i;
+  if (c.mode == Mode::anc_offline && c.secondary.empty() && !c.coupled())
     return issue("paths.secondary", "paths.secondary is required for ANC with a simulated plant");
   if (!c.secondary.empty())
     if (Issue i = check_paths(c.secondary, c.nodes, "paths.secondary")) return i;
   if (!c.secondary_model.empty())
     if (Issue i = check_paths(c.secondary_model, c.nodes, "paths.secondary_model")) return i;
-  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty())
+  if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty() && !c.coupled())
     return issue("paths.secondary_model", "paths.secondary_model is required for live ANC");
   if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0))
     return issue("", "watchdog limits must be > 0");

@@ -38,6 +38,16 @@ namespace anc {
 enum class Mode { estimation, anc_offline, anc_live };
 enum class Update { every_sample, slow_rate };
 enum class Strategy { diffusion, centralized };
+/// The controller of a coupled plant (SPEC §12, filter.algorithm):
+///   fxdmlms       node k adapts on e_k with its own-path regressors and
+///                 combines its neighbours' weights (§3, §4; the default);
+///   adfxlms       augmented diffusion FxLMS: node k adapts a copy of every
+///                 neighbour's controller on e_k through the cross path
+///                 ŝ_kl, node l combines the copies of itself;
+///   multichannel  the fusion-centre multichannel FxLMS,
+///                 w_k ← w_k + (μ/N) Σ_l e_l x'_lk over every mic l;
+///   none          own-path FxLMS per node, no exchange.
+enum class Algorithm : std::uint8_t { fxdmlms, adfxlms, multichannel, none };
 
 /// A link the single-process engine drops at a combine step (tests only,
 /// SPEC §13: the oracle of a networked run that lost a neighbour): from the
@@ -80,6 +90,16 @@ struct EngineConfig {
   // [paths]: one row per node, or a single row shared by all nodes.
   std::vector<std::vector<double>> secondary;        // s_k, the simulated plant (anc_offline)
   std::vector<std::vector<double>> secondary_model;  // ŝ_k; empty = secondary
+
+  /// The coupled plant (SPEC §12): every loudspeaker k reaches every error
+  /// microphone l through s_lk. N² rows in row-major order l, k (row l·N + k
+  /// is s_lk); given instead of `secondary`. With a coupled plant the
+  /// reference is shared: BlockIo::x has one channel, x(n), wired to every
+  /// node; d and e keep one channel per node.
+  std::vector<std::vector<double>> secondary_matrix;        // the plant (anc_offline)
+  std::vector<std::vector<double>> secondary_model_matrix;  // ŝ_lk; empty = secondary_matrix
+  Algorithm algorithm = Algorithm::fxdmlms;
+  bool coupled() const noexcept { return !secondary_matrix.empty() || !secondary_model_matrix.empty(); }
 
   /// Slow channel source: false = the node's own reference (default), true =
   /// a separate input channel per node (BlockIo::slow).
@@ -127,6 +147,10 @@ struct EngineConfig {
 /// The vector width in bytes (64, 32, or 0 for the generic kernels) that the
 /// optimized path runs for `simd` on this CPU.
 std::size_t simd_vector_bytes(EngineConfig::Simd simd) noexcept;
+/// "fxdmlms", "adfxlms", "multichannel" or "none" (filter.algorithm); throws
+/// std::invalid_argument for anything else.
+Algorithm parse_algorithm(const std::string& name);
+const char* to_string(Algorithm a) noexcept;
 /// "auto", "lanes" or "taps" (filter.layout, anc bench --layout); throws
 /// std::invalid_argument for anything else.
 EngineConfig::Layout parse_layout(const std::string& name);
@@ -143,7 +167,7 @@ struct PlanarView {
 template <class T>
 struct BlockIo {
   std::size_t frames = 0;
-  PlanarView<const T> x;     // references x_k
+  PlanarView<const T> x;     // references x_k (coupled plant: the one shared x)
   PlanarView<const T> d;     // primary noise / desired d_k, or the measured e_k (anc_live)
   PlanarView<const T> slow;  // slow-channel sources (separate_slow_input; absent = x)
   PlanarView<T> e;           // residual e_k (optional)
