@@ -41,7 +41,14 @@ option(ANC_NATIVE "Optimise for the build machine (-march=native); default is po
 set(ANC_SANITIZE "" CACHE STRING
   "Sanitizers for every target, a list as -fsanitize= takes it: '', 'address', 'thread', 'undefined', 'address,undefined'")
 option(ANC_WERROR "Warnings are errors in the project's own targets (tools/test turns it on)" OFF)
-option(ANC_BUILD_PYTHON "Build the Python module anc (python/) when Python 3 and pybind11 are found" ON)
+set(anc_with_python_default ON)
+if(DEFINED ANC_BUILD_PYTHON)  # the option's former name: taken over once, then dropped
+  message(DEPRECATION "ANC_BUILD_PYTHON is deprecated: use ANC_WITH_PYTHON")
+  set(ANC_WITH_PYTHON ${ANC_BUILD_PYTHON} CACHE BOOL "" FORCE)
+  unset(ANC_BUILD_PYTHON CACHE)
+endif()
+option(ANC_WITH_PYTHON "Build the Python module anc (python/) when Python 3 and pybind11 are found"
+  ${anc_with_python_default})
 
 # Common settings, applied target by target (never through CMAKE_CXX_FLAGS).
 add_library(anc_options INTERFACE)
@@ -83,7 +90,7 @@ if(ANC_BUILD_TESTS)
 endif()
 # The Python module binds anc::io and anc::sim; not in sanitizer builds (an
 # instrumented module cannot load into the system's interpreter).
-if(ANC_BUILD_PYTHON AND ANC_BUILD_IO AND NOT ANC_SANITIZE)
+if(ANC_WITH_PYTHON AND ANC_WITH_IO AND NOT ANC_SANITIZE)
   add_subdirectory(python)
 endif()
 if(ANC_BUILD_BENCH OR ANC_BUILD_TOOLS)

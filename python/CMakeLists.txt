@@ -42,18 +42,23 @@ foreach(f IN LISTS anc_py_files)
 endforeach()
 
 # Installed into the interpreter's path under the prefix: /usr ->
-# lib/python3/dist-packages (Debian's own modules), any other prefix ->
-# lib/python3.X/dist-packages (on Debian's sys.path for /usr/local).
+# lib/python3/dist-packages (Debian's own modules, as in the .deb), any other
+# prefix -> lib/python3.X/dist-packages (on Debian's sys.path for
+# /usr/local). Recomputed when the prefix changes, unless set.
 if(CMAKE_INSTALL_PREFIX STREQUAL "/usr")
   set(anc_py_default lib/python3/dist-packages)
 else()
   set(anc_py_default lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages)
 endif()
-set(ANC_PYTHON_INSTALL_DIR ${anc_py_default} CACHE STRING
-  "Where `cmake --install` puts the Python package anc (relative to CMAKE_INSTALL_PREFIX, or absolute)")
-install(TARGETS anc_python LIBRARY DESTINATION ${ANC_PYTHON_INSTALL_DIR}/anc COMPONENT python)
+set(ANC_PYTHON_INSTALL_DIR "" CACHE STRING
+  "Where `cmake --install` puts the Python package anc (relative to CMAKE_INSTALL_PREFIX, or absolute; empty: by the prefix)")
+set(anc_py_install_dir ${ANC_PYTHON_INSTALL_DIR})
+if(NOT anc_py_install_dir OR anc_py_install_dir MATCHES "^lib/python3(\\.[0-9]+)?/dist-packages$")
+  set(anc_py_install_dir ${anc_py_default})
+endif()
+install(TARGETS anc_python LIBRARY DESTINATION ${anc_py_install_dir}/anc COMPONENT python)
 list(TRANSFORM anc_py_files PREPEND anc/)
-install(FILES ${anc_py_files} DESTINATION ${ANC_PYTHON_INSTALL_DIR}/anc COMPONENT python)
+install(FILES ${anc_py_files} DESTINATION ${anc_py_install_dir}/anc COMPONENT python)
 
 if(ANC_BUILD_TESTS AND TARGET anc)
   # pytest (python3-pytest) on the build tree's package, one ctest test per

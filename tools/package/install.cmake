@@ -16,8 +16,13 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 set(anc_package_dir ${CMAKE_CURRENT_LIST_DIR})
-set(ANC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/anc CACHE STRING
-  "Where the CMake package (ancConfig.cmake) is installed, relative to the prefix")
+set(ANC_INSTALL_CMAKEDIR "" CACHE STRING
+  "Where the CMake package (ancConfig.cmake) is installed, relative to the prefix (empty: <libdir>/cmake/anc)")
+# Empty, or a value this file set automatically before (for another prefix's
+# libdir): <libdir>/cmake/anc for the libdir of the prefix configured now.
+if(NOT ANC_INSTALL_CMAKEDIR OR ANC_INSTALL_CMAKEDIR MATCHES "^lib(/[a-z0-9_]+-linux-[a-z0-9_]+)?/cmake/anc$")
+  set(ANC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/anc)
+endif()
 
 # anc/version.hpp: the project version for every layer (freestanding: macros
 # and constexpr only).
@@ -244,8 +249,13 @@ if(TARGET anc AND ANC_HELP2MAN)
       --include ${anc_package_dir}/anc.h2m --output ${anc_man} $<TARGET_FILE:anc>
     DEPENDS anc ${anc_package_dir}/anc.h2m
     COMMENT "Man page anc.1 (help2man)" VERBATIM)
-  add_custom_target(anc_man ALL DEPENDS ${anc_man})
-  install(FILES ${anc_man} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1 COMPONENT bin)
+  # Installed compressed, as Debian's policy wants it (gzip -9n: no name or
+  # time stamp, so the same page gives the same bytes).
+  add_custom_command(OUTPUT ${anc_man}.gz
+    COMMAND gzip -9n -c ${anc_man} > ${anc_man}.gz
+    DEPENDS ${anc_man} COMMENT "anc.1.gz" VERBATIM)
+  add_custom_target(anc_man ALL DEPENDS ${anc_man} ${anc_man}.gz)
+  install(FILES ${anc_man}.gz DESTINATION ${CMAKE_INSTALL_MANDIR}/man1 COMPONENT bin)
 elseif(TARGET anc)
   message(STATUS "anc: help2man not found, no man page (Debian: apt install help2man)")
 endif()
@@ -277,4 +287,11 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEB_COMPONENT_INSTALL OFF)
+# The package's paths are the install rules' paths for the prefix the build
+# was configured with: only a build configured for /usr has Debian's
+# (multiarch lib/<triplet>, lib/python3/dist-packages). cpack -G DEB refuses
+# any other (tools/package/check reconfigures its build for the package).
+set(ANC_CONFIGURED_PREFIX ${CMAKE_INSTALL_PREFIX})
+configure_file(${anc_package_dir}/cpack_project.cmake.in ${PROJECT_BINARY_DIR}/anc_cpack_project.cmake @ONLY)
+set(CPACK_PROJECT_CONFIG_FILE ${PROJECT_BINARY_DIR}/anc_cpack_project.cmake)
 include(CPack)
