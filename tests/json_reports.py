@@ -34,6 +34,12 @@ SUMMARY_NODE = {
     "node": "int", "d_power": NUM_OR_NULL, "e_power": NUM_OR_NULL, "attenuation_db": NUM_OR_NULL,
     "d_power_tail": NUM_OR_NULL, "e_power_tail": NUM_OR_NULL, "attenuation_tail_db": NUM_OR_NULL,
     "watchdog_resets": "int", "clipped_e": "int", "clipped_y": "int", "clipped_in": "int", "saturated": "int",
+    "limited": "int",
+}
+
+SUMMARY_FLOORS = {
+    "first_frame": "int", "frames": "int", "elapsed_s": NUM_OR_NULL, "own_db": NUM_OR_NULL, "common_db": NUM_OR_NULL,
+    "node": [{"node": "int", "own_db": NUM_OR_NULL, "common_db": NUM_OR_NULL}], "warning": Opt("str"),
 }
 
 KINDS = {
@@ -42,7 +48,8 @@ KINDS = {
         "output_format": "str", "nodes": "int", "block_size": "int", "sample_rate": NUM_OR_NULL,
         "frames": "int", "tail_frames": "int", "elapsed_s": NUM_OR_NULL, "realtime_factor": NUM_OR_NULL,
         "attenuation_db": NUM_OR_NULL, "attenuation_tail_db": NUM_OR_NULL, "watchdog_resets": "int",
-        "clipped": "int", "clipped_input": "int", "saturated": "int", "node": [SUMMARY_NODE],
+        "clipped": "int", "clipped_input": "int", "saturated": "int", "output_limit": NUM_OR_NULL, "limited": "int",
+        "node": [SUMMARY_NODE], "floors": Opt(SUMMARY_FLOORS),
     },
     "live": {
         "schema": "int", "version": "str", "ok": "bool", "seconds": NUM_OR_NULL, "sample_rate": NUM_OR_NULL, "nodes": "int",

@@ -174,6 +174,11 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{NET SEC "[filter]\nupdate = \"never\"\n", "filter.update must be"},
         BadValue{NET SEC "[filter]\npost_shift = 8\n", "filter.post_shift must be in 0..7"},
         BadValue{NET SEC "[filter]\nlayout = \"soa\"\n", "filter.layout must be auto, lanes, taps or reference"},
+        BadValue{NET SEC "[filter]\nkernel = \"q15\"\noutput_limit = 1.5\n",
+                 "filter.output_limit must be <= 1 (full scale) for filter.kernel = \"q15\""},
+        BadValue{NET SEC "[filter]\noutput_limit = 1e39\n",
+                 "filter.output_limit = 1e+39 is beyond the range of a 32-bit"},
+        BadValue{NET SEC "[filter]\noutput_limit = -1\n", "filter.output_limit must be finite and > 0"},
         BadValue{"[network]\nnodes = 3\ndrop_link = [[0, 0, 5]]\n" SEC, "network.drop_link needs two different nodes"},
         BadValue{"[network]\nnodes = 3\ndrop_link = [[0, 3, 5]]\n" SEC, "network.drop_link needs two different nodes"},
         BadValue{"[network]\nnodes = 3\ndrop_link = [0, 1, 5]\n" SEC,
@@ -231,6 +236,7 @@ TEST_P(ConfigSharedRule, ParserAndEngineGiveTheSameMessage) {
   if (key == "epsilon") c.epsilon = v;
   if (key == "leakage") c.leakage = v;
   if (key == "post_shift") c.q15_post_shift = static_cast<int>(v);
+  if (key == "output_limit") c.watchdog_output_limit = v;
   const auto format = r.q15 ? anc::SampleFormat::q15 : anc::SampleFormat::floating;
   ASSERT_TRUE(anc::find_config_issue(c, format).has_value()) << r.toml;
   EXPECT_EQ(anc::find_config_issue(c, format)->message, r.message);
@@ -246,7 +252,16 @@ INSTANTIATE_TEST_SUITE_P(
                                  "filter.leakage times the step size must be < 1 (the weights would be flipped "
                                  "each update)"},
                       SharedRule{"leakage = 1.5\n", true, "filter.leakage must be in [0, 1) for kernel q15"},
-                      SharedRule{"post_shift = 9\n", false, "filter.post_shift must be in 0..7"}));
+                      SharedRule{"post_shift = 9\n", false, "filter.post_shift must be in 0..7"},
+                      SharedRule{"output_limit = 0\n", false, "filter.output_limit must be finite and > 0"},
+                      SharedRule{"output_limit = 1e-6\n", true,
+                                 "filter.output_limit must be at least 1 LSB (2^-15) for filter.kernel = \"q15\""}));
+
+TEST(Config, OutputLimitDefaultsToFullScale) {
+  EXPECT_EQ(parse_config(kMinimal, "c.toml").engine.watchdog_output_limit, 1.0);
+  const auto rc = parse_config(std::string(kMinimal) + "[filter]\noutput_limit = 0.25\n", "c.toml");
+  EXPECT_EQ(rc.engine.watchdog_output_limit, 0.25);
+}
 
 TEST(Config, MuZeroIsAccepted) {
   const auto rc = parse_config(std::string(kMinimal) + "[filter]\nmu_fast = 0.0\nmu_slow = 0\n", "c.toml");

@@ -5,6 +5,8 @@
 //  - f64: the output equals the core engine called directly (one big block);
 //  - d synthesized from paths.primary equals a naive convolution;
 //  - integer output clips beyond full scale and counts it;
+//  - a forced divergence never writes a sample beyond filter.output_limit
+//    (the residual and the anti-noise, read back from the files);
 //  - every bad input of SPEC §10: non-zero exit, one stderr line naming the
 //    problem, no output (or temporary) file left behind.
 #include <gtest/gtest.h>
@@ -171,7 +173,10 @@ TEST(Process, PrimaryPathSynthesizesDAsTheConvolution) {
 TEST(Process, IntegerOutputClipsAndCounts) {
   ScratchDir dir;
   const std::size_t frames = 100;
-  write_text(dir / "c.toml", "[network]\nnodes = 1\n[filter]\nmu_fast = 0\nmu_slow = 0\n[paths]\nsecondary = [1.0]\n");
+  // The output limit above full scale, so that the writer's clipping is seen.
+  write_text(
+      dir / "c.toml",
+      "[network]\nnodes = 1\n[filter]\nmu_fast = 0\nmu_slow = 0\noutput_limit = 4\n[paths]\nsecondary = [1.0]\n");
   std::vector<double> sig(2 * frames, 0.0);
   const std::vector<std::size_t> loud = {3, 50, 99};
   for (std::size_t t : loud) sig[frames + t] = t == 50 ? -2.0 : 1.5;  // d beyond full scale
@@ -201,6 +206,40 @@ TEST(Process, WatchdogEventsAreReported) {
   EXPECT_EQ(read_text(dir / "s.json").find("\"watchdog_resets\": 0,"), std::string::npos);
   const Audio e = read_audio(dir / "out.wav");  // complete output: every sample finite
   for (double v : e.samples) ASSERT_TRUE(std::isfinite(v));
+}
+
+// A diverged run (μ = 50) with a loud plant (gain 2.7): the residual and
+// the anti-noise files never hold a sample beyond filter.output_limit, at the
+// default (1.0, 0 dBFS) and at 0.3; without the limit the same run writes
+// samples far beyond it.
+TEST(Process, DivergenceNeverWritesBeyondTheOutputLimit) {
+  const std::string base = subst(subst(config_text(2), "mu_fast = 0.01\nmu_slow = 0.01", "mu_fast = 50\nmu_slow = 50"),
+                                 "secondary = [0.9, 0.3, -0.1]", "secondary = [2.5, 1.0, -0.5]");
+  ScratchDir dir;
+  auto sig = make_signals(2, 8000, 15);
+  for (double& v : sig) v *= 2.0;  // x, d with σ 0.4: d reaches beyond 0.3
+  write_wav(dir / "in.wav", 4, 16000, SF_FORMAT_FLOAT, sig);
+  const auto peak = [&](const std::string& extra, std::string* json) {
+    write_text(dir / "c.toml", subst(base, "[paths]", extra + "[paths]"));
+    const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
+                                 dir / "y.wav", "--json", dir / "s.json"},
+                                dir);
+    EXPECT_EQ(r.status, 3) << r.err;  // the watchdog fired: it did diverge
+    if (json) *json = read_text(dir / "s.json") + r.err;
+    double m = 0.0;
+    for (const char* f : {"out.wav", "y.wav"})
+      for (double v : read_audio(dir / f).samples) m = std::max(m, std::abs(v));
+    return m;
+  };
+  std::string report;
+  EXPECT_LE(peak("", &report), 1.0);
+  EXPECT_NE(report.find("\"output_limit\": 1.0,"), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"limited\": 0,"), std::string::npos) << report;
+  EXPECT_NE(report.find("clamped to filter.output_limit = 1"), std::string::npos) << report;
+  const double at03 = peak("output_limit = 0.3\n", nullptr);
+  EXPECT_LE(at03, 0.3);
+  EXPECT_GT(at03, 0.29);  // the clamped samples are the limit itself (in float)
+  EXPECT_GT(peak("output_limit = 1e30\n", nullptr), 10.0);
 }
 
 TEST(Process, FlacAndAiffInAndOut) {

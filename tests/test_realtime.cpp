@@ -9,12 +9,15 @@
 // coupled plant's four controllers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 #include <string>
 
 #include "anc/engine/engine.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/engine/network.hpp"
 #include "anc/engine/node.hpp"
 #include "engine_harness.hpp"
@@ -62,8 +65,10 @@ using namespace anc;
 namespace {
 
 template <class T>
-long allocations_during_process(Mode mode, EngineConfig::Layout layout = EngineConfig::Layout::node_lanes) {
+long allocations_during_process(Mode mode, EngineConfig::Layout layout = EngineConfig::Layout::node_lanes,
+                                double output_limit = 1e6) {
   EngineConfig c;
+  c.watchdog_output_limit = output_limit;
   c.layout = layout;
   c.mode = mode;
   c.nodes = 10;
@@ -127,6 +132,48 @@ TEST(Realtime, TapLanesLayoutNeverAllocates) {
     EXPECT_EQ(allocations_during_process<float>(m, EngineConfig::Layout::tap_lanes), 0);
     EXPECT_EQ(allocations_during_process<double>(m, EngineConfig::Layout::tap_lanes), 0);
   }
+}
+
+// An output limit the unit-variance signals exceed: the clamp of e and y
+// and the watchdog trips on y run in every block.
+TEST(Realtime, OutputLimitNeverAllocates) {
+  EXPECT_EQ(allocations_during_process<float>(Mode::anc_offline, EngineConfig::Layout::node_lanes, 0.5), 0);
+  EXPECT_EQ(allocations_during_process<float>(Mode::anc_live, EngineConfig::Layout::tap_lanes, 0.5), 0);
+  EXPECT_EQ(allocations_during_process<double>(Mode::anc_offline, EngineConfig::Layout::node_lanes, 0.5), 0);
+}
+
+TEST(Realtime, Q15ProcessWithOutputLimitNeverAllocates) {
+  EngineConfig c;
+  c.nodes = 10;
+  c.mu_fast = c.mu_slow = 0.1;
+  c.combination = combination_matrix(make_ring(10), Combination::metropolis);
+  c.secondary = {{0.8, 0.3, 0.1, -0.05}};
+  c.telemetry_capacity = 64;
+  c.watchdog_output_limit = 0.25;  // below full scale: the clamp runs
+  EngineQ15 engine(c);
+  const std::size_t block = 64;
+  Rng rng(3);
+  std::vector<std::int16_t> x(c.nodes * block), d(c.nodes * block), e(c.nodes * block), y(c.nodes * block);
+  for (auto& v : x) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
+  for (auto& v : d) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
+  BlockIoQ15 io;
+  io.frames = block;
+  io.x = {x.data(), block};
+  io.d = {d.data(), block};
+  io.e = {e.data(), block};
+  io.y = {y.data(), block};
+  TelemetryRecord r;
+  for (int i = 0; i < 100; ++i) engine.process(io);
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 2000; ++i) {
+    engine.process(io);
+    while (engine.telemetry().try_pop(r)) {
+    }
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_GT(engine.limited_samples(0), 0u);
 }
 
 namespace {

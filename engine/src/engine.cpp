@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -57,6 +58,8 @@ struct Engine<T>::State {
 
   // Watchdog and telemetry accumulators.
   std::vector<std::uint32_t> resets;
+  std::vector<std::uint64_t> limited;     // e, y samples clamped to the output limit
+  T out_clamp{};                          // the largest T not above the output limit
   std::vector<std::uint64_t> tripped_in;  // blocks + 1 of the block node k last tripped in
   std::vector<double> acc_e, acc_d;
   platform::SpscQueue<ControlMessage> control;
@@ -70,12 +73,17 @@ struct Engine<T>::State {
       : cfg(c),
         n(c.nodes),
         resets(c.nodes, 0),
+        limited(c.nodes, 0),
         tripped_in(c.nodes, 0),
         acc_e(c.nodes, 0.0),
         acc_d(c.nodes, 0.0),
         control(c.control_capacity),
         telemetry(c.telemetry_capacity ? c.telemetry_capacity : 1),
-        energy(c.nodes, T{}) {}
+        energy(c.nodes, T{}) {
+    // Rounded to nearest, the limit may be a hair above itself in T.
+    out_clamp = static_cast<T>(std::min(c.watchdog_output_limit, static_cast<double>(std::numeric_limits<T>::max())));
+    if (static_cast<double>(out_clamp) > c.watchdog_output_limit) out_clamp = std::nextafter(out_clamp, T{});
+  }
 
   void reset_node(std::size_t k) noexcept { backend->reset_node(k); }
 
@@ -124,11 +132,22 @@ struct Engine<T>::State {
     sched.trip = &State::trip_thunk;
     sched.ctx = this;
     backend->process(io, sched);
+    limit_outputs(io);
     watch_weights();
     samples += io.frames;
     if (cfg.telemetry_capacity) report(io, t0);
     ++blocks;
     energy_valid = false;
+  }
+
+  /// The output limit on everything written: whatever a backend computed
+  /// (a residual of a diverging plant, say), e and y stay within ±limit.
+  void limit_outputs(const BlockIo<T>& io) noexcept {
+    const T hi = out_clamp;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (io.e) limited[k] += detail::clamp_output(io.e.channel(k), io.frames, -hi, hi);
+      if (io.y) limited[k] += detail::clamp_output(io.y.channel(k), io.frames, -hi, hi);
+    }
   }
 
   /// Block-rate watchdog on the weight norms.
@@ -324,6 +343,10 @@ double Engine<T>::decimator_group_delay() const noexcept {
 template <class T>
 std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept {
   return s_->resets[k];
+}
+template <class T>
+std::uint64_t Engine<T>::limited_samples(std::size_t k) const noexcept {
+  return s_->limited[k];
 }
 template <class T>
 std::uint64_t Engine<T>::samples_processed() const noexcept {

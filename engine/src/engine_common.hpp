@@ -17,6 +17,20 @@
 
 namespace anc::detail {
 
+/// Clamps v[0..frames) to [lo, hi] and returns how many samples were
+/// outside (the output limit, EngineConfig::watchdog_output_limit).
+template <class T>
+ANC_REALTIME inline std::uint64_t clamp_output(T* v, std::size_t frames, T lo, T hi) noexcept {
+  std::uint64_t outside = 0;
+  for (std::size_t i = 0; i < frames; ++i) {
+    const T x = v[i];
+    const bool over = x > hi, under = x < lo;
+    outside += (over || under) ? 1u : 0u;
+    v[i] = over ? hi : (under ? lo : x);
+  }
+  return outside;
+}
+
 /// The longest row of a per-node path list (rows are zero-padded to it).
 inline std::size_t longest(const std::vector<std::vector<double>>& rows) {
   std::size_t n = 0;

@@ -145,11 +145,13 @@ struct EngineQ15::State {
   std::int64_t lam1 = 0, lam2 = 0;  // μγ·2^47
   std::int64_t eps_q30 = 1;         // ε·2^30, >= 1
   std::int64_t out_limit = 0;       // |y| limit in output LSBs (> 32767: never)
+  q15_t out_clamp = dsp::kQ15Max;   // e, y written within ±out_clamp (limit < 1)
+  bool clamp = false;               // false: the limit is full scale or above
   std::int64_t weight_limit2 = 0;   // (‖w‖² + ‖h‖²) limit in weight LSB²
   bool frozen = false, bypass = false;
 
   std::vector<std::uint32_t> resets;
-  std::vector<std::uint64_t> sat;
+  std::vector<std::uint64_t> sat, limited;
   std::vector<std::int64_t> acc_e, acc_d;
   platform::SpscQueue<ControlMessage> control;
   platform::SpscQueue<TelemetryRecord> telemetry;
@@ -217,6 +219,15 @@ struct EngineQ15::State {
     }
   }
 
+  /// The output limit below full scale on everything written (as Engine<T>).
+  void limit_outputs(const BlockIoQ15& io) noexcept {
+    const q15_t lo = static_cast<q15_t>(-out_clamp);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (io.e) limited[k] += detail::clamp_output(io.e.channel(k), io.frames, lo, out_clamp);
+      if (io.y) limited[k] += detail::clamp_output(io.y.channel(k), io.frames, lo, out_clamp);
+    }
+  }
+
   std::int64_t weight_norm2(std::size_t k) const noexcept {
     return dsp::energy_q15(wk(k), m1) + dsp::energy_q15(hk(k), m2);
   }
@@ -269,6 +280,7 @@ struct EngineQ15::State {
       if (adapt) adapt_diffusion();
     }
 
+    if (clamp) limit_outputs(io);
     for (std::size_t k = 0; k < n; ++k)
       if (weight_norm2(k) > weight_limit2) trip(k);
     samples += io.frames;
@@ -314,6 +326,10 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   // scale still catches a runaway controller.
   const double out_lsb = std::ldexp(c.watchdog_output_limit, 15);
   st.out_limit = out_lsb > 4.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(out_lsb);
+  // Below full scale the written e, y are clamped to the limit, rounded down
+  // to a whole LSB; at or above it the int16 range is the limit.
+  st.clamp = c.watchdog_output_limit < 1.0;
+  if (st.clamp) st.out_clamp = static_cast<q15_t>(std::floor(std::min(out_lsb, 32767.0)));
   const double wl2 = std::ldexp(c.watchdog_weight_limit * c.watchdog_weight_limit, 2 * (15 - st.p));
   st.weight_limit2 = wl2 > 9.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(wl2);
 
@@ -342,6 +358,7 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   detail::build_node_units(st, c);
   st.resets.assign(st.n, 0);
   st.sat.assign(st.n, 0);
+  st.limited.assign(st.n, 0);
   st.acc_e.assign(st.n, 0);
   st.acc_d.assign(st.n, 0);
 
@@ -392,6 +409,7 @@ double EngineQ15::weight_lsb() const noexcept { return std::ldexp(1.0, s_->p - 1
 double EngineQ15::decimator_group_delay() const noexcept { return 0.5 * static_cast<double>(s_->dec_taps.size() - 1); }
 std::uint32_t EngineQ15::watchdog_resets(std::size_t k) const noexcept { return s_->resets[k]; }
 std::uint64_t EngineQ15::saturations(std::size_t k) const noexcept { return s_->sat[k]; }
+std::uint64_t EngineQ15::limited_samples(std::size_t k) const noexcept { return s_->limited[k]; }
 std::uint64_t EngineQ15::samples_processed() const noexcept { return s_->samples; }
 
 }  // namespace anc

@@ -174,8 +174,13 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
     if (Issue i = check_paths(c.secondary_model, c.nodes, "paths.secondary_model")) return i;
   if (c.mode == Mode::anc_live && c.secondary_model.empty() && c.secondary.empty() && !c.coupled())
     return issue("paths.secondary_model", "paths.secondary_model is required for live ANC");
-  if (!(c.watchdog_output_limit > 0.0) || !(c.watchdog_weight_limit > 0.0))
-    return issue("", "watchdog limits must be > 0");
+  if (!(c.watchdog_output_limit > 0.0) || !std::isfinite(c.watchdog_output_limit))
+    return issue("filter.output_limit", "filter.output_limit must be finite and > 0");
+  if (f == SampleFormat::q15 && c.watchdog_output_limit < 0x1p-15)
+    return issue("filter.output_limit",
+                 "filter.output_limit must be at least 1 LSB (2^-15) for filter.kernel = \"q15\"");
+  if (!(c.watchdog_weight_limit > 0.0) || !std::isfinite(c.watchdog_weight_limit))
+    return issue("", "the watchdog's weight limit must be finite and > 0");
   if (f == SampleFormat::q15) {  // the paths the mode uses: the model (filtered-x), the plant (offline)
     if (Issue i = check_q15_taps({c.decimator_coeffs}, "rates.decimator_coeffs")) return i;
     const bool own_model = !c.secondary_model.empty();

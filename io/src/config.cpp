@@ -25,8 +25,9 @@ constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
 constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
 constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",        "seed",
                                              "edges", "combination", "combine_every", "drop_link"};
-constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps", "slow_taps", "mu_fast",    "mu_slow", "normalized",
-                                            "epsilon", "leakage",   "update",    "post_shift", "layout"};
+constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps",  "slow_taps", "mu_fast",
+                                            "mu_slow", "normalized", "epsilon",   "leakage",
+                                            "update",  "post_shift", "layout",    "output_limit"};
 constexpr std::string_view kTransportKeys[] = {"kind",       "endpoints",     "base_port",          "sync",
                                                "timeout_ms", "max_staleness", "heartbeat_ms",       "drop",
                                                "delay",      "seed",          "fault_exit_at_step", "fault_node"};
@@ -279,6 +280,11 @@ void read_filter(TomlSection& filter, RunConfig& rc) {
   c.normalized = filter.boolean("normalized").value_or(false);
   c.epsilon = filter.number("epsilon").value_or(1e-6);
   c.leakage = filter.number("leakage").value_or(0.0);
+  // 0 dBFS: a configuration describes signals in full-scale units (files,
+  // sound cards), unlike the engine's own default for simulations.
+  c.watchdog_output_limit = filter.number("output_limit").value_or(1.0);
+  if (rc.kernel == Kernel::q15 && c.watchdog_output_limit > 1.0)
+    filter.fail("output_limit", "must be <= 1 (full scale) for filter.kernel = \"q15\"");
   read_filter_modes(filter, rc);
   filter.reject_unknown();
 }
@@ -353,6 +359,7 @@ void check_float_range(const RunConfig& rc, const std::string& name) {
   value("filter.mu_slow", c.mu_slow);
   value("filter.epsilon", c.epsilon);
   value("filter.leakage", c.leakage);
+  value("filter.output_limit", c.watchdog_output_limit);
   rows("paths.secondary", c.secondary);
   rows("paths.secondary_model", c.secondary_model);
   rows("paths.primary", rc.primary);

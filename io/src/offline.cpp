@@ -228,6 +228,7 @@ OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const Po
   s.sample_rate = reader.sample_rate();
   s.nodes = n;
   s.block_size = rc.block_size;
+  s.output_limit = rc.engine.watchdog_output_limit;
   s.elapsed_s = wall;
   s.realtime_factor = wall > 0.0 ? (static_cast<double>(sums.position) / s.sample_rate) / wall : 0.0;
   const double inv = sums.position ? 1.0 / static_cast<double>(sums.position) : 0.0;
@@ -242,6 +243,7 @@ OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const Po
     ns.clipped_e = out_e.clipped(k);
     ns.clipped_y = out_y ? out_y->clipped(k) : 0;
     ns.nonfinite = out_e.nonfinite(k) + (out_y ? out_y->nonfinite(k) : 0);
+    ns.limited = engine.limited_samples(k);
     if constexpr (std::is_same_v<EngineT, EngineQ15>) {
       ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);
       ns.saturated = engine.saturations(k);
@@ -334,6 +336,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   out_e.finish();
   if (out_y) out_y->finish();
   OfflineSummary s = make_summary(rc, job, sums, wall, reader, out_e, out_y ? &*out_y : nullptr, *engine);
+  if (job.floors) s.floors = job.floors();
   std::optional<TempFile> json;
   if (!job.json.empty()) {
     json.emplace(job.json, true);
@@ -361,7 +364,59 @@ std::string fmt_db(double v) {
   return buf;
 }
 
+/// The floors under the summary table: per node and for the network.
+std::string floor_table(const FloorSummary& f) {
+  std::ostringstream o;
+  char line[256];
+  std::snprintf(line, sizeof line,
+                "Wiener floors (the best controllers of these lengths can reach through the plant), from frames "
+                "%llu..%llu (%llu frames, %.2f s to compute):\n",
+                static_cast<unsigned long long>(f.first_frame),
+                static_cast<unsigned long long>(f.first_frame + f.frames - (f.frames ? 1 : 0)),
+                static_cast<unsigned long long>(f.frames), f.seconds);
+  o << line;
+  std::snprintf(line, sizeof line, "%7s %15s %18s\n", "node", "own [dB]", "common [dB]");
+  o << line;
+  for (std::size_t k = 0; k < f.own_db.size(); ++k) {
+    std::snprintf(line, sizeof line, "%7zu %15s %18s\n", k + 1, fmt_db(f.own_db[k]).c_str(),
+                  fmt_db(f.common_db[k]).c_str());
+    o << line;
+  }
+  std::snprintf(line, sizeof line, "%7s %15s %18s\n", "network", fmt_db(f.own_network_db).c_str(),
+                fmt_db(f.common_network_db).c_str());
+  o << line;
+  o << "own: each node's best controller (non-cooperative, network.combination = \"none\"); common: the one "
+       "controller shared by all nodes (what diffusion converges to at best)\n";
+  return o.str();
+}
+
+Json floor_json(const FloorSummary& f) {
+  Json j;
+  j["first_frame"] = f.first_frame;
+  j["frames"] = f.frames;
+  j["elapsed_s"] = json_number(f.seconds);
+  j["own_db"] = json_number(f.own_network_db);
+  j["common_db"] = json_number(f.common_network_db);
+  Json nodes = Json::array();
+  for (std::size_t k = 0; k < f.own_db.size(); ++k)
+    nodes.push_back(
+        {{"node", k + 1}, {"own_db", json_number(f.own_db[k])}, {"common_db", json_number(f.common_db[k])}});
+  j["node"] = std::move(nodes);
+  j["warning"] = f.differ() ? Json(f.warning()) : Json(nullptr);
+  return j;
+}
+
 }  // namespace
+
+std::string FloorSummary::warning() const {
+  if (!differ()) return {};
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "the nodes need different controllers; diffusion can at best reach %.1f dB here, non-cooperative "
+                "%.1f dB (try network.combination = \"none\" or filter.algorithm = \"adfxlms\")",
+                common_network_db, own_network_db);
+  return buf;
+}
 
 double NodeSummary::attenuation_db() const { return db(e_power / d_power); }
 double NodeSummary::attenuation_tail_db() const { return db(e_power_tail / d_power_tail); }
@@ -394,6 +449,11 @@ std::uint64_t OfflineSummary::saturated() const {
 std::uint64_t OfflineSummary::nonfinite() const {
   std::uint64_t c = 0;
   for (const auto& k : node) c += k.nonfinite;
+  return c;
+}
+std::uint64_t OfflineSummary::limited() const {
+  std::uint64_t c = 0;
+  for (const auto& k : node) c += k.limited;
   return c;
 }
 std::uint64_t OfflineSummary::clipped() const {
@@ -457,6 +517,7 @@ std::string summary_table(const OfflineSummary& s) {
                   static_cast<unsigned long long>(s.clipped_input()), static_cast<unsigned long long>(s.saturated()));
     o << line;
   }
+  if (s.floors) o << floor_table(*s.floors);
   return o.str();
 }
 
@@ -482,6 +543,8 @@ std::string summary_json(const OfflineSummary& s) {
   j["clipped"] = s.clipped();
   j["clipped_input"] = s.clipped_input();
   j["saturated"] = s.saturated();
+  j["output_limit"] = json_number(s.output_limit);
+  j["limited"] = s.limited();
   Json nodes = Json::array();
   for (std::size_t k = 0; k < s.node.size(); ++k) {
     const auto& n = s.node[k];
@@ -496,9 +559,11 @@ std::string summary_json(const OfflineSummary& s) {
                      {"clipped_e", n.clipped_e},
                      {"clipped_y", n.clipped_y},
                      {"clipped_in", n.clipped_in},
-                     {"saturated", n.saturated}});
+                     {"saturated", n.saturated},
+                     {"limited", n.limited}});
   }
   j["node"] = std::move(nodes);
+  j["floors"] = s.floors ? floor_json(*s.floors) : Json(nullptr);
   return j.dump(2, ' ', false, Json::error_handler_t::replace) + "\n";  // a non-UTF-8 path: U+FFFD
 }
 

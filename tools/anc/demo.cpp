@@ -49,6 +49,9 @@ struct DemoOptions {
 };
 
 constexpr double kQ15Gain = 0.1;  // −20 dBFS for q15 (see the file comment)
+// filter.output_limit of the float kernels: E3's d peaks near ±6 (σ² up to
+// 1.5, unit-energy P), the anti-noise a few times that while converging.
+constexpr double kFloatOutputLimit = 100.0;
 // --seconds at most: memory is flat in the length (the recording is
 // streamed), but the files grow by 2.6 MB per second (recording, residual,
 // anti-noise), 9 GB for an hour.
@@ -79,6 +82,9 @@ std::string default_config(const AncScenario& sc, const AncScenarioOptions& so, 
     << "\nseed = " << so.seed << "\ncombination = \"metropolis\"\n\n"
     << "[filter]\nkernel = \"" << o.kernel << "\"\nfast_taps = " << so.fast_taps << "\nslow_taps = " << so.slow_taps
     << "\nmu_fast = " << mu << "\nmu_slow = " << mu << "\n";
+  if (!q15)
+    t << "# E3's unit-variance noise is not scaled to full scale: a safe output limit above it\n"
+      << "output_limit = " << kFloatOutputLimit << "\n";
   if (q15)
     t << "# recording at -20 dBFS (x, d scaled by " << kQ15Gain << "): mu = " << so.mu << " / " << kQ15Gain
       << "^2 keeps E3's mu*sigma^2\npost_shift = " << o.post_shift << "\n";

@@ -126,14 +126,20 @@ int run_process(const ProcessOptions& o) {
                  "anc: warning: %llu non-finite output sample(s) were written as 0 (an engine fault: "
                  "please report it with the configuration)\n",
                  static_cast<unsigned long long>(s.nonfinite()));
+  if (s.limited())
+    std::fprintf(stderr,
+                 "anc: warning: %llu output sample(s) were clamped to filter.output_limit = %g (the residual or the "
+                 "anti-noise reached the safe output limit)\n",
+                 static_cast<unsigned long long>(s.limited()), s.output_limit);
   if (s.watchdog_resets()) {
     std::string nodes;
     for (std::size_t k = 0; k < s.node.size(); ++k)
       if (s.node[k].watchdog_resets) nodes += (nodes.empty() ? "" : ", ") + std::to_string(k + 1);
     std::fprintf(stderr,
                  "anc: warning: the watchdog reset node(s) %s %llu time(s) in total: unstable settings "
-                 "(lower filter.mu_fast / filter.mu_slow, or set filter.normalized = true)\n",
-                 nodes.c_str(), static_cast<unsigned long long>(s.watchdog_resets()));
+                 "(lower filter.mu_fast / filter.mu_slow, or set filter.normalized = true; an anti-noise that "
+                 "must exceed filter.output_limit = %g trips it too)\n",
+                 nodes.c_str(), static_cast<unsigned long long>(s.watchdog_resets()), s.output_limit);
     return 3;
   }
   return s.nonfinite() ? 3 : 0;

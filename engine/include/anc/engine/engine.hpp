@@ -105,8 +105,14 @@ struct EngineConfig {
   /// a separate input channel per node (BlockIo::slow).
   bool separate_slow_input = false;
 
-  // Watchdog: reset a node whose |y| exceeds output_limit or is non-finite, or
-  // whose weight norm ‖w‖² + ‖h‖² exceeds weight_limit² (checked per block).
+  // Watchdog: reset a node whose |y| exceeds the output limit or is
+  // non-finite, or whose weight norm ‖w‖² + ‖h‖² exceeds weight_limit²
+  // (checked per block). The output limit (filter.output_limit) is also a
+  // clamp: every e_k and y_k sample the engine writes lies in
+  // [−limit, limit] (counted in limited_samples()). Q15: in full-scale units,
+  // a limit >= 1 writes the whole int16 range. The default here suits
+  // simulations whose signals are not scaled to full scale; a configuration
+  // file's default is 1.0 (0 dBFS, docs/configuration.md).
   double watchdog_output_limit = 1e6;
   double watchdog_weight_limit = 1e6;
 
@@ -227,6 +233,8 @@ class Engine {
   std::span<const T> decimator_taps() const noexcept;
   double decimator_group_delay() const noexcept;
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
+  /// Samples of node k's e and y clamped to ±watchdog_output_limit so far.
+  std::uint64_t limited_samples(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
   /// "reference", "soa-generic", "soa-avx2" or "soa-avx512" ("-exact" appended
   /// when EngineConfig::bit_exact), or "taps-" and the Highway target the

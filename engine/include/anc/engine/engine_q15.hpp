@@ -20,7 +20,8 @@
 // to Q15 there, at block rate); telemetry leaves over another, in real units
 // (full scale = 1). The watchdog resets a node whose output exceeds
 // watchdog_output_limit or whose weight norm exceeds watchdog_weight_limit;
-// outputs always saturate, never wrap.
+// outputs always saturate, never wrap, and a limit below full scale also
+// clamps every e and y written to ±limit (rounded down to a whole LSB).
 #pragma once
 
 #include <cstddef>
@@ -60,6 +61,8 @@ class EngineQ15 {
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
   /// Samples of node k whose output y or error e had to saturate.
   std::uint64_t saturations(std::size_t k) const noexcept;
+  /// Samples of node k's e and y clamped to a limit below full scale.
+  std::uint64_t limited_samples(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
 
  private:

@@ -28,6 +28,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,22 @@ struct OfflineProgress {
   double elapsed_s = 0.0;
 };
 
+/// The Wiener floors of the recording (computed by the caller, e.g. with
+/// anc::NetworkFloorEstimator, and printed with the summary): per node the
+/// own floor and the node's residual at the common solution, in dB relative
+/// to E[d_k²] over the frames analysed.
+struct FloorSummary {
+  std::uint64_t first_frame = 0, frames = 0;  // the frames analysed
+  double seconds = 0.0;                       // wall-clock cost of the analysis
+  std::vector<double> own_db, common_db;      // per node
+  double own_network_db = 0.0, common_network_db = 0.0;
+  /// The common solution's floor is more than kWarningDb above the own
+  /// floors (network figures): the nodes need different controllers.
+  static constexpr double kWarningDb = 1.0;
+  bool differ() const { return common_network_db - own_network_db > kWarningDb; }
+  std::string warning() const;  // empty unless differ()
+};
+
 struct OfflineJob {
   std::string input;
   std::string output;
@@ -52,6 +69,9 @@ struct OfflineJob {
   std::function<void(const OfflineProgress&)> progress;  // ~10 Hz on the calling thread
   const std::atomic<bool>* cancel = nullptr;
   std::size_t depth = 8;  // blocks in flight in each ring
+  /// Called after the run, before the JSON summary is written: may return
+  /// the recording's floors for the summary (or nothing).
+  std::function<std::optional<FloorSummary>()> floors;
 };
 
 struct NodeSummary {
@@ -62,6 +82,7 @@ struct NodeSummary {
   std::uint64_t clipped_in = 0;                // q15: input samples (x_k, d_k) beyond full scale clipped to int16
   std::uint64_t saturated = 0;                 // q15: samples whose y or e saturated at the int16 rails
   std::uint64_t nonfinite = 0;                 // e or y samples that were NaN/Inf, written as 0 (an engine fault)
+  std::uint64_t limited = 0;                   // e or y samples clamped to filter.output_limit by the engine
   double attenuation_db() const;               // 10·log10(e_power / d_power)
   double attenuation_tail_db() const;          // same over the last 10 %
 };
@@ -74,6 +95,7 @@ struct OfflineSummary {
   double elapsed_s = 0.0;
   double realtime_factor = 0.0;  // audio seconds per wall-clock second
   std::vector<NodeSummary> node;
+  std::optional<FloorSummary> floors;
   /// Network attenuation 10·log10(Σ_k e_power / Σ_k d_power) (whole file / last 10 %).
   double attenuation_db() const;
   double attenuation_tail_db() const;
@@ -82,6 +104,8 @@ struct OfflineSummary {
   std::uint64_t clipped_input() const;  // q15: input conversion clipping
   std::uint64_t saturated() const;      // q15: engine saturations
   std::uint64_t nonfinite() const;      // non-finite output samples written as 0
+  std::uint64_t limited() const;        // output samples clamped to filter.output_limit
+  double output_limit = 0.0;            // filter.output_limit
 };
 
 /// Runs the job; throws on any bad input, leaving no output file behind
