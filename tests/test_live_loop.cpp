@@ -15,6 +15,7 @@
 #include <cmath>
 #include <complex>
 #include <initializer_list>
+#include <string>
 #include <vector>
 
 #include "anc/dsp/random.hpp"
@@ -23,6 +24,7 @@
 #include "anc/sim/scenario.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
+#include "live_report.hpp"
 #include "live_supervisor.hpp"
 
 namespace anc {
@@ -315,6 +317,57 @@ TEST(LiveSummary, TailWithAndWithoutTheXrunRows) {
   // No xrun: both figures are the same rows.
   const std::vector<std::uint64_t> none(10, 4);
   EXPECT_EQ(summarize_tail(rows, t, none, 4, ref, from, true).rows, 5u);
-  // An unknown ANC-off level (0) counts as 1.
-  EXPECT_NEAR(summarize_tail(rows, t, none, 4, {0.0, 2.0}, from, true).att[0], 10 * std::log10(mean_all), 1e-9);
+  // No ANC-off level heard (0): no figure for that node, nor in total; the
+  // other node keeps its own.
+  const anc::cli::LiveTail unknown = summarize_tail(rows, t, none, 4, {0.0, 2.0}, from, true);
+  EXPECT_TRUE(std::isnan(unknown.att[0]));
+  EXPECT_NEAR(unknown.att[1], 10 * std::log10(mean_all), 1e-9);
+  EXPECT_TRUE(std::isnan(unknown.total));
+}
+
+// Rows in which the inputs were silent (or not finite) never count: a plant
+// that stopped leaves rows of digital silence, which would read as -300 dB.
+TEST(LiveSummary, SilentRowsDoNotCount) {
+  using anc::cli::summarize_tail;
+  std::vector<std::vector<double>> rows(6, std::vector<double>{0.01, 0.02});
+  std::vector<double> t(6);
+  for (std::size_t i = 0; i < t.size(); ++i) t[i] = 0.1 * static_cast<double>(i);
+  rows[4] = {1e-30, 1e-30};  // the plant stopped in row 4: what the sounding blocks left
+  rows[5] = {0.0, 0.0};
+  const std::vector<char> silent = {0, 0, 0, 0, 1, 1};
+  const std::vector<std::uint64_t> none(6, 0);
+  const std::vector<double> ref = {1.0, 2.0};
+  const anc::cli::LiveTail tail = summarize_tail(rows, t, none, 0, ref, 0.0, false, silent);
+  ASSERT_EQ(tail.rows, 4u);
+  EXPECT_NEAR(tail.att[0], -20.0, 1e-9);
+  EXPECT_NEAR(tail.att[1], -20.0, 1e-9);
+  EXPECT_NEAR(tail.total, -20.0, 1e-9);
+  // Only silent rows in the tail: no figure at all.
+  const anc::cli::LiveTail none_left = summarize_tail(rows, t, none, 0, ref, t[4], false, silent);
+  EXPECT_EQ(none_left.rows, 0u);
+  EXPECT_TRUE(std::isnan(none_left.att[0]) && std::isnan(none_left.att[1]) && std::isnan(none_left.total));
+}
+
+// A node that ends louder than with ANC off fails the run; a quieter one does not.
+TEST(LiveSummary, LouderThanAncOffIsNotOk) {
+  anc::cli::LiveResult r;
+  r.nodes = 2;
+  r.rate = 16000;
+  r.on_at = 0.0;
+  r.t_end = 0.6;
+  r.row_s = 0.1;
+  r.reference = {1.0, 1.0};
+  for (int i = 0; i < 6; ++i) {
+    r.history.push_back({0.1, 2.0});  // node 2: +3 dB
+    r.history_t.push_back(0.1 * i);
+    r.history_xruns.push_back(0);
+    r.history_void.push_back(0);
+  }
+  anc::cli::LiveResult louder = r;
+  anc::cli::judge_live_result(louder);
+  EXPECT_EQ(louder.exit_code, 1);
+  EXPECT_NE(louder.stop_reason.find("node 2 ended louder"), std::string::npos) << louder.stop_reason;
+  for (auto& row : r.history) row[1] = 0.5;
+  anc::cli::judge_live_result(r);
+  EXPECT_EQ(r.exit_code, 0);
 }

@@ -13,6 +13,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -41,6 +42,16 @@ struct LiveOptions {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kStopSeconds = 2.0;                 // deadline on PortAudio's stop
 constexpr double kPhaseMargin = 50.0 * kPi / 180.0;  // model phase error the step warning allows for
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// A CSV field: empty when v is not finite (no measurement, or no reference).
+std::string csv_number(double v, const char* fmt = "%.2f") {
+  if (!std::isfinite(v)) return {};
+  char buf[64];
+  std::snprintf(buf, sizeof buf, fmt, v);
+  return buf;
+}
 
 struct NodeAccum {
   double e2 = 0.0;
@@ -135,6 +146,8 @@ class LiveSession {
         ref_(n_),
         status_acc_(n_),
         csv_acc_(n_),
+        ever_sound_(n_, 0),
+        last_sound_(n_, 0.0),
         weight_norm_(n_, 0.f),
         resets_(n_, 0),
         warmup_(lc_.live.warmup_seconds > 0.0),
@@ -184,6 +197,16 @@ class LiveSession {
           "the adaptation diverged " + std::to_string(supervisor_.recoveries()) + " times and ANC was left off";
       exit_code_ = 1;
     }
+    if (!exit_code_ && std::none_of(ever_sound_.begin(), ever_sound_.end(), [](char c) { return c != 0; })) {
+      stop_reason_ = "the inputs never carried signal (is the plant running and connected?)";
+      exit_code_ = 1;
+    } else if (!exit_code_ && silent_events_) {
+      char buf[128];
+      std::snprintf(buf, sizeof buf, "the inputs went silent at %.2f s (plant stopped or disconnected?)",
+                    first_silent_);
+      stop_reason_ = buf;
+      exit_code_ = 1;
+    }
     audio::CallbackRecord r;
     while (stream_.records().try_pop(r)) callback_us_.push_back(r.us);
     return result();
@@ -194,7 +217,7 @@ class LiveSession {
 
  private:
   double now_s() const { return dev_.rate > 0 ? static_cast<double>(frames_) / dev_.rate : 0.0; }
-  double ref_mean(std::size_t k) const { return ref_[k].mean() > 0 ? ref_[k].mean() : 1.0; }
+  bool has_ref(std::size_t k) const { return ref_[k].blocks > 0; }
   const char* nl() const { return tty_status_ ? "\n" : ""; }  // ends the status line first
   void push(ControlMessage m) {
     if (!engine_.control().try_push(m)) std::fprintf(stderr, "\nanc live: control queue full, key ignored\n");
@@ -210,9 +233,11 @@ class LiveSession {
     }
   }
 
+  /// The engine's records: every block's mean e² per node. Silent blocks
+  /// (below kSilentPower) and non-finite ones are no measurement: they make
+  /// no reference, and the telemetry rows they fall in do not count.
   void drain_telemetry(double t) {
     TelemetryRecord tr;
-    bool all_zero = true, any = false;
     while (engine_.telemetry().try_pop(tr)) {
       if (tr.kind == TelemetryRecord::Kind::divergence) {
         ++divergences_;
@@ -223,39 +248,47 @@ class LiveSession {
         continue;
       }
       if (tr.node >= n_) continue;
-      any = true;
+      const std::size_t k = tr.node;
       const double p = tr.error_power;
-      if (p != 0.0) all_zero = false;
-      weight_norm_[tr.node] = tr.weight_norm;
-      resets_[tr.node] = tr.resets;
-      // The settled part of the warm-up; blocks of digital silence (inputs not
-      // connected yet) are not the ANC-off level.
-      if (!warm_done_ && t >= lc_.live.warmup_seconds * 0.5 && p > 0.0) ref_[tr.node].add(p);
+      const bool finite = std::isfinite(p);
+      const bool sound = finite && p >= kSilentPower;
+      if (!finite) ++nonfinite_inputs_;
+      if (sound) {
+        ever_sound_[k] = true;
+        last_sound_[k] = t;
+      }
+      weight_norm_[k] = tr.weight_norm;
+      resets_[k] = tr.resets;
+      // The settled part of the warm-up is the ANC-off level.
+      if (!warm_done_ && t >= lc_.live.warmup_seconds * 0.5 && sound) ref_[k].add(p);
       if (warm_done_) {
-        status_acc_[tr.node].add(p);
-        csv_acc_[tr.node].add(p);
-        supervisor_.add(tr.node, p);
+        if (sound) {
+          status_acc_[k].add(p);
+          csv_acc_[k].add(p);
+        } else {
+          row_void_ = true;
+        }
+        if (sound || !finite) supervisor_.add(k, p);  // a non-finite e² is a fault it acts on
       }
     }
-    if (any) watch_silence(t, all_zero);
+    watch_silence(t);
   }
 
-  /// Inputs that were sounding and now read digital silence for 0.5 s: the
-  /// plant stopped or was disconnected.
-  void watch_silence(double t, bool all_zero) {
-    if (!all_zero) ever_sound_ = true;
-    if (all_zero && ever_sound_ && !silent_) {
-      if (silent_since_ == 0.0) silent_since_ = t;
-      if (t - silent_since_ > 0.5) {
-        silent_ = true;
-        ++silent_events_;
-        std::fprintf(stderr, "%sanc live: inputs silent since %.2f s (plant stopped or disconnected?)\n", nl(),
-                     silent_since_);
-      }
-    } else if (!all_zero) {
-      if (silent_) std::fprintf(stderr, "%sanc live: inputs back at %.2f s\n", nl(), t);
+  /// A node whose inputs sounded and then stayed silent for 0.5 s: the plant
+  /// stopped or was disconnected.
+  void watch_silence(double t) {
+    std::string nodes;
+    for (std::size_t k = 0; k < n_; ++k)
+      if (ever_sound_[k] && t - last_sound_[k] > 0.5) nodes.append(1, ' ').append(std::to_string(k + 1));
+    if (!nodes.empty() && !silent_) {
+      silent_ = true;
+      ++silent_events_;
+      if (first_silent_ < 0.0) first_silent_ = t - 0.5;
+      std::fprintf(stderr, "%sanc live: inputs of node%s%s silent since %.2f s (plant stopped or disconnected?)\n",
+                   nl(), nodes.find(' ', 1) == std::string::npos ? "" : "s", nodes.c_str(), t - 0.5);
+    } else if (nodes.empty() && silent_) {
+      std::fprintf(stderr, "%sanc live: inputs back at %.2f s\n", nl(), t);
       silent_ = false;
-      silent_since_ = 0.0;
     }
   }
 
@@ -269,6 +302,15 @@ class LiveSession {
     warm_done_ = true;
     push({ControlMessage::Kind::bypass_off, -1, 0.0});
     std::fprintf(stderr, "%sanc live: warm-up done at %.2f s, ANC on\n", nl(), t);
+    std::string missing;
+    for (std::size_t k = 0; k < n_; ++k)
+      if (!has_ref(k)) missing.append(1, ' ').append(std::to_string(k + 1));
+    if (!missing.empty())
+      std::fprintf(stderr,
+                   "%sanc live: warning: no ANC-off reference for node%s%s: the error inputs were silent in the "
+                   "second half of the warm-up (plant not connected yet?); no attenuation is reported for %s\n",
+                   nl(), missing.find(' ', 1) == std::string::npos ? "" : "s", missing.c_str(),
+                   missing.find(' ', 1) == std::string::npos ? "it" : "them");
     supervisor_.start(t, reference());
   }
 
@@ -276,15 +318,18 @@ class LiveSession {
     switch (supervisor_.poll(t)) {
       case LiveSupervisor::Action::none:
         break;
-      case LiveSupervisor::Action::stop_and_reset:
+      case LiveSupervisor::Action::stop_and_reset: {
         push({ControlMessage::Kind::bypass_on, -1, 0.0});
         push({ControlMessage::Kind::reset, -1, 0.0});
+        char excess[64] = "not finite";
+        if (std::isfinite(supervisor_.excess_db()))
+          std::snprintf(excess, sizeof excess, "%+.1f dB over ANC off", supervisor_.excess_db());
         std::fprintf(stderr,
-                     "%sanc live: adaptation diverged at %.2f s (node %d residual %+.1f dB over ANC off): ANC off, "
-                     "all nodes reset%s\n",
-                     nl(), t, supervisor_.diverged_node() + 1, supervisor_.excess_db(),
+                     "%sanc live: adaptation diverged at %.2f s (node %d residual %s): ANC off, all nodes reset%s\n",
+                     nl(), t, supervisor_.diverged_node() + 1, excess,
                      supervisor_.recoveries() <= lc_.live.supervisor.max_recoveries ? ", steps lowered" : "");
         break;
+      }
       case LiveSupervisor::Action::resume:
         mu1_ = supervisor_.mu_fast();
         mu2_ = supervisor_.mu_slow();
@@ -308,16 +353,21 @@ class LiveSession {
     const std::uint64_t xruns_now = stream_.xruns();  // one reading for the CSV and the summary
     for (std::size_t k = 0; k < n_; ++k) {
       row[k] = csv_acc_[k].mean();
+      const bool measured = csv_acc_[k].blocks > 0;
       char line[256];
-      std::snprintf(line, sizeof line, "%.3f,%zu,%.2f,%.2f,%.5g,%u,%.1f,%llu\n", t, k + 1, power_db(row[k]),
-                    power_db(row[k]) - power_db(ref_mean(k)), static_cast<double>(weight_norm_[k]), resets_[k],
-                    static_cast<double>(cb_max_interval_), static_cast<unsigned long long>(xruns_now));
+      std::snprintf(line, sizeof line, "%.3f,%zu,%s,%s,%s,%u,%.1f,%llu\n", t, k + 1,
+                    csv_number(measured ? power_db(row[k]) : kNaN).c_str(),
+                    csv_number(measured && has_ref(k) ? power_db(row[k]) - power_db(ref_[k].mean()) : kNaN).c_str(),
+                    csv_number(weight_norm_[k], "%.5g").c_str(), resets_[k], static_cast<double>(cb_max_interval_),
+                    static_cast<unsigned long long>(xruns_now));
       csv_ << line;
       csv_acc_[k] = {};
     }
     history_.push_back(std::move(row));
     history_t_.push_back(t);
     history_xruns_.push_back(xruns_now);
+    history_void_.push_back(row_void_ ? 1 : 0);
+    row_void_ = false;
     cb_max_interval_ = 0.f;
     next_csv_ += lc_.live.telemetry_interval;
   }
@@ -328,16 +378,24 @@ class LiveSession {
     std::string s;
     char buf[96];
     double num = 0, den = 0;
+    bool known = true;
     for (std::size_t k = 0; k < n_; ++k) {
-      std::snprintf(buf, sizeof buf, " %.1f", power_db(status_acc_[k].mean()) - power_db(ref_mean(k)));
+      if (has_ref(k) && status_acc_[k].blocks) {
+        std::snprintf(buf, sizeof buf, " %.1f", power_db(status_acc_[k].mean()) - power_db(ref_[k].mean()));
+        num += status_acc_[k].mean();
+        den += ref_[k].mean();
+      } else {
+        std::snprintf(buf, sizeof buf, " --");
+        known = false;
+      }
       s += buf;
-      num += status_acc_[k].mean();
-      den += ref_mean(k);
       status_acc_[k] = {};
     }
     const double last_us = callback_us_.empty() ? 0.0 : static_cast<double>(callback_us_.back());
-    std::snprintf(buf, sizeof buf, " | total %.1f dB | cb %.0f us | xruns %llu%s%s", power_db(num) - power_db(den),
-                  last_us, static_cast<unsigned long long>(stream_.xruns()), frozen_ ? " | frozen" : "",
+    char total[32] = "--";
+    if (known) std::snprintf(total, sizeof total, "%.1f", power_db(num) - power_db(den));
+    std::snprintf(buf, sizeof buf, " | total %s dB | cb %.0f us | xruns %llu%s%s", total, last_us,
+                  static_cast<unsigned long long>(stream_.xruns()), frozen_ ? " | frozen" : "",
                   bypass_ ? " | bypass" : "");
     if (tty_status_) {
       std::fprintf(stderr, "\r%6.1f s att dB:%s%s   ", t, s.c_str(), buf);
@@ -409,12 +467,14 @@ class LiveSession {
     r.history = std::move(history_);
     r.history_t = std::move(history_t_);
     r.history_xruns = std::move(history_xruns_);
+    r.history_void = std::move(history_void_);
     r.reference = reference();
     r.callback_us = std::move(callback_us_);
     r.xruns = stream_.xruns();
     r.dropped_records = stream_.dropped_records();
     r.nonfinite_outputs = processor_.nonfinite_outputs();
     r.silent_events = silent_events_;
+    r.nonfinite_inputs = nonfinite_inputs_;
     r.divergences = divergences_;
     for (std::size_t k = 0; k < n_; ++k) r.watchdog_resets += engine_.watchdog_resets(k);
     r.recoveries = supervisor_.recoveries();
@@ -441,17 +501,21 @@ class LiveSession {
 
   std::ostringstream csv_;
   std::vector<float> callback_us_;
-  std::uint64_t frames_ = 0, period_ = 0, divergences_ = 0, silent_events_ = 0;
+  std::uint64_t frames_ = 0, period_ = 0, divergences_ = 0, silent_events_ = 0, nonfinite_inputs_ = 0;
   std::vector<NodeAccum> ref_, status_acc_, csv_acc_;
   std::vector<std::vector<double>> history_;  // per csv row: node means (for the final summary)
   std::vector<double> history_t_;
   std::vector<std::uint64_t> history_xruns_;  // stream.xruns() when the row was taken
+  std::vector<char> history_void_;            // a silent or non-finite block fell in the row
+  std::vector<char> ever_sound_;              // per node: the inputs carried signal at some time
+  std::vector<double> last_sound_;            // per node: audio time of the last sounding block
+  double first_silent_ = -1.0;                // when the inputs first went silent
   std::vector<float> weight_norm_;
   std::vector<std::uint32_t> resets_;
   float cb_max_interval_ = 0.f;
-  bool warmup_, warm_done_, frozen_ = false, bypass_ = false, silent_ = false, ever_sound_ = false, gave_up_ = false;
+  bool warmup_, warm_done_, frozen_ = false, bypass_ = false, silent_ = false, row_void_ = false, gave_up_ = false;
   bool tty_status_ = isatty(STDERR_FILENO) != 0;
-  double silent_since_ = 0.0, next_status_, next_csv_;
+  double next_status_, next_csv_;
   double mu1_, mu2_, on_at_;
   std::string stop_reason_ = "end of --duration";
   int exit_code_ = 0;
@@ -459,7 +523,8 @@ class LiveSession {
 
 void run_live(const LiveOptions& o) {
   LiveSession session(o);
-  const LiveResult r = session.run();
+  LiveResult r = session.run();
+  judge_live_result(r);
   print_live_summary(r);
   if (!o.telemetry.empty()) write_file_atomically(o.telemetry, session.csv());
   if (!o.summary.empty()) write_file_atomically(o.summary, live_summary_json(r));

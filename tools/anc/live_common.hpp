@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -34,22 +35,32 @@ inline void install_stop_signals() {
 
 inline double power_db(double p) { return 10.0 * std::log10(std::max(p, 1e-30)); }
 
+/// Below this mean e² (−120 dBFS) a block counts as silent: the inputs are
+/// not connected or their source stopped (JACK and PortAudio then deliver
+/// zeros). Silent blocks are no measurement: they make no ANC-off reference
+/// and no attenuation.
+inline constexpr double kSilentPower = 1e-12;
+
 /// Attenuation of the telemetry rows taken at or after `from`: per node the
-/// mean residual power of the rows against the ANC-off level ref[k] (1 when
-/// unknown, i.e. not positive), and in total (powers summed over the nodes).
+/// mean residual power of the rows against the ANC-off level ref[k], and in
+/// total (powers summed over the nodes). A node without a reference (ref[k]
+/// not positive) has no figure (NaN), and then neither has the total; so has
+/// every node when no row is left.
 struct LiveTail {
-  std::vector<double> att;  // dB per node
-  double total = 0.0;       // dB
+  std::vector<double> att;  // dB per node (NaN: unknown)
+  double total = 0.0;       // dB (NaN: unknown)
   std::size_t rows = 0;     // rows used
 };
 /// rows[i][k]: node k's mean power in row i, taken at t[i] with the stream's
-/// xrun count xruns[i]; xruns_end is the count at the end of the run.
-/// skip_xruns leaves out the rows an xrun touched: an xrun is counted by the
-/// callback after it, so the row in which the count rose and the row before
-/// it.
+/// xrun count xruns[i]; xruns_end is the count at the end of the run;
+/// silent[i] != 0: a node's inputs were silent in row i (such rows never
+/// count; an empty `silent` means none was). skip_xruns leaves out the rows
+/// an xrun touched: an xrun is counted by the callback after it, so the row
+/// in which the count rose and the row before it.
 inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, const std::vector<double>& t,
                                const std::vector<std::uint64_t>& xruns, std::uint64_t xruns_end,
-                               const std::vector<double>& ref, double from, bool skip_xruns) {
+                               const std::vector<double>& ref, double from, bool skip_xruns,
+                               const std::vector<char>& silent = {}) {
   const std::size_t n = ref.size(), m = rows.size();
   const auto xrun_near = [&](std::size_t i) {
     const std::uint64_t before = i ? xruns[i - 1] : 0;
@@ -59,20 +70,25 @@ inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, con
   LiveTail out;
   std::vector<double> mean(n, 0.0);
   for (std::size_t i = 0; i < m; ++i) {
-    if (t[i] < from || (skip_xruns && xrun_near(i))) continue;
+    if (t[i] < from || (skip_xruns && xrun_near(i)) || (i < silent.size() && silent[i])) continue;
     for (std::size_t k = 0; k < n; ++k) mean[k] += rows[i][k];
     ++out.rows;
   }
+  constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
   double num = 0.0, den = 0.0;
-  out.att.assign(n, 0.0);
+  bool all_known = out.rows > 0;
+  out.att.assign(n, kUnknown);
   for (std::size_t k = 0; k < n; ++k) {
-    mean[k] = out.rows ? mean[k] / static_cast<double>(out.rows) : 0.0;
-    const double rm = ref[k] > 0 ? ref[k] : 1.0;
-    out.att[k] = power_db(mean[k]) - power_db(rm);
+    if (!(ref[k] > 0.0) || !out.rows) {
+      all_known = false;
+      continue;
+    }
+    mean[k] /= static_cast<double>(out.rows);
+    out.att[k] = power_db(mean[k]) - power_db(ref[k]);
     num += mean[k];
-    den += rm;
+    den += ref[k];
   }
-  out.total = power_db(num) - power_db(den);
+  out.total = all_known ? power_db(num) - power_db(den) : kUnknown;
   return out;
 }
 

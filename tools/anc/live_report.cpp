@@ -14,14 +14,19 @@ namespace {
 struct LiveTotals {
   double tail_from = 0.0, period_us = 0.0;
   LiveTail all, clean;
+  std::size_t void_rows = 0;  // rows of the last third left out: silent or non-finite inputs
   double p50 = 0.0, p99 = 0.0, max_us = 0.0;
 };
 
 LiveTotals totals(const LiveResult& r) {
   LiveTotals tl;
   tl.tail_from = r.on_at + (r.t_end - r.on_at) * 2.0 / 3.0;
-  tl.all = summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, false);
-  tl.clean = summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, true);
+  tl.all = summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, false,
+                          r.history_void);
+  tl.clean =
+      summarize_tail(r.history, r.history_t, r.history_xruns, r.xruns, r.reference, tl.tail_from, true, r.history_void);
+  for (std::size_t i = 0; i < r.history_t.size(); ++i)
+    if (r.history_t[i] >= tl.tail_from && i < r.history_void.size() && r.history_void[i]) ++tl.void_rows;
   tl.period_us = r.rate > 0 && r.period ? 1e6 * static_cast<double>(r.period) / r.rate : 0.0;
   tl.p50 = percentile(r.callback_us, 0.5);
   tl.p99 = percentile(r.callback_us, 0.99);
@@ -29,7 +34,29 @@ LiveTotals totals(const LiveResult& r) {
   return tl;
 }
 
+/// " -12.3" or " n/a" (no figure).
+std::string db_text(double v) {
+  if (!std::isfinite(v)) return " n/a";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, " %.1f", v);
+  return buf;
+}
+
 }  // namespace
+
+void judge_live_result(LiveResult& r) {
+  if (r.exit_code) return;
+  const LiveTotals tl = totals(r);
+  for (std::size_t k = 0; k < r.nodes; ++k) {
+    if (!(tl.all.att[k] > 0.0)) continue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "node %zu ended louder than with ANC off (%+.1f dB over the last third)", k + 1,
+                  tl.all.att[k]);
+    r.stop_reason = buf;
+    r.exit_code = 1;
+    return;
+  }
+}
 
 void print_live_summary(const LiveResult& r) {
   const LiveTotals tl = totals(r);
@@ -38,11 +65,20 @@ void print_live_summary(const LiveResult& r) {
               r.exit_code ? "FAILED" : "done", r.t_end, r.stop_reason.c_str(), r.nodes, r.rate,
               static_cast<unsigned long long>(r.period), pus);
   const auto print_tail = [&](const LiveTail& tail) {
-    for (std::size_t k = 0; k < r.nodes; ++k) std::printf(" node %zu %.1f dB", k + 1, tail.att[k]);
-    std::printf(" | total %.1f dB\n", tail.total);
+    for (std::size_t k = 0; k < r.nodes; ++k) std::printf(" node %zu%s dB", k + 1, db_text(tail.att[k]).c_str());
+    std::printf(" | total%s dB\n", db_text(tail.total).c_str());
   };
   std::printf("  attenuation vs ANC off (last third, from %.1f s):", tl.tail_from);
   print_tail(tl.all);
+  std::string missing;
+  for (std::size_t k = 0; k < r.nodes; ++k)
+    if (!(k < r.reference.size() && r.reference[k] > 0.0)) missing.append(1, ' ').append(std::to_string(k + 1));
+  if (!missing.empty())
+    std::printf("  warning: no ANC-off reference for node(s)%s (silent warm-up): no attenuation figure\n",
+                missing.c_str());
+  if (tl.void_rows)
+    std::printf("  %.1f s of the last third left out: silent or non-finite inputs\n",
+                static_cast<double>(tl.void_rows) * r.row_s);
   if (tl.clean.rows != tl.all.rows) {
     std::printf(
         "  without the %.1f s near xruns (%.1f s left):", static_cast<double>(tl.all.rows - tl.clean.rows) * r.row_s,
@@ -56,9 +92,11 @@ void print_live_summary(const LiveResult& r) {
               tl.p50, tl.p99, tl.max_us, pus > 0 ? tl.p50 / pus : 0.0, pus > 0 ? tl.p99 / pus : 0.0,
               pus > 0 ? tl.max_us / pus : 0.0, r.callback_us.size());
   std::printf(
-      "  xruns %llu, watchdog resets %u, non-finite outputs %llu, silent-input events %llu, dropped records %llu\n",
+      "  xruns %llu, watchdog resets %u, non-finite outputs %llu, non-finite inputs %llu, silent-input events %llu, "
+      "dropped records %llu\n",
       static_cast<unsigned long long>(r.xruns), r.watchdog_resets, static_cast<unsigned long long>(r.nonfinite_outputs),
-      static_cast<unsigned long long>(r.silent_events), static_cast<unsigned long long>(r.dropped_records));
+      static_cast<unsigned long long>(r.nonfinite_inputs), static_cast<unsigned long long>(r.silent_events),
+      static_cast<unsigned long long>(r.dropped_records));
   std::printf("  divergence recoveries %zu%s; steps at the end: mu_fast %.4g, mu_slow %.4g (loop delay %zu samples)\n",
               r.recoveries, r.gave_up ? " (then ANC left off)" : "", r.mu_fast, r.mu_slow, r.loop_delay);
 }
@@ -69,6 +107,7 @@ std::string live_summary_json(const LiveResult& r) {
   js["schema"] = kReportSchema;
   js["version"] = kVersion;
   js["ok"] = r.exit_code == 0;
+  js["stop_reason"] = r.stop_reason;
   js["seconds"] = json_number(r.t_end);
   js["sample_rate"] = json_number(r.rate);
   js["nodes"] = r.nodes;
@@ -80,6 +119,7 @@ std::string live_summary_json(const LiveResult& r) {
   js["attenuation_xrun_free_db"] = tl.clean.rows ? json_array(tl.clean.att) : Json(nullptr);
   js["total_attenuation_xrun_free_db"] = tl.clean.rows ? json_number(tl.clean.total, "%f") : Json(nullptr);
   js["tail_seconds_xrun_free"] = json_number(static_cast<double>(tl.clean.rows) * r.row_s);
+  js["tail_seconds_silent"] = json_number(static_cast<double>(tl.void_rows) * r.row_s);
   js["callback_us"] = {{"p50", json_number(tl.p50)},
                        {"p99", json_number(tl.p99)},
                        {"max", json_number(tl.max_us)},
@@ -87,6 +127,7 @@ std::string live_summary_json(const LiveResult& r) {
   js["xruns"] = r.xruns;
   js["watchdog_resets"] = r.watchdog_resets;
   js["nonfinite_outputs"] = r.nonfinite_outputs;
+  js["nonfinite_inputs"] = r.nonfinite_inputs;
   js["silent_events"] = r.silent_events;
   js["divergence_records"] = r.divergences;
   js["recoveries"] = r.recoveries;

@@ -3,7 +3,9 @@
 // the summary printed on stdout and written by --summary (JSON, the fields
 // listed in tests/json_reports.py). The attenuation is taken over the last
 // third of the ANC-on time, over every telemetry row and over the rows no
-// xrun touched (summarize_tail). Non-real-time code only.
+// xrun touched (summarize_tail); rows with silent or non-finite inputs never
+// count, and a node without an ANC-off reference has no figure (null).
+// Non-real-time code only.
 #pragma once
 
 #include <cstddef>
@@ -23,9 +25,11 @@ struct LiveResult {
   std::vector<std::vector<double>> history;  // per telemetry row: node mean e²
   std::vector<double> history_t;             // the row's time
   std::vector<std::uint64_t> history_xruns;  // the stream's xrun count at the row
-  std::vector<double> reference;             // ANC-off mean e² per node (0: unknown)
+  std::vector<char> history_void;            // a silent or non-finite block fell in the row (it never counts)
+  std::vector<double> reference;             // ANC-off mean e² per node (0: none heard)
   std::vector<float> callback_us;            // every callback's duration
   std::uint64_t xruns = 0, dropped_records = 0, nonfinite_outputs = 0, silent_events = 0, divergences = 0;
+  std::uint64_t nonfinite_inputs = 0;  // blocks whose mean e² was not finite
   std::uint32_t watchdog_resets = 0;
   std::size_t recoveries = 0;
   bool gave_up = false;                 // the supervisor left ANC off
@@ -35,6 +39,10 @@ struct LiveResult {
   std::string stop_reason;
 };
 
+/// The verdict on a run that ended without a fault: a node that ended louder
+/// than with ANC off (its last-third figure above 0 dB) fails it (exit code 1,
+/// the stop reason says which).
+void judge_live_result(LiveResult& r);
 /// The summary lines on stdout.
 void print_live_summary(const LiveResult& r);
 /// The --summary document.

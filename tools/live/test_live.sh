@@ -9,7 +9,8 @@
 #  3. any allocation or lock in the callback (the tonal run uses the rt-check
 #     build; a self-test proves the check fails on a violation);
 #  4. a NaN from the plant or the plant stopping mid-run ending anc live
-#     badly (exit status, non-finite output, no watchdog report);
+#     badly (a non-finite output, no watchdog report, or a status other
+#     than 1 with the silent inputs as the reason);
 #  5. latency not measured (it is printed for the README);
 #  6. a step far too large for the loop (mu = 0.1, 5x the default) not being
 #     caught by anc live's divergence supervisor (it must recover, lower the
@@ -113,7 +114,9 @@ sleep 6.5
 kill -KILL "$plant" 2>/dev/null; wait "$plant" 2>/dev/null
 wait "$live"; st=$?
 cat "$work/rob.err" | grep -v ' s att dB' ; cat "$work/rob.out"
-[ "$st" -eq 0 ] && echo "PASS: anc live exits cleanly (0)" || { echo "FAIL: anc live exit status $st"; fail=1; }
+# Inputs that went silent make the run not ok: status 1, the reason given.
+[ "$st" -eq 1 ] && grep -q 'inputs went silent' "$work/rob.err" && echo "PASS: anc live exits 1: the inputs went silent" ||
+  { echo "FAIL: anc live exit status $st (1 and 'inputs went silent' expected)"; fail=1; }
 check "outputs stayed finite" "r['nonfinite_outputs'] == 0" "$work/rob.json"
 check "the watchdog reported the NaN" "r['watchdog_resets'] >= 1 and r['divergence_records'] >= 1" "$work/rob.json"
 check "the lost plant was reported" "r['silent_events'] >= 1" "$work/rob.json"

@@ -8,6 +8,12 @@
 #   server-kill  jackd killed (SIGKILL, SIGTERM) under anc live and anc
 #                identify: each exits non-zero within 5 s, says so, and anc
 #                live writes its summary ("ok": false).
+#   silence      the plant starts after anc live's warm-up (no ANC-off
+#                reference: no attenuation figure, a warning), dies mid-run
+#                (silent rows do not count; not ok, non-zero), never connects
+#                (a 3-node engine against the 4-node plant: non-zero); and a
+#                run that ends louder than ANC off (sign-flipped model, no
+#                supervisor) is not ok.
 set -uo pipefail
 anc=$1 case=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -128,12 +134,76 @@ server_kill_identify() {
     pass "anc identify says the server is gone and writes no model" || failed "anc identify message or model file"
 }
 
+# live TAG CONFIG SECONDS [options]: anc live in the background, sets $live.
+live() {
+  "$anc" live --config "$2" --secondary-model "${model_file:-$work/model.txt}" --duration "$3" \
+    --summary "$work/$1.json" --telemetry "$work/$1.csv" "${@:4}" >"$work/$1.out" 2>"$work/$1.err" &
+  live=$!
+  pids+=("$live")
+}
+expect() {  # expect "what" FILE PYTHON-EXPRESSION-ON-r
+  json "$2" "$3" && pass "$1" || { failed "$1"; cat "${2%.json}.err" "${2%.json}.out" 2>/dev/null; }
+}
+
+silence() {
+  start_jack silence
+  model
+  # The plant arrives after the warm-up.
+  live late "$cfg/live.toml" 4
+  sleep 1.5
+  start_plant late
+  wait_exit "$live" 15
+  stop_plant
+  grep -q 'warning: no ANC-off reference for nodes 1 2 3 4' "$work/late.err" && pass "plant late: the warning" ||
+    { failed "plant late: no warning"; cat "$work/late.err"; }
+  expect "plant late: no attenuation figure (null)" "$work/late.json" \
+    "r['attenuation_db'] == [None] * 4 and r['total_attenuation_db'] is None and r['attenuation_xrun_free_db'] in (None, [None] * 4)"
+  # The plant dies at 2 s of a 4.5 s run: the last third is silence.
+  start_plant dies
+  sleep 1.2
+  live dies "$cfg/live.toml" 4.5
+  sleep 2
+  kill -KILL "$plant"; wait "$plant" 2>/dev/null
+  wait_exit "$live" 15
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "plant dies: anc live exit status $st" ||
+    failed "plant dies: anc live exit status $st"
+  expect "plant dies: not ok, silent rows left out, no figure from silence" "$work/dies.json" \
+    "not r['ok'] and 'silent' in r['stop_reason'] and r['silent_events'] >= 1 and r['tail_seconds_silent'] >= 1 and r['total_attenuation_db'] is None"
+  # 3 engine nodes against the 4-node plant: it never connects them.
+  sed 's/^nodes = 4/nodes = 3/' "$cfg/live.toml" >"$work/live3.toml"
+  head -1 "$work/model.txt" >"$work/model1.txt"
+  start_plant three
+  sleep 1.2
+  model_file=$work/model1.txt live three "$work/live3.toml" 2
+  wait_exit "$live" 15
+  stop_plant
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "3 nodes against 4: anc live exit status $st" ||
+    failed "3 nodes against 4: anc live exit status $st"
+  expect "3 nodes against 4: not ok, no attenuation figure" "$work/three.json" \
+    "not r['ok'] and r['total_attenuation_db'] is None"
+  # A sign-flipped model and no supervisor: the loop diverges, the room gets louder.
+  sed 's/^\[live\]/[live]\nsupervise = false/' "$cfg/live.toml" >"$work/live_nosup.toml"
+  /usr/bin/python3 -c "
+import sys
+for line in open('$work/model.txt'): print(' '.join(repr(-float(v)) for v in line.split()))" >"$work/model_neg.txt"
+  start_plant louder
+  sleep 1.2
+  model_file=$work/model_neg.txt live louder "$work/live_nosup.toml" 3.5
+  wait_exit "$live" 15
+  stop_plant
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "louder than ANC off: anc live exit status $st" ||
+    failed "louder than ANC off: anc live exit status $st"
+  expect "louder than ANC off: not ok, the reason" "$work/louder.json" "not r['ok'] and 'louder' in r['stop_reason']"
+  stop_jack
+}
+
 case $case in
   server-kill)
     server_kill_live KILL
     server_kill_live TERM -S  # synchronous mode, as tools/loopback runs it
     server_kill_identify
     ;;
+  silence) silence ;;
   *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
 esac
 [ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
