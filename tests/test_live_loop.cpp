@@ -173,10 +173,12 @@ TEST(LiveLoop, DefaultStepToleratesModelPhaseErrors) {
 }
 
 // The old default (μ = 0.05) with a 30° model error diverges (the +133 dB
-// failure of the loopback test) ...
+// failure of the loopback test; filter.output_limit = 1 now bounds the
+// loudspeaker, and with it the residual, to about +15 dB over ANC off: still
+// well beyond the supervisor's 6 dB) ...
 TEST(LiveLoop, TooLargeStepDivergesWithoutSupervisor) {
   const LoopResult r = run_loop(30.0, 0.05, 6.0, nullptr);
-  EXPECT_GT(r.final_db, 20.0);
+  EXPECT_GT(r.final_db, 10.0);
 }
 
 // ... and the supervisor recovers it: ANC off, reset, half the step, on again.
@@ -368,6 +370,18 @@ TEST(LiveSummary, LouderThanAncOffIsNotOk) {
   EXPECT_EQ(louder.exit_code, 1);
   EXPECT_NE(louder.stop_reason.find("node 2 ended louder"), std::string::npos) << louder.stop_reason;
   for (auto& row : r.history) row[1] = 0.5;
+  anc::cli::LiveResult quiet = r;
+  anc::cli::judge_live_result(quiet);
+  EXPECT_EQ(quiet.exit_code, 0);
+  // Watchdog resets before the last third (a NaN input) are fine; one in it
+  // (a model the engine cannot use) is not.
+  r.history_resets = {0, 4, 4, 4, 4, 4};
+  r.watchdog_resets = 4;
+  anc::cli::LiveResult early = r;
+  anc::cli::judge_live_result(early);
+  EXPECT_EQ(early.exit_code, 0) << early.stop_reason;
+  r.watchdog_resets = 5;
   anc::cli::judge_live_result(r);
-  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.stop_reason.find("watchdog"), std::string::npos) << r.stop_reason;
 }

@@ -367,6 +367,9 @@ class LiveSession {
     history_t_.push_back(t);
     history_xruns_.push_back(xruns_now);
     history_void_.push_back(row_void_ ? 1 : 0);
+    std::uint64_t resets = 0;
+    for (std::size_t k = 0; k < n_; ++k) resets += resets_[k];
+    history_resets_.push_back(resets);
     row_void_ = false;
     cb_max_interval_ = 0.f;
     next_csv_ += lc_.live.telemetry_interval;
@@ -468,6 +471,7 @@ class LiveSession {
     r.history_t = std::move(history_t_);
     r.history_xruns = std::move(history_xruns_);
     r.history_void = std::move(history_void_);
+    r.history_resets = std::move(history_resets_);
     r.reference = reference();
     r.callback_us = std::move(callback_us_);
     r.xruns = stream_.xruns();
@@ -505,11 +509,12 @@ class LiveSession {
   std::vector<NodeAccum> ref_, status_acc_, csv_acc_;
   std::vector<std::vector<double>> history_;  // per csv row: node means (for the final summary)
   std::vector<double> history_t_;
-  std::vector<std::uint64_t> history_xruns_;  // stream.xruns() when the row was taken
-  std::vector<char> history_void_;            // a silent or non-finite block fell in the row
-  std::vector<char> ever_sound_;              // per node: the inputs carried signal at some time
-  std::vector<double> last_sound_;            // per node: audio time of the last sounding block
-  double first_silent_ = -1.0;                // when the inputs first went silent
+  std::vector<std::uint64_t> history_xruns_;   // stream.xruns() when the row was taken
+  std::vector<char> history_void_;             // a silent or non-finite block fell in the row
+  std::vector<std::uint64_t> history_resets_;  // watchdog resets of all nodes so far, at the row
+  std::vector<char> ever_sound_;               // per node: the inputs carried signal at some time
+  std::vector<double> last_sound_;             // per node: audio time of the last sounding block
+  double first_silent_ = -1.0;                 // when the inputs first went silent
   std::vector<float> weight_norm_;
   std::vector<std::uint32_t> resets_;
   float cb_max_interval_ = 0.f;

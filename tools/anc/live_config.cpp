@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "live_config.hpp"
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "anc/io/taps_file.hpp"
@@ -17,6 +19,19 @@ std::string resolve(const std::string& file, const std::filesystem::path& base) 
 }
 
 }  // namespace
+
+void check_float_taps(const std::vector<std::vector<double>>& rows, const std::string& file, const std::string& what) {
+  constexpr double kFloatMax = static_cast<double>(std::numeric_limits<float>::max());
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    for (std::size_t i = 0; i < rows[r].size(); ++i) {
+      const double v = rows[r][i];
+      if (std::abs(v) <= kFloatMax) continue;
+      std::ostringstream m;
+      m << file << ": " << what << ", row " << r + 1 << " tap " << i + 1 << " = " << v
+        << " is beyond the range of a 32-bit float (the live kernel is f32; scale it)";
+      throw io::ConfigError(m.str());
+    }
+}
 
 LiveConfig load_live_config(const std::string& path, const std::string& model_override) {
   toml::table root = io::parse_toml_file(path);
@@ -93,10 +108,11 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   if (model_file.empty() && !lc.live.secondary_model_file.empty())
     model_file = resolve(lc.live.secondary_model_file, base);
   if (!model_file.empty()) c.secondary_model = io::read_taps_file(model_file);
+  const std::string model_name = model_file.empty() ? path : model_file;
   if (!c.secondary_model.empty() && c.secondary_model.size() != 1 && c.secondary_model.size() != c.nodes)
-    throw io::ConfigError((model_file.empty() ? path : model_file) + ": the secondary-path model has " +
-                          std::to_string(c.secondary_model.size()) +
+    throw io::ConfigError(model_name + ": the secondary-path model has " + std::to_string(c.secondary_model.size()) +
                           " rows; expected 1 or network.nodes = " + std::to_string(c.nodes));
+  check_float_taps(c.secondary_model, model_name, "the secondary-path model");
   return lc;
 }
 

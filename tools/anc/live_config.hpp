@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "anc/io/config.hpp"
 #include "live_supervisor.hpp"
@@ -43,6 +44,11 @@ struct LiveConfig {
   IdentifySettings identify;
   double sample_rate = 0.0;  // [audio] sample_rate, 0 = the device's default
 };
+
+/// Throws io::ConfigError naming `file`, the row and the tap when a tap of
+/// `rows` is not finite as a 32-bit float (1e308 is a double, not a float):
+/// the live engine and the plant's room run in float.
+void check_float_taps(const std::vector<std::vector<double>>& rows, const std::string& file, const std::string& what);
 
 /// `model_override`: --secondary-model (wins over the configuration). The
 /// model is optional here; `anc live` checks that it has one.

@@ -34,6 +34,11 @@ LiveTotals totals(const LiveResult& r) {
   return tl;
 }
 
+/// A node's last third this far above its ANC-off level is louder than ANC
+/// off (an ANC with no effect reads 0 dB give or take the measurement's
+/// noise).
+constexpr double kLouderDb = 1.0;
+
 /// " -12.3" or " n/a" (no figure).
 std::string db_text(double v) {
   if (!std::isfinite(v)) return " n/a";
@@ -48,11 +53,21 @@ void judge_live_result(LiveResult& r) {
   if (r.exit_code) return;
   const LiveTotals tl = totals(r);
   for (std::size_t k = 0; k < r.nodes; ++k) {
-    if (!(tl.all.att[k] > 0.0)) continue;
+    if (!(tl.all.att[k] > kLouderDb)) continue;
     char buf[160];
     std::snprintf(buf, sizeof buf, "node %zu ended louder than with ANC off (%+.1f dB over the last third)", k + 1,
                   tl.all.att[k]);
     r.stop_reason = buf;
+    r.exit_code = 1;
+    return;
+  }
+  std::uint64_t before_tail = 0;
+  for (std::size_t i = 0; i < r.history_t.size() && i < r.history_resets.size(); ++i)
+    if (r.history_t[i] < tl.tail_from) before_tail = r.history_resets[i];
+  if (r.watchdog_resets > before_tail) {
+    r.stop_reason = "the engine's watchdog still reset nodes at the end (" +
+                    std::to_string(r.watchdog_resets - before_tail) +
+                    " resets in the last third): the loop diverges, or the model or the inputs are unusable";
     r.exit_code = 1;
     return;
   }

@@ -17,17 +17,18 @@ namespace anc::cli {
 
 struct LiveResult {
   std::size_t nodes = 0;
-  double rate = 0.0;                         // Hz
-  std::uint64_t period = 0;                  // frames of the last callback
-  double t_end = 0.0;                        // audio seconds at the end
-  double on_at = 0.0;                        // audio seconds when ANC went on (after the warm-up)
-  double row_s = 0.0;                        // seconds per telemetry row
-  std::vector<std::vector<double>> history;  // per telemetry row: node mean e²
-  std::vector<double> history_t;             // the row's time
-  std::vector<std::uint64_t> history_xruns;  // the stream's xrun count at the row
-  std::vector<char> history_void;            // a silent or non-finite block fell in the row (it never counts)
-  std::vector<double> reference;             // ANC-off mean e² per node (0: none heard)
-  std::vector<float> callback_us;            // every callback's duration
+  double rate = 0.0;                          // Hz
+  std::uint64_t period = 0;                   // frames of the last callback
+  double t_end = 0.0;                         // audio seconds at the end
+  double on_at = 0.0;                         // audio seconds when ANC went on (after the warm-up)
+  double row_s = 0.0;                         // seconds per telemetry row
+  std::vector<std::vector<double>> history;   // per telemetry row: node mean e²
+  std::vector<double> history_t;              // the row's time
+  std::vector<std::uint64_t> history_xruns;   // the stream's xrun count at the row
+  std::vector<char> history_void;             // a silent or non-finite block fell in the row (it never counts)
+  std::vector<std::uint64_t> history_resets;  // the engine's watchdog resets (all nodes) so far, at the row
+  std::vector<double> reference;              // ANC-off mean e² per node (0: none heard)
+  std::vector<float> callback_us;             // every callback's duration
   std::uint64_t xruns = 0, dropped_records = 0, nonfinite_outputs = 0, silent_events = 0, divergences = 0;
   std::uint64_t nonfinite_inputs = 0;  // blocks whose mean e² was not finite
   std::uint32_t watchdog_resets = 0;
@@ -40,8 +41,10 @@ struct LiveResult {
 };
 
 /// The verdict on a run that ended without a fault: a node that ended louder
-/// than with ANC off (its last-third figure above 0 dB) fails it (exit code 1,
-/// the stop reason says which).
+/// than with ANC off (its last-third figure above +1 dB), or an engine
+/// watchdog that still reset nodes in the last third (a model or inputs the
+/// engine cannot use: non-finite filtered reference or weights), fails it
+/// (exit code 1, the stop reason says why).
 void judge_live_result(LiveResult& r);
 /// The summary lines on stdout.
 void print_live_summary(const LiveResult& r);

@@ -29,6 +29,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace anc::cli {
@@ -81,9 +82,15 @@ class LiveSupervisor {
     open_window(t + s_.window_seconds);
   }
 
-  /// One telemetry block of node k (mean e² over the block).
+  /// One telemetry block of node k (mean e² over the block). A non-finite
+  /// one is a fault: the window counts as diverged.
   void add(std::size_t k, double power) {
-    if (state_ != State::running || k >= sum_.size() || !std::isfinite(power) || now_ < window_start_) return;
+    if (state_ != State::running || k >= sum_.size() || now_ < window_start_) return;
+    if (!std::isfinite(power)) {
+      sum_[k] = std::numeric_limits<double>::infinity();
+      ++count_[k];
+      return;
+    }
     if (!(ref_[k] > 0.0) && power == 0.0) return;  // no reference yet: silence does not make one
     sum_[k] += power;
     ++count_[k];
@@ -114,6 +121,11 @@ class LiveSupervisor {
     for (std::size_t k = 0; k < sum_.size(); ++k) {
       if (!count_[k]) continue;
       const double mean = sum_[k] / static_cast<double>(count_[k]);
+      if (std::isinf(mean)) {  // a non-finite residual
+        diverged_node_ = static_cast<int>(k);
+        excess_db_ = mean;
+        break;
+      }
       if (!(ref_[k] > 0.0)) {  // the warm-up heard nothing: the first window with signal is the reference
         if (mean > 0.0) ref_[k] = mean;
         continue;
@@ -147,7 +159,7 @@ class LiveSupervisor {
   double mu_fast() const { return mu1_; }
   double mu_slow() const { return mu2_; }
   int diverged_node() const { return diverged_node_; }  // of the last stop_and_reset
-  double excess_db() const { return excess_db_; }       // its residual over the ANC-off level
+  double excess_db() const { return excess_db_; }       // its residual over the ANC-off level (inf: not finite)
 
  private:
   void open_window(double t) {

@@ -36,6 +36,7 @@
 #include "commands.hpp"
 #include "json_report.hpp"
 #include "live_common.hpp"
+#include "live_config.hpp"
 
 namespace anc::cli {
 namespace {
@@ -102,6 +103,8 @@ PlantConfig load_plant_config(const std::string& path) {
   r.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
   r.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
   t.reject_unknown();
+  check_float_taps(r.primary, path, "paths.primary");  // the room's signals are floats
+  check_float_taps(r.secondary, path, "paths.secondary");
   for (const auto* rows : {&r.primary, &r.secondary})
     if (!rows->empty() && rows->size() != 1 && rows->size() != r.nodes)
       throw io::ConfigError(path + ": paths." + (rows == &r.primary ? "primary" : "secondary") +

@@ -14,6 +14,10 @@
 #                (a 3-node engine against the 4-node plant: non-zero); and a
 #                run that ends louder than ANC off (sign-flipped model, no
 #                supervisor) is not ok.
+#   nonfinite    a model tap of 1e308 (a double, no float) is refused at
+#                start; a model of 1e30 (the watchdog keeps resetting) and a
+#                plant secondary path of 1e30 (non-finite error powers) end
+#                not ok, with JSON and CSV that parse (no inf, no NaN).
 set -uo pipefail
 anc=$1 case=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -197,6 +201,52 @@ for line in open('$work/model.txt'): print(' '.join(repr(-float(v)) for v in lin
   stop_jack
 }
 
+nonfinite() {
+  start_jack nonfinite
+  model
+  # 1e308 is finite as a double, not as a float: refused before any audio.
+  /usr/bin/python3 -c "
+rows = [l.split() for l in open('$work/model.txt')]
+rows[1][70] = '1e308'
+print('\n'.join(' '.join(r) for r in rows))" >"$work/model_e308.txt"
+  model_file=$work/model_e308.txt live e308 "$cfg/live.toml" 2
+  wait_exit "$live" 10
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && grep -q 'model_e308.txt: .*row 2 tap 71 = 1e+308 is beyond the range of a 32-bit float' "$work/e308.err" &&
+    pass "a model tap of 1e308 is refused, naming the file, row and tap" ||
+    { failed "model tap 1e308: status $st"; cat "$work/e308.err"; }
+  # A model of 1e30 with plain LMS: finite as a float, but the weights are not.
+  sed 's/^normalized = true/normalized = false/' "$cfg/live.toml" >"$work/live_lms.toml"
+  /usr/bin/python3 -c "
+for l in open('$work/model.txt'): print(' '.join('1e30' if float(v) else '0' for v in l.split()))" >"$work/model_e30.txt"
+  start_plant e30
+  sleep 1.2
+  model_file=$work/model_e30.txt live e30 "$work/live_lms.toml" 3
+  wait_exit "$live" 15
+  stop_plant
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "a model of 1e30: exit status $st" || failed "a model of 1e30: exit status $st"
+  expect "a model of 1e30: not ok, the watchdog named" "$work/e30.json" "not r['ok'] and 'watchdog' in r['stop_reason']"
+  # The plant's secondary path of 1e30: error powers beyond a float.
+  sed 's/^secondary_delay = 4/secondary_delay = 4\nsecondary = [1e30]/' "$cfg/plant_tonal.toml" >"$work/plant_e30.toml"
+  start_plant s30 "$work/plant_e30.toml"
+  sleep 1.2
+  live s30 "$cfg/live.toml" 4
+  wait_exit "$live" 15
+  stop_plant
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "plant path 1e30: exit status $st" || failed "plant path 1e30: exit status $st"
+  expect "plant path 1e30: not ok, the non-finite inputs counted" "$work/s30.json" \
+    "not r['ok'] and r['nonfinite_inputs'] > 0"
+  local f
+  for f in e30 s30; do
+    /usr/bin/python3 "$here/tests/json_reports.py" live "$work/$f.json" >/dev/null &&
+      pass "$f: live.json parses strictly (no inf, no NaN)" || failed "$f: live.json"
+    /usr/bin/python3 "$here/tests/json_reports.py" plant "$work/${f}_plant.json" >/dev/null &&
+      pass "$f: plant.json parses strictly" || failed "$f: plant.json"
+    ! grep -qiE 'inf|nan' "$work/$f.csv" && [ -s "$work/$f.csv" ] && pass "$f: live.csv without inf or NaN" ||
+      failed "$f: live.csv has inf/NaN or is empty"
+  done
+  stop_jack
+}
+
 case $case in
   server-kill)
     server_kill_live KILL
@@ -204,6 +254,7 @@ case $case in
     server_kill_identify
     ;;
   silence) silence ;;
+  nonfinite) nonfinite ;;
   *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
 esac
 [ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
