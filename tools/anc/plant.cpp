@@ -152,6 +152,17 @@ bool wire_engine(audio::JackClient& jc, const std::string& engine, std::size_t n
   // PortAudio's JACK ports are numbered from 0.
   const auto in_name = [&](std::size_t j) { return engine + ":in_" + std::to_string(j); };
   const auto out_name = [&](std::size_t j) { return engine + ":out_" + std::to_string(j); };
+  // The engine's node count from its ports (2N inputs, N outputs) must be
+  // the plant's: with any other, x_k, e_k and y_k would land on other nodes'
+  // channels.
+  const std::size_t ins = jc.find_ports("^" + engine + ":in_[0-9]+$", true).size();
+  const std::size_t outs = jc.find_ports("^" + engine + ":out_[0-9]+$", false).size();
+  if (ins != 2 * n || outs != n) {
+    problem = "client " + engine + " has " + std::to_string(ins) + " inputs and " + std::to_string(outs) +
+              " outputs; the plant's " + std::to_string(n) + " nodes (plant.nodes) need " + std::to_string(2 * n) +
+              " and " + std::to_string(n) + ": not connected (the engine's network.nodes must equal plant.nodes)";
+    return false;
+  }
   for (std::size_t j = 0; j < 2 * n; ++j)
     if (!jc.port_exists(in_name(j))) {
       problem = "client " + engine + " has no port in_" + std::to_string(j) + " (" + std::to_string(2 * n) +
@@ -301,7 +312,10 @@ class PlantLoop {
     }
     if (found != connected_) {
       if (!found.empty())
-        std::fprintf(stderr, "anc plant: connected to %s at %.2f s\n", found.c_str(), t);
+        std::fprintf(stderr,
+                     "anc plant: connected to %s at %.2f s (%zu nodes: x_k -> in_k-1, e_k -> in_%zu+k-1, out_k-1 -> "
+                     "y_k)\n",
+                     found.c_str(), t, n_, n_);
       else
         std::fprintf(stderr, "anc plant: %s left at %.2f s\n", connected_.c_str(), t);
       connected_ = found;

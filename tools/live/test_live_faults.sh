@@ -14,6 +14,9 @@
 #                (a 3-node engine against the 4-node plant: non-zero); and a
 #                run that ends louder than ANC off (sign-flipped model, no
 #                supervisor) is not ok.
+#   nodes        a 5-node engine against the 4-node plant on a server with
+#                ports for 5: the plant refuses it, naming both counts, and
+#                anc live's inputs stay silent (not ok).
 #   nonfinite    a model tap of 1e308 (a double, no float) is refused at
 #                start; a model of 1e30 (the watchdog keeps resetting) and a
 #                plant secondary path of 1e30 (non-finite error powers) end
@@ -58,7 +61,7 @@ start_jack() {
   shift 2 2>/dev/null || shift $#
   export JACK_DEFAULT_SERVER="anc_fault_${name}_$$"
   servers+=("$JACK_DEFAULT_SERVER")
-  jackd -n "$JACK_DEFAULT_SERVER" --no-realtime "$@" -d dummy -r 16000 -p "$period" -C 8 -P 4 \
+  jackd -n "$JACK_DEFAULT_SERVER" --no-realtime "$@" -d dummy -r 16000 -p "$period" ${ports:--C 8 -P 4} \
     >"$work/jackd_$name.log" 2>&1 </dev/null &
   jack=$!
   jacks+=("$jack")
@@ -201,6 +204,26 @@ for line in open('$work/model.txt'): print(' '.join(repr(-float(v)) for v in lin
   stop_jack
 }
 
+nodes() {
+  ports="-C 10 -P 5" start_jack nodes
+  model
+  sed 's/^nodes = 4/nodes = 5/' "$cfg/live.toml" >"$work/live5.toml"
+  head -1 "$work/model.txt" >"$work/model1.txt"
+  start_plant five
+  sleep 1.2
+  model_file=$work/model1.txt live five "$work/live5.toml" 3
+  wait_exit "$live" 15
+  stop_plant
+  grep -q "client anc_live has 10 inputs and 5 outputs; the plant's 4 nodes (plant.nodes) need 8 and 4: not connected" \
+    "$work/five_plant.err" && pass "5 nodes against 4: the plant refuses, naming both counts" ||
+    { failed "5 nodes against 4: the plant connected"; cat "$work/five_plant.err"; }
+  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "5 nodes against 4: anc live exit status $st" ||
+    failed "5 nodes against 4: anc live exit status $st"
+  expect "5 nodes against 4: not ok, no attenuation figure" "$work/five.json" \
+    "not r['ok'] and r['total_attenuation_db'] is None"
+  stop_jack
+}
+
 nonfinite() {
   start_jack nonfinite
   model
@@ -255,6 +278,7 @@ case $case in
     ;;
   silence) silence ;;
   nonfinite) nonfinite ;;
+  nodes) nodes ;;
   *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
 esac
 [ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
