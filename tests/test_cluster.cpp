@@ -8,6 +8,12 @@
 //   combine_every 16 (20 000 frames) and 1 (4 000 frames: a round trip per
 //   frame), f64 within 1e-12 relative RMS and f32 within 1e-6 (the kernel
 //   filter.layout = "reference", the single-process path the nodes equal);
+// - the same for Q15 (filter.kernel = "q15", EngineQ15), bit-identical;
+// - E1 (DMLMS estimation, filter.mode = "estimation": N = 20, geometric
+//   radius 0.3, M1 = 5, M2 = 4, Δ = 2, d_k = x_kᵀw° + u_kᵀh° + v_k at SNR
+//   U[10, 30] dB) through the cluster equals anc process within 1e-12, and
+//   its --weights file gives an MSD against [w°; h°] far below the start
+//   (the weights are the converged ones);
 // - every node received estimates (the exchange happened: with
 //   combination = none the residual differs by far more than the bound);
 // - a mismatched configuration between nodes is refused at start-up;
@@ -25,7 +31,8 @@
 //   nodes run unpaced, so which estimates arrive in time is not fixed);
 // - kill -9 of one node process mid-run: the cluster completes with status
 //   4 naming it, the others' outputs are complete and finite, and its
-//   neighbours, which had received its estimates, report it lost.
+//   neighbours, which had received its estimates, report it lost; its own
+//   channel is all zeros (it never finished its file), as the JSON says.
 //
 // Ports: a block of 12 per case from 20000 + 96·(pid mod 128), below the
 // ephemeral range, so that parallel runs do not collide. Labelled `timing`
@@ -48,6 +55,7 @@
 #include <cstring>
 #include <thread>
 
+#include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
 #include "anc/net/wire.hpp"
 #include "anc_cli.hpp"
@@ -185,6 +193,138 @@ TEST(Cluster, LockstepEqualsOneProcessE3F32) {
       run_anc({"process", "--config", dir / "none.toml", dir / "in.wav", dir / "none.wav", "--quiet"}, dir);
   ASSERT_EQ(p.status, 0) << p.err;
   EXPECT_GT(relative_rms(read_audio(dir / "none.wav"), single), 1e-3);
+}
+
+TEST(Cluster, LockstepEqualsOneProcessE3Q15BitIdentical) {
+  const Audio single = expect_lockstep_equal("q15", 16, 20000, 2, 0.0);
+  if (single.samples.empty()) return;
+  double e2 = 0.0;
+  for (const double v : single.samples) e2 += v * v;
+  EXPECT_GT(e2, 0.0);
+}
+
+namespace {
+
+/// The E1 recording: x_1..x_20 (white, σ²_k ~ U[0.1, 0.4]), then
+/// d_k = z_k + v_k with z_k(n) = Σ_j w°_j x_k(n−j) + Σ_i h°_i u_k(m − i),
+/// u_k the default decimator's output of x_k (δ = 0), v_k white at
+/// SNR_k ~ U[10, 30] dB; [w°; h°] Gaussian, unit norm.
+struct E1Case {
+  std::vector<double> planar;  // 40 channels
+  std::vector<double> w, h;
+};
+
+constexpr std::size_t kE1Nodes = 20, kE1M1 = 5, kE1M2 = 4, kE1Dec = 2;
+
+std::string e1_config(const std::string& kernel, int port, const std::string& transport_extra = "") {
+  std::ostringstream c;
+  c << "[audio]\nblock_size = 64\n[rates]\ndecimation = 2\n"
+    << "[network]\nnodes = 20\ntopology = \"geometric\"\nradius = 0.3\nseed = 1\ncombination = \"metropolis\"\n"
+    << "[filter]\nmode = \"estimation\"\nkernel = \"" << kernel
+    << "\"\nlayout = \"reference\"\nfast_taps = 5\nslow_taps = 4\nmu_fast = 0.1\nmu_slow = 0.1\n"
+    << "[paths]\n[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 2000\n"
+    << transport_extra;
+  return c.str();
+}
+
+E1Case e1_case(std::size_t frames) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> var(0.1, 0.4), snr(10.0, 30.0);
+  E1Case c;
+  std::vector<double> theta(kE1M1 + kE1M2);
+  double norm = 0.0;
+  for (double& v : theta) {
+    v = g(rng);
+    norm += v * v;
+  }
+  for (double& v : theta) v /= std::sqrt(norm);
+  c.w.assign(theta.begin(), theta.begin() + kE1M1);
+  c.h.assign(theta.begin() + kE1M1, theta.end());
+  anc::EngineConfig ec;
+  ec.decimation = kE1Dec;
+  const std::vector<double> b = anc::decimator_taps_for(ec);
+  c.planar.assign(2 * kE1Nodes * frames, 0.0);
+  for (std::size_t k = 0; k < kE1Nodes; ++k) {
+    const double sd = std::sqrt(var(rng));
+    double* x = c.planar.data() + k * frames;
+    double* d = c.planar.data() + (kE1Nodes + k) * frames;
+    for (std::size_t t = 0; t < frames; ++t) x[t] = sd * g(rng);
+    auto at = [&](std::ptrdiff_t i) { return i >= 0 ? x[i] : 0.0; };
+    std::vector<double> z(frames);
+    double pz = 0.0;
+    for (std::size_t t = 0; t < frames; ++t) {
+      const auto n = static_cast<std::ptrdiff_t>(t);
+      const std::ptrdiff_t m0 = n - n % static_cast<std::ptrdiff_t>(kE1Dec);  // Δm(n), δ = 0
+      double v = 0.0;
+      for (std::size_t j = 0; j < kE1M1; ++j) v += c.w[j] * at(n - static_cast<std::ptrdiff_t>(j));
+      for (std::size_t i = 0; i < kE1M2; ++i) {
+        double u = 0.0;
+        for (std::size_t l = 0; l < b.size(); ++l) u += b[l] * at(m0 - static_cast<std::ptrdiff_t>(kE1Dec * i + l));
+        v += c.h[i] * u;
+      }
+      z[t] = v;
+      pz += v * v;
+    }
+    const double sv = std::sqrt(pz / static_cast<double>(frames) / std::pow(10.0, snr(rng) / 10.0));
+    for (std::size_t t = 0; t < frames; ++t) d[t] = z[t] + sv * g(rng);
+  }
+  return c;
+}
+
+/// (1/N) Σ_k ‖w° − w_k‖² + ‖h° − h_k‖² from the last row of every node in
+/// a --weights file.
+double msd_of(const std::string& csv, const E1Case& c) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);  // header
+  std::vector<double> last(kE1Nodes, -1.0);
+  while (std::getline(in, line)) {
+    std::vector<double> f;
+    std::istringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) f.push_back(std::stod(cell));
+    if (f.size() != 3 + kE1M1 + kE1M2) return -1.0;
+    double e = 0.0;
+    for (std::size_t j = 0; j < kE1M1; ++j) e += (f[3 + j] - c.w[j]) * (f[3 + j] - c.w[j]);
+    for (std::size_t i = 0; i < kE1M2; ++i) e += (f[3 + kE1M1 + i] - c.h[i]) * (f[3 + kE1M1 + i] - c.h[i]);
+    last[static_cast<std::size_t>(f[0])] = e;
+  }
+  double sum = 0.0;
+  for (const double v : last) {
+    if (v < 0.0) return -1.0;  // a node without a row
+    sum += v;
+  }
+  return sum / kE1Nodes;
+}
+
+}  // namespace
+
+TEST(Cluster, LockstepEqualsOneProcessE1Estimation) {
+  const std::size_t frames = 2000;
+  ScratchDir dir;
+  const E1Case e1 = e1_case(frames);
+  write_text(dir / "c.toml", e1_config("f64", base_port(0)));  // 20 nodes: cases 0 and 1
+  write_wav(dir / "in.wav", 2 * kE1Nodes, 16000, SF_FORMAT_DOUBLE, e1.planar);
+  const RunResult p =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
+  ASSERT_EQ(p.status, 0) << p.err;
+  const RunResult c = run_anc({"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json",
+                               dir / "s.json", "--weights", dir / "w.csv", "--quiet"},
+                              dir);
+  ASSERT_EQ(c.status, 0) << c.err << c.out;
+  const Audio single = read_audio(dir / "single.wav"), cluster = read_audio(dir / "cluster.wav");
+  ASSERT_EQ(cluster.channels, static_cast<int>(kE1Nodes));
+  const double r = relative_rms(cluster, single);
+  std::printf("E1 estimation f64: relative RMS %.3g\n", r);
+  EXPECT_LE(r, 1e-12);
+  expect_received(read_text(dir / "s.json"));
+  // The weights file: the MSD at the end is far below the start (1: the
+  // weights start at zero and [w°; h°] has unit norm).
+  const double msd = msd_of(read_text(dir / "w.csv"), e1);
+  std::printf("E1 estimation f64: MSD at the end %.2f dB\n", 10.0 * std::log10(msd));
+  ASSERT_GT(msd, 0.0);
+  EXPECT_LT(10.0 * std::log10(msd), -15.0);
 }
 
 TEST(Cluster, NodesWithDifferentConfigurationsRefuseToStart) {
@@ -452,6 +592,8 @@ TEST(Cluster, AKilledNodeIsLostAndTheOthersComplete) {
   }
   const std::string j = read_text(json);
   EXPECT_NE(j.find("\"nodes_lost\""), std::string::npos);
+  EXPECT_NE(j.find("\"output\": \"all zeros\""), std::string::npos) << j;  // said, and so:
+  for (std::size_t t = 0; t < 20000; ++t) ASSERT_EQ(cl.at(t, 3), 0.0);
   // Its neighbours received from it before the kill, and lost it.
   std::size_t links = 0;
   for (std::size_t q = j.find("\"neighbour\": 3,"); q != std::string::npos; q = j.find("\"neighbour\": 3,", q + 1)) {

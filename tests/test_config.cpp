@@ -193,6 +193,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadValue{NET SEC "[transport]\nfault_exit_at_step = -2\n", "transport.fault_exit_at_step must be >= -1"},
         BadValue{NET SEC "[transport]\nbogus = 1\n", "transport.bogus"},
         BadValue{NET, "paths.secondary (or paths.secondary_file) is required"},
+        BadValue{NET SEC "[filter]\nmode = \"identify\"\n", "filter.mode must be anc or estimation"},
         BadValue{NET "[paths]\nsecondary = [[1.0], [2.0]]\n", "paths.secondary must have 1 row or one per node"},
         BadValue{NET "[paths]\nsecondary = []\n", "paths.secondary must be a non-empty array"},
         BadValue{NET SEC "secondary_file = \"s.txt\"\n", "paths.secondary and paths.secondary_file are both given"},
@@ -261,6 +262,12 @@ TEST(Config, OutputLimitDefaultsToFullScale) {
   EXPECT_EQ(parse_config(kMinimal, "c.toml").engine.watchdog_output_limit, 1.0);
   const auto rc = parse_config(std::string(kMinimal) + "[filter]\noutput_limit = 0.25\n", "c.toml");
   EXPECT_EQ(rc.engine.watchdog_output_limit, 0.25);
+}
+
+TEST(Config, EstimationModeNeedsNoSecondaryPath) {
+  const auto rc = parse_config("[network]\nnodes = 3\n[filter]\nmode = \"estimation\"\n", "c.toml");
+  EXPECT_EQ(rc.engine.mode, anc::Mode::estimation);
+  EXPECT_TRUE(rc.engine.secondary.empty());
 }
 
 TEST(Config, MuZeroIsAccepted) {

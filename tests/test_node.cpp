@@ -13,7 +13,11 @@
 // - latest: a neighbour whose estimates always arrive one step late is,
 //   with max_staleness 0, never used (the same as dropping the link from
 //   step 0), and with max_staleness 1 is used every step;
-// - a block spanning several combine steps is split at them.
+// - a block spanning several combine steps is split at them;
+// - Q15 (NodeEngine<int16_t> on EngineQ15): lockstep equals the
+//   single-process EngineQ15 bit for bit (DMLMS and FxDMLMS, combine_every
+//   1 and 3, slow rate), and a node that hears no neighbour has them all
+//   reassigned to c_kk = 2^15 exactly: it equals a one-node EngineQ15.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -23,6 +27,7 @@
 #include <vector>
 
 #include "anc/dsp/random.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/engine/network.hpp"
 #include "anc/engine/node.hpp"
 #include "engine_harness.hpp"
@@ -191,6 +196,62 @@ void lockstep_equals_single_process(const NetCase& s, std::size_t block) {
   }
 }
 
+/// The Q15 case: secondary paths within [−1, 1), signals at about −14 dBFS.
+EngineConfig network_config_q15(const NetCase& s) {
+  EngineConfig c = network_config(s);
+  for (auto& row : c.secondary)
+    for (double& v : row) v *= 0.5;
+  c.reference = false;
+  return c;
+}
+
+Signals<std::int16_t> signals_q15(const NetCase& s) {
+  Rng rng(5, 2);
+  Signals<std::int16_t> sig;
+  auto q = [](const std::vector<double>& v) {
+    std::vector<std::int16_t> out(v.size());
+    for (std::size_t i = 0; i < v.size(); ++i)
+      out[i] = static_cast<std::int16_t>(std::lround(std::clamp(v[i], -1.0, 0.99) * 32767.0));
+    return out;
+  };
+  sig.x = q(test::gaussian_signal(rng, s.nodes * s.frames, 0.2));
+  sig.d = q(test::gaussian_signal(rng, s.nodes * s.frames, 0.14));
+  return sig;
+}
+
+/// EngineQ15 over planar Q15 signals in blocks of 37 frames.
+std::vector<std::int16_t> single_process_q15(const EngineConfig& c, const Signals<std::int16_t>& sig,
+                                             std::size_t frames) {
+  EngineQ15 engine(c);
+  const std::size_t n = c.nodes;
+  std::vector<std::int16_t> e(n * frames);
+  for (std::size_t t = 0; t < frames; t += 37) {
+    BlockIoQ15 io;
+    io.frames = std::min<std::size_t>(37, frames - t);
+    io.x = {sig.x.data() + t, frames};
+    io.d = {sig.d.data() + t, frames};
+    io.e = {e.data() + t, frames};
+    engine.process(io);
+  }
+  return e;
+}
+
+void lockstep_equals_single_process_q15(const NetCase& s) {
+  const EngineConfig c = network_config_q15(s);
+  const Signals<std::int16_t> sig = signals_q15(s);
+  Cluster<std::int16_t> cluster(c, SyncMode::lockstep, 0);
+  cluster.run(sig, s.frames, 64);
+  const std::vector<std::int16_t> ref = single_process_q15(c, sig, s.frames);
+  expect_same(cluster.e, ref, s.nodes, s.frames);
+  std::size_t nonzero = 0;
+  for (const std::int16_t v : ref) nonzero += v != 0;
+  EXPECT_GT(nonzero, ref.size() / 2);  // the residual is not trivially zero
+  for (auto& node : cluster.nodes) {
+    EXPECT_EQ(node->stats().missing, 0u);
+    EXPECT_GT(node->stats().used, 0u);
+  }
+}
+
 }  // namespace
 
 TEST(NodeEngine, LockstepEqualsSingleProcessF64) {
@@ -336,4 +397,66 @@ TEST(NodeEngine, LatestSplitsBlocksAtCombineSteps) {
   std::size_t differ = 0;
   for (std::size_t i = 0; i < s.frames; ++i) differ += e0[i] != ref[i];
   EXPECT_EQ(differ, 0u);
+}
+
+TEST(NodeEngine, LockstepEqualsSingleProcessQ15) {
+  for (std::size_t every : {1, 3}) {
+    NetCase s;
+    s.combine_every = every;
+    lockstep_equals_single_process_q15(s);
+  }
+  NetCase est;
+  est.mode = Mode::estimation;
+  lockstep_equals_single_process_q15(est);
+  NetCase slow;
+  slow.update = Update::slow_rate;
+  slow.phase = 1;
+  slow.combine_every = 2;
+  lockstep_equals_single_process_q15(slow);
+  // Without the exchange (each node alone) the residuals differ: the test
+  // above sees the combine.
+  NetCase s;
+  const EngineConfig c = network_config_q15(s);
+  const Signals<std::int16_t> sig = signals_q15(s);
+  EngineConfig alone = c;
+  alone.combination = {};
+  const std::vector<std::int16_t> a = single_process_q15(alone, sig, s.frames);
+  const std::vector<std::int16_t> b = single_process_q15(c, sig, s.frames);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
+  EXPECT_GT(differ, 0u);
+}
+
+TEST(NodeEngine, Q15NodeThatHearsNobodyKeepsItsWholeWeight) {
+  // Every in-neighbour missing at every step: their Q15 weights move to c_kk
+  // (integers, the column stays at exactly 2^15), so c_kk = 2^15 = 1.0 and
+  // node 0 equals a one-node EngineQ15 on its own channels.
+  NetCase s;
+  s.frames = 600;
+  const EngineConfig c = network_config_q15(s);
+  const Signals<std::int16_t> sig = signals_q15(s);
+  NodeConfig nc;
+  nc.network = c;
+  nc.sync = SyncMode::latest;
+  NodeEngine<std::int16_t> node(nc);
+  ASSERT_FALSE(node.in_neighbours().empty());
+  std::vector<std::int16_t> e0(s.frames);
+  for (std::size_t t = 0; t < s.frames; t += 64) {
+    BlockIoQ15 io;
+    io.frames = std::min<std::size_t>(64, s.frames - t);
+    io.x = {sig.x.data() + t, s.frames};
+    io.d = {sig.d.data() + t, s.frames};
+    io.e = {e0.data() + t, s.frames};
+    node.process(io);
+  }
+  EngineQ15 one(node_engine_config(c, 0));
+  std::vector<std::int16_t> ref(s.frames);
+  BlockIoQ15 io;
+  io.frames = s.frames;
+  io.x = {sig.x.data(), s.frames};
+  io.d = {sig.d.data(), s.frames};
+  io.e = {ref.data(), s.frames};
+  one.process(io);
+  EXPECT_EQ(e0, ref);
+  EXPECT_GT(node.stats().missing, 0u);
 }

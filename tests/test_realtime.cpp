@@ -5,8 +5,8 @@
 // modes and both optimized layouts (nodes in lanes, taps in lanes), with
 // control messages, a node reset and telemetry flowing; and the networked
 // node's block path (NodeEngine::process with its exchange in use, both
-// synchronisation modes, blocks that span several combine steps); and the
-// coupled plant's four controllers.
+// synchronisation modes, blocks that span several combine steps; f32,
+// f64 and Q15); and the coupled plant's four controllers.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -288,4 +288,6 @@ TEST(Realtime, NodeProcessNeverAllocates) {
   EXPECT_EQ(allocations_during_node_process<float>(SyncMode::lockstep, 64), 0);
   EXPECT_EQ(allocations_during_node_process<double>(SyncMode::lockstep, 64), 0);
   EXPECT_EQ(allocations_during_node_process<float>(SyncMode::latest, 64), 0);
+  EXPECT_EQ(allocations_during_node_process<std::int16_t>(SyncMode::lockstep, 64), 0);  // Q15 (EngineQ15)
+  EXPECT_EQ(allocations_during_node_process<std::int16_t>(SyncMode::latest, 64), 0);
 }

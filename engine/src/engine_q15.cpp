@@ -398,6 +398,22 @@ void EngineQ15::reset() noexcept {
   st.blocks = 0;
 }
 
+std::size_t EngineQ15::frames_to_combine() const noexcept {
+  const State& st = *s_;
+  if (st.frozen || st.bypass) return SIZE_MAX;
+  if (st.cfg.update == Update::every_sample) return st.until_combine + 1;
+  return st.until_slow + st.until_combine * st.cfg.decimation + 1;
+}
+
+ANC_REALTIME bool EngineQ15::load_weights(std::size_t k, std::span<const std::int16_t> w,
+                                          std::span<const std::int16_t> h) noexcept {
+  State& st = *s_;
+  if (k >= st.n || w.size() != st.m1 || h.size() != st.m2) return false;
+  std::copy(w.begin(), w.end(), st.wk(k));
+  std::copy(h.begin(), h.end(), st.hk(k));
+  return true;
+}
+
 platform::SpscQueue<ControlMessage>& EngineQ15::control() noexcept { return s_->control; }
 platform::SpscQueue<TelemetryRecord>& EngineQ15::telemetry() noexcept { return s_->telemetry; }
 const EngineConfig& EngineQ15::config() const noexcept { return s_->cfg; }

@@ -4,8 +4,10 @@
 #include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 #include "anc/dsp/kernels.hpp"
+#include "anc/dsp/q15_combine.hpp"
 #include "anc/engine/validate.hpp"
 #include "anc/platform/denormals.hpp"
 #include "engine_common.hpp"
@@ -47,14 +49,19 @@ EngineConfig node_engine_config(const EngineConfig& net, std::uint32_t node) {
 
 template <class T>
 struct NodeEngine<T>::State {
+  static constexpr bool q15 = std::is_same_v<T, std::int16_t>;
+  /// A combination weight: double, or Q15 as an int32 in [0, 2^15].
+  using Weight = std::conditional_t<q15, std::int32_t, double>;
+
   NodeConfig cfg;
   std::uint32_t k;
   std::size_t n, m1, m2, values;
-  Engine<T> engine;
+  EngineType engine;
   std::vector<std::uint32_t> in_nb, out_nb;
   std::vector<std::int32_t> index_of;   // node -> in-neighbour index, or -1
-  std::vector<double> col;              // c_·k, lost neighbours moved to c_kk
-  std::vector<double> step_col;         // the column of one combine
+  std::vector<Weight> col;              // c_·k, lost neighbours moved to c_kk
+  std::vector<Weight> step_col;         // the column of one combine
+  std::vector<std::int64_t> acc;        // Q15: the exact sums of one combine
   std::vector<std::int64_t> ring_step;  // in-neighbour i, slot j: ring_step[i·kRing + j]
   std::vector<T> ring;                  // the values of those slots
   std::vector<std::int64_t> newest_step;
@@ -80,8 +87,9 @@ struct NodeEngine<T>::State {
         in_nb(std::move(in)),
         out_nb(std::move(out)),
         index_of(n, -1),
-        col(n, 0.0),
-        step_col(n, 0.0),
+        col(n, Weight{}),
+        step_col(n, Weight{}),
+        acc(q15 ? values : 0, 0),
         ring_step(in_nb.size() * kRing, -1),
         ring(in_nb.size() * kRing * values, T{}),
         newest_step(in_nb.size(), -1),
@@ -91,7 +99,15 @@ struct NodeEngine<T>::State {
         hout(m2, T{}),
         ex(values, c.out_slots, in_slots(c, in_nb.size())) {
     for (std::size_t i = 0; i < in_nb.size(); ++i) index_of[in_nb[i]] = static_cast<std::int32_t>(i);
-    for (std::size_t l = 0; l < n; ++l) col[l] = detail::combination_weight(c.network, l, k);
+    std::vector<double> c_k(n);
+    for (std::size_t l = 0; l < n; ++l) c_k[l] = detail::combination_weight(c.network, l, k);
+    if constexpr (q15) {
+      if (!dsp::quantize_column_q15(c_k.data(), n, col.data()))
+        throw std::invalid_argument("network: combination column " + std::to_string(k) +
+                                    " must be non-negative and sum to 1");
+    } else {
+      col = c_k;
+    }
   }
 
   const T* slot_values(std::size_t i, std::uint64_t step) const noexcept {
@@ -141,21 +157,30 @@ struct NodeEngine<T>::State {
     for (std::size_t i = 0; i < in_nb.size(); ++i) {
       if (lost_flag[i] || usable(i, step)) continue;
       step_col[k] += step_col[in_nb[i]];  // absent this step: its weight to c_kk
-      step_col[in_nb[i]] = 0.0;
+      step_col[in_nb[i]] = Weight{};
       ++stats.missing;
     }
+    if constexpr (q15) std::fill(acc.begin(), acc.end(), std::int64_t{0});
     std::fill(wout.begin(), wout.end(), T{});
     std::fill(hout.begin(), hout.end(), T{});
     for (std::size_t l = 0; l < n; ++l) {
-      const double c = step_col[l];
-      if (c == 0.0) continue;
+      const Weight c = step_col[l];
+      if (c == Weight{}) continue;
       const T* src = own.data();
       if (l != k) {
         src = usable(static_cast<std::size_t>(index_of[l]), step);
         ++stats.used;
       }
-      dsp::axpy(wout.data(), src, static_cast<T>(c), m1);
-      dsp::axpy(hout.data(), src + m1, static_cast<T>(c), m2);
+      if constexpr (q15) {
+        for (std::size_t i = 0; i < values; ++i) acc[i] += static_cast<std::int64_t>(c) * src[i];
+      } else {
+        dsp::axpy(wout.data(), src, static_cast<T>(c), m1);
+        dsp::axpy(hout.data(), src + m1, static_cast<T>(c), m2);
+      }
+    }
+    if constexpr (q15) {  // dsp::combine_q15's rounding and saturation
+      for (std::size_t i = 0; i < m1; ++i) wout[i] = dsp::sat16(dsp::round_shift(acc[i], 15));
+      for (std::size_t i = 0; i < m2; ++i) hout[i] = dsp::sat16(dsp::round_shift(acc[m1 + i], 15));
     }
     (void)engine.load_weights(0, wout, hout);
     ++stats.combines;
@@ -199,7 +224,7 @@ struct NodeEngine<T>::State {
 
 template <class T>
 NodeEngine<T>::NodeEngine(const NodeConfig& config) {
-  validate_config(config.network, SampleFormat::floating);
+  validate_config(config.network, std::is_same_v<T, std::int16_t> ? SampleFormat::q15 : SampleFormat::floating);
   const EngineConfig& net = config.network;
   if (config.node >= net.nodes)
     throw std::invalid_argument("--node " + std::to_string(config.node) + " is not in the network of " +
@@ -237,6 +262,11 @@ ANC_REALTIME void NodeEngine<T>::collect() noexcept {
   s_->collect();
 }
 template <class T>
+ANC_REALTIME void NodeEngine<T>::apply_combine() noexcept {
+  s_->collect();
+  if (s_->pending) s_->apply_combine();
+}
+template <class T>
 bool NodeEngine<T>::holds(std::size_t l, std::uint64_t step) const noexcept {
   return s_->slot_values(l, step) != nullptr;
 }
@@ -252,7 +282,7 @@ void NodeEngine<T>::mark_lost(std::size_t l) noexcept {
   if (l >= st.in_nb.size() || st.lost_flag[l]) return;
   st.lost_flag[l] = 1;
   st.col[st.k] += st.col[st.in_nb[l]];
-  st.col[st.in_nb[l]] = 0.0;
+  st.col[st.in_nb[l]] = {};
   ++st.stats.lost;
 }
 template <class T>
@@ -276,7 +306,7 @@ Exchange<T>& NodeEngine<T>::exchange() noexcept {
   return s_->ex;
 }
 template <class T>
-Engine<T>& NodeEngine<T>::engine() noexcept {
+typename NodeEngine<T>::EngineType& NodeEngine<T>::engine() noexcept {
   return s_->engine;
 }
 template <class T>
@@ -290,5 +320,6 @@ NodeStats NodeEngine<T>::stats() const noexcept {
 
 template class NodeEngine<float>;
 template class NodeEngine<double>;
+template class NodeEngine<std::int16_t>;
 
 }  // namespace anc

@@ -25,9 +25,9 @@ constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
 constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
 constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",        "seed",
                                              "edges", "combination", "combine_every", "drop_link"};
-constexpr std::string_view kFilterKeys[] = {"kernel",  "fast_taps",  "slow_taps", "mu_fast",
-                                            "mu_slow", "normalized", "epsilon",   "leakage",
-                                            "update",  "post_shift", "layout",    "output_limit"};
+constexpr std::string_view kFilterKeys[] = {"kernel",     "fast_taps",    "slow_taps", "mu_fast", "mu_slow",
+                                            "normalized", "epsilon",      "leakage",   "update",  "post_shift",
+                                            "layout",     "output_limit", "mode"};
 constexpr std::string_view kTransportKeys[] = {"kind",       "endpoints",     "base_port",          "sync",
                                                "timeout_ms", "max_staleness", "heartbeat_ms",       "drop",
                                                "delay",      "seed",          "fault_exit_at_step", "fault_node"};
@@ -285,6 +285,14 @@ void read_filter(TomlSection& filter, RunConfig& rc) {
   c.watchdog_output_limit = filter.number("output_limit").value_or(1.0);
   if (rc.kernel == Kernel::q15 && c.watchdog_output_limit > 1.0)
     filter.fail("output_limit", "must be <= 1 (full scale) for filter.kernel = \"q15\"");
+  const std::string mode = filter.string("mode").value_or("anc");
+  if (mode == "anc") {
+    c.mode = Mode::anc_offline;
+  } else if (mode == "estimation") {
+    c.mode = Mode::estimation;
+  } else {
+    filter.fail("mode", "must be anc or estimation");
+  }
   read_filter_modes(filter, rc);
   filter.reject_unknown();
 }
@@ -296,7 +304,8 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base);
   rc.primary = taps_entry(paths, "primary", "primary_file", base);
   paths.reject_unknown();
-  if (c.secondary.empty()) throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
+  if (c.secondary.empty() && c.mode != Mode::estimation)
+    throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
   check_rows(paths, "secondary", c.secondary, c.nodes);
   check_rows(paths, "secondary_model", c.secondary_model, c.nodes);
   check_rows(paths, "primary", rc.primary, c.nodes);

@@ -2,10 +2,14 @@
 // `anc cluster`: every node of the network as its own `anc node` process on
 // this machine, exchanging over [transport] (SPEC §13).
 //   anc cluster --config C.toml IN.wav OUT.wav [--anti-noise Y.wav] [--json S.json] [--quiet]
+//               [--weights W.csv [--weights-every S]]
 // Starts one child per node (outputs in a scratch folder beside OUT), waits
 // for them, and assembles the same N-channel outputs and summary (text and
-// JSON) as `anc process`, plus per-node transport statistics. A node that
-// dies leaves its channel with what it produced and zeros after.
+// JSON) as `anc process`, plus per-node transport statistics; --weights
+// gathers every node's weights (anc node --weights) into one CSV. A node
+// stopped by fault injection leaves its channel with what it produced and
+// zeros after; a node killed by a signal never finished its output file, so
+// its channel is all zeros (said on stderr and in the JSON).
 // Exit status: 0 success, 1 bad input or a node failed, 4 completed with
 // nodes lost (named on stderr and in the JSON), 130 interrupted (every child
 // is stopped; nothing is written).
@@ -14,6 +18,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -42,9 +47,44 @@ namespace {
 namespace fs = std::filesystem;
 
 struct ClusterOptions {
-  std::string config, input, output, anti_noise, json;
+  std::string config, input, output, anti_noise, json, weights;
+  std::uint64_t weights_every = 0;
   bool quiet = false;
 };
+
+/// Every node's weights file into one CSV, rows ordered by (step, node).
+void gather_weights(const std::vector<std::string>& parts, const std::string& out) {
+  struct Line {
+    std::uint64_t step;
+    std::size_t node, index;
+    std::string text;
+  };
+  std::vector<Line> lines;
+  std::string header;
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    std::ifstream f(parts[k]);
+    if (!f) continue;  // the node died before writing it
+    std::string line;
+    if (!std::getline(f, line)) continue;
+    header = line;
+    while (std::getline(f, line)) {
+      const std::size_t a = line.find(',');
+      lines.push_back({std::stoull(line.substr(a + 1)), k, lines.size(), line});
+    }
+  }
+  std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) {
+    if (a.step != b.step) return a.step < b.step;
+    return a.node != b.node ? a.node < b.node : a.index < b.index;
+  });
+  const std::string tmp = out + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << header << "\n";
+    for (const Line& l : lines) f << l.text << "\n";
+    if (!f) throw std::runtime_error(out + ": cannot write");
+  }
+  if (std::rename(tmp.c_str(), out.c_str()) != 0) throw std::runtime_error(out + ": cannot rename into place");
+}
 
 std::atomic<bool> g_stop{false};
 extern "C" void anc_cluster_on_signal(int) { g_stop.store(true); }
@@ -162,16 +202,25 @@ int run_cluster(const ClusterOptions& o) {
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
 
   std::vector<Child> kids(n);
-  std::vector<std::string> e_parts, y_parts, stats;
+  std::vector<std::string> e_parts, y_parts, stats, w_parts;
   for (std::size_t k = 0; k < n; ++k) {
     e_parts.push_back(scratch / ("e_" + std::to_string(k) + ".wav"));
     y_parts.push_back(scratch / ("y_" + std::to_string(k) + ".wav"));
     stats.push_back(scratch / ("node_" + std::to_string(k) + ".json"));
+    w_parts.push_back(scratch / ("w_" + std::to_string(k) + ".csv"));
     std::vector<std::string> args{exe,     "node",     "--config", o.config, "--node", std::to_string(k),
                                   o.input, e_parts[k], "--stats",  stats[k]};
     if (!o.anti_noise.empty()) {
       args.emplace_back("--anti-noise");
       args.push_back(y_parts[k]);
+    }
+    if (!o.weights.empty()) {
+      args.emplace_back("--weights");
+      args.push_back(w_parts[k]);
+      if (o.weights_every) {
+        args.emplace_back("--weights-every");
+        args.push_back(std::to_string(o.weights_every));
+      }
     }
     kids[k].pid = spawn(args);
   }
@@ -194,6 +243,9 @@ int run_cluster(const ClusterOptions& o) {
     if (WIFEXITED(st) && WEXITSTATUS(st) == 0) continue;
     if ((WIFEXITED(st) && WEXITSTATUS(st) == 4) || WIFSIGNALED(st)) {
       dead.push_back(k);
+      if (WIFSIGNALED(st))
+        std::fprintf(stderr, "anc: cluster: node %zu was killed by signal %d; its output channel is all zeros\n", k,
+                     WTERMSIG(st));
       continue;
     }
     failed += (failed.empty() ? "" : ", ") + std::to_string(k);
@@ -202,6 +254,7 @@ int run_cluster(const ClusterOptions& o) {
 
   assemble(e_parts, o.output, frames, rate, fmt);
   if (!o.anti_noise.empty()) assemble(y_parts, o.anti_noise, frames, rate, fmt);
+  if (!o.weights.empty()) gather_weights(w_parts, o.weights);
 
   io::OfflineSummary s;
   s.input = o.input;
@@ -260,9 +313,12 @@ int run_cluster(const ClusterOptions& o) {
     nlohmann::json lost = nlohmann::json::array();
     for (std::size_t k : dead) {
       const nlohmann::json& st = node_stats[k];
+      const int status = kids[k].status;
       lost.push_back({{"node", k},
                       {"frame", st.is_object() ? st.value("frames", std::uint64_t{0}) : 0},
-                      {"step", st.is_object() ? st.value("died_at_step", std::int64_t{-1}) : -1}});
+                      {"step", st.is_object() ? st.value("died_at_step", std::int64_t{-1}) : -1},
+                      {"signal", WIFSIGNALED(status) ? WTERMSIG(status) : 0},
+                      {"output", st.is_object() ? "produced until the frame, zeros after" : "all zeros"}});
     }
     j["nodes_lost"] = lost;
     const std::string tmp = scratch / "summary.json";
@@ -295,6 +351,9 @@ void add_cluster(CLI::App& app) {
   sub->add_option("--anti-noise", o->anti_noise, "Also write the controller output y_1..y_N to this file");
   sub->add_option("--json", o->json, "Write the summary and the transport statistics as JSON to this file");
   sub->add_flag("--quiet", o->quiet, "No summary tables");
+  sub->add_option("--weights", o->weights, "Write every node's weights [w_k; h_k] at the end as CSV");
+  sub->add_option("--weights-every", o->weights_every, "Also write them after every S-th combine step")
+      ->needs(sub->get_option("--weights"));
   sub->callback([o] {
     const int rc = run_cluster(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

@@ -1,11 +1,15 @@
 // SPDX-License-Identifier: Apache-2.0
 // `anc node`: one node of a networked run (SPEC §13), offline.
 //   anc node --config C.toml --node K IN.wav OUT.wav [--anti-noise Y.wav] [--stats S.json]
+//            [--weights W.csv [--weights-every S]]
 // Node K (0-based) takes its own channels of the shared recording (x_K and
-// d_K, or x_K alone with paths.primary), runs its NodeEngine and exchanges
-// its estimates with its neighbours over [transport] (ZeroMQ), and writes
-// its residual e_K (mono) and, with --anti-noise, y_K. --stats writes the
-// node's powers and transport counters as JSON (anc cluster reads it).
+// d_K, or x_K alone with paths.primary), runs its NodeEngine (f32, f64 or
+// Q15, as filter.kernel says) and exchanges its estimates with its
+// neighbours over [transport] (ZeroMQ), and writes its residual e_K (mono)
+// and, with --anti-noise, y_K. --stats writes the node's powers and
+// transport counters as JSON (anc cluster reads it). --weights writes its
+// weights [w_K; h_K] (real units) after the last frame and, with
+// --weights-every S, after every S-th combine step, as CSV.
 // Exit status: 0 success, 1 bad input or a transport error, 4 the node
 // stopped at transport.fault_exit_at_step (fault injection: its outputs
 // hold what it produced until then).
@@ -14,9 +18,11 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "anc/dsp/fir.hpp"
+#include "anc/dsp/q15_fir.hpp"
 #include "anc/engine/node.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/sound_file.hpp"
@@ -28,9 +34,23 @@ namespace anc::cli {
 namespace {
 
 struct NodeOptions {
-  std::string config, input, output, anti_noise, stats;
+  std::string config, input, output, anti_noise, stats, weights;
   std::uint32_t node = 0;
+  std::uint64_t weights_every = 0;
 };
+
+/// Node k's current weights in real units (Q15: times weight_lsb()).
+template <class T>
+WeightLog::Row weights_row(NodeEngine<T>& node, std::uint64_t frames) {
+  WeightLog::Row r;
+  r.step = node.published();
+  r.frame = frames;
+  double lsb = 1.0;
+  if constexpr (std::is_same_v<T, std::int16_t>) lsb = node.engine().weight_lsb();
+  for (const T v : node.engine().fast_weights(0)) r.values.push_back(static_cast<double>(v) * lsb);
+  for (const T v : node.engine().slow_weights(0)) r.values.push_back(static_cast<double>(v) * lsb);
+  return r;
+}
 
 template <class T>
 int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string& text) {
@@ -58,15 +78,27 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   out.reserve(rc.block_size);
   if (yout) yout->reserve(rc.block_size);
 
-  // d_K = P_K ∗ x_K with paths.primary, as anc process synthesizes it.
+  // d_K = P_K ∗ x_K with paths.primary, as anc process synthesizes it
+  // (Q15: the taps in Q15, checked to fit by the loader, and the Q15 FIR).
+  using PrimaryFir = std::conditional_t<std::is_floating_point_v<T>, dsp::Fir<T>, dsp::FirQ15>;
   std::vector<T> ptaps, pstate;
-  dsp::Fir<T> primary;
+  PrimaryFir primary;
   if (!rc.primary.empty()) {
     const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
-    ptaps.assign(row.begin(), row.end());
-    pstate.assign(dsp::Fir<T>::state_size(ptaps.size()), T{});
-    primary = dsp::Fir<T>(ptaps, pstate);
+    if constexpr (std::is_floating_point_v<T>) {
+      ptaps.assign(row.begin(), row.end());
+    } else {
+      for (const double v : row) {
+        bool ok = true;
+        ptaps.push_back(dsp::to_q15(v, ok));
+      }
+    }
+    pstate.assign(PrimaryFir::state_size(ptaps.size()), T{});
+    primary = PrimaryFir(ptaps, pstate);
   }
+  WeightLog wlog;
+  wlog.m1 = rc.engine.fast_taps;
+  wlog.m2 = rc.engine.slow_taps;
 
   auto transport = net::make_zmq_transport<T>(node, rc.transport, net::config_hash(text), [](const std::string& line) {
     std::fprintf(stderr, "anc: %s\n", line.c_str());
@@ -82,8 +114,15 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   const bool faulty = rc.transport.fault_node < 0 || rc.transport.fault_node == static_cast<std::int64_t>(k);
   const std::int64_t fault_step = faulty ? rc.transport.fault_exit_at_step : -1;
   std::uint64_t frames = 0;
+  std::uint64_t logged = 0;  // combine steps when the weights were last logged
   for (;;) {
     if (lockstep && node.combine_pending()) transport->wait_step(node.published() - 1);
+    if (o.weights_every && node.combine_pending() && node.published() % o.weights_every == 0 &&
+        node.published() != logged) {
+      node.apply_combine();  // what process() would do before its first frame
+      wlog.rows.push_back(weights_row(node, frames));
+      logged = node.published();
+    }
     if (fault_step >= 0 && node.published() == static_cast<std::uint64_t>(fault_step)) {
       // Fault injection: stop before publishing this step, as if the node
       // died; what is queued still goes out, without a goodbye.
@@ -92,6 +131,7 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
       if (yout) yout->commit();
       write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(),
                        static_cast<std::uint64_t>(fault_step));
+      write_weights(o.weights, k, wlog);
       std::fprintf(stderr, "anc: node %zu: fault injection: stopped at step %lld (frame %llu)\n", k,
                    static_cast<long long>(fault_step), static_cast<unsigned long long>(frames));
       return 4;
@@ -118,10 +158,16 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
     if (yout) yout->write(y.data(), block, got);
     frames += got;
   }
+  if (!o.weights.empty()) {  // the weights after the last frame, its combine included
+    if (lockstep && node.combine_pending()) transport->wait_step(node.published() - 1);
+    node.apply_combine();
+    wlog.rows.push_back(weights_row(node, frames));
+  }
   transport->finish(false);
   out.commit();
   if (yout) yout->commit();
   write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), -1);
+  write_weights(o.weights, k, wlog);
   return 0;
 }
 
@@ -132,7 +178,14 @@ int run_node(const NodeOptions& o) {
   if (o.node >= rc.engine.nodes)
     throw std::runtime_error("--node " + std::to_string(o.node) + ": the network has nodes 0.." +
                              std::to_string(rc.engine.nodes - 1));
-  return rc.kernel == io::Kernel::f64 ? run_node_as<double>(o, rc, text) : run_node_as<float>(o, rc, text);
+  switch (rc.kernel) {
+    case io::Kernel::f64:
+      return run_node_as<double>(o, rc, text);
+    case io::Kernel::q15:
+      return run_node_as<std::int16_t>(o, rc, text);
+    default:
+      return run_node_as<float>(o, rc, text);
+  }
 }
 
 }  // namespace
@@ -147,6 +200,9 @@ void add_node(CLI::App& app) {
   sub->add_option("output", o->output, "Output sound file: this node's residual e_K (mono)")->required();
   sub->add_option("--anti-noise", o->anti_noise, "Also write this node's controller output y_K");
   sub->add_option("--stats", o->stats, "Write the node's powers and transport counters as JSON");
+  sub->add_option("--weights", o->weights, "Write the node's weights [w_K; h_K] at the end as CSV");
+  sub->add_option("--weights-every", o->weights_every, "Also write them after every S-th combine step")
+      ->needs(sub->get_option("--weights"));
   sub->callback([o] {
     const int rc = run_node(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "node_common.hpp"
 
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -20,12 +21,37 @@ std::string read_config_text(const std::string& path) {
 void check_networked(const io::RunConfig& rc, const std::string& path) {
   if (rc.transport.kind != "zeromq")
     throw std::runtime_error(path + ": transport.kind must be \"zeromq\" for networked nodes (anc node, anc cluster)");
-  if (rc.kernel == io::Kernel::q15)
-    throw std::runtime_error(path + ": filter.kernel = \"q15\" is not supported by networked nodes yet (f32, f64)");
   if (rc.engine.strategy != Strategy::diffusion)
     throw std::runtime_error(path + ": networked nodes run diffusion only");
   if (!rc.engine.drop_links.empty())
     throw std::runtime_error(path + ": network.drop_link is for the single-process engine (anc process) only");
+}
+
+std::string weights_header(std::size_t m1, std::size_t m2) {
+  std::string h = "node,step,frame";
+  for (std::size_t i = 0; i < m1; ++i) h += ",w" + std::to_string(i);
+  for (std::size_t i = 0; i < m2; ++i) h += ",h" + std::to_string(i);
+  return h;
+}
+
+void write_weights(const std::string& path, std::size_t node, const WeightLog& log) {
+  if (path.empty()) return;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    f << weights_header(log.m1, log.m2) << "\n";
+    char buf[32];
+    for (const WeightLog::Row& r : log.rows) {
+      f << node << "," << r.step << "," << r.frame;
+      for (const double v : r.values) {
+        std::snprintf(buf, sizeof buf, ",%.17g", v);
+        f << buf;
+      }
+      f << "\n";
+    }
+    if (!f) throw std::runtime_error(path + ": cannot write");
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename into place");
 }
 
 void write_node_stats(const std::string& path, std::size_t node, std::uint64_t frames, const NodePowers& p,

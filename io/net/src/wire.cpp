@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 namespace anc::net {
 namespace {
@@ -18,7 +19,18 @@ V get(const unsigned char* p) noexcept {
   return v;
 }
 
-std::size_t value_size(SampleType t) noexcept { return t == SampleType::f32 ? 4 : t == SampleType::f64 ? 8 : 0; }
+std::size_t value_size(SampleType t) noexcept {
+  switch (t) {
+    case SampleType::q15:
+      return 2;
+    case SampleType::f32:
+      return 4;
+    case SampleType::f64:
+      return 8;
+    default:
+      return 0;
+  }
+}
 
 }  // namespace
 
@@ -93,8 +105,10 @@ Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader&
   if (estimate) {
     const std::size_t n = std::size_t{h.m1} + h.m2;
     std::memcpy(values, p + kWireHeader, n * sizeof(T));
-    for (std::size_t i = 0; i < n; ++i)
-      if (!std::isfinite(values[i])) return Reject::non_finite;
+    if constexpr (std::is_floating_point_v<T>) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (!std::isfinite(values[i])) return Reject::non_finite;
+    }
   }
   return Reject::ok;
 }
@@ -133,5 +147,8 @@ template void encode<float>(const WireHeader&, const float*, std::vector<unsigne
 template void encode<double>(const WireHeader&, const double*, std::vector<unsigned char>&);
 template Reject decode<float>(std::span<const unsigned char>, const WireExpect&, WireHeader&, float*) noexcept;
 template Reject decode<double>(std::span<const unsigned char>, const WireExpect&, WireHeader&, double*) noexcept;
+template void encode<std::int16_t>(const WireHeader&, const std::int16_t*, std::vector<unsigned char>&);
+template Reject decode<std::int16_t>(std::span<const unsigned char>, const WireExpect&, WireHeader&,
+                                     std::int16_t*) noexcept;
 
 }  // namespace anc::net

@@ -366,5 +366,8 @@ template std::unique_ptr<Transport<float>> make_zmq_transport(NodeEngine<float>&
                                                               std::uint64_t, LogFn);
 template std::unique_ptr<Transport<double>> make_zmq_transport(NodeEngine<double>&, const io::TransportSettings&,
                                                                std::uint64_t, LogFn);
+template std::unique_ptr<Transport<std::int16_t>> make_zmq_transport(NodeEngine<std::int16_t>&,
+                                                                     const io::TransportSettings&, std::uint64_t,
+                                                                     LogFn);
 
 }  // namespace anc::net

@@ -47,6 +47,14 @@ class EngineQ15 {
   ANC_REALTIME void process(const BlockIoQ15& io) noexcept;
   void reset() noexcept;
 
+  /// Frames until (and including) the frame whose adaptation combines, as
+  /// Engine::frames_to_combine (SIZE_MAX while frozen or bypassed).
+  std::size_t frames_to_combine() const noexcept;
+  /// Replaces node k's weights w_k, h_k (units weight_lsb()); false on a
+  /// size mismatch. Between process() calls (a networked node's combine).
+  ANC_REALTIME bool load_weights(std::size_t k, std::span<const std::int16_t> w,
+                                 std::span<const std::int16_t> h) noexcept;
+
   platform::SpscQueue<ControlMessage>& control() noexcept;
   platform::SpscQueue<TelemetryRecord>& telemetry() noexcept;
 

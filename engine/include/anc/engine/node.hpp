@@ -1,11 +1,18 @@
 // SPDX-License-Identifier: Apache-2.0
-// One node of a networked run (SPEC §13): its own one-node Engine<T> (the
-// reference kernels, identity combination, so the engine's own combine is
-// w = φ) and, at every combine step m, the network combine
+// One node of a networked run (SPEC §13): its own one-node engine
+// (Engine<T> on the reference kernels for T = float, double; EngineQ15 for
+// T = int16_t), with identity combination, so the engine's own combine is
+// w = φ, and, at every combine step m, the network combine
 //   w_k = Σ_l c_lk φ_l(m),  h_k = Σ_l c_lk ψ_l(m)
 // with the column c_·k of the same combination matrix the single-process
 // engine uses, summed in the same order (ascending l, the node itself in
 // its place), so a lockstep run equals the single-process reference path.
+// Q15: the column is quantized as EngineQ15 quantizes it (largest
+// remainder, dsp::quantize_column_q15: int32 weights in [0, 2^15] summing
+// to exactly 2^15), the products summed exactly in int64 and rounded once
+// (dsp::combine_q15), so the combine is bit-identical to EngineQ15's in any
+// order. A lost neighbour's integer weight is added to c_kk: the column
+// still sums to exactly 2^15, and c_kk = 2^15 (1.0) is representable.
 //
 // The node publishes φ_k(m), ψ_k(m) through its Exchange (exchange.hpp) at
 // the end of the segment that ends at step m, and applies the combine of
@@ -32,6 +39,7 @@
 
 #include "anc/dsp/realtime.hpp"
 #include "anc/engine/engine.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/engine/exchange.hpp"
 
 namespace anc {
@@ -59,11 +67,23 @@ struct NodeStats {
   std::uint64_t lost = 0;      // neighbours marked lost
 };
 
+/// The one-node engine a NodeEngine<T> runs.
+template <class T>
+struct NodeEngineOf {
+  using type = Engine<T>;
+};
+template <>
+struct NodeEngineOf<std::int16_t> {
+  using type = EngineQ15;
+};
+
 /// One node's one-channel block: x_k, d_k (or measured e_k), optional
 /// slow source, outputs e_k, y_k; io.frames frames.
 template <class T>
 class NodeEngine {
  public:
+  using EngineType = typename NodeEngineOf<T>::type;
+
   explicit NodeEngine(const NodeConfig& config);
   ~NodeEngine();
   NodeEngine(const NodeEngine&) = delete;
@@ -82,6 +102,10 @@ class NodeEngine {
   /// Moves every estimate that arrived from the exchange into the node's
   /// slots (process() does it too). Processing thread.
   ANC_REALTIME void collect() noexcept;
+  /// Collects, then applies the pending combine now (process() does it
+  /// before its first frame otherwise), so that engine() holds the combined
+  /// weights, e.g. after the last block. No-op without a pending combine.
+  ANC_REALTIME void apply_combine() noexcept;
   /// Whether the node holds neighbour l's estimate of `step` (l an
   /// in-neighbour index, 0 ≤ l < in_neighbours().size()).
   bool holds(std::size_t l, std::uint64_t step) const noexcept;
@@ -100,7 +124,7 @@ class NodeEngine {
   std::span<const std::uint32_t> out_neighbours() const noexcept;
 
   Exchange<T>& exchange() noexcept;
-  Engine<T>& engine() noexcept;
+  EngineType& engine() noexcept;
   const NodeConfig& config() const noexcept;
 
   NodeStats stats() const noexcept;
@@ -112,6 +136,7 @@ class NodeEngine {
 
 extern template class NodeEngine<float>;
 extern template class NodeEngine<double>;
+extern template class NodeEngine<std::int16_t>;
 
 /// The one-node EngineConfig of node k: row k of the paths, identity
 /// combination, the reference kernels, no dropped links.

@@ -6,7 +6,7 @@
 //        0    4 magic "ANCN"
 //        4    2 version (kWireVersion)
 //        6    1 kind (hello, estimate, bye)
-//        7    1 sample type (none, f32, f64)
+//        7    1 sample type (none, f32, f64, q15)
 //        8    4 sender (node index)
 //       12    4 target (node index, or kAllTargets)
 //       16    8 step (combine step from the start of the run)
@@ -40,11 +40,13 @@ inline constexpr std::size_t kWireTrailer = 4;
 inline constexpr std::uint32_t kAllTargets = 0xFFFFFFFFu;
 
 enum class MsgKind : std::uint8_t { hello = 1, estimate = 2, bye = 3 };
-enum class SampleType : std::uint8_t { none = 0, f32 = 1, f64 = 2 };
+enum class SampleType : std::uint8_t { none = 0, f32 = 1, f64 = 2, q15 = 3 };
 
+/// float: f32, double: f64, int16_t: q15 (Q15 weights in the node's
+/// weight_lsb() units).
 template <class T>
 constexpr SampleType sample_type_of() noexcept {
-  return sizeof(T) == 4 ? SampleType::f32 : SampleType::f64;
+  return sizeof(T) == 2 ? SampleType::q15 : sizeof(T) == 4 ? SampleType::f32 : SampleType::f64;
 }
 
 struct WireHeader {
@@ -75,7 +77,7 @@ enum class Reject : std::uint8_t {
   bad_kind,
   bad_checksum,
   wrong_size,      // m1, m2 or sample type not this network's
-  non_finite,      // NaN or Inf in the payload
+  non_finite,      // NaN or Inf in the payload (f32, f64)
   unknown_sender,  // not a neighbour of this node (or the node itself)
   wrong_target,    // addressed to another node
   count_
