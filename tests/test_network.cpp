@@ -3,8 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <utility>
+#include <vector>
 
+#include "anc/dsp/random.hpp"
 #include "anc/engine/network.hpp"
 
 using namespace anc;
@@ -98,6 +102,61 @@ TEST(Topology, GeometricIsConnectedDeterministicAndRespectsRadius) {
   EXPECT_TRUE(c.connected());
   EXPECT_EQ(make_geometric(12, 0.25, c.seed_used, 1).adjacency, c.adjacency);
   EXPECT_NE(make_geometric(20, 0.3, 12).positions, a.positions);
+}
+
+/// The construction rule written out plainly: draw after draw, positions from
+/// Rng(seed + draw, "geom"), an edge for every pair within the radius, the
+/// first draw whose graph is connected (breadth-first search).
+struct NaiveGeometric {
+  std::vector<std::array<double, 2>> positions;
+  std::vector<std::vector<std::uint32_t>> adjacency;
+  std::uint64_t seed_used = 0;
+  bool found = false;
+};
+NaiveGeometric naive_geometric(std::size_t n, double radius, std::uint64_t seed, std::size_t max_draws) {
+  NaiveGeometric r;
+  for (std::size_t draw = 0; draw < max_draws; ++draw) {
+    Rng rng(seed + draw, 0x67656f6d);
+    std::vector<std::array<double, 2>> pos(n);
+    for (auto& p : pos) p = {rng.uniform(), rng.uniform()};
+    std::vector<std::vector<std::uint32_t>> adj(n);
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = 0; b < n; ++b) {
+        const double dx = pos[a][0] - pos[b][0], dy = pos[a][1] - pos[b][1];
+        if (a != b && dx * dx + dy * dy <= radius * radius) adj[a].push_back(static_cast<std::uint32_t>(b));
+      }
+    std::vector<char> seen(n, 0);
+    std::vector<std::size_t> queue{0};
+    seen[0] = 1;
+    for (std::size_t i = 0; i < queue.size(); ++i)
+      for (std::uint32_t l : adj[queue[i]])
+        if (!seen[l]) seen[l] = 1, queue.push_back(l);
+    if (queue.size() == n) {
+      r = {pos, adj, seed + draw, true};
+      return r;
+    }
+  }
+  return r;
+}
+
+TEST(Topology, GeometricEqualsTheNaiveConstruction) {
+  // Radii well above, near and below the connectivity threshold: many
+  // redraws with no isolated node but several components among them.
+  for (const auto& [n, radius] : std::vector<std::pair<std::size_t, double>>{
+           {1, 0.1}, {2, 0.5}, {10, 0.45}, {20, 0.3}, {30, 0.2}, {40, 0.18}, {60, 0.15}})
+    for (std::uint64_t seed : {1u, 7u, 123u}) {
+      const NaiveGeometric want = naive_geometric(n, radius, seed, 2000);
+      ASSERT_TRUE(want.found) << n << " " << radius;
+      const Graph g = make_geometric(n, radius, seed, 2000);
+      EXPECT_EQ(g.seed_used, want.seed_used) << n << " " << radius << " " << seed;
+      EXPECT_EQ(g.positions, want.positions);
+      EXPECT_EQ(g.adjacency, want.adjacency);
+    }
+  EXPECT_FALSE(naive_geometric(30, 0.05, 1, 50).found);
+  EXPECT_THROW(make_geometric(30, 0.05, 1, 50), std::invalid_argument);
+  // A radius no draw can connect, at the default 10,000 draws and 2,000
+  // nodes: every draw is rejected at its first isolated node.
+  EXPECT_THROW(make_geometric(2000, 0.001, 3), std::invalid_argument);
 }
 
 TEST(Topology, BadExplicitGraphsAreRejected) {

@@ -2,6 +2,7 @@
 #include "anc/engine/network.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -93,21 +94,55 @@ Graph make_full(std::size_t n) {
 
 Graph make_geometric(std::size_t n, double radius, std::uint64_t seed, std::size_t max_draws) {
   if (!(radius > 0.0)) throw std::invalid_argument("network.radius must be > 0");
-  for (std::size_t draw = 0; draw < max_draws; ++draw) {
-    Graph g = empty_graph(n);
-    Rng rng(seed + draw, 0x67656f6d);  // stream tag: "geom"
-    for (auto& p : g.positions) p = {rng.uniform(), rng.uniform()};
+  if (n < 1) throw std::invalid_argument("network.nodes must be >= 1");
+  const double r2 = radius * radius;
+  std::vector<std::array<double, 2>> pos(n);
+  std::vector<std::uint32_t> parent(n);
+  const auto near = [&](std::size_t a, std::size_t b) {
+    const double dx = pos[a][0] - pos[b][0];
+    const double dy = pos[a][1] - pos[b][1];
+    return dx * dx + dy * dy <= r2;
+  };
+  const auto root = [&](std::uint32_t k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
+  // Each draw is checked for connectivity before a graph is built: first
+  // that no node is isolated (rejects a hopeless radius after a few
+  // distances), then union-find over the pairs within the radius, stopping
+  // once all nodes are one component. The graph of a draw is the same as
+  // building it first and testing it.
+  const auto connected = [&] {
+    if (n == 1) return true;
+    for (std::size_t a = 0; a < n; ++a) {
+      bool any = false;
+      for (std::size_t b = 0; b < n && !any; ++b) any = b != a && near(a, b);
+      if (!any) return false;
+    }
+    for (std::size_t k = 0; k < n; ++k) parent[k] = static_cast<std::uint32_t>(k);
+    std::size_t components = n;
     for (std::size_t a = 0; a < n; ++a)
       for (std::size_t b = a + 1; b < n; ++b) {
-        const double dx = g.positions[a][0] - g.positions[b][0];
-        const double dy = g.positions[a][1] - g.positions[b][1];
-        if (dx * dx + dy * dy <= radius * radius) add_edge(g, a, b);
+        if (!near(a, b)) continue;
+        const std::uint32_t ra = root(static_cast<std::uint32_t>(a)), rb = root(static_cast<std::uint32_t>(b));
+        if (ra == rb) continue;
+        parent[ra] = rb;
+        if (--components == 1) return true;
       }
-    if (g.connected()) {
-      sort_adjacency(g);
-      g.seed_used = seed + draw;
-      return g;
-    }
+    return false;
+  };
+  for (std::size_t draw = 0; draw < max_draws; ++draw) {
+    Rng rng(seed + draw, 0x67656f6d);  // stream tag: "geom"
+    for (auto& p : pos) p = {rng.uniform(), rng.uniform()};
+    if (!connected()) continue;
+    Graph g = empty_graph(n);
+    g.positions = pos;
+    for (std::size_t a = 0; a < n; ++a)
+      for (std::size_t b = a + 1; b < n; ++b)
+        if (near(a, b)) add_edge(g, a, b);
+    sort_adjacency(g);
+    g.seed_used = seed + draw;
+    return g;
   }
   throw std::invalid_argument("network.radius " + std::to_string(radius) + " gives no connected geometric graph of " +
                               std::to_string(n) + " nodes");
