@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "anc/io/config.hpp"
+#include "anc/io/outputs.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/taps_file.hpp"
 #include "anc/sim/scenario.hpp"
@@ -105,6 +106,47 @@ TEST(SameFile, AntiNoiseJsonAndConfigCollisionsAreRefused) {
   EXPECT_EQ(bytes_of(f.cfg), cfg_before);
 }
 
+TEST(SameFile, TapsFilesOfTheConfigurationAreInputs) {
+  Files f;
+  write_text(f.dir / "s.txt", "0.9 0.3 -0.1\n");
+  write_text(f.dir / "p.txt", "1.0 0.5\n");
+  write_text(f.cfg, config_text("", "secondary_file = \"s.txt\"\nsecondary_model_file = \"s.txt\"\n"));
+  fs::create_symlink(f.dir / "s.txt", f.dir / "s_link.txt");
+  const std::string taps_before = bytes_of(f.dir / "s.txt");
+  // As the residual, the anti-noise or the JSON, by name or through a link.
+  const std::vector<std::vector<std::string>> cases = {
+      {"process", "--config", f.cfg, f.in, f.dir / "s.txt"},
+      {"process", "--config", f.cfg, f.in, f.dir / "s_link.txt"},
+      {"process", "--config", f.cfg, f.in, f.out, "--anti-noise", f.dir / "s.txt"},
+      {"process", "--config", f.cfg, f.in, f.out, "--json", f.dir / "s_link.txt"}};
+  for (const auto& c : cases) {
+    const RunResult r = run_anc(c, f.dir);
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_NE(r.err.find("same file"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("paths.secondary"), std::string::npos) << r.err;
+    EXPECT_EQ(bytes_of(f.dir / "s.txt"), taps_before);
+    EXPECT_FALSE(fs::exists(f.out));
+  }
+  // A primary-path file too (input x only).
+  write_text(f.cfg, config_text("", "secondary = [0.9]\nprimary_file = \"p.txt\"\n"));
+  std::vector<double> x(2 * 1000, 0.1);
+  write_wav(f.in, 2, 16000, SF_FORMAT_FLOAT, x);
+  const RunResult r = run_anc({"process", "--config", f.cfg, f.in, f.dir / "p.txt", "--quiet"}, f.dir);
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("paths.primary_file"), std::string::npos) << r.err;
+  EXPECT_EQ(bytes_of(f.dir / "p.txt"), "1.0 0.5\n");
+  // anc identify --out: never the configuration or a taps file it reads
+  // (refused before any audio device is opened).
+  write_text(f.cfg, config_text("", "secondary_file = \"s.txt\"\n"));
+  for (const std::string& out : {f.cfg, f.dir / "s_link.txt"}) {
+    const RunResult ri = run_anc({"identify", "--config", f.cfg, "--out", out}, f.dir);
+    EXPECT_EQ(ri.status, 1) << ri.err;
+    EXPECT_NE(ri.err.find("same file"), std::string::npos) << ri.err;
+  }
+  EXPECT_EQ(bytes_of(f.dir / "s.txt"), taps_before);
+  EXPECT_TRUE(temp_files(f.dir).empty());
+}
+
 TEST(SameFile, DevicesAndFifosAreNeverReplaced) {
   Files f;
   const std::string fifo = f.dir / "fifo.wav";
@@ -174,6 +216,57 @@ TEST(AllOrNothing, WriteErrorOnAnOutputFileIsExitOneAndNothingLeft) {
   EXPECT_FALSE(fs::exists(f.out));
   EXPECT_FALSE(fs::exists(f.json));
   EXPECT_TRUE(temp_files(f.dir).empty());
+}
+
+/// publish_all when a rename fails after another succeeded: the one renamed
+/// is put back (an existing destination gets its old bytes, a new one is
+/// removed), the error names the file, and no temporary or backup is left.
+TEST(AllOrNothing, RenameFailingAfterAnotherPutsTheFirstBack) {
+  for (const bool first_existed : {true, false}) {
+    ScratchDir dir;
+    fs::create_directory(dir / "a");
+    fs::create_directory(dir / "b");
+    const std::string first = dir / "a/first.wav", second = dir / "b/second.json";
+    if (first_existed) write_text(first, "old bytes");
+    {
+      anc::io::TempFile f1(first), f2(second);
+      f1.write_all("new first");
+      f2.write_all("new second");
+      fs::create_directory(second);  // now a directory: renaming onto it fails (EISDIR)
+      write_text(second + "/keep", "x");
+      anc::io::TempFile* const set[] = {&f1, &f2};
+      try {
+        anc::io::publish_all(set);
+        ADD_FAILURE() << "publish_all succeeded";
+      } catch (const anc::io::OutputError& e) {
+        const std::string m = e.what();
+        EXPECT_NE(m.find("second.json"), std::string::npos) << m;
+        EXPECT_NE(m.find("no output was published"), std::string::npos) << m;
+      }
+    }  // the unpublished one's temporary file goes with it
+    if (first_existed) {
+      EXPECT_EQ(bytes_of(first), "old bytes");
+    } else {
+      EXPECT_FALSE(fs::exists(first));
+    }
+    EXPECT_EQ(bytes_of(second + "/keep"), "x");
+    for (const auto* d : {"a", "b"})
+      for (const auto& e : fs::directory_iterator(dir / d))
+        EXPECT_EQ(e.path().filename().string().rfind(".anc-", 0), std::string::npos) << e.path();
+  }
+  // And when every rename succeeds, the backups of the old files are gone.
+  ScratchDir dir;
+  const std::string a = dir / "a.wav", b = dir / "b.wav";
+  write_text(a, "old a");
+  anc::io::TempFile f1(a), f2(b);
+  f1.write_all("new a");
+  f2.write_all("new b");
+  anc::io::TempFile* const set[] = {&f1, &f2};
+  anc::io::publish_all(set);
+  EXPECT_EQ(bytes_of(a), "new a");
+  EXPECT_EQ(bytes_of(b), "new b");
+  EXPECT_TRUE(temp_files(dir).empty());
+  for (const auto& e : dir.entries()) EXPECT_EQ(e.rfind(".anc-", 0), std::string::npos) << e;
 }
 
 // ------------------------------------------------ 3. no NaN out

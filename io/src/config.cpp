@@ -300,9 +300,9 @@ void read_filter(TomlSection& filter, RunConfig& rc) {
 void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   EngineConfig& c = rc.engine;
   const std::filesystem::path base = std::filesystem::path(name).parent_path();
-  c.secondary = taps_entry(paths, "secondary", "secondary_file", base);
-  c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base);
-  rc.primary = taps_entry(paths, "primary", "primary_file", base);
+  c.secondary = taps_entry(paths, "secondary", "secondary_file", base, &rc.taps_files);
+  c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base, &rc.taps_files);
+  rc.primary = taps_entry(paths, "primary", "primary_file", base, &rc.taps_files);
   paths.reject_unknown();
   if (c.secondary.empty() && c.mode != Mode::estimation)
     throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");

@@ -63,7 +63,8 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
 /// configuration or another output; none is a directory or device (the JSON
 /// summary may go to a device or FIFO, written directly).
 void check_job_files(const RunConfig& rc, const OfflineJob& job) {
-  const NamedPath inputs[] = {{job.input, "input"}, {rc.source, "configuration"}};
+  std::vector<NamedPath> inputs = {{job.input, "input"}, {rc.source, "configuration"}};
+  for (const auto& [path, key] : rc.taps_files) inputs.push_back({path, key + " (taps file)"});
   const NamedPath outputs[] = {
       {job.output, "output"}, {job.anti_noise, "anti-noise output"}, {job.json, "JSON summary", true}};
   check_outputs(inputs, outputs);

@@ -11,6 +11,8 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 namespace anc::io {
 namespace fs = std::filesystem;
@@ -189,8 +191,53 @@ void TempFile::publish() {
 void publish_all(std::span<TempFile* const> files) {
   for (TempFile* f : files)
     if (f) f->finish();
-  for (TempFile* f : files)
-    if (f) f->publish();
+  // Every destination that exists keeps a second name (a hard link in its
+  // folder) until all renames succeeded, so that a rename failing after
+  // others puts the earlier ones back: old files restored, new ones removed.
+  struct Kept {
+    TempFile* f;
+    std::string backup;
+    int slot;
+  };
+  std::vector<Kept> kept;
+  for (TempFile* f : files) {
+    if (!f || f->direct_ || f->published_) continue;
+    Kept k{f, "", -1};
+    struct stat st{};
+    if (stat_path(f->target_, st)) {
+      std::string b = (folder_of(f->target_) / (".anc-" + std::to_string(::getpid()) + "-" +
+                                                std::to_string(g_temp_counter.fetch_add(1)) + ".old"))
+                          .string();
+      if (::link(f->target_.c_str(), b.c_str()) == 0) {
+        k.backup = std::move(b);
+        k.slot = register_temp(k.backup);
+      }
+    }
+    kept.push_back(std::move(k));
+  }
+  const auto drop_backups = [&] {
+    for (Kept& k : kept) {
+      if (!k.backup.empty()) ::unlink(k.backup.c_str());
+      unregister_temp(k.slot);
+    }
+  };
+  std::size_t done = 0;
+  try {
+    for (; done < kept.size(); ++done) kept[done].f->publish();
+  } catch (const OutputError& e) {
+    for (std::size_t i = 0; i < done; ++i) {
+      Kept& k = kept[i];
+      if (!k.backup.empty()) {
+        if (::rename(k.backup.c_str(), k.f->target_.c_str()) == 0) k.backup.clear();
+      } else {
+        ::unlink(k.f->target_.c_str());
+      }
+    }
+    drop_backups();
+    throw OutputError(std::string(e.what()) + "; no output was published" +
+                      (done ? " (the " + std::to_string(done) + " renamed before were put back)" : std::string()));
+  }
+  drop_backups();
 }
 
 void write_text_file(const std::string& path, std::string_view text, bool direct_ok) {

@@ -156,13 +156,15 @@ void TomlSection::reject_unknown() const {
 }
 
 std::vector<std::vector<double>> taps_entry(TomlSection& s, const std::string& key, const std::string& file_key,
-                                            const std::filesystem::path& base) {
+                                            const std::filesystem::path& base,
+                                            std::vector<std::pair<std::string, std::string>>* files_read) {
   auto inline_rows = s.rows(key);
   const auto file = s.string(file_key);
   if (inline_rows && file) s.fail(key, "and paths." + file_key + " are both given; use one");
   if (file) {
     std::filesystem::path p(*file);
     if (p.is_relative()) p = base / p;
+    if (files_read) files_read->emplace_back(p.string(), "paths." + file_key);
     try {
       return read_taps_file(p.string());
     } catch (const std::exception& e) {

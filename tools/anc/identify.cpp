@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "anc/audio/audio_stream.hpp"
+#include "anc/io/outputs.hpp"
 #include "anc/io/taps_file.hpp"
 #include "anc/sim/path_identifier.hpp"
 #include "commands.hpp"
@@ -55,6 +56,13 @@ class IdentifyProcessor final : public audio::BlockProcessor {
 
 void run_identify(const IdentifyOptions& o) {
   LiveConfig lc = load_live_config(o.config);
+  {  // --out is never the configuration or a taps file it reads (by identity), checked before measuring
+    std::vector<io::NamedPath> inputs = {{o.config, "--config"}};
+    for (const auto& [path, key] : lc.run.taps_files) inputs.push_back({path, key + " (taps file)"});
+    if (!lc.model_file.empty()) inputs.push_back({lc.model_file, "live.secondary_model_file (taps file)"});
+    const io::NamedPath outputs[] = {{o.out, "--out"}};
+    io::check_outputs(inputs, outputs);
+  }
   const IdentifySettings& s = lc.identify;
   const std::size_t n = lc.run.engine.nodes;
   const double seconds = o.seconds > 0 ? o.seconds : s.seconds;

@@ -108,6 +108,7 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   if (model_file.empty() && !lc.live.secondary_model_file.empty())
     model_file = resolve(lc.live.secondary_model_file, base);
   if (!model_file.empty()) c.secondary_model = io::read_taps_file(model_file);
+  lc.model_file = model_file;
   const std::string model_name = model_file.empty() ? path : model_file;
   if (!c.secondary_model.empty() && c.secondary_model.size() != 1 && c.secondary_model.size() != c.nodes)
     throw io::ConfigError(model_name + ": the secondary-path model has " + std::to_string(c.secondary_model.size()) +

@@ -43,6 +43,7 @@ struct LiveConfig {
   LiveSettings live;
   IdentifySettings identify;
   double sample_rate = 0.0;  // [audio] sample_rate, 0 = the device's default
+  std::string model_file;    // the ŝ taps file read (--secondary-model or live.secondary_model_file), or ""
 };
 
 /// Throws io::ConfigError naming `file`, the row and the tap when a tap of

@@ -18,6 +18,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "anc/engine/engine.hpp"
@@ -65,6 +66,9 @@ struct RunConfig {
 
   Graph graph;
   std::string source;  // the file name messages start with
+  /// The taps files the paths were read from: (path, key), e.g.
+  /// ("dir/s.txt", "paths.secondary_file"); inputs no output may replace.
+  std::vector<std::pair<std::string, std::string>> taps_files;
   Topology topology = Topology::ring;
   Combination combination = Combination::metropolis;
   TransportSettings transport;

@@ -15,7 +15,9 @@
 //    publish() renames it into place; destroyed unpublished it removes itself.
 //  - publish_all() publishes a set of finished files together: every file is
 //    written and closed first (a full disk or any write error throws before
-//    anything is renamed), then all are renamed.
+//    anything is renamed), then all are renamed; if a rename fails after
+//    others, those are undone (existing destinations keep a hard link until
+//    the end, so their old files come back).
 //  - Every live temporary name is registered, so a signal handler can remove
 //    them with remove_temp_files_from_signal() (async-signal-safe) before
 //    leaving without unwinding.
@@ -74,6 +76,7 @@ class TempFile {
   void publish();
 
  private:
+  friend void publish_all(std::span<TempFile* const> files);
   void discard() noexcept;
   std::string path_, target_, temp_;
   int fd_ = -1;
@@ -82,7 +85,10 @@ class TempFile {
 };
 
 /// Finishes every file (any failure throws before anything is renamed), then
-/// publishes them all.
+/// publishes them all. A rename that fails after others succeeded puts those
+/// back (an existing destination gets its old file again, a new one is
+/// removed) and throws: all or nothing, also then. Devices and FIFOs written
+/// directly cannot be taken back.
 void publish_all(std::span<TempFile* const> files);
 
 /// Writes `text` to `path` through a TempFile and publishes it.

@@ -20,6 +20,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "anc/io/config_error.hpp"
@@ -78,9 +79,11 @@ class TomlSection {
 
 /// Filter taps given inline (`key`, one row or one per node) or as a taps
 /// file (`file_key`, relative to `base`, the configuration's folder); empty
-/// if neither is given, an error if both are.
+/// if neither is given, an error if both are. A file read is appended to
+/// `files_read` as (path, "table.file_key") when given.
 std::vector<std::vector<double>> taps_entry(TomlSection& s, const std::string& key, const std::string& file_key,
-                                            const std::filesystem::path& base);
+                                            const std::filesystem::path& base,
+                                            std::vector<std::pair<std::string, std::string>>* files_read = nullptr);
 
 /// Parses a TOML file; a missing file and syntax errors become ConfigError
 /// ("file: cannot open configuration file", "file:line:col: message").
