@@ -287,6 +287,11 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_GENERATE_SHLIBS ON)
 set(CPACK_DEB_COMPONENT_INSTALL OFF)
+# The Python module needs an interpreter and NumPy, which no shared-library
+# dependency names: recommended (apt installs them by default).
+if(TARGET anc_python)
+  set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3-numpy")
+endif()
 # The package's paths are the install rules' paths for the prefix the build
 # was configured with: only a build configured for /usr has Debian's
 # (multiarch lib/<triplet>, lib/python3/dist-packages). cpack -G DEB refuses
