@@ -129,6 +129,16 @@ if(TARGET anc)
   add_dependencies(test_process_q15 anc)
 endif()
 
+# The Wiener floors of a recording and `anc process`'s report of them.
+if(TARGET anc)
+  find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+  find_package(nlohmann_json 3 REQUIRED)
+  anc_add_test(test_floors test_floors.cpp
+    LIBS anc::io anc::sim Eigen3::Eigen nlohmann_json::nlohmann_json PkgConfig::ANC_TEST_SNDFILE)
+  target_compile_definitions(test_floors PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
+  add_dependencies(test_floors anc)
+endif()
+
 # Hardening: the watchdog's burst counting; experiment threads.
 anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
 

@@ -12,12 +12,13 @@ add_library(anc_sim
   src/path_identifier.cpp
   src/room.cpp
   src/scenario.cpp
-  src/wiener.cpp)
+  src/wiener.cpp
+  src/floors.cpp)
 add_library(anc::sim ALIAS anc_sim)
 target_include_directories(anc_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(anc_sim PUBLIC anc::engine PRIVATE Eigen3::Eigen Threads::Threads anc::options)
 # GCC 12 reports false -Wmaybe-uninitialized inside its AVX-512 intrinsic
 # headers when Eigen is built with -march=native (ANC_NATIVE) on AVX-512 hosts.
 if(ANC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_property(SOURCE src/wiener.cpp src/experiment.cpp src/experiment_e1.cpp src/experiment_e3.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  set_property(SOURCE src/wiener.cpp src/floors.cpp src/experiment.cpp src/experiment_e1.cpp src/experiment_e3.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()

@@ -2,14 +2,19 @@
 // `anc process`: offline ANC of a multichannel recording (SPEC §9).
 //   anc process --config C.toml IN.wav OUT.wav [--anti-noise Y.wav]
 //               [--format same|float|pcm16|pcm24] [--progress|--quiet] [--json S.json]
-// Thin: the work is anc::io::process_offline. Exit status: 0 success, 1 bad
+// Thin: the work is anc::io::process_offline; beside it, on a second reader
+// of the input, the recording's Wiener floors (process_floors.hpp) for the
+// summary, with a warning when the nodes need different controllers
+// (--no-floors skips them). Exit status: 0 success, 1 bad
 // input (nothing written), 3 completed but the watchdog reset a node
 // (unstable settings) or non-finite samples were written as 0, 130
 // interrupted (SIGINT; 128 + the signal for a second one).
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <future>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -19,6 +24,7 @@
 #include "anc/io/stream_pipeline.hpp"
 #include "cancel_signals.hpp"
 #include "commands.hpp"
+#include "process_floors.hpp"
 
 namespace anc::cli {
 namespace {
@@ -26,7 +32,7 @@ namespace {
 struct ProcessOptions {
   std::string config, input, output, anti_noise, json;
   std::string format = "same";
-  bool progress = false, quiet = false;
+  bool progress = false, quiet = false, no_floors = false;
 };
 
 std::string clock_text(double s) {
@@ -96,14 +102,25 @@ int run_process(const ProcessOptions& o) {
   // Ctrl-C (or SIGTERM, SIGHUP, SIGPIPE) stops the stream cleanly: the
   // temporary outputs are removed.
   install_cancel_signals();
+  // The floors on their own reader, concurrently with the processing; told
+  // to stop when the run ends early.
+  std::atomic<bool> stop_floors{false};
+  std::future<std::optional<io::FloorSummary>> floors;
+  if (!o.no_floors) {
+    floors =
+        std::async(std::launch::async, [&rc, &o, &stop_floors] { return recording_floors(rc, o.input, stop_floors); });
+    job.floors = [&floors] { return floors.get(); };
+  }
   io::OfflineSummary s;
   try {
     s = io::process_offline(rc, job);
   } catch (const PipelineCancelled&) {
+    stop_floors = true;
     if (bar) bar->finish();
     std::fprintf(stderr, "anc: interrupted; no output written\n");
     return 130;
   } catch (...) {
+    stop_floors = true;
     if (bar) bar->finish();
     throw;
   }
@@ -126,6 +143,7 @@ int run_process(const ProcessOptions& o) {
                  "anc: warning: %llu non-finite output sample(s) were written as 0 (an engine fault: "
                  "please report it with the configuration)\n",
                  static_cast<unsigned long long>(s.nonfinite()));
+  if (s.floors && s.floors->differ()) std::fprintf(stderr, "anc: warning: %s\n", s.floors->warning().c_str());
   if (s.limited())
     std::fprintf(stderr,
                  "anc: warning: %llu output sample(s) were clamped to filter.output_limit = %g (the residual or the "
@@ -163,6 +181,8 @@ void add_process(CLI::App& app) {
   auto* quiet = sub->add_flag("--quiet", o->quiet, "No progress bar and no summary table");
   prog->excludes(quiet);
   sub->add_option("--json", o->json, "Write the summary as JSON to this file");
+  sub->add_flag("--no-floors", o->no_floors,
+                "Skip the Wiener floors of the recording (per node and common solution, first 10^6 frames)");
   sub->callback([o] {
     const int rc = run_process(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

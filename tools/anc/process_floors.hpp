@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: Apache-2.0
+// The Wiener floors `anc process` prints beside its result: each node's own
+// two-rate floor and the common-solution floor (anc/sim/floors.hpp),
+// estimated from the recording itself with the configured lengths and
+// plant, over the first kFloorFrames frames after the regressors' start-up
+// (so that a long file costs no more). Runs beside the processing, on its own
+// reader of the input.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "anc/io/config.hpp"
+#include "anc/io/offline.hpp"
+
+namespace anc::cli {
+
+/// Frames analysed at most, after the start-up.
+inline constexpr std::uint64_t kFloorFrames = 1000000;
+
+/// The floors of the recording `input` under `config` (d read from the file
+/// or synthesized from paths.primary). Nothing when the recording is shorter
+/// than the start-up, `stop` was set, filter.mode is estimation (no plant) or
+/// the plant is coupled (SPEC §12: its floor is the multichannel one, not
+/// these); throws on a read error.
+std::optional<io::FloorSummary> recording_floors(const io::RunConfig& config, const std::string& input,
+                                                 const std::atomic<bool>& stop,
+                                                 std::uint64_t max_frames = kFloorFrames);
+
+}  // namespace anc::cli
