@@ -324,7 +324,8 @@ TEST(ProcessQ15, E3AttenuationWithinOneAndAHalfDbOfF64AtMinus20dBFS) {
   t.precision(17);
   t << "[network]\nnodes = " << n << "\ntopology = \"geometric\"\nradius = " << so.radius << "\nseed = " << so.seed
     << "\n[filter]\nkernel = \"q15\"\nfast_taps = " << so.fast_taps << "\nslow_taps = " << so.slow_taps
-    << "\nmu_fast = " << so.mu / (g * g) << "\nmu_slow = " << so.mu / (g * g) << "\n[paths]\nsecondary = [";
+    << "\nmu_fast = " << so.mu / (g * g) << "\nmu_slow = " << so.mu / (g * g)
+    << "\npost_shift = 0\n[paths]\nsecondary = [";
   for (std::size_t i = 0; i < sc.secondary.size(); ++i) t << (i ? ", " : "") << sc.secondary[i];
   t << "]\n";
   const double a_f64 = run_attenuation(dir, t.str(), "f64");

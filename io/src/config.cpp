@@ -254,7 +254,7 @@ void read_filter_modes(TomlSection& filter, RunConfig& rc) {
     filter.fail("update", "must be every_sample or slow_rate");
   }
   // The range is validate_config's (clamped here only to fit an int).
-  const auto ps = filter.integer("post_shift").value_or(0);
+  const auto ps = filter.integer("post_shift").value_or(kDefaultPostShift);
   rc.post_shift = static_cast<int>(std::clamp<std::int64_t>(ps, -1, dsp::kQ15MaxPostShift + 1));
   c.q15_post_shift = rc.post_shift;
   try {  // the optimized path's layout (f32, f64; the Q15 engine has one), or the reference path

@@ -13,7 +13,7 @@ def test_defaults_are_the_documented_ones():
     # docs/configuration.md: the defaults of [audio], [rates], [filter].
     assert (c.nodes, c.kernel, c.block_size, c.sample_rate) == (3, "f32", 64, None)
     assert (c.fast_taps, c.slow_taps, c.mu_fast, c.mu_slow) == (16, 8, 0.005, 0.005)
-    assert (c.decimation, c.phase, c.post_shift, c.input_channels) == (2, 0, 0, 6)
+    assert (c.decimation, c.phase, c.post_shift, c.input_channels) == (2, 0, 2, 6)
     assert c.primary is None and c.secondary_model is None
     assert c.edges == [(0, 1), (0, 2), (1, 2)]  # the default ring
     np.testing.assert_array_equal(c.secondary, [[1.0, 0.5]])

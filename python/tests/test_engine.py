@@ -83,7 +83,7 @@ def test_weights_reset_and_kernel_override():
         engine.weights(3)
 
     q = anc.Engine(c, kernel="q15")
-    assert q.kernel == "q15" and q.weight_lsb == 2.0 ** -15  # post_shift 0
+    assert q.kernel == "q15" and q.weight_lsb == 2.0 ** -13  # post_shift 2, the default
     wq, _ = q.weights(0)
     assert wq.dtype == np.int16
     with pytest.raises(ValueError, match="kernel must be one of"):

@@ -45,7 +45,7 @@ struct DemoOptions {
   std::size_t block = 64;
   std::string out = "anc-demo";
   std::string kernel = "f32";
-  int post_shift = 0;
+  int post_shift = io::kDefaultPostShift;
 };
 
 constexpr double kQ15Gain = 0.1;  // −20 dBFS for q15 (see the file comment)

@@ -121,7 +121,9 @@ struct EngineConfig {
   bool measure_time = false;           // block compute time in telemetry
 
   // Q15 kernel (EngineQ15): weight headroom p, weights span [−2^p, 2^p)
-  // (arm_lms_q15's postShift), 0 <= p <= 7.
+  // (arm_lms_q15's postShift), 0 <= p <= 7. 2 (also filter.post_shift's
+  // default): room for controllers that must amplify, weights up to ±4
+  // (docs/q15.md#weight-headroom-post_shift).
   int q15_post_shift = 2;
   // Implementation (internal; the paths give the same outputs within rounding,
   // see docs/performance.md).

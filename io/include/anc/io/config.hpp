@@ -53,6 +53,10 @@ struct TransportSettings {
   }
 };
 
+/// filter.post_shift when absent: EngineConfig's own default (weights span
+/// ±4, docs/q15.md#weight-headroom-post_shift).
+inline constexpr int kDefaultPostShift = EngineConfig{}.q15_post_shift;
+
 struct RunConfig {
   /// The engine's configuration: mode anc_offline, nodes, filter, rates,
   /// combination matrix (built from the graph) and paths.
@@ -62,7 +66,7 @@ struct RunConfig {
   std::size_t block_size = 64;               // [audio] block_size, frames per Engine::process
   std::optional<double> sample_rate;         // [audio] sample_rate: must match the input file
   std::vector<std::vector<double>> primary;  // [paths] primary: d = P ∗ x (empty: d is read)
-  int post_shift = 0;                        // [filter] post_shift (Q15 headroom, 0..15)
+  int post_shift = kDefaultPostShift;        // [filter] post_shift (Q15 headroom, 0..7)
 
   Graph graph;
   std::string source;  // the file name messages start with
