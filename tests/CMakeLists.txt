@@ -115,7 +115,7 @@ if(ANC_BUILD_TOOLS)
   # Real-time JACK runs, and anc_rtcheck wraps malloc and the pthread locks.
   set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
   # Faults of the live loop, a few seconds each (tools/live/test_live_faults.sh).
-  foreach(fault server-kill silence nonfinite nodes)
+  foreach(fault server-kill silence nonfinite nodes period-mismatch limit)
     add_test(NAME live_fault_${fault}
       COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live_faults.sh $<TARGET_FILE:anc> ${fault})
     set_tests_properties(live_fault_${fault} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS timing)

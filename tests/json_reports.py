@@ -60,7 +60,7 @@ KINDS = {
         "tail_seconds_xrun_free": NUM_OR_NULL, "tail_seconds_silent": NUM_OR_NULL,
         "callback_us": {"p50": NUM_OR_NULL, "p99": NUM_OR_NULL, "max": NUM_OR_NULL, "count": "int"},
         "xruns": "int", "watchdog_resets": "int", "nonfinite_outputs": "int", "nonfinite_inputs": "int",
-        "silent_events": "int",
+        "output_limit": NUM_OR_NULL, "limited_outputs": "int", "silent_events": "int",
         "divergence_records": "int", "recoveries": "int", "supervisor_gave_up": "bool",
         "mu_fast": NUM_OR_NULL, "mu_slow": NUM_OR_NULL, "loop_delay": "int",
     },
@@ -69,10 +69,11 @@ KINDS = {
         "nodes": "int", "source": "str", "level": NUM_OR_NULL, "primary_delay": "int", "secondary_delay": "int",
         "secondary_bulk_delay": "int", "secondary": [[NUM_OR_NULL]],
         "anc_off": {"seconds": NUM_OR_NULL, "d_power_db": [NUM_OR_NULL]},
-        "xruns": "int", "nan_blocks": "int", "nonfinite_y": "int",
+        "xruns": "int", "nan_blocks": "int", "nonfinite_y": "int", "y_peak": [NUM_OR_NULL],
         "timeline": [{
             "t": NUM_OR_NULL, "client": "str", "xruns": "int", "attenuation_db": [NUM_OR_NULL],
             "total_db": NUM_OR_NULL, "d_db": [NUM_OR_NULL], "e_db": [NUM_OR_NULL], "y_db": [NUM_OR_NULL],
+            "y_peak": [NUM_OR_NULL],
         }],
     },
     "loopback": {

@@ -6,6 +6,7 @@
 // per-interval statistics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -212,14 +213,22 @@ TEST(RoomStatistics, IntervalsAreMeanSquaresOfTheBlocks) {
   for (std::size_t iv = 0; iv < 3; ++iv) {
     EXPECT_DOUBLE_EQ(stats.timeline()[iv].t, 0.05 * static_cast<double>(iv + 1));
     for (std::size_t k = 0; k < c.nodes; ++k) {
-      double e2 = 0.0, y2 = 0.0;
+      double e2 = 0.0, y2 = 0.0, peak = 0.0;
       for (std::size_t t = 800 * iv; t < 800 * (iv + 1); ++t) {
         e2 += static_cast<double>(r.e[k][t]) * r.e[k][t];
         y2 += static_cast<double>(y[k][t]) * y[k][t];
+        peak = std::max(peak, std::abs(static_cast<double>(y[k][t])));
       }
       EXPECT_NEAR(stats.timeline()[iv].e2[k], e2 / 800.0, 1e-6 * e2 / 800.0);
       EXPECT_NEAR(stats.timeline()[iv].y2[k], y2 / 800.0, 1e-6 * y2 / 800.0);
+      EXPECT_EQ(stats.timeline()[iv].y_peak[k], peak);  // the loudspeaker's peak, exactly
     }
+  }
+  // Over the whole run, the largest |y| of every block (also the last, unclosed interval's).
+  for (std::size_t k = 0; k < c.nodes; ++k) {
+    double peak = 0.0;
+    for (std::size_t t = 0; t < total; ++t) peak = std::max(peak, std::abs(static_cast<double>(y[k][t])));
+    EXPECT_EQ(stats.y_peak()[k], peak);
   }
   // ANC off: blocks starting before 0.03 s = 480 samples, i.e. the first 5.
   EXPECT_EQ(stats.anc_off_samples(), 500u);

@@ -16,7 +16,6 @@
 
 #include "anc/audio/audio_stream.hpp"
 #include "anc/io/outputs.hpp"
-#include "anc/io/taps_file.hpp"
 #include "anc/sim/path_identifier.hpp"
 #include "commands.hpp"
 #include "live_common.hpp"
@@ -90,11 +89,11 @@ void run_identify(const IdentifyOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   StreamWatch watch(stream);
   bool announced = false;
+  std::uint32_t frames = 0;  // per callback
   while (!proc.identifier().finished()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     audio::CallbackRecord r;
-    while (stream.records().try_pop(r)) {
-    }
+    while (stream.records().try_pop(r)) frames = r.frames;
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!announced && proc.identifier().active_samples() > 0) {
       std::fprintf(stderr, "anc identify: error inputs live after %.2f s, measuring\n", wall);
@@ -124,11 +123,19 @@ void run_identify(const IdentifyOptions& o) {
     std::printf("anc identify: node %zu: bulk delay %zu samples (%.2f ms), energy %.3f, residual %.1f dB of e\n", k + 1,
                 dly, 1e3 * static_cast<double>(dly) / rate, energy, proc.identifier().residual_db(k));
   }
-  const std::string tmp = o.out + ".tmp";
-  io::write_taps_file(tmp, rows);
-  std::error_code ec;
-  std::filesystem::rename(tmp, o.out, ec);
-  if (ec) throw std::runtime_error(o.out + ": cannot rename the temporary file into place");
+  // The loop the model was measured in, for anc live's loop-delay check
+  // (a comment: the taps reader skips it).
+  const LoopFigures loop{rate, frames, stream_latency_frames(stream)};
+  std::string text = model_header(loop) + "\n";
+  for (const auto& row : rows) {
+    char buf[32];
+    for (std::size_t i = 0; i < row.size(); ++i) {
+      std::snprintf(buf, sizeof buf, "%s%.17g", i ? " " : "", row[i]);
+      text += buf;
+    }
+    text += "\n";
+  }
+  write_file_atomically(o.out, text);
   std::printf("anc identify: wrote %s (%zu rows of %zu taps)\n", o.out.c_str(), n, s.taps);
 }
 

@@ -13,8 +13,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -36,7 +38,8 @@ namespace {
 
 struct LiveOptions {
   std::string config, device, telemetry, model, summary;
-  double duration = 0.0;  // 0 = until Ctrl-C
+  double duration = 0.0;              // 0 = until Ctrl-C
+  bool allow_delay_mismatch = false;  // a loop that differs from the model's: a warning, not an error
 };
 
 constexpr double kPi = 3.14159265358979323846;
@@ -71,10 +74,12 @@ struct LiveSetup {
   LiveConfig lc;
   std::size_t loop_delay = 0;
   double mu_bound = 1.0;
+  std::optional<LoopFigures> model_loop;  // the loop the model was measured in (its file's header)
 };
 
 LiveSetup load_setup(const LiveOptions& o) {
-  LiveSetup s{load_live_config(o.config, o.model)};
+  LiveSetup s;
+  s.lc = load_live_config(o.config, o.model);
   if (!o.device.empty()) s.lc.live.device = o.device;
   EngineConfig& c = s.lc.run.engine;
   if (c.secondary_model.empty())
@@ -84,6 +89,17 @@ LiveSetup load_setup(const LiveOptions& o) {
   c.telemetry_capacity = 1 << 15;
   c.measure_time = true;
   for (const auto& row : c.secondary_model) s.loop_delay = std::max(s.loop_delay, bulk_delay(row));
+  if (!s.lc.model_file.empty()) {
+    std::ifstream in(s.lc.model_file);
+    std::string head, line;
+    for (int i = 0; i < 4 && std::getline(in, line); ++i) head += line + "\n";
+    s.model_loop = read_model_header(head);
+    if (!s.model_loop)
+      std::fprintf(stderr,
+                   "anc live: note: %s has no `anc identify` header; the loop delay is not checked against the "
+                   "model's\n",
+                   s.lc.model_file.c_str());
+  }
   s.mu_bound = s.loop_delay ? 2.0 * (kPi / 2.0 - kPhaseMargin) / static_cast<double>(s.loop_delay) : 1.0;
   if (c.normalized && std::max(c.mu_fast, c.mu_slow) > s.mu_bound)
     std::fprintf(stderr,
@@ -175,6 +191,7 @@ class LiveSession {
     for (;;) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
       drain_callbacks();
+      if (!loop_checked_ && period_ && !check_loop()) break;
       const double t = now_s();
       drain_telemetry(t);
       if (!warm_done_ && t >= lc_.live.warmup_seconds) end_warmup(t);
@@ -185,7 +202,7 @@ class LiveSession {
       if (should_stop(t, watch)) break;
     }
     // A lost server: never call PortAudio's stop (it would wait for good).
-    if (exit_code_) {
+    if (lost_) {
       stream_.abandon();
     } else if (!stream_.stop(kStopSeconds)) {
       stop_reason_ = "the audio stream did not stop within 2 s (JACK server gone?)";
@@ -453,8 +470,37 @@ class LiveSession {
     if (std::string lost = watch.lost(); !lost.empty()) {
       stop_reason_ = std::move(lost);
       exit_code_ = 1;
+      lost_ = true;
       return true;
     }
+    return false;
+  }
+
+  /// The loop the stream runs against the loop the model was measured in
+  /// (rate and frames per callback: the period sets the loop delay the model
+  /// holds): false, with the
+  /// reason, on a mismatch unless --allow-delay-mismatch (then a warning).
+  /// Runs once, at the first callback, during the warm-up (ANC off).
+  bool check_loop() {
+    loop_checked_ = true;
+    if (!setup_.model_loop) return true;
+    const LoopFigures& m = *setup_.model_loop;
+    const LoopFigures now{dev_.rate, static_cast<std::uint32_t>(period_), stream_latency_frames(stream_)};
+    // PortAudio's latency figure differs between JACK's synchronous and
+    // asynchronous modes for the same loop: shown, not compared.
+    if (m.frames == now.frames && std::abs(m.rate - now.rate) <= 0.5) return true;
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "the audio loop differs from the one the model was measured in (its loop delay of %zu samples no "
+                  "longer holds): model %.0f Hz, %u frames per callback, stream latency %u frames; now %.0f Hz, %u "
+                  "frames per callback, stream latency %u frames",
+                  setup_.loop_delay, m.rate, m.frames, m.latency, now.rate, now.frames, now.latency);
+    if (o_.allow_delay_mismatch) {
+      std::fprintf(stderr, "%sanc live: warning: %s; running anyway (--allow-delay-mismatch)\n", nl(), buf);
+      return true;
+    }
+    stop_reason_ = std::string(buf) + " (re-run `anc identify`, or give --allow-delay-mismatch)";
+    exit_code_ = 1;
     return false;
   }
 
@@ -477,6 +523,9 @@ class LiveSession {
     r.xruns = stream_.xruns();
     r.dropped_records = stream_.dropped_records();
     r.nonfinite_outputs = processor_.nonfinite_outputs();
+    r.output_limit = processor_.output_limit();
+    r.limited_outputs = processor_.limited_outputs();
+    for (std::size_t k = 0; k < n_; ++k) r.limited_outputs += engine_.limited_samples(k);
     r.silent_events = silent_events_;
     r.nonfinite_inputs = nonfinite_inputs_;
     r.divergences = divergences_;
@@ -518,6 +567,7 @@ class LiveSession {
   std::vector<float> weight_norm_;
   std::vector<std::uint32_t> resets_;
   float cb_max_interval_ = 0.f;
+  bool loop_checked_ = false, lost_ = false;
   bool warmup_, warm_done_, frozen_ = false, bypass_ = false, silent_ = false, row_void_ = false, gave_up_ = false;
   bool tty_status_ = isatty(STDERR_FILENO) != 0;
   double next_status_, next_csv_;
@@ -548,6 +598,8 @@ void add_live(CLI::App& app) {
   cmd->add_option("--telemetry", o->telemetry, "CSV of per-node residual and attenuation over time");
   cmd->add_option("--secondary-model", o->model, "taps file of the secondary-path model (from `anc identify`)");
   cmd->add_option("--summary", o->summary, "JSON summary (attenuation, callback times, xruns)");
+  cmd->add_flag("--allow-delay-mismatch", o->allow_delay_mismatch,
+                "run although the audio loop (rate, period, latency) differs from the model's (a warning)");
   cmd->callback([o] { run_live(*o); });
 }
 

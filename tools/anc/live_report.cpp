@@ -112,6 +112,9 @@ void print_live_summary(const LiveResult& r) {
       static_cast<unsigned long long>(r.xruns), r.watchdog_resets, static_cast<unsigned long long>(r.nonfinite_outputs),
       static_cast<unsigned long long>(r.nonfinite_inputs), static_cast<unsigned long long>(r.silent_events),
       static_cast<unsigned long long>(r.dropped_records));
+  if (r.limited_outputs)
+    std::printf("  loudspeaker samples limited to +-%.3g (filter.output_limit): %llu\n", r.output_limit,
+                static_cast<unsigned long long>(r.limited_outputs));
   std::printf("  divergence recoveries %zu%s; steps at the end: mu_fast %.4g, mu_slow %.4g (loop delay %zu samples)\n",
               r.recoveries, r.gave_up ? " (then ANC left off)" : "", r.mu_fast, r.mu_slow, r.loop_delay);
 }
@@ -143,6 +146,8 @@ std::string live_summary_json(const LiveResult& r) {
   js["watchdog_resets"] = r.watchdog_resets;
   js["nonfinite_outputs"] = r.nonfinite_outputs;
   js["nonfinite_inputs"] = r.nonfinite_inputs;
+  js["output_limit"] = json_number(r.output_limit);
+  js["limited_outputs"] = r.limited_outputs;
   js["silent_events"] = r.silent_events;
   js["divergence_records"] = r.divergences;
   js["recoveries"] = r.recoveries;

@@ -31,6 +31,8 @@ struct LiveResult {
   std::vector<float> callback_us;             // every callback's duration
   std::uint64_t xruns = 0, dropped_records = 0, nonfinite_outputs = 0, silent_events = 0, divergences = 0;
   std::uint64_t nonfinite_inputs = 0;  // blocks whose mean e² was not finite
+  double output_limit = 1.0;           // filter.output_limit (full scale)
+  std::uint64_t limited_outputs = 0;   // loudspeaker samples clamped to it
   std::uint32_t watchdog_resets = 0;
   std::size_t recoveries = 0;
   bool gave_up = false;                 // the supervisor left ANC off

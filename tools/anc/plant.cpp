@@ -381,7 +381,8 @@ Json PlantLoop::timeline_json() const {
                         {"total_db", json_number(power_db(se) - power_db(sd))},
                         {"d_db", json_array(d_db, "%.2f")},
                         {"e_db", json_array(e_db, "%.2f")},
-                        {"y_db", json_array(y_db, "%.2f")}});
+                        {"y_db", json_array(y_db, "%.2f")},
+                        {"y_peak", json_array(iv.y_peak)}});
   }
   return timeline;
 }
@@ -410,6 +411,7 @@ std::string PlantLoop::report_json(const Room& room) const {
   js["xruns"] = jc_.xruns();
   js["nan_blocks"] = stats_.nan_blocks();
   js["nonfinite_y"] = stats_.nonfinite_y();
+  js["y_peak"] = json_array(stats_.y_peak());
   js["timeline"] = timeline_json();
   return json_text(js);
 }

@@ -4,11 +4,15 @@
 // no callback arrived for `stall_seconds` (a killed JACK server, or a killed
 // client on a synchronous server). A lost stream is abandoned, never stopped
 // (PortAudio's stop would wait on the lost server for good). Control thread
-// only.
+// only. Also the figures of the audio loop that `anc identify` records in
+// the model file and `anc live` checks against the stream it runs.
 #pragma once
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <optional>
 #include <string>
 
 #include "anc/audio/audio_stream.hpp"
@@ -42,5 +46,37 @@ class StreamWatch {
   std::uint64_t seen_ = 0;
   std::chrono::steady_clock::time_point last_;
 };
+
+/// The audio loop's figures that set its delay: the rate, the frames per
+/// callback (JACK: the period, or live.frames_per_block) and PortAudio's
+/// input + output latency in frames.
+struct LoopFigures {
+  double rate = 0.0;
+  std::uint32_t frames = 0;
+  std::uint32_t latency = 0;
+};
+
+inline std::uint32_t stream_latency_frames(const audio::DuplexStream& s) {
+  return static_cast<std::uint32_t>(std::lround((s.input_latency() + s.output_latency()) * s.sample_rate()));
+}
+
+/// The comment line `anc identify` writes at the top of a model file.
+inline std::string model_header(const LoopFigures& f) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "# anc identify: rate %.0f Hz, callback %u frames, stream latency %u frames", f.rate,
+                f.frames, f.latency);
+  return buf;
+}
+
+/// The figures of a model file's header; nothing when it has none.
+inline std::optional<LoopFigures> read_model_header(const std::string& text) {
+  const std::size_t at = text.find("# anc identify: rate ");
+  if (at == std::string::npos) return std::nullopt;
+  LoopFigures f;
+  if (std::sscanf(text.c_str() + at, "# anc identify: rate %lf Hz, callback %u frames, stream latency %u frames",
+                  &f.rate, &f.frames, &f.latency) != 3)
+    return std::nullopt;
+  return f;
+}
 
 }  // namespace anc::cli

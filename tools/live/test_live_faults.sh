@@ -17,6 +17,15 @@
 #   nodes        a 5-node engine against the 4-node plant on a server with
 #                ports for 5: the plant refuses it, naming both counts, and
 #                anc live's inputs stay silent (not ok).
+#   period-mismatch  a model identified at period 64: anc live on a period-128
+#                server, and with frames_per_block = 128 on period 64, stops
+#                during the warm-up naming both loops; with
+#                --allow-delay-mismatch it warns and runs, and the
+#                loudspeaker signal the plant records never exceeds
+#                filter.output_limit.
+#   limit        forced divergence (sign-flipped model, no supervisor) with
+#                filter.output_limit = 1 and 0.25: the plant's recorded
+#                loudspeaker peak reaches the limit and never exceeds it.
 #   nonfinite    a model tap of 1e308 (a double, no float) is refused at
 #                start; a model of 1e30 (the watchdog keeps resetting) and a
 #                plant secondary path of 1e30 (non-finite error powers) end
@@ -224,6 +233,74 @@ nodes() {
   stop_jack
 }
 
+# peak_within FILE LIMIT: the plant report's loudspeaker peak is at most LIMIT.
+peak_within() {
+  json "$1" "max(r['y_peak']) <= $2 * (1 + 1e-6) and all(max(e['y_peak']) <= $2 * (1 + 1e-6) for e in r['timeline'])"
+}
+peak_of() { /usr/bin/python3 -c "import json; print(max(json.load(open('$1'))['y_peak']))"; }
+
+period_mismatch() {
+  start_jack p64 64
+  start_plant id
+  "$anc" identify --config "$cfg/live.toml" --out "$work/id.txt" --seconds 2 >"$work/id.out" 2>"$work/id.err" ||
+    { failed "anc identify"; cat "$work/id.err"; }
+  grep -q '^# anc identify: rate 16000 Hz, callback 64 frames' "$work/id.txt" &&
+    pass "the model records the loop it was measured in" || failed "no loop header in the model"
+  sed 's/^\[live\]/[live]\nframes_per_block = 128/' "$cfg/live.toml" >"$work/live_fpb.toml"
+  model_file=$work/id.txt live fpb "$work/live_fpb.toml" 4
+  wait_exit "$live" 10
+  [ "$st" -eq 1 ] && grep -q 'audio loop differs .* 64 frames per callback.* 128 frames per callback' "$work/fpb.err" &&
+    pass "frames_per_block 128 against a model of period 64: refused, both figures named" ||
+    { failed "frames_per_block 128: status $st"; cat "$work/fpb.err"; }
+  stop_plant
+  stop_jack
+  start_jack p128 128
+  start_plant p128
+  sleep 1.2
+  model_file=$work/id.txt live p128 "$cfg/live.toml" 4
+  wait_exit "$live" 10
+  [ "$st" -eq 1 ] && grep -q 'audio loop differs .* 64 frames per callback.* 128 frames per callback' "$work/p128.err" &&
+    pass "period 128 against a model of period 64: refused, both figures named" ||
+    { failed "period 128: status $st"; cat "$work/p128.err"; }
+  expect "period 128: stopped in the warm-up (under 1 s)" "$work/p128.json" "not r['ok'] and r['seconds'] < 1.0"
+  model_file=$work/id.txt live p128_run "$cfg/live.toml" 4 --allow-delay-mismatch
+  wait_exit "$live" 15
+  stop_plant
+  grep -q 'warning: the audio loop differs .*running anyway' "$work/p128_run.err" &&
+    pass "--allow-delay-mismatch: a warning with the figures, and it runs" ||
+    { failed "--allow-delay-mismatch: no warning"; cat "$work/p128_run.err"; }
+  expect "--allow-delay-mismatch: ran its 4 s" "$work/p128_run.json" "r['seconds'] >= 3.9"
+  peak_within "$work/p128_plant.json" 1.0 &&
+    pass "period mismatch: the plant's loudspeaker peak $(peak_of "$work/p128_plant.json") <= filter.output_limit 1" ||
+    failed "period mismatch: loudspeaker peak $(peak_of "$work/p128_plant.json") beyond 1"
+  stop_jack
+}
+
+limit() {
+  start_jack limit
+  model
+  /usr/bin/python3 -c "
+for line in open('$work/model.txt'): print(' '.join(repr(-float(v)) for v in line.split()))" >"$work/model_neg.txt"
+  local lim
+  for lim in 1.0 0.25; do
+    sed "s/^\[live\]/[live]\nsupervise = false/; s/^\[filter\]/[filter]\noutput_limit = $lim/" "$cfg/live.toml" \
+      >"$work/live_$lim.toml"
+    start_plant "div_$lim"
+    sleep 1.2
+    model_file=$work/model_neg.txt live "div_$lim" "$work/live_$lim.toml" 3
+    wait_exit "$live" 15
+    stop_plant
+    local peak
+    peak=$(peak_of "$work/div_${lim}_plant.json")
+    peak_within "$work/div_${lim}_plant.json" "$lim" && json "$work/div_${lim}_plant.json" "max(r['y_peak']) >= 0.8 * $lim" &&
+      pass "forced divergence, output_limit $lim: the plant's loudspeaker peak $peak reaches the limit, never beyond" ||
+      failed "forced divergence, output_limit $lim: loudspeaker peak $peak"
+    expect "forced divergence, output_limit $lim: the summary names the limit" "$work/div_$lim.json" \
+      "r['output_limit'] == $lim"
+  done
+  stop_jack
+}
+
 nonfinite() {
   start_jack nonfinite
   model
@@ -279,6 +356,8 @@ case $case in
   silence) silence ;;
   nonfinite) nonfinite ;;
   nodes) nodes ;;
+  period-mismatch) period_mismatch ;;
+  limit) limit ;;
   *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
 esac
 [ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"

@@ -128,7 +128,7 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
   const bool inject = block_ == c_.nan_block;
   b.nan_injected = inject;
   for (std::size_t k = 0; k < c_.nodes; ++k) {
-    double d2 = 0, e2 = 0, y2 = 0;
+    double d2 = 0, e2 = 0, y2 = 0, peak = 0;
     for (std::size_t i = 0; i < frames; ++i) {
       const double s = sources_[k].next();
       const double xv = s + (c_.sensor_noise > 0 ? c_.sensor_noise * sensor_[k].gaussian() : 0.0);
@@ -144,7 +144,9 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
       d2 += d * d;
       e2 += ev * ev;
       y2 += yv * yv;
+      peak = std::max(peak, std::abs(yv));
     }
+    b.y_peak[k] = peak;
     b.d2[k] = d2;
     b.e2[k] = e2;
     b.y2[k] = y2;
@@ -157,7 +159,9 @@ RoomStatistics::RoomStatistics(std::size_t nodes, double sample_rate, double int
       rate_(sample_rate),
       anc_off_(anc_off_seconds),
       interval_len_(static_cast<std::uint64_t>(interval_seconds * sample_rate)),
-      off_d2_(nodes, 0.0) {
+      off_d2_(nodes, 0.0),
+      y_peak_(nodes, 0.0) {
+  cur_.y_peak.assign(n_, 0.0);
   cur_.d2.assign(n_, 0.0);
   cur_.e2.assign(n_, 0.0);
   cur_.y2.assign(n_, 0.0);
@@ -172,6 +176,8 @@ bool RoomStatistics::add(const RoomBlock& b) {
     cur_.d2[k] += b.d2[k];
     cur_.e2[k] += b.e2[k];
     cur_.y2[k] += b.y2[k];
+    cur_.y_peak[k] = std::max(cur_.y_peak[k], b.y_peak[k]);
+    y_peak_[k] = std::max(y_peak_[k], b.y_peak[k]);
   }
   if (t < anc_off_) off_samples_ += b.frames;
   samples_ += b.frames;
@@ -187,6 +193,7 @@ bool RoomStatistics::add(const RoomBlock& b) {
   std::fill(cur_.d2.begin(), cur_.d2.end(), 0.0);
   std::fill(cur_.e2.begin(), cur_.e2.end(), 0.0);
   std::fill(cur_.y2.begin(), cur_.y2.end(), 0.0);
+  std::fill(cur_.y_peak.begin(), cur_.y_peak.end(), 0.0);
   interval_samples_ = 0;
   return true;
 }

@@ -59,6 +59,7 @@ struct RoomBlock {
   std::uint32_t nonfinite_y = 0;
   bool nan_injected = false;
   std::array<double, kRoomMaxNodes> d2{}, e2{}, y2{};
+  std::array<double, kRoomMaxNodes> y_peak{};  // largest |y| (the loudspeaker signal) of the block
 };
 
 /// One node's noise source, scaled to the configured RMS. Set-up allocates;
@@ -121,6 +122,7 @@ class Room {
 struct RoomInterval {
   double t = 0.0;                  // seconds at the end of the interval
   std::vector<double> d2, e2, y2;  // mean squares per node
+  std::vector<double> y_peak;      // largest |y| per node
 };
 
 /// Accumulates RoomBlocks (in order) into intervals of interval_seconds and
@@ -138,6 +140,8 @@ class RoomStatistics {
   std::uint64_t anc_off_samples() const noexcept { return off_samples_; }
   std::uint64_t nonfinite_y() const noexcept { return nonfinite_y_; }
   std::uint64_t nan_blocks() const noexcept { return nan_blocks_; }
+  /// Largest |y| per node over the whole run (the loudspeaker's peak).
+  const std::vector<double>& y_peak() const noexcept { return y_peak_; }
 
  private:
   std::size_t n_;
@@ -145,7 +149,7 @@ class RoomStatistics {
   std::uint64_t interval_len_;
   RoomInterval cur_;
   std::vector<RoomInterval> timeline_;
-  std::vector<double> off_d2_;
+  std::vector<double> off_d2_, y_peak_;
   std::uint64_t off_samples_ = 0, samples_ = 0, interval_samples_ = 0, nonfinite_y_ = 0, nan_blocks_ = 0;
 };
 
