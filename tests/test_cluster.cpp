@@ -94,6 +94,7 @@ std::string e3_config(const std::string& kernel, int combine_every, int port,
     << "\"\ncombine_every = " << combine_every << "\n"
     << network_extra << "[filter]\nkernel = \"" << kernel
     << "\"\nlayout = \"reference\"\nfast_taps = 16\nslow_taps = 8\n"
+    << (kernel == "q15" ? "" : "output_limit = 100\n")  // E3's noise is not scaled to full scale
     << "mu_fast = " << mu << "\nmu_slow = 0.005\n"
     << "[paths]\nprimary = " << path(16, 0.2) << "\nsecondary = " << path(8, 0.3) << "\n"
     << "[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 1000\n"
@@ -222,6 +223,7 @@ std::string e1_config(const std::string& kernel, int port, const std::string& tr
     << "[network]\nnodes = 20\ntopology = \"geometric\"\nradius = 0.3\nseed = 1\ncombination = \"metropolis\"\n"
     << "[filter]\nmode = \"estimation\"\nkernel = \"" << kernel
     << "\"\nlayout = \"reference\"\nfast_taps = 5\nslow_taps = 4\nmu_fast = 0.1\nmu_slow = 0.1\n"
+    << (kernel == "q15" ? "" : "output_limit = 100\n")
     << "[paths]\n[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 2000\n"
     << transport_extra;
   return c.str();

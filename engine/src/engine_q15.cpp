@@ -325,7 +325,10 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   // The wide output (before saturation) is compared, so a limit above full
   // scale still catches a runaway controller.
   const double out_lsb = std::ldexp(c.watchdog_output_limit, 15);
-  st.out_limit = out_lsb > 4.0e18 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(out_lsb);
+  // At or above full scale the output saturates at the int16 rails and never
+  // trips the watchdog (the int16 weights bound it); below, beyond it trips.
+  st.out_limit =
+      c.watchdog_output_limit >= 1.0 ? std::numeric_limits<std::int64_t>::max() : static_cast<std::int64_t>(out_lsb);
   // Below full scale the written e, y are clamped to the limit, rounded down
   // to a whole LSB; at or above it the int16 range is the limit.
   st.clamp = c.watchdog_output_limit < 1.0;

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "process_floors.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <stdexcept>
 #include <vector>
@@ -20,6 +21,13 @@ std::optional<io::FloorSummary> recording_floors(const io::RunConfig& rc, const 
   if (rc.engine.mode != Mode::anc_offline || rc.engine.coupled() || rc.engine.secondary.empty()) return std::nullopt;
   io::SoundReader reader(input);
   if (reader.channels() != rc.input_channels()) return std::nullopt;  // process_offline reports it
+  // The cost bound: about N·dim²/2 multiply-adds a frame, at most
+  // kFloorWork in all; fewer than kMinFramesPerTap frames per tap would not
+  // estimate R, so long filters get no floors.
+  const auto dim = static_cast<double>(rc.engine.fast_taps + rc.engine.slow_taps);
+  const double per_frame = static_cast<double>(n) * dim * dim / 2.0;
+  max_frames = std::min<std::uint64_t>(max_frames, static_cast<std::uint64_t>(kFloorWork / per_frame));
+  if (static_cast<double>(max_frames) < kMinFramesPerTap * dim) return std::nullopt;
   const bool synth = !rc.primary.empty();
   const std::size_t skip = NetworkFloorEstimator::startup_frames(rc.engine);
   NetworkFloorEstimator est(rc.engine, skip, max_frames);
@@ -35,7 +43,7 @@ std::optional<io::FloorSummary> recording_floors(const io::RunConfig& rc, const 
     for (std::size_t k = 0; k < n; ++k) primary.emplace_back(ptaps[k], pstate[k]);
   }
 
-  constexpr std::size_t kBlock = 4096;
+  constexpr std::size_t kBlock = 1024;  // the stop flag is seen between blocks
   std::vector<double> buf(rc.input_channels() * kBlock), d(kBlock);
   reader.reserve(kBlock);
   while (!est.complete()) {

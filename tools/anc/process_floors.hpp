@@ -19,10 +19,16 @@ namespace anc::cli {
 
 /// Frames analysed at most, after the start-up.
 inline constexpr std::uint64_t kFloorFrames = 1000000;
+/// Multiply-adds of the analysis at most (a few seconds): fewer frames for
+/// long filters or many nodes, N·(M1 + M2)²/2 per frame.
+inline constexpr double kFloorWork = 1e10;
+/// Below this many frames per tap (M1 + M2) the floors are not computed.
+inline constexpr double kMinFramesPerTap = 20.0;
 
 /// The floors of the recording `input` under `config` (d read from the file
-/// or synthesized from paths.primary). Nothing when the recording is shorter
-/// than the start-up, `stop` was set, filter.mode is estimation (no plant) or
+/// or synthesized from paths.primary), over at most `max_frames` frames and
+/// kFloorWork multiply-adds. Nothing when the recording is shorter than the
+/// start-up, the filters are too long for the work bound, `stop` was set, filter.mode is estimation (no plant) or
 /// the plant is coupled (SPEC §12: its floor is the multichannel one, not
 /// these); throws on a read error.
 std::optional<io::FloorSummary> recording_floors(const io::RunConfig& config, const std::string& input,
