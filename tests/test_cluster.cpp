@@ -26,9 +26,10 @@
 //   truncated headers, huge sizes, NaN payloads and unknown senders during
 //   a lockstep run: no crash, the residual is identical to the clean run,
 //   and node 0 counted the rejected messages;
-// - sync = "latest" with drop = 0.3 and delay = 4 runs to the end without
-//   waiting: finite output, the drops counted (a smoke test: offline the
-//   nodes run unpaced, so which estimates arrive in time is not fixed);
+// - sync = "latest" with drop = 0.3 and delay = 4, the nodes paced at real
+//   time (transport.pace, so that late means late in time): E3 at μ = 0.04
+//   ends within 1 dB of lockstep (the non-cooperative figure is printed),
+//   E1 converges (its MSD from --weights is printed beside lockstep's);
 // - kill -9 of one node process mid-run: the cluster completes with status
 //   4 naming it, the others' outputs are complete and finite, and its
 //   neighbours, which had received its estimates, report it lost; its own
@@ -50,6 +51,8 @@
 #include <vector>
 
 #include <zmq.h>
+
+#include <nlohmann/json.hpp>
 
 #include <atomic>
 #include <cstring>
@@ -103,14 +106,14 @@ std::string e3_config(const std::string& kernel, int combine_every, int port,
 }
 
 /// x_1..x_10, white with per-node variance in [0.5, 1.5].
-std::vector<double> e3_input(std::size_t frames) {
+std::vector<double> e3_input(std::size_t frames, double scale = 0.5) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> var(0.5, 1.5);
   std::normal_distribution<double> g(0.0, 1.0);
   std::vector<double> x(10 * frames);
   for (std::size_t k = 0; k < 10; ++k) {
     const double sd = std::sqrt(var(rng));
-    for (std::size_t t = 0; t < frames; ++t) x[k * frames + t] = 0.5 * sd * g(rng);
+    for (std::size_t t = 0; t < frames; ++t) x[k * frames + t] = scale * sd * g(rng);
   }
   return x;
 }
@@ -131,10 +134,10 @@ struct Outcome {
   std::string json;
 };
 
-Outcome run_both(const std::string& config, std::size_t frames) {
+Outcome run_both(const std::string& config, std::size_t frames, double scale = 0.5) {
   ScratchDir dir;
   write_text(dir / "c.toml", config);
-  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames, scale));
   const RunResult p =
       run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
   EXPECT_EQ(p.status, 0) << p.err;
@@ -168,7 +171,8 @@ namespace {
 
 /// anc cluster against anc process on E3; returns the single-process output.
 Audio expect_lockstep_equal(const std::string& kernel, int every, std::size_t frames, int case_index, double bound) {
-  const Outcome o = run_both(e3_config(kernel, every, base_port(case_index)), frames);
+  // Q15 runs within full scale (its output limit): a quieter recording.
+  const Outcome o = run_both(e3_config(kernel, every, base_port(case_index)), frames, kernel == "q15" ? 0.1 : 0.5);
   if (o.single.samples.empty()) return {};
   const double r = relative_rms(o.cluster, o.single);
   std::printf("E3 %s combine_every %d: relative RMS %.3g\n", kernel.c_str(), every, r);
@@ -509,23 +513,89 @@ TEST(Cluster, HostileTrafficChangesNothing) {
               static_cast<unsigned long long>(rejected));
 }
 
-TEST(Cluster, LatestWithLossyLateLinksCompletes) {
+namespace {
+
+/// The whole network's tail attenuation (dB, the last 10 %) of a summary.
+double tail_db(const std::string& json_path) {
+  const nlohmann::json j = nlohmann::json::parse(read_text(json_path));
+  return j.at("attenuation_tail_db").get<double>();
+}
+
+std::uint64_t sum_over_nodes(const std::string& json_path, const char* key) {
+  const nlohmann::json j = nlohmann::json::parse(read_text(json_path));
+  std::uint64_t s = 0;
+  for (const auto& n : j.at("transport")) s += n.value(key, std::uint64_t{0});
+  return s;
+}
+
+}  // namespace
+
+TEST(Cluster, LatestWithLossyLateLinksConvergesNearLockstep) {
+  // E3 at μ = 0.04 (where cooperation matters): lockstep, then latest with
+  // 30 % of the estimates dropped and the rest sent 4 combine steps late,
+  // the nodes paced at real time (so "late" is late in time), and the
+  // non-cooperative network (combination = none, one process).
+  const std::size_t frames = 20000;
+  const int every = 16;
   ScratchDir dir;
-  write_text(dir / "c.toml", e3_config("f64", 16, base_port(7), "metropolis", 0.005, "",
-                                       "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\n"));
-  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(8000));
-  const RunResult c = run_anc(
-      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
-  ASSERT_EQ(c.status, 0) << c.err;
-  const Audio cl = read_audio(dir / "cluster.wav");
-  ASSERT_EQ(cl.frames(), 8000u);
-  for (double v : cl.samples) ASSERT_TRUE(std::isfinite(v));
-  const std::string json = read_text(dir / "s.json");
-  std::uint64_t dropped = 0;
-  for (std::size_t q = json.find("\"fault_dropped\": "); q != std::string::npos;
-       q = json.find("\"fault_dropped\": ", q + 1))
-    dropped += std::stoull(json.substr(q + 17));
-  EXPECT_GT(dropped, 0u);
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
+  write_text(dir / "lock.toml", e3_config("f64", every, base_port(7), "metropolis", 0.04));
+  write_text(dir / "late.toml", e3_config("f64", every, base_port(7), "metropolis", 0.04, "",
+                                          "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\npace = 1\n"));
+  write_text(dir / "none.toml", e3_config("f64", every, base_port(7), "none", 0.04));
+  const RunResult l = run_anc({"cluster", "--config", dir / "lock.toml", dir / "in.wav", dir / "lock.wav", "--json",
+                               dir / "lock.json", "--quiet"},
+                              dir);
+  ASSERT_EQ(l.status, 0) << l.err;
+  const RunResult t = run_anc({"cluster", "--config", dir / "late.toml", dir / "in.wav", dir / "late.wav", "--json",
+                               dir / "late.json", "--quiet"},
+                              dir);
+  ASSERT_EQ(t.status, 0) << t.err;
+  const RunResult n = run_anc({"process", "--config", dir / "none.toml", dir / "in.wav", dir / "none.wav", "--json",
+                               dir / "none.json", "--quiet"},
+                              dir);
+  ASSERT_EQ(n.status, 0) << n.err;
+  for (double v : read_audio(dir / "late.wav").samples) ASSERT_TRUE(std::isfinite(v));
+  const double lock = tail_db(dir / "lock.json"), late = tail_db(dir / "late.json"), none = tail_db(dir / "none.json");
+  const std::uint64_t used = sum_over_nodes(dir / "late.json", "estimates_used");
+  const std::uint64_t missing = sum_over_nodes(dir / "late.json", "estimates_missing");
+  std::printf(
+      "E3 mu 0.04, tail attenuation: lockstep %.2f dB, latest (drop 0.3, delay 4, paced) %.2f dB, "
+      "non-cooperative %.2f dB; latest used %llu estimates, %llu missing\n",
+      lock, late, none, static_cast<unsigned long long>(used), static_cast<unsigned long long>(missing));
+  EXPECT_GT(sum_over_nodes(dir / "late.json", "fault_dropped"), 0u);
+  EXPECT_GT(used, 0u);
+  EXPECT_LE(std::abs(late - lock), 1.0);
+}
+
+TEST(Cluster, LatestWithLossyLateLinksE1Converges) {
+  // E1 through latest (drop 0.3, delay 4), paced at 1/16 of real time (a
+  // combine step per millisecond), against lockstep: it converges (MSD far
+  // below the 0 dB of the start); how far from lockstep is printed.
+  const std::size_t frames = 2000;
+  ScratchDir dir;
+  const E1Case e1 = e1_case(frames);
+  write_wav(dir / "in.wav", 2 * kE1Nodes, 16000, SF_FORMAT_DOUBLE, e1.planar);
+  write_text(dir / "lock.toml", e1_config("f64", base_port(0)));
+  write_text(
+      dir / "late.toml",
+      e1_config("f64", base_port(0), "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\npace = 0.0625\n"));
+  double msd[2] = {0, 0};
+  const char* names[2] = {"lock", "late"};
+  for (int i = 0; i < 2; ++i) {
+    const std::string base = dir / names[i];
+    const RunResult r = run_anc({"cluster", "--config", base + ".toml", dir / "in.wav", base + ".wav", "--weights",
+                                 base + ".csv", "--json", base + ".json", "--quiet"},
+                                dir);
+    ASSERT_EQ(r.status, 0) << r.err;
+    msd[i] = msd_of(read_text(base + ".csv"), e1);
+    ASSERT_GT(msd[i], 0.0);
+  }
+  const double lock = 10.0 * std::log10(msd[0]), late = 10.0 * std::log10(msd[1]);
+  std::printf("E1 MSD: lockstep %.2f dB, latest (drop 0.3, delay 4, paced) %.2f dB\n", lock, late);
+  EXPECT_GT(sum_over_nodes(dir / "late.json", "fault_dropped"), 0u);
+  EXPECT_GT(sum_over_nodes(dir / "late.json", "estimates_used"), 0u);
+  EXPECT_LT(late, -15.0);
 }
 
 namespace {

@@ -28,9 +28,9 @@ constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",  
 constexpr std::string_view kFilterKeys[] = {"kernel",     "fast_taps",    "slow_taps", "mu_fast", "mu_slow",
                                             "normalized", "epsilon",      "leakage",   "update",  "post_shift",
                                             "layout",     "output_limit", "mode"};
-constexpr std::string_view kTransportKeys[] = {"kind",       "endpoints",     "base_port",          "sync",
-                                               "timeout_ms", "max_staleness", "heartbeat_ms",       "drop",
-                                               "delay",      "seed",          "fault_exit_at_step", "fault_node"};
+constexpr std::string_view kTransportKeys[] = {
+    "kind",  "endpoints", "base_port",          "sync",       "timeout_ms", "max_staleness", "heartbeat_ms", "drop",
+    "delay", "seed",      "fault_exit_at_step", "fault_node", "pace"};
 constexpr std::string_view kPathsKeys[] = {"secondary", "secondary_file", "secondary_model", "secondary_model_file",
                                            "primary",   "primary_file"};
 
@@ -185,6 +185,7 @@ void read_transport(TomlSection& t, RunConfig& rc) {
   ts.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0));
   ts.fault_exit_at_step = t.integer("fault_exit_at_step", -1, -1);
   ts.fault_node = t.integer("fault_node", -1, -1, static_cast<std::int64_t>(rc.engine.nodes) - 1);
+  ts.pace = t.number("pace", 0.0, 0.0, false, 1000.0);
   t.reject_unknown();
 }
 

@@ -5,6 +5,7 @@
 // same block size; --kernel f32 | f64 (Engine, SoA path) or q15 (EngineQ15).
 // Prints `ns_per_sample:`, `ns_per_node_sample:`,
 // `realtime_factor_48k:`, `latency_p99_us:` first, then more detail.
+// --transport zeromq: networked nodes instead (bench_net.cpp).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -12,9 +13,11 @@
 #include <stdexcept>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "anc/engine/engine_q15.hpp"
 #include "anc/platform/denormals.hpp"
+#include "bench_net.hpp"
 #include "bench_setup.hpp"
 #include "cli_checks.hpp"
 #include "commands.hpp"
@@ -29,6 +32,8 @@ struct BenchOptions {
   double seconds = 2.0;
   bool reference = false, exact = false, peak = false;
   std::string layout = "auto";
+  std::string transport = "inproc";
+  std::vector<std::size_t> combine_every{1, 16};
 };
 
 template <class Eng, class T>
@@ -128,7 +133,24 @@ void add_bench(CLI::App& app) {
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
+  sub->add_option("--transport", o->transport,
+                  "inproc: the engine in this process; zeromq: lockstep nodes as processes over ZeroMQ on "
+                  "127.0.0.1 against anc process (docs/networking.md, \"Cost\")")
+      ->check(CLI::IsMember({"inproc", "zeromq"}))
+      ->capture_default_str();
+  sub->add_option("--combine-every", o->combine_every, "zeromq: the combine_every values to run")
+      ->check(CLI::Range(1, 65536))
+      ->capture_default_str();
   sub->callback([o] {
+    if (o->transport == "zeromq") {
+      NetBenchOptions n;
+      n.nodes = o->nodes;
+      n.seconds = o->seconds;
+      n.combine_every = o->combine_every;
+      if (o->block != 1) n.block = o->block;
+      run_bench_zeromq(n);
+      return;
+    }
     if (o->kernel == "q15") {
       if (o->reference || o->exact || o->layout != "auto")
         throw CLI::ValidationError("--reference/--exact/--layout", "apply to f32 and f64 only");

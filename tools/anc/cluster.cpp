@@ -201,6 +201,15 @@ int run_cluster(const ClusterOptions& o) {
   ::sigemptyset(&sa.sa_mask);
   for (int sig : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(sig, &sa, nullptr);
 
+  // Paced nodes (transport.pace) share one audio clock: frame 0 at a common
+  // instant, after every node has had time to start.
+  const std::int64_t start_at =
+      rc.transport.pace > 0.0
+          ? std::chrono::duration_cast<std::chrono::nanoseconds>(
+                (std::chrono::steady_clock::now() + std::chrono::milliseconds(1000 + 100 * static_cast<int>(n)))
+                    .time_since_epoch())
+                .count()
+          : 0;
   std::vector<Child> kids(n);
   std::vector<std::string> e_parts, y_parts, stats, w_parts;
   for (std::size_t k = 0; k < n; ++k) {
@@ -213,6 +222,10 @@ int run_cluster(const ClusterOptions& o) {
     if (!o.anti_noise.empty()) {
       args.emplace_back("--anti-noise");
       args.push_back(y_parts[k]);
+    }
+    if (start_at) {
+      args.emplace_back("--start-at");
+      args.push_back(std::to_string(start_at));
     }
     if (!o.weights.empty()) {
       args.emplace_back("--weights");

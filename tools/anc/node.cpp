@@ -14,10 +14,12 @@
 // stopped at transport.fault_exit_at_step (fault injection: its outputs
 // hold what it produced until then).
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <type_traits>
 #include <vector>
 
@@ -37,6 +39,7 @@ struct NodeOptions {
   std::string config, input, output, anti_noise, stats, weights;
   std::uint32_t node = 0;
   std::uint64_t weights_every = 0;
+  std::int64_t start_at_ns = 0;  // transport.pace: the audio clock's frame 0 (steady clock), 0 = after start-up
 };
 
 /// Node k's current weights in real units (Q15: times weight_lsb()).
@@ -115,8 +118,28 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   const std::int64_t fault_step = faulty ? rc.transport.fault_exit_at_step : -1;
   std::uint64_t frames = 0;
   std::uint64_t logged = 0;  // combine steps when the weights were last logged
+  RoundTimes rounds;
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point last_round{};
+  // transport.pace: frame 0 is due at --start-at (anc cluster gives every
+  // node the same instant, so paced nodes keep one schedule), or now.
+  const Clock::time_point paced_from =
+      o.start_at_ns ? Clock::time_point(std::chrono::nanoseconds(o.start_at_ns)) : Clock::now();
+  const auto us = [](Clock::duration span) {
+    return static_cast<std::uint32_t>(
+        std::min<std::int64_t>(std::chrono::duration_cast<std::chrono::microseconds>(span).count(), UINT32_MAX));
+  };
   for (;;) {
-    if (lockstep && node.combine_pending()) transport->wait_step(node.published() - 1);
+    if (lockstep && node.combine_pending()) {
+      const auto t0 = Clock::now();
+      transport->wait_step(node.published() - 1);
+      const auto t1 = Clock::now();
+      if (rounds.wait_us.size() < (std::size_t{1} << 22)) {
+        rounds.wait_us.push_back(us(t1 - t0));
+        if (last_round != Clock::time_point{}) rounds.period_us.push_back(us(t1 - last_round));
+      }
+      last_round = t1;
+    }
     if (o.weights_every && node.combine_pending() && node.published() % o.weights_every == 0 &&
         node.published() != logged) {
       node.apply_combine();  // what process() would do before its first frame
@@ -135,6 +158,11 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
       std::fprintf(stderr, "anc: node %zu: fault injection: stopped at step %lld (frame %llu)\n", k,
                    static_cast<long long>(fault_step), static_cast<unsigned long long>(frames));
       return 4;
+    }
+    if (rc.transport.pace > 0.0) {  // the audio clock: frame t is due at t / (rate · pace)
+      const auto due = paced_from + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                                        static_cast<double>(frames) / (in.sample_rate() * rc.transport.pace)));
+      std::this_thread::sleep_until(due);
     }
     const std::size_t want = lockstep ? std::min(block, node.frames_to_combine()) : block;
     const std::size_t got = in.read(buf.data(), block, want);
@@ -166,7 +194,7 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   transport->finish(false);
   out.commit();
   if (yout) yout->commit();
-  write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), -1);
+  write_node_stats(o.stats, k, frames, pw, transport->stats(), node.stats(), -1, lockstep ? &rounds : nullptr);
   write_weights(o.weights, k, wlog);
   return 0;
 }
@@ -203,6 +231,8 @@ void add_node(CLI::App& app) {
   sub->add_option("--weights", o->weights, "Write the node's weights [w_K; h_K] at the end as CSV");
   sub->add_option("--weights-every", o->weights_every, "Also write them after every S-th combine step")
       ->needs(sub->get_option("--weights"));
+  sub->add_option("--start-at", o->start_at_ns,
+                  "transport.pace: the steady-clock time (ns) of frame 0, shared by the nodes of one machine");
   sub->callback([o] {
     const int rc = run_node(*o);
     if (rc != 0) throw CLI::RuntimeError(rc);

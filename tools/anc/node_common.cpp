@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "node_common.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -54,10 +55,28 @@ void write_weights(const std::string& path, std::size_t node, const WeightLog& l
   if (std::rename(tmp.c_str(), path.c_str()) != 0) throw std::runtime_error(path + ": cannot rename into place");
 }
 
+namespace {
+
+nlohmann::json histogram(std::vector<std::uint32_t> v) {
+  std::sort(v.begin(), v.end());
+  nlohmann::json h = nlohmann::json::array();
+  for (std::size_t i = 0; i < v.size();) {
+    std::size_t j = i;
+    while (j < v.size() && v[j] == v[i]) ++j;
+    h.push_back({v[i], j - i});
+    i = j;
+  }
+  return h;
+}
+
+}  // namespace
+
 void write_node_stats(const std::string& path, std::size_t node, std::uint64_t frames, const NodePowers& p,
-                      const net::TransportStats& t, const NodeStats& s, std::int64_t died_at) {
+                      const net::TransportStats& t, const NodeStats& s, std::int64_t died_at,
+                      const RoundTimes* rounds) {
   if (path.empty()) return;
   nlohmann::json j;
+  if (rounds) j["rounds"] = {{"wait_us", histogram(rounds->wait_us)}, {"period_us", histogram(rounds->period_us)}};
   j["node"] = node;
   j["frames"] = frames;
   j["sum_d2"] = p.d;

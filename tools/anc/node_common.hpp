@@ -54,6 +54,14 @@ std::string weights_header(std::size_t m1, std::size_t m2);
 /// Writes node `node`'s log to `path` (temporary name, then renamed).
 void write_weights(const std::string& path, std::size_t node, const WeightLog& log);
 
+/// Lockstep timings of one node, µs per combine step: `wait` the time
+/// blocked for the neighbours' estimates (the exchange round as this node
+/// sees it), `period` the time from one step's wait to the next (the
+/// segment's processing included).
+struct RoundTimes {
+  std::vector<std::uint32_t> wait_us, period_us;
+};
+
 /// The text of the configuration file (its hash is the start-up check).
 std::string read_config_text(const std::string& path);
 
@@ -63,7 +71,10 @@ void check_networked(const io::RunConfig& rc, const std::string& path);
 
 /// Writes the node's statistics to `path` (nothing when empty); `died_at`:
 /// the fault-injection step, or −1.
+/// `rounds` (lockstep) adds "rounds": {"wait_us", "period_us"} as
+/// histograms, [[µs, count], …] ascending, so that nodes can be pooled.
 void write_node_stats(const std::string& path, std::size_t node, std::uint64_t frames, const NodePowers& p,
-                      const net::TransportStats& t, const NodeStats& s, std::int64_t died_at);
+                      const net::TransportStats& t, const NodeStats& s, std::int64_t died_at,
+                      const RoundTimes* rounds = nullptr);
 
 }  // namespace anc::cli

@@ -1,7 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 // The ZeroMQ transport (transport.hpp): a PULL socket bound on the node's
-// endpoint, a PUSH socket connected to every neighbour's, and one network
-// thread that moves the exchange's estimates over them.
+// endpoint, a PUSH socket connected to every neighbour's. In `latest` one
+// network thread moves the exchange's estimates over them, so that the
+// processing thread never waits. In `lockstep` the processing thread waits
+// between blocks anyway, so it moves them itself, inside wait_step() and
+// notify() (never inside process()): sending, receiving and heartbeats
+// without a thread hop on either side; it blocks in zmq_poll, never spins.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -44,7 +48,12 @@ template <class T>
 class ZmqTransport final : public Transport<T> {
  public:
   ZmqTransport(NodeEngine<T>& node, const io::TransportSettings& s, std::uint64_t hash, LogFn log)
-      : node_(node), s_(s), hash_(hash), log_(std::move(log)), self_(node.config().node) {
+      : node_(node),
+        s_(s),
+        hash_(hash),
+        log_(std::move(log)),
+        self_(node.config().node),
+        inline_(node.config().sync == SyncMode::lockstep) {
     const EngineConfig& net = node.config().network;
     std::vector<char> is_peer(net.nodes, 0);
     for (std::uint32_t l : node.in_neighbours()) is_peer[l] = 1;
@@ -69,7 +78,7 @@ class ZmqTransport final : public Transport<T> {
   }
 
   ~ZmqTransport() override {
-    if (thread_.joinable()) finish(true);
+    if (running_) finish(true);
   }
 
   void start() override {
@@ -94,11 +103,15 @@ class ZmqTransport final : public Transport<T> {
     wake_tx_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::pair);
     wake_tx_->connect(wake_ep);
     running_ = true;
-    thread_ = std::thread([this] { loop(); });
+    if (!inline_) thread_ = std::thread([this] { loop(); });
     barrier();
   }
 
   void notify() override {
+    if (inline_) {
+      if (running_) pump(0);
+      return;
+    }
     if (wake_tx_) (void)wake_tx_->send(zmq::const_buffer("w", 1), zmq::send_flags::dontwait);
   }
 
@@ -130,6 +143,10 @@ class ZmqTransport final : public Transport<T> {
         }
       }
       if (node_.has_step(step)) return lost_now;
+      if (inline_) {
+        pump(std::max<std::int64_t>(next_deadline - now, 1000000));
+        continue;
+      }
       std::unique_lock lk(mu_);
       cv_.wait_for(lk, std::chrono::nanoseconds(std::max<std::int64_t>(next_deadline - now, 1000000)),
                    [&] { return generation_.load() != gen; });
@@ -137,11 +154,17 @@ class ZmqTransport final : public Transport<T> {
   }
 
   void finish(bool abrupt) override {
-    if (!thread_.joinable()) return;
+    if (!running_) return;
     abrupt_ = abrupt;
     stopping_ = true;
-    notify();
-    thread_.join();
+    if (inline_) {
+      send_outgoing(true);
+      if (!abrupt) send_control(MsgKind::bye);
+    } else {
+      notify();
+      thread_.join();
+    }
+    running_ = false;
     wake_tx_.reset();
     wake_rx_.reset();
     pull_.reset();
@@ -177,6 +200,8 @@ class ZmqTransport final : public Transport<T> {
   std::uint64_t hash_;
   LogFn log_;
   std::uint32_t self_;
+  bool inline_;  // lockstep: no network thread, the processing thread pumps
+  Clock::time_point next_hb_{};
   WireExpect expect_;
   std::vector<int> peer_of_;
   std::vector<std::unique_ptr<Peer>> peers_;
@@ -230,10 +255,33 @@ class ZmqTransport final : public Transport<T> {
         throw std::runtime_error("node " + std::to_string(self_) + ": no hello from neighbour(s) " + missing +
                                  " within " + std::to_string(10 * s_.timeout_ms) + " ms");
       }
+      if (inline_) {
+        pump(20000000);
+        continue;
+      }
       const std::uint64_t gen = generation_.load();
       std::unique_lock lk(mu_);
       cv_.wait_for(lk, std::chrono::milliseconds(20), [&] { return generation_.load() != gen; });
     }
+  }
+
+  /// Lockstep, on the processing thread: sends what is queued and a
+  /// heartbeat when due, then waits up to `wait_ns` (bounded by the next
+  /// heartbeat) for messages and takes every one that arrived.
+  void pump(std::int64_t wait_ns) {
+    send_outgoing(false);
+    auto now = Clock::now();
+    if (now >= next_hb_) {
+      send_control(MsgKind::hello);
+      next_hb_ = now + std::chrono::milliseconds(s_.heartbeat_ms);
+    }
+    if (wait_ns > 0) {
+      const auto until_hb = std::chrono::duration_cast<std::chrono::nanoseconds>(next_hb_ - now).count();
+      const std::int64_t ns = std::max<std::int64_t>(0, std::min(wait_ns, until_hb));
+      zmq::pollitem_t item{pull_->handle(), 0, ZMQ_POLLIN, 0};
+      zmq::poll(&item, 1, std::chrono::milliseconds((ns + 999999) / 1000000));
+    }
+    receive();
   }
 
   static std::string hex(std::uint64_t v) {
@@ -323,7 +371,7 @@ class ZmqTransport final : public Transport<T> {
           p.received.fetch_add(1);
         }
       }
-      signal();
+      if (!inline_) signal();
     }
   }
 

@@ -47,6 +47,7 @@ struct TransportSettings {
   std::uint64_t seed = 1;
   std::int64_t fault_exit_at_step = -1;  // the node exits abruptly before publishing this step
   std::int64_t fault_node = -1;          // which node does (-1: every node)
+  double pace = 0.0;                     // offline nodes at this multiple of real time (0: as fast as they can)
 
   std::string endpoint(std::size_t k) const {
     return endpoints.empty() ? "tcp://127.0.0.1:" + std::to_string(base_port + static_cast<int>(k)) : endpoints[k];

@@ -15,7 +15,11 @@
 // A full send queue (ZMQ_SNDHWM) is counted, never silent.
 //
 // Threads: start(), wait_step(), notify() and finish() are called from the
-// processing thread, between blocks, never from inside process().
+// processing thread, between blocks, never from inside process(). With
+// sync = "latest" a network thread of the transport's own does the socket
+// work, so nothing ever waits; with "lockstep", where the processing thread
+// waits between blocks anyway, wait_step() and notify() do it on that
+// thread (no thread hop per message; blocking in zmq_poll, no busy loop).
 #pragma once
 
 #include <cstddef>
