@@ -277,3 +277,75 @@ TEST(Config, MuZeroIsAccepted) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string matrix_rows(std::size_t rows) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < rows; ++i) s += (i ? ", " : "") + std::string("[0.5, 0.1]");
+  return s + "]";
+}
+
+TEST(ConfigCoupled, SecondaryMatrixAlgorithmAndChannels) {
+  const std::string text =
+      "[network]\nnodes = 3\n[filter]\nalgorithm = \"adfxlms\"\n[paths]\nsecondary_matrix = " + matrix_rows(9) +
+      "\nprimary = [[1.0], [0.5], [0.25]]\n";
+  const auto rc = parse_config(text, "c.toml");
+  EXPECT_EQ(rc.engine.algorithm, anc::Algorithm::adfxlms);
+  EXPECT_EQ(rc.engine.secondary_matrix.size(), 9u);
+  EXPECT_TRUE(rc.engine.coupled());
+  EXPECT_EQ(rc.input_channels(), 1u);  // the shared x; d from the primary paths
+  const auto rc2 = parse_config("[network]\nnodes = 3\n[paths]\nsecondary_matrix = " + matrix_rows(9) + "\n", "c.toml");
+  EXPECT_EQ(rc2.engine.algorithm, anc::Algorithm::fxdmlms);
+  EXPECT_EQ(rc2.input_channels(), 4u);  // x, d_1..d_3
+}
+
+TEST(ConfigCoupled, BadValuesAreRejectedNamingTheKey) {
+  const std::string net = "[network]\nnodes = 3\n";
+  const auto has = [](const std::string& msg, const std::string& what) { return msg.find(what) != std::string::npos; };
+  std::string m = error_of(net + "[paths]\nsecondary_matrix = " + matrix_rows(4) + "\n");
+  EXPECT_TRUE(has(m, "paths.secondary_matrix must have N² = 9 rows")) << m;
+  m = error_of(net + "[filter]\nalgorithm = \"foo\"\n[paths]\nsecondary = [1.0]\n");
+  EXPECT_TRUE(has(m, "filter.algorithm must be one of")) << m;
+  m = error_of(net + "[filter]\nalgorithm = \"multichannel\"\n[paths]\nsecondary = [1.0]\n");
+  EXPECT_TRUE(has(m, "filter.algorithm = multichannel needs a coupled plant")) << m;
+  m = error_of(net + "[paths]\nsecondary = [1.0]\nsecondary_matrix = " + matrix_rows(9) + "\n");
+  EXPECT_TRUE(has(m, "both given")) << m;
+  m = error_of(net + "[paths]\nsecondary_matrix = " + matrix_rows(9) + "\nprimary = [1.0]\n");
+  EXPECT_TRUE(has(m, "paths.primary must have one row per node (3)")) << m;
+  m = error_of(net + "[room]\ncoupling = 0.5\n");
+  EXPECT_TRUE(has(m, "needs audio.sample_rate")) << m;
+  m = error_of("[audio]\nsample_rate = 8000\n" + net + "[room]\ncoupling = 1.5\n");
+  EXPECT_TRUE(has(m, "room.coupling must be <= 1")) << m;
+  m = error_of("[audio]\nsample_rate = 8000\n" + net + "[room]\nsource = [7.0, 1.0, 1.0]\n");
+  EXPECT_TRUE(has(m, "room.source must lie inside room.size")) << m;
+  m = error_of("[audio]\nsample_rate = 8000\n" + net + "[room]\n[paths]\nsecondary = [1.0]\n");
+  EXPECT_TRUE(has(m, "[room] computes the primary and secondary paths")) << m;
+  m = error_of(net + "[filter]\nkernel = \"q15\"\n[paths]\nsecondary_matrix = " + matrix_rows(9) + "\n");
+  EXPECT_TRUE(has(m, "q15 does not run the coupled plant")) << m;
+}
+
+TEST(ConfigCoupled, RoomKeysReachTheirFields) {
+  const auto rc = parse_config(
+      "[audio]\nsample_rate = 8000\n[network]\nnodes = 2\n[filter]\nalgorithm = \"multichannel\"\n"
+      "[room]\nsize = [5, 4, 3]\nbeta = 0.3\norder = 1\nsource = [1, 1, 1]\nspeakers = [[2, 2, 1], [3, 2, 1]]\n"
+      "mics = [[2.1, 2, 1], [3.1, 2, 1]]\nprimary_taps = 300\nsecondary_taps = 200\nprimary_delay = 7\n"
+      "coupling = 0.25\n",
+      "c.toml");
+  ASSERT_TRUE(rc.room.has_value());
+  const auto& r = *rc.room;
+  EXPECT_EQ(r.size, (std::array<double, 3>{5, 4, 3}));
+  EXPECT_DOUBLE_EQ(r.beta, 0.3);
+  EXPECT_EQ(r.order, 1u);
+  EXPECT_EQ(*r.source, (std::array<double, 3>{1, 1, 1}));
+  EXPECT_EQ(r.speakers.size(), 2u);
+  EXPECT_EQ(r.mics[1], (std::array<double, 3>{3.1, 2, 1}));
+  EXPECT_EQ(r.primary_taps, 300u);
+  EXPECT_EQ(r.secondary_taps, 200u);
+  EXPECT_EQ(r.primary_delay, 7u);
+  EXPECT_DOUBLE_EQ(r.coupling, 0.25);
+  EXPECT_EQ(rc.input_channels(), 1u);
+  EXPECT_TRUE(rc.engine.secondary_matrix.empty());  // resolved by the tool (anc::sim)
+}
+
+}  // namespace

@@ -71,4 +71,61 @@ TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
   fs::remove_all(dir);
 }
 
+TEST(OfflineInProcess, CoupledPlantReadsOneSharedReference) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("anc-inproc-c-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::size_t n = 3, frames = 5000;
+  // s_lk: 0.8 on the own paths, 0.2·(l + 1) delayed by one on the cross paths.
+  std::string m = "[";
+  for (std::size_t l = 0; l < n; ++l)
+    for (std::size_t k = 0; k < n; ++k)
+      m += std::string(l + k ? ", " : "") +
+           (l == k ? "[0.8, 0.1]" : "[0.0, " + std::to_string(0.2 * double(l + 1)) + "]");
+  m += "]";
+  const std::string text =
+      "[audio]\nblock_size = 37\n[network]\nnodes = 3\ntopology = \"full\"\n[filter]\nkernel = \"f64\"\n"
+      "algorithm = \"adfxlms\"\nfast_taps = 4\nslow_taps = 2\nmu_fast = 0.02\nmu_slow = 0.02\n[paths]\n"
+      "secondary_matrix = " +
+      m + "\nprimary = [[0.3, 0.8], [0.5, -0.2], [0.1, 0.6, 0.3]]\n";
+  const anc::io::RunConfig rc = anc::io::parse_config(text, (dir / "c.toml").string());
+  ASSERT_EQ(rc.input_channels(), 1u);
+
+  std::mt19937_64 rng(12);
+  std::normal_distribution<double> g(0.0, 0.25);
+  std::vector<double> x(frames);
+  for (double& v : x) v = g(rng);
+  const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
+  {
+    anc::io::SoundWriter w(
+        in, 1, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, 1, 16000));
+    w.write(x.data(), frames, frames);
+    w.commit();
+  }
+  anc::io::OfflineJob job;
+  job.input = in;
+  job.output = out;
+  (void)anc::io::process_offline(rc, job);
+
+  std::vector<double> d(n * frames, 0.0), e(n * frames);
+  for (std::size_t l = 0; l < n; ++l)
+    for (std::size_t t = 0; t < frames; ++t)
+      for (std::size_t j = 0; j < rc.primary[l].size() && j <= t; ++j) d[l * frames + t] += rc.primary[l][j] * x[t - j];
+  anc::Engine<double> engine(rc.engine);
+  anc::BlockIo<double> io;
+  io.frames = frames;
+  io.x = {x.data(), frames};
+  io.d = {d.data(), frames};
+  io.e = {e.data(), frames};
+  engine.process(io);
+  anc::io::SoundReader r(out);
+  ASSERT_EQ(r.channels(), n);
+  std::vector<double> got(n * frames);
+  ASSERT_EQ(r.read(got.data(), frames, frames), frames);
+  double max_err = 0.0;
+  for (std::size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::abs(got[i] - e[i]));
+  EXPECT_LT(max_err, 1e-12);
+  fs::remove_all(dir);
+}
+
 }  // namespace

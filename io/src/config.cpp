@@ -25,21 +25,32 @@ constexpr std::string_view kAudioKeys[] = {"sample_rate", "block_size"};
 constexpr std::string_view kRatesKeys[] = {"decimation", "phase", "decimator_taps", "decimator_coeffs"};
 constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",        "seed",
                                              "edges", "combination", "combine_every", "drop_link"};
-constexpr std::string_view kFilterKeys[] = {"kernel",     "fast_taps",    "slow_taps", "mu_fast", "mu_slow",
-                                            "normalized", "epsilon",      "leakage",   "update",  "post_shift",
-                                            "layout",     "output_limit", "mode"};
+constexpr std::string_view kFilterKeys[] = {"kernel",     "fast_taps",    "slow_taps", "mu_fast",  "mu_slow",
+                                            "normalized", "epsilon",      "leakage",   "update",   "post_shift",
+                                            "layout",     "output_limit", "mode",      "algorithm"};
 constexpr std::string_view kTransportKeys[] = {
     "kind",  "endpoints", "base_port",          "sync",       "timeout_ms", "max_staleness", "heartbeat_ms", "drop",
     "delay", "seed",      "fault_exit_at_step", "fault_node", "pace"};
-constexpr std::string_view kPathsKeys[] = {"secondary", "secondary_file", "secondary_model", "secondary_model_file",
-                                           "primary",   "primary_file"};
+constexpr std::string_view kPathsKeys[] = {"secondary",
+                                           "secondary_file",
+                                           "secondary_model",
+                                           "secondary_model_file",
+                                           "primary",
+                                           "primary_file",
+                                           "secondary_matrix",
+                                           "secondary_matrix_file",
+                                           "secondary_model_matrix",
+                                           "secondary_model_matrix_file"};
+constexpr std::string_view kRoomKeys[] = {"size", "beta",         "order",          "source",        "speakers",
+                                          "mics", "primary_taps", "secondary_taps", "primary_delay", "coupling"};
 
 struct TableKeys {
   std::string_view table;
   std::span<const std::string_view> keys;
 };
 constexpr TableKeys kTables[] = {{"audio", kAudioKeys},   {"rates", kRatesKeys}, {"network", kNetworkKeys},
-                                 {"filter", kFilterKeys}, {"paths", kPathsKeys}, {"transport", kTransportKeys}};
+                                 {"filter", kFilterKeys}, {"paths", kPathsKeys}, {"transport", kTransportKeys},
+                                 {"room", kRoomKeys}};
 
 std::span<const std::string_view> keys_of(std::string_view table) {
   for (const TableKeys& t : kTables)
@@ -294,8 +305,56 @@ void read_filter(TomlSection& filter, RunConfig& rc) {
   } else {
     filter.fail("mode", "must be anc or estimation");
   }
+  try {
+    c.algorithm = parse_algorithm(filter.string("algorithm").value_or("fxdmlms"));
+  } catch (const std::invalid_argument&) {
+    filter.fail("algorithm", "must be one of fxdmlms, adfxlms, multichannel, none");
+  }
   read_filter_modes(filter, rc);
   filter.reject_unknown();
+}
+
+/// A point [x, y, z] inside the room.
+std::array<double, 3> read_point(TomlSection& room, const std::string& key, const std::vector<double>& row,
+                                 const std::array<double, 3>& size) {
+  if (row.size() != 3) room.fail(key, "must be [x, y, z] in m");
+  for (std::size_t a = 0; a < 3; ++a)
+    if (!(row[a] >= 0.0 && row[a] <= size[a])) room.fail(key, "must lie inside room.size");
+  return {row[0], row[1], row[2]};
+}
+
+/// [room]: the image-source model (SPEC §12).
+void read_room(TomlSection& room, bool present, RunConfig& rc) {
+  RoomSettings r;
+  if (const auto sz = room.rows("size")) {
+    if (sz->size() != 1 || (*sz)[0].size() != 3) room.fail("size", "must be [Lx, Ly, Lz] in m");
+    for (std::size_t a = 0; a < 3; ++a) {
+      r.size[a] = (*sz)[0][a];
+      if (!(r.size[a] > 0.0 && r.size[a] <= 1000.0)) room.fail("size", "lengths must be in (0, 1000] m");
+    }
+  }
+  r.beta = room.number("beta", 0.5, 0.0, false, 1.0);
+  r.order = static_cast<std::size_t>(room.integer("order", 2, 0, 32));
+  if (const auto src = room.rows("source")) {
+    if (src->size() != 1) room.fail("source", "must be [x, y, z] in m");
+    r.source = read_point(room, "source", (*src)[0], r.size);
+  }
+  const std::size_t n = rc.engine.nodes;
+  for (const char* key : {"speakers", "mics"}) {
+    const auto pts = room.rows(key);
+    if (!pts) continue;
+    if (pts->size() != n) room.fail(key, "must have one [x, y, z] per node (" + std::to_string(n) + ")");
+    auto& out = std::string(key) == "speakers" ? r.speakers : r.mics;
+    for (const auto& p : *pts) out.push_back(read_point(room, key, p, r.size));
+  }
+  r.primary_taps = room.count("primary_taps", 512, 1);
+  r.secondary_taps = room.count("secondary_taps", 512, 1);
+  r.primary_delay = static_cast<std::size_t>(room.integer("primary_delay", 0, 0, 65536));
+  r.coupling = room.number("coupling", 1.0, 0.0, false, 1.0);
+  room.reject_unknown();
+  if (!present) return;
+  if (!rc.sample_rate) room.fail("size", "needs audio.sample_rate (the room's responses are sampled at it)");
+  rc.room = r;
 }
 
 void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
@@ -304,11 +363,36 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   c.secondary = taps_entry(paths, "secondary", "secondary_file", base, &rc.taps_files);
   c.secondary_model = taps_entry(paths, "secondary_model", "secondary_model_file", base, &rc.taps_files);
   rc.primary = taps_entry(paths, "primary", "primary_file", base, &rc.taps_files);
+  c.secondary_matrix = taps_entry(paths, "secondary_matrix", "secondary_matrix_file", base, &rc.taps_files);
+  c.secondary_model_matrix =
+      taps_entry(paths, "secondary_model_matrix", "secondary_model_matrix_file", base, &rc.taps_files);
   paths.reject_unknown();
-  if (c.secondary.empty() && c.mode != Mode::estimation)
+  const std::size_t n2 = c.nodes * c.nodes;
+  const auto matrix = [&](const char* key, const std::vector<std::vector<double>>& m) {
+    if (!m.empty() && m.size() != n2)
+      paths.fail(key, "must have N² = " + std::to_string(n2) + " rows (row l·N + k: speaker k -> mic l), got " +
+                          std::to_string(m.size()));
+  };
+  matrix("secondary_matrix", c.secondary_matrix);
+  matrix("secondary_model_matrix", c.secondary_model_matrix);
+  if (rc.room) {
+    if (!c.secondary.empty() || !c.secondary_model.empty() || !c.secondary_matrix.empty() || !rc.primary.empty())
+      throw ConfigError(name +
+                        ": [room] computes the primary and secondary paths; give only paths.secondary_model_matrix "
+                        "(or its _file) beside it");
+    return;
+  }
+  if (!c.secondary_matrix.empty() && (!c.secondary.empty() || !c.secondary_model.empty()))
+    throw ConfigError(name + ": paths.secondary_matrix and paths.secondary are both given; use one");
+  if (c.secondary.empty() && !c.coupled() && c.mode != Mode::estimation)
     throw ConfigError(name + ": paths.secondary (or paths.secondary_file) is required");
+  if (c.secondary_matrix.empty() && !c.secondary_model_matrix.empty())
+    throw ConfigError(name + ": paths.secondary_model_matrix needs paths.secondary_matrix (or [room]) offline");
   check_rows(paths, "secondary", c.secondary, c.nodes);
   check_rows(paths, "secondary_model", c.secondary_model, c.nodes);
+  if (c.coupled() && !rc.primary.empty() && rc.primary.size() != c.nodes)
+    paths.fail("primary", "must have one row per node (" + std::to_string(c.nodes) + ") with a coupled plant, got " +
+                              std::to_string(rc.primary.size()));
   check_rows(paths, "primary", rc.primary, c.nodes);
 }
 
@@ -333,6 +417,12 @@ void check_sizes(const RunConfig& rc, const std::string& name) {
   rows("paths.secondary", c.secondary);
   rows("paths.secondary_model", c.secondary_model);
   rows("paths.primary", rc.primary);
+  rows("paths.secondary_matrix", c.secondary_matrix);
+  rows("paths.secondary_model_matrix", c.secondary_model_matrix);
+  if (rc.room) {
+    over("room.primary_taps", rc.room->primary_taps, kMaxTaps);
+    over("room.secondary_taps", rc.room->secondary_taps, kMaxTaps);
+  }
   if (c.nodes * rc.block_size > kMaxBlockSamples)
     throw ConfigError(name + ": audio.block_size x network.nodes = " + std::to_string(c.nodes * rc.block_size) +
                       " samples per block is too large (at most " + std::to_string(kMaxBlockSamples) + ")");
@@ -373,6 +463,8 @@ void check_float_range(const RunConfig& rc, const std::string& name) {
   rows("paths.secondary", c.secondary);
   rows("paths.secondary_model", c.secondary_model);
   rows("paths.primary", rc.primary);
+  rows("paths.secondary_matrix", c.secondary_matrix);
+  rows("paths.secondary_model_matrix", c.secondary_model_matrix);
   rows("rates.decimator_coeffs", {c.decimator_coeffs});
 }
 
@@ -381,7 +473,10 @@ void check_float_range(const RunConfig& rc, const std::string& name) {
 /// represent or does not support (μ ≥ 1, taps outside [−1, 1), ...).
 void check_with_validator(const RunConfig& rc, const std::string& name) {
   const SampleFormat f = rc.kernel == Kernel::q15 ? SampleFormat::q15 : SampleFormat::floating;
-  if (const auto issue = find_config_issue(rc.engine, f)) throw ConfigError(name + ": " + issue->message);
+  EngineConfig c = rc.engine;
+  if (rc.room && c.secondary_matrix.empty())  // not resolved yet: every check but the paths'
+    c.secondary_matrix.assign(c.nodes * c.nodes, std::vector<double>{0.0});
+  if (const auto issue = find_config_issue(c, f)) throw ConfigError(name + ": " + issue->message);
 }
 
 /// q15: every paths.primary tap must fit Q15 (the primary FIR runs in Q15).
@@ -415,6 +510,8 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   read_network(net, name, rc);
   TomlSection filter = section("filter");
   read_filter(filter, rc);
+  TomlSection room = section("room");
+  read_room(room, root.contains("room"), rc);
   TomlSection paths = section("paths");
   read_paths(paths, name, rc);
   TomlSection transport = section("transport");
@@ -424,6 +521,12 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   check_with_validator(rc, name);
   check_primary_q15(paths, rc);
   return rc;
+}
+
+void check_config(const RunConfig& rc) {
+  check_sizes(rc, rc.source);
+  check_float_range(rc, rc.source);
+  check_with_validator(rc, rc.source);
 }
 
 std::vector<std::string> config_keys() {
@@ -444,7 +547,10 @@ std::uint64_t work_per_frame(const RunConfig& rc) {
   std::uint64_t links = c.nodes;  // Σ_k degree(k), k itself included
   for (const auto& a : rc.graph.adjacency) links += a.size();
   const std::uint64_t dec = c.decimator_coeffs.empty() ? c.decimator_taps : c.decimator_coeffs.size();
-  return c.nodes * (4 * m + longest(c.secondary) + longest(c.secondary_model) + longest(rc.primary) + dec) + links * m;
+  std::uint64_t matrix = c.nodes * (longest(c.secondary_matrix) + longest(c.secondary_model_matrix));
+  if (rc.room) matrix = c.nodes * 2 * (rc.room->secondary_taps + rc.room->primary_taps);
+  return c.nodes * (4 * m + longest(c.secondary) + longest(c.secondary_model) + longest(rc.primary) + dec) + links * m +
+         c.nodes * matrix;
 }
 
 RunConfig load_config(const std::string& path) {

@@ -30,9 +30,10 @@ constexpr int kSummarySchema = 1;     // "schema" of summary_json; raise it when
 
 double db(double ratio) { return 10.0 * std::log10(ratio); }
 
-std::vector<std::string> input_names(std::size_t n, bool with_d) {
+std::vector<std::string> input_names(std::size_t n, bool with_d, bool shared_x) {
   std::vector<std::string> names;
-  for (std::size_t k = 0; k < n; ++k) names.push_back("x_" + std::to_string(k + 1));
+  if (shared_x) names.emplace_back("x");
+  for (std::size_t k = 0; k < n && !shared_x; ++k) names.push_back("x_" + std::to_string(k + 1));
   if (with_d)
     for (std::size_t k = 0; k < n; ++k) names.push_back("d_" + std::to_string(k + 1));
   return names;
@@ -43,9 +44,10 @@ void check_input(const RunConfig& rc, const SoundReader& in) {
   const std::size_t n = rc.engine.nodes;
   const std::size_t want = rc.input_channels();
   if (in.channels() != want) {
-    const std::string layout = rc.primary.empty()
-                                   ? "x_1..x_" + std::to_string(n) + ", d_1..d_" + std::to_string(n)
-                                   : "x_1..x_" + std::to_string(n) + "; d is synthesized from paths.primary";
+    const std::string xs =
+        rc.coupled() ? "x (the shared reference of the coupled plant)" : "x_1..x_" + std::to_string(n);
+    const std::string layout =
+        rc.primary.empty() ? xs + ", d_1..d_" + std::to_string(n) : xs + "; d is synthesized from paths.primary";
     throw std::runtime_error(in.path() + ": has " + std::to_string(in.channels()) +
                              " channel(s), but network.nodes = " + std::to_string(n) + " needs " +
                              std::to_string(want) + " (" + layout + ")");
@@ -106,7 +108,8 @@ template <class S>
 struct PrimaryPaths {
   using PrimaryFir = std::conditional_t<std::is_floating_point_v<S>, dsp::Fir<S>, dsp::FirQ15>;
 
-  explicit PrimaryPaths(const RunConfig& rc) : n(rc.engine.nodes), source(rc.source) {
+  explicit PrimaryPaths(const RunConfig& rc)
+      : n(rc.engine.nodes), refs(rc.coupled() ? 1 : rc.engine.nodes), source(rc.source) {
     if (rc.primary.empty()) return;
     for (std::size_t k = 0; k < n; ++k) {
       const auto& row = rc.primary.size() == 1 ? rc.primary[0] : rc.primary[k];
@@ -122,13 +125,13 @@ struct PrimaryPaths {
   PrimaryPaths(const PrimaryPaths&) = delete;
   PrimaryPaths& operator=(const PrimaryPaths&) = delete;
 
-  /// d_k = P_k ∗ x_k into rows n..2n-1 of the block's input, frames
+  /// d_k = P_k ∗ x_k (coupled plant: P_k ∗ x) into rows refs..refs+n-1 of the block's input, frames
   /// [at, at + frames) (no-op without paths.primary). Float kernels: a d that
   /// overflows the sample type is an error naming the key.
   void synthesize(PipelineBlock<S>& b, std::size_t at, std::size_t frames) {
     for (std::size_t k = 0; k < fir.size(); ++k) {
-      S* d = b.in + (n + k) * b.stride + at;
-      fir[k].process({b.in + k * b.stride + at, frames}, {d, frames});
+      S* d = b.in + (refs + k) * b.stride + at;
+      fir[k].process({b.in + (refs == 1 ? 0 : k) * b.stride + at, frames}, {d, frames});
       if constexpr (std::is_floating_point_v<S>) {
         for (std::size_t i = 0; i < frames; ++i)
           if (!std::isfinite(d[i]))
@@ -138,7 +141,7 @@ struct PrimaryPaths {
     }
   }
 
-  std::size_t n;
+  std::size_t n, refs;  // refs: reference rows, n or 1 (coupled plant)
   std::string source;
   std::vector<std::vector<S>> taps, state;
   std::vector<PrimaryFir> fir;
@@ -185,8 +188,8 @@ BlockPower block_power(const S* d, const S* e, std::size_t frames, std::size_t t
 /// The d and e power sums per node over the file and its last 10 % (the
 /// writer thread's statistics).
 struct PowerSums {
-  PowerSums(std::size_t nodes, std::uint64_t total)
-      : n(nodes), d(nodes, 0.0), e(nodes, 0.0), tail_d(nodes, 0.0), tail_e(nodes, 0.0) {
+  PowerSums(std::size_t nodes, std::size_t ref_rows, std::uint64_t total)
+      : n(nodes), refs(ref_rows), d(nodes, 0.0), e(nodes, 0.0), tail_d(nodes, 0.0), tail_e(nodes, 0.0) {
     const std::uint64_t tail_len = std::max<std::uint64_t>(1, (total + 5) / 10);
     tail_start = total - std::min(total, tail_len);
   }
@@ -196,7 +199,7 @@ struct PowerSums {
     const std::size_t tail_from =
         position >= tail_start ? 0 : static_cast<std::size_t>(std::min<std::uint64_t>(b.frames, tail_start - position));
     for (std::size_t k = 0; k < n; ++k) {
-      const BlockPower p = block_power(b.in + (n + k) * b.stride, b.out + k * b.stride, b.frames, tail_from);
+      const BlockPower p = block_power(b.in + (refs + k) * b.stride, b.out + k * b.stride, b.frames, tail_from);
       d[k] += p.d;
       e[k] += p.e;
       tail_d[k] += p.tail_d;
@@ -206,7 +209,7 @@ struct PowerSums {
     position += b.frames;
   }
 
-  std::size_t n;
+  std::size_t n, refs;
   std::vector<double> d, e, tail_d, tail_e;
   std::uint64_t tail_start = 0, position = 0, tail_count = 0;
 };
@@ -246,7 +249,7 @@ OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const Po
     ns.nonfinite = out_e.nonfinite(k) + (out_y ? out_y->nonfinite(k) : 0);
     ns.limited = engine.limited_samples(k);
     if constexpr (std::is_same_v<EngineT, EngineQ15>) {
-      ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);
+      ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);  // decoupled only (q15)
       ns.saturated = engine.saturations(k);
     }
     s.node.push_back(ns);
@@ -264,11 +267,14 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   const std::size_t n = rc.engine.nodes;
   const bool synth_d = !rc.primary.empty();
   const bool want_y = !job.anti_noise.empty();
+  const std::size_t refs = rc.coupled() ? 1 : n;  // reference rows of a block: x_1..x_N, or the shared x
+  if (rc.room && rc.engine.secondary_matrix.empty())
+    throw std::logic_error("offline: the [room] of " + rc.source + " was not resolved into paths");
 
   check_job_files(rc, job);
   SoundReader reader(job.input);
   check_input(rc, reader);
-  reader.set_channel_names(input_names(n, !synth_d));
+  reader.set_channel_names(input_names(n, !synth_d, rc.coupled()));
   reader.reserve(rc.block_size);
 
   const int out_format =
@@ -284,7 +290,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   PrimaryPaths<S> primary(rc);
 
   PipelineShape shape;
-  shape.in_channels = 2 * n;  // d rows are filled by the reader or synthesized
+  shape.in_channels = refs + n;  // d rows are filled by the reader or synthesized
   shape.out_channels = want_y ? 2 * n : n;
   shape.block_frames = rc.block_size;
   // Fewer blocks in flight when they are large (memory stays near kRingSamples).
@@ -294,7 +300,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
   const std::size_t chunk = chunk_frames(rc);
 
   const auto total = static_cast<std::uint64_t>(reader.frames());
-  PowerSums sums(n, total);
+  PowerSums sums(n, refs, total);
   const auto read = [&](PipelineBlock<S>& b) { return reader.read(b.in, b.stride, b.stride); };
   // The engine on sub-blocks of at most `chunk` frames, the cancel flag seen
   // between them (the pipeline itself sees it only between blocks).
@@ -306,7 +312,7 @@ OfflineSummary run_kernel(const RunConfig& rc, const OfflineJob& job, std::uniqu
       BlockIo<S> io;
       io.frames = frames;
       io.x = {b.in + at, b.stride};
-      io.d = {b.in + n * b.stride + at, b.stride};
+      io.d = {b.in + refs * b.stride + at, b.stride};
       io.e = {b.out + at, b.stride};
       if (want_y) io.y = {b.out + n * b.stride + at, b.stride};
       engine->process(io);

@@ -25,6 +25,7 @@
 #include "cancel_signals.hpp"
 #include "commands.hpp"
 #include "process_floors.hpp"
+#include "room_config.hpp"
 
 namespace anc::cli {
 namespace {
@@ -83,7 +84,8 @@ class ProgressBar {
 };
 
 int run_process(const ProcessOptions& o) {
-  const io::RunConfig rc = io::load_config(o.config);
+  io::RunConfig rc = io::load_config(o.config);
+  resolve_room(rc);
   io::OfflineJob job;
   job.input = o.input;
   job.output = o.output;

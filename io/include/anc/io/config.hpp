@@ -12,6 +12,7 @@
 //   "config.toml: filter.mu_fast must be >= 0".
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -58,6 +59,20 @@ struct TransportSettings {
 /// ±4, docs/q15.md#weight-headroom-post_shift).
 inline constexpr int kDefaultPostShift = EngineConfig{}.q15_post_shift;
 
+/// [room]: the image-source model of a shoebox room (SPEC §12), from which
+/// the primary paths and the coupled secondary matrix are computed
+/// (anc::room_paths in anc::sim; tools/anc resolves it, resolve_room).
+struct RoomSettings {
+  std::array<double, 3> size{6.0, 4.0, 3.0};  // m
+  double beta = 0.5;
+  std::size_t order = 2;
+  std::optional<std::array<double, 3>> source;  // default: the centre of the room
+  std::vector<std::array<double, 3>> speakers;  // N, or empty: the graph layout
+  std::vector<std::array<double, 3>> mics;      // N, or empty: 0.1 m from each speaker
+  std::size_t primary_taps = 512, secondary_taps = 512, primary_delay = 0;
+  double coupling = 1.0;
+};
+
 struct RunConfig {
   /// The engine's configuration: mode anc_offline, nodes, filter, rates,
   /// combination matrix (built from the graph) and paths.
@@ -67,7 +82,11 @@ struct RunConfig {
   std::size_t block_size = 64;               // [audio] block_size, frames per Engine::process
   std::optional<double> sample_rate;         // [audio] sample_rate: must match the input file
   std::vector<std::vector<double>> primary;  // [paths] primary: d = P ∗ x (empty: d is read)
-  int post_shift = kDefaultPostShift;        // [filter] post_shift (Q15 headroom, 0..7)
+  /// [room]: the paths come from the room model; until they are resolved
+  /// (engine.secondary_matrix and primary empty) the configuration is
+  /// checked without them.
+  std::optional<RoomSettings> room;
+  int post_shift = kDefaultPostShift;  // [filter] post_shift (Q15 headroom, 0..7)
 
   Graph graph;
   std::string source;  // the file name messages start with
@@ -79,8 +98,12 @@ struct RunConfig {
   TransportSettings transport;
 
   /// Number of input channels the configuration expects: 2N, or N with a
-  /// primary path.
-  std::size_t input_channels() const noexcept { return primary.empty() ? 2 * engine.nodes : engine.nodes; }
+  /// primary path; with a coupled plant (one shared reference) N + 1, or 1.
+  std::size_t input_channels() const noexcept {
+    const std::size_t refs = coupled() ? 1 : engine.nodes;
+    return primary.empty() && !room ? refs + engine.nodes : refs;
+  }
+  bool coupled() const noexcept { return engine.coupled() || room.has_value(); }
 };
 
 // Upper bounds on the sizes (docs/configuration.md, "Size limits").
@@ -97,6 +120,10 @@ std::uint64_t work_per_frame(const RunConfig& rc);
 
 /// Parses TOML text; `name` (usually the file path) prefixes every message.
 RunConfig parse_config(std::string_view toml_text, const std::string& name);
+
+/// The checks parse_config ends with (sizes, f32 range, the engine's
+/// validator), again: after a [room]'s paths were filled in.
+void check_config(const RunConfig& rc);
 
 /// Reads and parses a file; a missing or unreadable file is a ConfigError.
 RunConfig load_config(const std::string& path);
