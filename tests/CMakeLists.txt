@@ -146,6 +146,8 @@ anc_add_test(test_hardening_engine test_hardening_engine.cpp LIBS anc::sim)
 anc_add_test(test_room test_room.cpp LIBS anc::sim)
 # The coupled plant and its controllers against a naive model.
 anc_add_test(test_coupled test_coupled.cpp LIBS anc::engine)
+# E4 (acoustic coupling) and the multichannel Wiener floor.
+anc_add_test(test_experiment_e4 test_experiment_e4.cpp LIBS anc::sim)
 # The image-source room model against closed forms.
 anc_add_test(test_image_source test_image_source.cpp LIBS anc::sim)
 

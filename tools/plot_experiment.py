@@ -36,6 +36,12 @@ STEPSIZE_LABELS = {
     "fxlms_noncooperative": "Non-cooperative FxLMS",
     "fxdlms_single_rate": "FxDLMS single-rate (M2 = 0)",
 }
+E4_LABELS = {
+    "fxdmlms": "FxDMLMS (own paths, the paper)",
+    "adfxlms": "ADFxLMS (augmented diffusion)",
+    "multichannel": "Multichannel FxLMS (centralized)",
+    "none": "Own-path FxLMS, no exchange",
+}
 DPI = 100
 
 
@@ -313,6 +319,78 @@ def e3_stepsize(d):
     save(fig, os.path.join(d, "fig10_e3_stepsize.png"))
 
 
+def e4_coupling(d):
+    c = read_csv(os.path.join(d, "e4_coupling.csv"))
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    x = c["coupling"]
+    ax.plot(x, c["wiener_floor_db"], "k--", lw=1.2, label="multichannel Wiener floor")
+    for key, label in E4_LABELS.items():
+        y = c["attenuation_db_" + key]
+        line, = ax.plot(x, y, marker="o", lw=1.2, label=label)
+        for xi, yi, dv in zip(x, y, c["diverged_" + key]):
+            if dv and dv > 0:
+                ax.plot([xi], [yi], marker="x", ms=12, color=line.get_color())
+                ax.annotate("diverged %d, watchdog" % dv, (xi, yi), fontsize=7, xytext=(4, 4),
+                            textcoords="offset points")
+    ax.set_xlabel("room.coupling (scale of every cross path s_lk, l != k)")
+    ax.set_ylabel("attenuation A [dB] (steady state)")
+    ax.set_title("E4: attenuation against acoustic coupling (x: trials the watchdog reset)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, os.path.join(d, "fig_e4_coupling.png"))
+
+
+def e4_learning(d):
+    c = read_csv(os.path.join(d, "e4_learning.csv"))
+    it = c["iteration"]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for key, label in [("primary", "primary noise (no control)")] + list(E4_LABELS.items()):
+        col = "primary_db" if key == "primary" else "residual_db_" + key
+        if col not in c:
+            continue
+        lin = [10 ** (v / 10) for v in c[col]]
+        y = [10 * math.log10(v) for v in moving_average(lin, 200)]
+        ax.plot(it, y, lw=1.2, label=label, color="0.6" if key == "primary" else None)
+    ax.axhline(c["wiener_floor_db"][0], color="k", ls="--", lw=1.2,
+               label="multichannel Wiener floor (%.2f dB)" % c["wiener_floor_db"][0])
+    ax.set_xlabel("iteration n")
+    ax.set_ylabel("residual ρ(n) [dB] (200-sample moving average)")
+    ax.set_title("E4: learning curves at coupling 1")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, os.path.join(d, "fig_e4_learning.png"))
+
+
+def e4_room(d):
+    with open(os.path.join(d, "e4_layout.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    size = read_csv(os.path.join(d, "e4_room.csv"))
+    edges = read_csv(os.path.join(d, "e4_edges.csv"))
+    nodes = [r for r in rows if r["node"] != "source"]
+    src = [r for r in rows if r["node"] == "source"][0]
+    fig, ax = plt.subplots(figsize=(7, 5))
+    lx, ly = size["size_x"][0], size["size_y"][0]
+    ax.plot([0, lx, lx, 0, 0], [0, 0, ly, ly, 0], "k-", lw=1)
+    sx = [float(r["speaker_x"]) for r in nodes]
+    sy = [float(r["speaker_y"]) for r in nodes]
+    for a, b in zip(edges.get("a", []), edges.get("b", [])):
+        ax.plot([sx[int(a)], sx[int(b)]], [sy[int(a)], sy[int(b)]], color="0.7", lw=0.8)
+    ax.plot(sx, sy, "s", color="tab:blue", label="loudspeaker")
+    ax.plot([float(r["mic_x"]) for r in nodes], [float(r["mic_y"]) for r in nodes], "o", ms=4,
+            color="tab:orange", label="error microphone")
+    for r in nodes:
+        ax.annotate(r["node"], (float(r["speaker_x"]), float(r["speaker_y"])), xytext=(4, 4),
+                    textcoords="offset points", fontsize=8)
+    ax.plot([float(src["speaker_x"])], [float(src["speaker_y"])], "*", ms=14, color="tab:red",
+            label="noise source (reference)")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("E4: room layout (top view) and the communication graph")
+    ax.legend(fontsize=8, loc="upper right")
+    save(fig, os.path.join(d, "fig_e4_room.png"))
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit("usage: plot_experiment.py DIR")
@@ -333,6 +411,12 @@ def main():
         e3_learning(d)
     if have("e3_stepsize.csv"):
         e3_stepsize(d)
+    if have("e4_coupling.csv"):
+        e4_coupling(d)
+    if have("e4_learning.csv"):
+        e4_learning(d)
+    if have("e4_layout.csv"):
+        e4_room(d)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,7 @@ add_library(anc_sim
   src/experiment.cpp
   src/experiment_e1.cpp
   src/experiment_e3.cpp
+  src/experiment_e4.cpp
   src/image_source.cpp
   src/path_identifier.cpp
   src/room.cpp
@@ -20,5 +21,5 @@ target_link_libraries(anc_sim PUBLIC anc::engine PRIVATE Eigen3::Eigen Threads::
 # GCC 12 reports false -Wmaybe-uninitialized inside its AVX-512 intrinsic
 # headers when Eigen is built with -march=native (ANC_NATIVE) on AVX-512 hosts.
 if(ANC_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_property(SOURCE src/wiener.cpp src/floors.cpp src/experiment.cpp src/experiment_e1.cpp src/experiment_e3.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
+  set_property(SOURCE src/wiener.cpp src/floors.cpp src/experiment.cpp src/experiment_e1.cpp src/experiment_e3.cpp src/experiment_e4.cpp APPEND PROPERTY COMPILE_OPTIONS -Wno-maybe-uninitialized)
 endif()

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "anc/sim/experiment.hpp"
+#include "anc/sim/experiment_e4.hpp"
 #include "commands.hpp"
 
 #ifndef ANC_SOURCE_DIR
@@ -40,6 +41,17 @@ namespace {
 
 namespace fs = std::filesystem;
 namespace ex = anc::experiment;
+
+/// The paper's experiments (shared with the Python module), then E4, which
+/// only the CLI runs.
+const std::vector<std::string>& cli_experiments() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> v = ex::experiment_names();
+    v.emplace_back("e4-coupling");
+    return v;
+  }();
+  return names;
+}
 
 /// e3-stepsize's search and grid (the library's defaults).
 const ex::E3StepsizeSearch kStepsizeSearch{};
@@ -579,6 +591,105 @@ void run_e3_stepsize(Context& cx) {
     << "`e3_stepsize_search.csv` (the probes of the μ_max search).\n\n";
 }
 
+// ------------------------------------------------------------ E4 --------
+
+std::string point3(const Point3& p) { return g17(p[0]) + ',' + g17(p[1]) + ',' + g17(p[2]); }
+
+void run_e4_coupling(Context& cx) {
+  ex::E4Options o;
+  o.seed = cx.opt.seed;
+  if (cx.opt.iterations) o.iterations = cx.opt.iterations;
+  std::fprintf(stderr, "  e4-coupling: the room and the multichannel Wiener floors\n");
+  const ex::E4Scenario sc = ex::make_e4_scenario(o);
+  ex::RunOptions run = cx.run();
+  run.progress = progress_bar("e4-coupling");
+  const ex::E4Result r = ex::run_e4(sc, run);
+  const auto& algs = ex::e4_algorithms();
+  const std::vector<double> floor_db = sc.floor_db();
+  const std::size_t nc = o.couplings.size(), last = nc - 1;
+
+  std::ostringstream csv;
+  csv << "coupling,wiener_floor_db";
+  for (Algorithm a : algs)
+    csv << ",attenuation_db_" << to_string(a) << ",resets_" << to_string(a) << ",diverged_" << to_string(a);
+  csv << "\n";
+  for (std::size_t c = 0; c < nc; ++c) {
+    csv << g17(o.couplings[c]) << ',' << fmt("%.6f", floor_db[c]);
+    for (std::size_t a = 0; a < algs.size(); ++a)
+      csv << ',' << fmt("%.6f", r.points[a][c].attenuation_db) << ',' << r.points[a][c].resets << ','
+          << r.points[a][c].diverged_trials;
+    csv << "\n";
+  }
+  write_file(cx.dir, "e4_coupling.csv", csv.str());
+  // Learning curves at the last coupling, with the floor in ρ's units
+  // (the floor's power per node and unit source power; x has unit variance).
+  const std::vector<double> floor_rho(r.primary.size(), sc.floor_power[last] / static_cast<double>(o.nodes));
+  std::vector<std::pair<std::string, const std::vector<double>*>> cols;
+  cols.emplace_back("primary_db", &r.primary);
+  for (std::size_t a = 0; a < algs.size(); ++a)
+    cols.emplace_back("residual_db_" + r.learning.names[a], &r.learning.values[a]);
+  cols.emplace_back("wiener_floor_db", &floor_rho);
+  write_file(cx.dir, "e4_learning.csv", curves_csv(cols));
+  std::ostringstream lay;
+  lay << "node,speaker_x,speaker_y,speaker_z,mic_x,mic_y,mic_z\n";
+  for (std::size_t k = 0; k < o.nodes; ++k)
+    lay << k << ',' << point3(sc.layout.speakers[k]) << ',' << point3(sc.layout.mics[k]) << "\n";
+  lay << "source," << point3(sc.layout.source) << ",,,\n";
+  write_file(cx.dir, "e4_layout.csv", lay.str());
+  write_file(cx.dir, "e4_edges.csv", edges_csv(sc.graph));
+  std::ostringstream room;
+  room << "size_x,size_y,size_z\n" << point3(o.room.size) << "\n";
+  write_file(cx.dir, "e4_room.csv", room.str());
+
+  auto& s = cx.summary;
+  s << "## e4-coupling (beyond the paper: every loudspeaker reaches every error microphone)\n\n"
+    << "- room: " << fmt("%g", o.room.size[0]) << " × " << fmt("%g", o.room.size[1]) << " × "
+    << fmt("%g", o.room.size[2]) << " m, beta = " << fmt("%g", o.room.beta) << ", image-source order " << o.room.order
+    << ", fs = " << fmt("%g", o.room.sample_rate) << " Hz, c = " << fmt("%g", o.room.sound_speed) << " m/s; source at ("
+    << fmt("%g", o.source[0]) << ", " << fmt("%g", o.source[1]) << ", " << fmt("%g", o.source[2])
+    << ") m, its signal (white, unit variance) is the shared reference x\n"
+    << "- nodes: " << graph_summary(sc.graph) << " (radius " << fmt("%g", o.radius)
+    << "); speakers at the graph positions scaled to the floor plan (0.5 m margin) at 1.2 m, each error mic 0.1 m "
+       "from its speaker towards the room's centre\n"
+    << "- paths: p_l " << o.primary_taps << " taps (bulk delay " << o.primary_delay << "), s_lk " << o.secondary_taps
+    << " taps (every direct path kept); the cross paths s_lk, l ≠ k, scaled by the coupling; ŝ = s\n"
+    << "- controllers: M1 = " << o.fast_taps << ", M2 = " << o.slow_taps << ", Δ = " << o.decimation
+    << ", plain LMS, μ1 = μ2 = " << fmt("%g", o.mu) << " (multichannel: μ/N), Metropolis weights, f64 reference path\n"
+    << "- " << o.iterations << " iterations, " << cx.opt.trials
+    << " trials; attenuation A = 10 log10(Σ_l e_l² / Σ_l d_l²) "
+    << "over the last " << fmt("%g", 100.0 * o.tail_fraction) << " % of the iterations, all trials; the multichannel "
+    << "Wiener floor from a record of " << o.floor_record << " samples\n\n";
+  s << "| coupling | Wiener floor [dB] |";
+  for (Algorithm a : algs) s << ' ' << to_string(a) << " [dB] |";
+  s << "\n|---|---|";
+  for (std::size_t a = 0; a < algs.size(); ++a) s << "---|";
+  s << "\n";
+  for (std::size_t c = 0; c < nc; ++c) {
+    s << "| " << fmt("%g", o.couplings[c]) << " | " << fmt("%.2f", floor_db[c]) << " |";
+    for (std::size_t a = 0; a < algs.size(); ++a) {
+      const ex::E4Point& p = r.points[a][c];
+      s << ' ' << fmt("%.2f", p.attenuation_db);
+      if (p.diverged_trials)
+        s << " (diverged in " << p.diverged_trials << " of " << cx.opt.trials << " trials, " << p.resets
+          << " watchdog resets)";
+      s << " |";
+    }
+    s << "\n";
+  }
+  const std::size_t mc = 2, ad = 1;  // e4_algorithms(): fxdmlms, adfxlms, multichannel, none
+  double worst = -1e300;
+  for (std::size_t c = 0; c < nc; ++c) worst = std::max(worst, r.points[mc][c].attenuation_db - floor_db[c]);
+  s << "\n- multichannel above the multichannel Wiener floor: at most " << fmt("%.2f", worst)
+    << " dB over the coupling values\n"
+    << "- adfxlms above multichannel at coupling " << fmt("%g", o.couplings[last]) << ": "
+    << fmt("%.2f", r.points[ad][last].attenuation_db - r.points[mc][last].attenuation_db) << " dB\n\n"
+    << "Figures: `fig_e4_coupling.png` (attenuation against coupling), `fig_e4_learning.png` (learning curves at "
+       "coupling "
+    << fmt("%g", o.couplings[last])
+    << "), `fig_e4_room.png` (layout); data: `e4_coupling.csv`, `e4_learning.csv` (dB), "
+    << "`e4_layout.csv`, `e4_edges.csv`, `e4_room.csv`.\n\n";
+}
+
 /// Runs `python script dir`; throws with the exit status on failure.
 void run_plot_script(const fs::path& dir) {
   const char* py_env = std::getenv("ANC_PYTHON");
@@ -616,7 +727,7 @@ void run_experiment(const ExperimentOptions& o) {
     set_error_snr(check, o.error_snr);
   }
   check_out_dir(cx.dir);  // before the simulation, not after it
-  const std::vector<std::string> names = o.name == "all" ? ex::experiment_names() : std::vector<std::string>{o.name};
+  const std::vector<std::string> names = o.name == "all" ? cli_experiments() : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
              << "Command options: trials = " << o.trials << ", seed = " << o.seed
@@ -639,6 +750,8 @@ void run_experiment(const ExperimentOptions& o) {
       run_e3_learning(cx);
     else if (name == "e3-stepsize")
       run_e3_stepsize(cx);
+    else if (name == "e4-coupling")
+      run_e4_coupling(cx);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     timing << "- " << name << ": " << fmt("%.1f", secs) << " s\n";
   }
@@ -656,7 +769,7 @@ void run_experiment(const ExperimentOptions& o) {
 void add_experiment(CLI::App& app) {
   auto opt = std::make_shared<ExperimentOptions>();
   CLI::App* sub = app.add_subcommand("experiment", "Reproduce the paper's experiments: CSV, PNG figures, summary.md");
-  std::vector<std::string> choices = ex::experiment_names();
+  std::vector<std::string> choices = cli_experiments();
   choices.push_back("all");
   sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
   sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::Range(1, 1000000))->capture_default_str();
@@ -665,7 +778,7 @@ void add_experiment(CLI::App& app) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   sub->add_option("--seed", opt->seed, "Scenario and trial seed")->capture_default_str();
-  sub->add_option("--iterations", opt->iterations, "Iterations per trial (0 = E1 2000, E3 20000)")
+  sub->add_option("--iterations", opt->iterations, "Iterations per trial (0 = E1 2000, E3 20000, E4 40000)")
       ->check(CLI::Range(0, 100000000))
       ->capture_default_str();
   sub->add_flag("--no-plot", opt->no_plot, "Write CSV and summary.md only, no PNG");

@@ -2,6 +2,7 @@
 #include "anc/sim/wiener.hpp"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <stdexcept>
 
 #include "anc/dsp/two_rate_regressor.hpp"
@@ -41,6 +42,78 @@ WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double>
   p *= inv;
   // A tiny ridge keeps R invertible when the two-rate regressor is rank
   // deficient (e.g. Δ = 1 with a unity decimator duplicates the fast taps).
+  R.diagonal().array() += 1e-12 * (R.trace() / static_cast<double>(dim) + 1e-300);
+  const Eigen::VectorXd theta = R.ldlt().solve(p);
+  WienerResult out;
+  out.d_power = dd * inv;
+  out.floor_power = out.d_power - p.dot(theta);
+  out.theta.assign(theta.data(), theta.data() + theta.size());
+  return out;
+}
+
+WienerResult coupled_wiener_floor(std::span<const double> x, const std::vector<std::vector<double>>& d,
+                                  const std::vector<std::vector<double>>& sm, const EngineConfig& c, std::size_t skip) {
+  const std::size_t n = d.size();
+  if (n == 0 || sm.size() != n * n) throw std::invalid_argument("wiener: the matrix needs N² rows for N records");
+  for (const auto& row : d)
+    if (row.size() != x.size()) throw std::invalid_argument("wiener: x and d differ in length");
+  if (skip >= x.size()) throw std::invalid_argument("wiener: record shorter than the skipped start-up");
+  const std::vector<double> dec = decimator_taps_for(c);
+  std::size_t ls = 1;
+  for (const auto& r : sm) ls = std::max(ls, r.size());
+  std::vector<double> taps(n * n * ls, 0.0);
+  for (std::size_t lk = 0; lk < n * n; ++lk) std::copy(sm[lk].begin(), sm[lk].end(), taps.begin() + lk * ls);
+  const dsp::TwoRateShape shape{c.fast_taps, c.slow_taps, c.decimation, c.phase, dec.size(), ls};
+  const std::size_t per = dsp::TwoRateRegressor<double>::storage_size(shape);
+  std::vector<double> storage(per * n * n);
+  std::vector<dsp::TwoRateRegressor<double>> reg;
+  reg.reserve(n * n);
+  for (std::size_t lk = 0; lk < n * n; ++lk)
+    reg.emplace_back(shape, dec, std::span<const double>(taps).subspan(lk * ls, ls),
+                     std::span<double>(storage).subspan(lk * per, per));
+
+  const std::size_t m = c.fast_taps + c.slow_taps;
+  const auto dim = static_cast<Eigen::Index>(n * m);
+  // Columns of r_l, a block of samples at a time: R += B Bᵀ, p += B d.
+  constexpr std::size_t kBlock = 64;
+  Eigen::MatrixXd R = Eigen::MatrixXd::Zero(dim, dim);
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(dim);
+  Eigen::MatrixXd B(dim, static_cast<Eigen::Index>(kBlock * n));
+  Eigen::VectorXd db(static_cast<Eigen::Index>(kBlock * n));
+  std::size_t cols = 0, count = 0;
+  double dd = 0.0;
+  const auto flush = [&] {
+    if (cols == 0) return;
+    const auto used = static_cast<Eigen::Index>(cols);
+    R.selfadjointView<Eigen::Lower>().rankUpdate(B.leftCols(used));
+    p += B.leftCols(used) * db.head(used);
+    cols = 0;
+  };
+  for (std::size_t t = 0; t < x.size(); ++t) {
+    for (auto& r : reg) r.step(x[t], x[t]);
+    if (t < skip) continue;
+    ++count;
+    for (std::size_t l = 0; l < n; ++l) {
+      const auto col = static_cast<Eigen::Index>(cols);
+      for (std::size_t k = 0; k < n; ++k) {
+        const auto& r = reg[l * n + k];
+        const auto base = static_cast<Eigen::Index>(k * m);
+        for (std::size_t i = 0; i < c.fast_taps; ++i)
+          B(base + static_cast<Eigen::Index>(i), col) = r.filtered_fast()[i];
+        for (std::size_t i = 0; i < c.slow_taps; ++i)
+          B(base + static_cast<Eigen::Index>(c.fast_taps + i), col) = r.filtered_slow()[i];
+      }
+      db[col] = d[l][t];
+      dd += d[l][t] * d[l][t];
+      ++cols;
+    }
+    if (cols == kBlock * n) flush();
+  }
+  flush();
+  R.triangularView<Eigen::StrictlyUpper>() = R.transpose();
+  const double inv = 1.0 / static_cast<double>(count);
+  R *= inv;
+  p *= inv;
   R.diagonal().array() += 1e-12 * (R.trace() / static_cast<double>(dim) + 1e-300);
   const Eigen::VectorXd theta = R.ldlt().solve(p);
   WienerResult out;

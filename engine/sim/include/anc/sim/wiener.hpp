@@ -29,4 +29,14 @@ struct WienerResult {
 WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double> d, std::span<const double> secondary,
                               const EngineConfig& config, std::size_t skip = 0);
 
+/// The multichannel Wiener floor of the coupled plant (SPEC §12): with
+/// θ = (w_1, h_1, …, w_N, h_N) and r_l(n) = (x'_l1, u'_l1, …, x'_lN, u'_lN)
+/// built with the true paths s_lk, the solution of
+/// (Σ_l E[r_l r_lᵀ]) θ° = Σ_l E[r_l d_l]; d_power = Σ_l E[d_l²] and
+/// floor_power = Σ_l E[(d_l − θ°ᵀ r_l)²]. `x` is the shared reference, `d`
+/// the N primary records, `secondary_matrix` the N² rows l·N + k.
+WienerResult coupled_wiener_floor(std::span<const double> x, const std::vector<std::vector<double>>& d,
+                                  const std::vector<std::vector<double>>& secondary_matrix, const EngineConfig& config,
+                                  std::size_t skip = 0);
+
 }  // namespace anc
