@@ -2,7 +2,8 @@
 // `anc bench`: the quick performance answer — the engine on the E3 network
 // (FxDMLMS, geometric radius 0.45, Metropolis, Δ = 2) at the given sizes,
 // timed for about --seconds, then the per-call latency distribution at the
-// same block size; --kernel f32 | f64 (Engine, SoA path) or q15 (EngineQ15).
+// same block size; --kernel f32 | f64 (Engine, SoA path) or q15 (EngineQ15);
+// --algorithm: the coupled plant of SPEC §12 with that controller.
 // Prints `ns_per_sample:`, `ns_per_node_sample:`,
 // `realtime_factor_48k:`, `latency_p99_us:` first, then more detail.
 // --transport zeromq: networked nodes instead (bench_net.cpp).
@@ -34,7 +35,60 @@ struct BenchOptions {
   std::string layout = "auto";
   std::string transport = "inproc";
   std::vector<std::size_t> combine_every{1, 16};
+  std::string algorithm;  // empty: the decoupled plant; else the coupled one with this controller
 };
+
+/// The coupled plant of SPEC §12 on the bench network: s_kk the E3 path,
+/// s_lk (l != k) the same path at 0.3 delayed by 1 + (l + k) % 5 samples
+/// (within Ls), one shared reference.
+void make_coupled(EngineConfig& c, const std::string& algorithm) {
+  const std::vector<double> own = c.secondary.at(0);
+  const std::size_t n = c.nodes, ls = own.size();
+  c.secondary_matrix.clear();
+  for (std::size_t l = 0; l < n; ++l)
+    for (std::size_t k = 0; k < n; ++k) {
+      std::vector<double> row(ls, 0.0);
+      const std::size_t shift = l == k ? 0 : std::min(ls - 1, 1 + (l + k) % 5);
+      for (std::size_t j = 0; j + shift < ls; ++j) row[j + shift] = (l == k ? 1.0 : 0.3) * own[j];
+      c.secondary_matrix.push_back(std::move(row));
+    }
+  c.secondary.clear();
+  c.secondary_model.clear();
+  c.algorithm = parse_algorithm(algorithm);
+}
+
+/// The analytic flops per node-sample of the coupled plant: with P the
+/// filtered pairs the controller reads (fxdmlms, none: N; adfxlms: the
+/// combination's non-zeros; multichannel: N²) and m = M1 + M2, per sample
+/// the decimator 2·L_d/Δ, the filtering 4·Ls·P, the outputs 2·m·N, the plant
+/// 2·Ls·N² + N, the adaptation 2·m·P (+ NLMS 4·m·P) and the combine
+/// (fxdmlms, adfxlms) 2·m·(non-zeros).
+double coupled_flops_per_node_sample(const EngineConfig& c) {
+  const double n = static_cast<double>(c.nodes), m = static_cast<double>(c.fast_taps + c.slow_taps);
+  const double ls = static_cast<double>(c.secondary_matrix.at(0).size());
+  const double nz = bench::mean_neighbourhood(c) * n;
+  double pairs = n, combine = 0.0;
+  switch (c.algorithm) {
+    case Algorithm::fxdmlms:
+      combine = nz;
+      break;
+    case Algorithm::adfxlms:
+      pairs = nz;
+      combine = nz;
+      break;
+    case Algorithm::multichannel:
+      pairs = n * n;
+      break;
+    case Algorithm::none:
+      break;
+  }
+  double f = c.slow_taps > 0
+                 ? 2.0 * static_cast<double>(decimator_taps_for(c).size()) / static_cast<double>(c.decimation)
+                 : 0.0;
+  f += 4.0 * ls * pairs + 2.0 * m * n + 2.0 * ls * n * n + n;
+  f += 2.0 * m * pairs * (c.normalized ? 3.0 : 1.0) + 2.0 * m * combine;
+  return f / n;
+}
 
 template <class Eng, class T>
 void run_bench(const BenchOptions& o) {
@@ -45,6 +99,7 @@ void run_bench(const BenchOptions& o) {
   EngineConfig c = bench::bench_config(o.nodes, sz, o.reference);
   c.bit_exact = o.exact;
   c.layout = parse_layout(o.layout);  // validated by CLI11 (IsMember)
+  if (!o.algorithm.empty()) make_coupled(c, o.algorithm);
   Eng engine(c);
   // At least two blocks of signal, so that a block never runs past its end.
   bench::Signals<T> sig = bench::make_signals<T>(o.nodes, std::max<std::size_t>(8192, 2 * o.block));
@@ -82,7 +137,8 @@ void run_bench(const BenchOptions& o) {
   const bench::Latency lat =
       bench::measure_latency(engine, sig, o.block, lat_calls, std::min<std::size_t>(10000, lat_calls / 10));
 
-  const double flops = bench::flops_per_node_sample(c) * static_cast<double>(o.nodes);
+  const double flops =
+      (c.coupled() ? coupled_flops_per_node_sample(c) : bench::flops_per_node_sample(c)) * static_cast<double>(o.nodes);
   const double gflops = flops / best_ns;
   std::printf("ns_per_sample: %.2f\n", best_ns);
   std::printf("ns_per_node_sample: %.2f\n", best_ns / static_cast<double>(o.nodes));
@@ -102,6 +158,8 @@ void run_bench(const BenchOptions& o) {
   if constexpr (!q15) impl = engine.kernel_name();
   std::printf("kernel: %s %s, nodes %zu, block %zu, M1 %zu, M2 %zu, Ls %zu, delta %zu\n", o.kernel.c_str(), impl,
               o.nodes, o.block, o.m1, o.m2, o.ls, c.decimation);
+  if (c.coupled())
+    std::printf("plant: coupled (N x N paths, one shared reference), algorithm %s\n", to_string(c.algorithm));
 }
 
 }  // namespace
@@ -132,6 +190,10 @@ void add_bench(CLI::App& app) {
          "taps (node-major, taps in lanes; diffusion, fast variant)")
       ->check(CLI::IsMember({"auto", "lanes", "taps"}))
       ->capture_default_str();
+  sub->add_option("--algorithm", o->algorithm,
+                  "Run the coupled plant (N x N secondary paths, one shared reference) with this controller: "
+                  "fxdmlms, adfxlms, multichannel or none (f32, f64; the scalar coupled path)")
+      ->check(CLI::IsMember({"fxdmlms", "adfxlms", "multichannel", "none"}));
   sub->add_flag("--peak", o->peak, "Also measure the single-core FMA peak and print the fraction of it");
   sub->add_option("--transport", o->transport,
                   "inproc: the engine in this process; zeromq: lockstep nodes as processes over ZeroMQ on "
@@ -152,8 +214,8 @@ void add_bench(CLI::App& app) {
       return;
     }
     if (o->kernel == "q15") {
-      if (o->reference || o->exact || o->layout != "auto")
-        throw CLI::ValidationError("--reference/--exact/--layout", "apply to f32 and f64 only");
+      if (o->reference || o->exact || o->layout != "auto" || !o->algorithm.empty())
+        throw CLI::ValidationError("--reference/--exact/--layout/--algorithm", "apply to f32 and f64 only");
       run_bench<EngineQ15, std::int16_t>(*o);
     } else if (o->kernel == "f64") {
       run_bench<Engine<double>, double>(*o);

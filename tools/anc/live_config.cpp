@@ -80,6 +80,14 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   root.erase("live");
   root.erase("identify");
 
+  // The coupled plant (SPEC §12) is offline only for now.
+  const toml::table* paths_in = root["paths"].as_table();
+  const bool matrix =
+      paths_in && (paths_in->contains("secondary_matrix") || paths_in->contains("secondary_matrix_file") ||
+                   paths_in->contains("secondary_model_matrix") || paths_in->contains("secondary_model_matrix_file"));
+  if (matrix || root.contains("room"))
+    throw io::ConfigError(path + ": anc live does not run the coupled plant (paths.secondary_*matrix*, [room]) yet");
+
   // io::parse_config requires the plant's secondary path, which a live run
   // does not have (the room is the plant): put a placeholder in and drop it.
   bool placeholder = false;

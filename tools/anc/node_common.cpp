@@ -26,6 +26,10 @@ void check_networked(const io::RunConfig& rc, const std::string& path) {
     throw std::runtime_error(path + ": networked nodes run diffusion only");
   if (!rc.engine.drop_links.empty())
     throw std::runtime_error(path + ": network.drop_link is for the single-process engine (anc process) only");
+  if (rc.coupled())
+    throw std::runtime_error(path +
+                             ": the coupled plant (paths.secondary_matrix, [room]) runs in one process only "
+                             "(anc process) for now");
 }
 
 std::string weights_header(std::size_t m1, std::size_t m2) {
