@@ -12,7 +12,8 @@ add_library(anc_engine
   src/optimized_backends.cpp
   src/validate.cpp
   src/soa_core.cpp
-  src/soa_kernel.cpp
+  src/soa_kernel_generic.cpp
+  src/soa_kernel_fast_generic.cpp
   src/taps_core.cpp
   src/taps_kernel.cpp
   src/simd_dispatch.cpp
@@ -38,14 +39,30 @@ target_compile_definitions(anc_engine PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 # they do not fuse what the exact kernels round twice (GCC contracts by
 # default in C++ even with -std=c++20).
 set_source_files_properties(src/reference_backend.cpp src/coupled_backend.cpp src/soa_core.cpp src/node.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
-# The SoA kernel: both variants fuse where the source says so (MulAdd, the
-# fast one only) and nowhere else, so the exact one matches the scalar
-# reference path bit for bit on every target.
-set_source_files_properties(src/soa_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+# The SoA kernels: one translation unit per instruction set and variant,
+# dispatched at run time (soa_select). The exact variants have no FP
+# contraction, so they match the scalar reference path bit for bit on the
+# portable build; the fast variants contract into FMAs.
+set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
 # The node-major kernel fuses where its source says so (MulAdd) and nowhere
 # else, so its results do not depend on the compiler. It loops over runtime
 # tap counts; unrolled it is faster at large sizes (docs/performance.md).
 set_source_files_properties(src/taps_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi;-funroll-loops")
+# The AVX2 and AVX-512 builds of the kernels exist on x86 only (soa_core.hpp,
+# ANC_ISA_KERNELS); elsewhere the generic ones run.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
+  target_sources(anc_engine PRIVATE
+    src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
+    src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp)
+  foreach(v soa_kernel_ soa_kernel_fast_)
+    set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
+    set_property(SOURCE src/${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
+      -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
+  endforeach()
+endif()
 if(ANC_WITH_SIM)
   add_subdirectory(sim)
 endif()
