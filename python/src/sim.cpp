@@ -48,7 +48,8 @@ py::dict graph_dict(const Graph& g) {
 
 /// The E3 scenario's controller as an anc.Config (geometric graph of the
 /// same radius and seed, Metropolis, the E3 sizes and μ, ŝ = s = S, kernel
-/// f64 as the experiment's FxDMLMS curve).
+/// f64 and the output limit of the experiment's FxDMLMS engine: the
+/// simulation is in physical units, not full scale).
 Config e3_config(const ex::E3Scenario& sc) {
   const AncScenarioOptions& o = sc.options.scenario;
   toml::array s;
@@ -64,7 +65,8 @@ Config e3_config(const ex::E3Scenario& sc) {
                                        {"fast_taps", static_cast<std::int64_t>(o.fast_taps)},
                                        {"slow_taps", static_cast<std::int64_t>(o.slow_taps)},
                                        {"mu_fast", o.mu},
-                                       {"mu_slow", o.mu}}},
+                                       {"mu_slow", o.mu},
+                                       {"output_limit", sc.anc.config.watchdog_output_limit}}},
                 {"paths", toml::table{{"secondary", std::move(s)}}}};
   return config_from_table(std::move(t), "scenario e3");
 }
