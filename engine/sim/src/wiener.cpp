@@ -9,6 +9,37 @@
 
 namespace anc {
 
+namespace {
+
+/// Writes the filtered two-rate regressor [x'_fast; u'_slow] into v from
+/// row `base` on.
+template <typename Vec>
+void put_regressor(const dsp::TwoRateRegressor<double>& reg, const EngineConfig& c, Vec&& v, Eigen::Index base) {
+  for (std::size_t i = 0; i < c.fast_taps; ++i) v[base + static_cast<Eigen::Index>(i)] = reg.filtered_fast()[i];
+  for (std::size_t i = 0; i < c.slow_taps; ++i)
+    v[base + static_cast<Eigen::Index>(c.fast_taps + i)] = reg.filtered_slow()[i];
+}
+
+/// Solves the normal equations from the sums of `count` samples (R: its
+/// lower triangle, p, dd = Σ d²): θ = R⁻¹p and the floor E|d|² − pᵀθ.
+WienerResult solve_floor(Eigen::MatrixXd& R, Eigen::VectorXd& p, double dd, std::size_t count) {
+  R.triangularView<Eigen::StrictlyUpper>() = R.transpose();
+  const double inv = 1.0 / static_cast<double>(count);
+  R *= inv;
+  p *= inv;
+  // A tiny ridge keeps R invertible when the two-rate regressor is rank
+  // deficient (e.g. Δ = 1 with a unity decimator duplicates the fast taps).
+  R.diagonal().array() += 1e-12 * (R.trace() / static_cast<double>(R.rows()) + 1e-300);
+  const Eigen::VectorXd theta = R.ldlt().solve(p);
+  WienerResult out;
+  out.d_power = dd * inv;
+  out.floor_power = out.d_power - p.dot(theta);
+  out.theta.assign(theta.data(), theta.data() + theta.size());
+  return out;
+}
+
+}  // namespace
+
 WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double> d, std::span<const double> secondary,
                               const EngineConfig& c, std::size_t skip) {
   if (x.size() != d.size()) throw std::invalid_argument("wiener: x and d differ in length");
@@ -27,28 +58,14 @@ WienerResult anc_wiener_floor(std::span<const double> x, std::span<const double>
   for (std::size_t n = 0; n < x.size(); ++n) {
     reg.step(x[n], x[n]);
     if (n < skip) continue;
-    for (std::size_t i = 0; i < c.fast_taps; ++i) r[static_cast<Eigen::Index>(i)] = reg.filtered_fast()[i];
-    for (std::size_t i = 0; i < c.slow_taps; ++i)
-      r[static_cast<Eigen::Index>(c.fast_taps + i)] = reg.filtered_slow()[i];
+    put_regressor(reg, c, r, 0);
     R.selfadjointView<Eigen::Lower>().rankUpdate(r);
     p += r * d[n];
     dd += d[n] * d[n];
     ++count;
   }
   if (count == 0) throw std::invalid_argument("wiener: record shorter than the skipped start-up");
-  R.triangularView<Eigen::StrictlyUpper>() = R.transpose();
-  const double inv = 1.0 / static_cast<double>(count);
-  R *= inv;
-  p *= inv;
-  // A tiny ridge keeps R invertible when the two-rate regressor is rank
-  // deficient (e.g. Δ = 1 with a unity decimator duplicates the fast taps).
-  R.diagonal().array() += 1e-12 * (R.trace() / static_cast<double>(dim) + 1e-300);
-  const Eigen::VectorXd theta = R.ldlt().solve(p);
-  WienerResult out;
-  out.d_power = dd * inv;
-  out.floor_power = out.d_power - p.dot(theta);
-  out.theta.assign(theta.data(), theta.data() + theta.size());
-  return out;
+  return solve_floor(R, p, dd, count);
 }
 
 WienerResult coupled_wiener_floor(std::span<const double> x, const std::vector<std::vector<double>>& d,
@@ -96,12 +113,7 @@ WienerResult coupled_wiener_floor(std::span<const double> x, const std::vector<s
     for (std::size_t l = 0; l < n; ++l) {
       const auto col = static_cast<Eigen::Index>(cols);
       for (std::size_t k = 0; k < n; ++k) {
-        const auto& r = reg[l * n + k];
-        const auto base = static_cast<Eigen::Index>(k * m);
-        for (std::size_t i = 0; i < c.fast_taps; ++i)
-          B(base + static_cast<Eigen::Index>(i), col) = r.filtered_fast()[i];
-        for (std::size_t i = 0; i < c.slow_taps; ++i)
-          B(base + static_cast<Eigen::Index>(c.fast_taps + i), col) = r.filtered_slow()[i];
+        put_regressor(reg[l * n + k], c, B.col(col), static_cast<Eigen::Index>(k * m));
       }
       db[col] = d[l][t];
       dd += d[l][t] * d[l][t];
@@ -110,17 +122,7 @@ WienerResult coupled_wiener_floor(std::span<const double> x, const std::vector<s
     if (cols == kBlock * n) flush();
   }
   flush();
-  R.triangularView<Eigen::StrictlyUpper>() = R.transpose();
-  const double inv = 1.0 / static_cast<double>(count);
-  R *= inv;
-  p *= inv;
-  R.diagonal().array() += 1e-12 * (R.trace() / static_cast<double>(dim) + 1e-300);
-  const Eigen::VectorXd theta = R.ldlt().solve(p);
-  WienerResult out;
-  out.d_power = dd * inv;
-  out.floor_power = out.d_power - p.dot(theta);
-  out.theta.assign(theta.data(), theta.data() + theta.size());
-  return out;
+  return solve_floor(R, p, dd, count);
 }
 
 }  // namespace anc
