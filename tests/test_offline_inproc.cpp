@@ -6,10 +6,12 @@
 #include <gtest/gtest.h>
 
 #include <unistd.h>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "anc/engine/engine.hpp"
 #include "anc/io/config.hpp"
@@ -17,6 +19,36 @@
 #include "anc/io/sound_file.hpp"
 
 namespace {
+
+/// Writes `channels` planar channels of `frames` doubles to a float64 WAV.
+void write_wav(const std::string& path, const std::vector<double>& planar, std::size_t channels, std::size_t frames) {
+  anc::io::SoundWriter w(
+      path, channels, 16000,
+      anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, path, channels, 16000));
+  w.write(planar.data(), frames, frames);
+  w.commit();
+}
+
+/// The largest |e − got| between the engine of rc run directly on (x, d) in
+/// one block and the n-channel residual process_offline wrote to `out`.
+double max_error_against_the_engine(const anc::io::RunConfig& rc, std::vector<double>& x, std::vector<double>& d,
+                                    std::size_t n, std::size_t frames, const std::string& out) {
+  std::vector<double> e(n * frames);
+  anc::Engine<double> engine(rc.engine);
+  anc::BlockIo<double> io;
+  io.frames = frames;
+  io.x = {x.data(), frames};
+  io.d = {d.data(), frames};
+  io.e = {e.data(), frames};
+  engine.process(io);
+  anc::io::SoundReader r(out);
+  EXPECT_EQ(r.channels(), n);
+  std::vector<double> got(n * frames);
+  EXPECT_EQ(r.read(got.data(), frames, frames), frames);
+  double max_err = 0.0;
+  for (std::size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::abs(got[i] - e[i]));
+  return max_err;
+}
 
 TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
   namespace fs = std::filesystem;
@@ -33,12 +65,7 @@ TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
   std::vector<double> x(n * frames);
   for (double& v : x) v = g(rng);
   const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
-  {
-    anc::io::SoundWriter w(
-        in, n, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, n, 16000));
-    w.write(x.data(), frames, frames);
-    w.commit();
-  }
+  write_wav(in, x, n, frames);
   anc::io::OfflineJob job;
   job.input = in;
   job.output = out;
@@ -48,26 +75,12 @@ TEST(OfflineInProcess, StreamsThroughThreeThreadsAndMatchesTheEngine) {
 
   // Reference: d = P ∗ x by a naive convolution, then the engine in one block.
   const std::vector<double> p = {0.3, 0.8, -0.2};
-  std::vector<double> d(n * frames, 0.0), e(n * frames);
+  std::vector<double> d(n * frames, 0.0);
   for (std::size_t k = 0; k < n; ++k)
     for (std::size_t t = 0; t < frames; ++t)
       for (std::size_t j = 0; j < p.size() && j <= t; ++j) d[k * frames + t] += p[j] * x[k * frames + t - j];
-  anc::Engine<double> engine(rc.engine);
-  anc::BlockIo<double> io;
-  io.frames = frames;
-  io.x = {x.data(), frames};
-  io.d = {d.data(), frames};
-  io.e = {e.data(), frames};
-  engine.process(io);
-
-  anc::io::SoundReader r(out);
-  ASSERT_EQ(r.channels(), n);
-  std::vector<double> got(n * frames);
-  ASSERT_EQ(r.read(got.data(), frames, frames), frames);
-  double max_err = 0.0;
-  for (std::size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::abs(got[i] - e[i]));
   // The FIR of the primary path sums in another order than the naive loop.
-  EXPECT_LT(max_err, 1e-12);
+  EXPECT_LT(max_error_against_the_engine(rc, x, d, n, frames, out), 1e-12);
   fs::remove_all(dir);
 }
 
@@ -96,35 +109,17 @@ TEST(OfflineInProcess, CoupledPlantReadsOneSharedReference) {
   std::vector<double> x(frames);
   for (double& v : x) v = g(rng);
   const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
-  {
-    anc::io::SoundWriter w(
-        in, 1, 16000, anc::io::output_format(0x0007 /* SF_FORMAT_DOUBLE */, anc::io::SampleFormat::same, in, 1, 16000));
-    w.write(x.data(), frames, frames);
-    w.commit();
-  }
+  write_wav(in, x, 1, frames);
   anc::io::OfflineJob job;
   job.input = in;
   job.output = out;
   (void)anc::io::process_offline(rc, job);
 
-  std::vector<double> d(n * frames, 0.0), e(n * frames);
+  std::vector<double> d(n * frames, 0.0);
   for (std::size_t l = 0; l < n; ++l)
     for (std::size_t t = 0; t < frames; ++t)
       for (std::size_t j = 0; j < rc.primary[l].size() && j <= t; ++j) d[l * frames + t] += rc.primary[l][j] * x[t - j];
-  anc::Engine<double> engine(rc.engine);
-  anc::BlockIo<double> io;
-  io.frames = frames;
-  io.x = {x.data(), frames};
-  io.d = {d.data(), frames};
-  io.e = {e.data(), frames};
-  engine.process(io);
-  anc::io::SoundReader r(out);
-  ASSERT_EQ(r.channels(), n);
-  std::vector<double> got(n * frames);
-  ASSERT_EQ(r.read(got.data(), frames, frames), frames);
-  double max_err = 0.0;
-  for (std::size_t i = 0; i < got.size(); ++i) max_err = std::max(max_err, std::abs(got[i] - e[i]));
-  EXPECT_LT(max_err, 1e-12);
+  EXPECT_LT(max_error_against_the_engine(rc, x, d, n, frames, out), 1e-12);
   fs::remove_all(dir);
 }
 
