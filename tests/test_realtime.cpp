@@ -64,6 +64,38 @@ using namespace anc;
 
 namespace {
 
+/// Runs `blocks` blocks of 64 frames of Gaussian x (x_channels) and d (nodes)
+/// through the engine after a warm-up, with a step-size message every 100
+/// blocks, a reset of node 3 half-way and the telemetry drained, and returns
+/// the allocations counted meanwhile.
+template <class T>
+long allocations_while_running(Engine<T>& engine, std::size_t x_channels, std::size_t nodes, int blocks, double mu) {
+  const std::size_t block = 64;
+  Rng rng(1);
+  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, x_channels * block));
+  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, nodes * block));
+  std::vector<T> e(nodes * block), y(nodes * block);
+  BlockIo<T> io;
+  io.frames = block;
+  io.x = {x.data(), block};
+  io.d = {d.data(), block};
+  io.e = {e.data(), block};
+  io.y = {y.data(), block};
+  TelemetryRecord r;
+  for (int i = 0; i < blocks / 100; ++i) engine.process(io);  // warm-up
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < blocks; ++i) {
+    if (i % 100 == 0) (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, mu});
+    if (i == blocks / 2) (void)engine.control().try_push({ControlMessage::Kind::reset, 3, 0.0});
+    engine.process(io);
+    while (engine.telemetry().try_pop(r)) {
+    }
+  }
+  g_counting = false;
+  return g_allocations.load();
+}
+
 template <class T>
 long allocations_during_process(Mode mode, EngineConfig::Layout layout = EngineConfig::Layout::node_lanes,
                                 double output_limit = 1e6) {
@@ -81,30 +113,7 @@ long allocations_during_process(Mode mode, EngineConfig::Layout layout = EngineC
   Engine<T> engine(c);
   const std::string kernel = engine.kernel_name();
   EXPECT_EQ(kernel.rfind(layout == EngineConfig::Layout::tap_lanes ? "taps-" : "soa-", 0), 0u) << kernel;
-  const std::size_t block = 64;
-  Rng rng(1);
-  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
-  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
-  std::vector<T> e(c.nodes * block), y(c.nodes * block);
-  BlockIo<T> io;
-  io.frames = block;
-  io.x = {x.data(), block};
-  io.d = {d.data(), block};
-  io.e = {e.data(), block};
-  io.y = {y.data(), block};
-  TelemetryRecord r;
-  for (int i = 0; i < 100; ++i) engine.process(io);  // warm-up
-  g_allocations = 0;
-  g_counting = true;
-  for (int i = 0; i < 10000; ++i) {
-    if (i % 100 == 0) (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, 0.1});
-    if (i == 5000) (void)engine.control().try_push({ControlMessage::Kind::reset, 3, 0.0});
-    engine.process(io);
-    while (engine.telemetry().try_pop(r)) {
-    }
-  }
-  g_counting = false;
-  return g_allocations.load();
+  return allocations_while_running(engine, c.nodes, c.nodes, 10000, 0.1);
 }
 
 }  // namespace
@@ -200,30 +209,7 @@ long allocations_during_coupled_process(Algorithm algorithm, Mode mode) {
   }
   c.telemetry_capacity = 64;
   Engine<T> engine(c);
-  const std::size_t block = 64;
-  Rng rng(1);
-  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, block));
-  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
-  std::vector<T> e(c.nodes * block), y(c.nodes * block);
-  BlockIo<T> io;
-  io.frames = block;
-  io.x = {x.data(), block};
-  io.d = {d.data(), block};
-  io.e = {e.data(), block};
-  io.y = {y.data(), block};
-  TelemetryRecord r;
-  for (int i = 0; i < 50; ++i) engine.process(io);  // warm-up
-  g_allocations = 0;
-  g_counting = true;
-  for (int i = 0; i < 2000; ++i) {
-    if (i % 100 == 0) (void)engine.control().try_push({ControlMessage::Kind::set_mu_fast, -1, 0.05});
-    if (i == 1000) (void)engine.control().try_push({ControlMessage::Kind::reset, 3, 0.0});
-    engine.process(io);
-    while (engine.telemetry().try_pop(r)) {
-    }
-  }
-  g_counting = false;
-  return g_allocations.load();
+  return allocations_while_running(engine, 1, c.nodes, 2000, 0.05);  // one shared reference
 }
 
 }  // namespace
