@@ -39,6 +39,12 @@ anc_add_test(test_q15_engine test_q15_engine.cpp LIBS anc::sim)
 add_executable(q15_crosscheck q15_crosscheck.cpp)
 target_link_libraries(q15_crosscheck PRIVATE anc::options anc::engine)
 add_test(NAME q15_crosscheck COMMAND q15_crosscheck)
+# The host side of tools/m4-cost (no gtest): its hash lines must equal those
+# of the Cortex-M4 images run under qemu-system-arm.
+add_executable(m4_host m4/m4_host.cpp)
+target_include_directories(m4_host PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(m4_host PRIVATE anc::options anc::engine)
+add_test(NAME m4_host COMMAND m4_host)
 # The kernels the engine picks on this CPU (reported per emulated CPU by
 # tools/cross-aarch64).
 find_package(hwy REQUIRED CONFIG)  # Highway's target names

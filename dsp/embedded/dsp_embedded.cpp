@@ -44,8 +44,8 @@ extern "C" std::int16_t anc_q15_node_step(std::int16_t x, std::int16_t d, std::i
   const std::int64_t power =
       anc::dsp::energy_q15(reg.filtered_fast(), kM1) + anc::dsp::energy_q15(reg.filtered_slow(), kM2);
   const auto st = normalized ? anc::dsp::nlms_step_q15(mu, e, power, 1024, 0, 2) : anc::dsp::lms_step_q15(mu, e, 0, 2);
-  anc::dsp::lms_update_q15(q_w, q_w, reg.filtered_fast(), kM1, st);
-  anc::dsp::lms_update_q15(q_h, q_h, reg.filtered_slow(), kM2, st);
+  anc::dsp::lms_update_q15_fast(q_w, q_w, reg.filtered_fast(), kM1, st);
+  anc::dsp::lms_update_q15_fast(q_h, q_h, reg.filtered_slow(), kM2, st);
   static q15_t phi[2 * kM1], out[kM1];
   static const std::uint32_t idx[2] = {0, 1};
   static const std::int32_t c[2] = {16384, 16384};

@@ -9,6 +9,8 @@
 //   (play y, record the error microphone sample e)
 //   node.adapt(e)          φ = [w; h] + μ e [x'; u'] (the intermediate estimate)
 //   node.combine(fetch)    w, h = Σ_l c_lk φ_l over the closed neighbourhood
+// combine() may run every sample or less often (once per block): between
+// combines the node runs on its own estimate, w, h ← φ (§3 of the spec).
 // combine() asks the application, through `fetch`, for each neighbour's φ:
 // the application sends this node's φ (phi()) to its neighbours and hands
 // back theirs — the diffusion exchange, over whatever link the board has.
@@ -59,17 +61,22 @@ class Node {
       idx_[j] = static_cast<std::uint32_t>(j);
     }
   }
+  Node(const Node&) = delete;  // holds a pointer into itself (cur_)
+  Node& operator=(const Node&) = delete;
   /// False when the regressor storage did not fit (never, with kRegressorSize).
   bool ok() const noexcept { return reg_.ok(); }
 
   q15_t output(q15_t x) noexcept {
     reg_.step(x, x);  // the slow channel decimates the node's own reference
-    return anc::dsp::lms_output_q15(w_, reg_.fast(), M1, h_, reg_.slow(), M2, p_);
+    return anc::dsp::lms_output_q15(cur_, reg_.fast(), M1, cur_ + M1, reg_.slow(), M2, p_);
   }
+  /// φ into slot 0 of the exchange, from w, h after a combine or from the
+  /// previous φ (in place) between combines; the weights in use are then φ.
   void adapt(q15_t e) noexcept {
     const anc::dsp::LmsStepQ15 st = anc::dsp::lms_step_q15(mu_, e, 0, p_);
-    anc::dsp::lms_update_q15(gather_, w_, reg_.filtered_fast(), M1, st);  // slot 0: own φ
-    anc::dsp::lms_update_q15(gather_ + M1, h_, reg_.filtered_slow(), M2, st);
+    anc::dsp::lms_update_q15_fast(gather_, cur_, reg_.filtered_fast(), M1, st);
+    anc::dsp::lms_update_q15_fast(gather_ + M1, cur_ + M1, reg_.filtered_slow(), M2, st);
+    cur_ = gather_;
   }
   /// This node's φ, to send to the neighbours (valid after adapt()).
   const q15_t* phi() const noexcept { return gather_; }
@@ -79,19 +86,21 @@ class Node {
       for (std::size_t i = 0; i < kPhi; ++i) gather_[(j + 1) * kPhi + i] = phi[i];
     }
     anc::dsp::combine_q15(w_, M1, gather_, kPhi, idx_, c_, neighbours_ + 1);
-    anc::dsp::combine_q15(h_, M2, gather_ + M1, kPhi, idx_, c_, neighbours_ + 1);
+    anc::dsp::combine_q15(w_ + M1, M2, gather_ + M1, kPhi, idx_, c_, neighbours_ + 1);
+    cur_ = w_;  // φ stays in slot 0 for neighbours that combine after this node
   }
 
-  const q15_t* fast_weights() const noexcept { return w_; }
-  const q15_t* slow_weights() const noexcept { return h_; }
+  const q15_t* fast_weights() const noexcept { return cur_; }
+  const q15_t* slow_weights() const noexcept { return cur_ + M1; }
 
  private:
   q15_t regressor_[kRegressorSize] = {};
   anc::dsp::TwoRateRegressorQ15 reg_;
-  q15_t w_[M1] = {}, h_[M2] = {};
+  q15_t w_[kPhi] = {};                 // w then h, as combined
   q15_t gather_[(K + 1) * kPhi] = {};  // φ of this node, then of each neighbour
   std::int32_t c_[K + 1] = {};
   std::uint32_t idx_[K + 1] = {};
+  const q15_t* cur_ = w_;  // the weights in use: w_ after a combine, else φ (slot 0)
   std::size_t neighbours_;
   q15_t mu_;
   int p_;

@@ -23,6 +23,10 @@
 
 #if defined(__SSE2__)
 #  include <emmintrin.h>
+#elif defined(__ARM_FEATURE_DSP)
+#  include <arm_acle.h>
+
+#  include <cstring>
 #endif
 
 namespace anc::dsp {
@@ -38,6 +42,16 @@ ANC_REALTIME constexpr q15_t sat16(std::int64_t x) noexcept {
   return static_cast<q15_t>(x > kQ15Max ? kQ15Max : (x < kQ15Min ? kQ15Min : x));
 }
 
+#if defined(__ARM_FEATURE_DSP) && !defined(__SSE2__)
+/// p[0] in the low and p[1] in the high halfword (little endian; Cortex-M
+/// loads 32 bits from any halfword address).
+ANC_REALTIME inline std::int32_t load_pair_q15(const q15_t* p) noexcept {
+  std::int32_t v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+#endif
+
 /// Q15 × Q15 products accumulated in 64 bits: Σ a[i]·b[i] as an exact Q30 sum.
 /// Scaling and overflow: each product fits in 31 bits; the int64 sum cannot
 /// overflow for n < 2^32.
@@ -47,6 +61,11 @@ ANC_REALTIME constexpr q15_t sat16(std::int64_t x) noexcept {
 /// 2^31 (all four operands −32768) wraps, to −2^31; minus 2^16 every pair sum
 /// is exact in int32, so the lanes are widened to int64 and summed, and
 /// 2^16 per pair is added back. The same integer, so bit for bit the loop.
+///
+/// On Arm cores with the DSP extension (__ARM_FEATURE_DSP: Cortex-M4, M7,
+/// M33 with DSP, A-profile AArch32), 4 products per two `smlald`: each adds
+/// the two 16 × 16-bit products of a pair of halfwords to the 64-bit
+/// accumulator, exactly. The same integer, so bit for bit the loop.
 ANC_REALTIME constexpr std::int64_t mac_q15(std::int64_t acc, const q15_t* a, const q15_t* b, std::size_t n) noexcept {
   std::size_t i = 0;
 #if defined(__SSE2__)
@@ -65,6 +84,13 @@ ANC_REALTIME constexpr std::int64_t mac_q15(std::int64_t acc, const q15_t* a, co
     std::int64_t lanes[2];
     _mm_storeu_si128(reinterpret_cast<__m128i*>(lanes), s);
     acc += lanes[0] + lanes[1] + static_cast<std::int64_t>(i / 2) * (std::int64_t{1} << 16);
+  }
+#elif defined(__ARM_FEATURE_DSP)
+  if (!std::is_constant_evaluated()) {
+    for (const q15_t* const end = a + (n & ~std::size_t{3}); a != end; a += 4, b += 4)
+      acc = __smlald(load_pair_q15(b + 2), load_pair_q15(a + 2), __smlald(load_pair_q15(b), load_pair_q15(a), acc));
+    for (std::size_t t = n & 3; t != 0; --t) acc += static_cast<std::int32_t>(*a++) * static_cast<std::int32_t>(*b++);
+    return acc;
   }
 #endif
   for (; i < n; ++i) acc += static_cast<std::int32_t>(a[i]) * static_cast<std::int32_t>(b[i]);

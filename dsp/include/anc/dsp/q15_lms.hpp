@@ -38,6 +38,10 @@
 
 #if defined(__SSE2__)
 #  include <emmintrin.h>
+#elif defined(__ARM_FEATURE_DSP)
+#  include <arm_acle.h>
+
+#  include <cstring>
 #endif
 
 namespace anc::dsp {
@@ -117,6 +121,16 @@ ANC_REALTIME constexpr void lms_update_q15(q15_t* out, const q15_t* w, const q15
 ///                      = (A + 2^(s−16) + (B >> 15)) >> (s − 15),
 /// since the low 15 bits of B cannot carry past the division; |A| <= 2^30,
 /// so the sum fits int32 for s <= 40. Then φ = sat16(w + that), as there.
+///
+/// On Arm cores with the DSP extension (__ARM_FEATURE_DSP: Cortex-M4, ...),
+/// two taps per step when λ = 0 and 30 <= s <= 47 (plain LMS always):
+/// `smlawb` / `smlawt` give ⌊α·r / 2^16⌋ + 2^(s−17) for the low / high
+/// halfword of a pair of r, exactly (|α·r| <= 2^45, the sum < 2^31), and
+///   round((α·r) / 2^s) = ⌊(⌊α·r / 2^16⌋ + 2^(s−17)) / 2^(s−16)⌋,
+/// since ⌊⌊X / a⌋ / b⌋ = ⌊X / (a·b)⌋ and the bias 2^(s−1) is a whole
+/// multiple of 2^16. For s >= 30 that rounded step δ lies in [−2^15, 2^15 − 1]
+/// (−2^45 <= α·r <= 2^45 − 2^30 for any int16 μ, e, r), so two of them fit
+/// one word of halfwords and `qadd16` gives sat16(w + δ) for both taps.
 ANC_REALTIME inline void lms_update_q15_fast(q15_t* out, const q15_t* w, const q15_t* r, std::size_t n,
                                              const LmsStepQ15& st) noexcept {
   std::size_t done = 0;
@@ -141,6 +155,25 @@ ANC_REALTIME inline void lms_update_q15_fast(q15_t* out, const q15_t* w, const q
       const __m128i w1 = _mm_srai_epi32(_mm_unpackhi_epi16(wv, wv), 16);
       _mm_storeu_si128(reinterpret_cast<__m128i*>(out + done),
                        _mm_packs_epi32(_mm_add_epi32(w0, d0), _mm_add_epi32(w1, d1)));
+    }
+  }
+#elif defined(__ARM_FEATURE_DSP)
+  if (st.lambda == 0 && st.shift >= 30 && st.shift <= kQ15LeakShift) {
+    const std::int32_t alpha = st.alpha, bias = std::int32_t{1} << (st.shift - 17);
+    const int sh = st.shift - 16;
+    done = n & ~std::size_t{1};
+    q15_t* o = out;
+    const q15_t* wp = w;
+    for (const q15_t *rp = r, *const end = r + done; rp != end; rp += 2, wp += 2, o += 2) {
+      std::int32_t rv, wv;
+      std::memcpy(&rv, rp, sizeof rv);
+      std::memcpy(&wv, wp, sizeof wv);
+      const std::int32_t d0 = __smlawb(alpha, rv, bias) >> sh;
+      const std::int32_t d1 = __smlawt(alpha, rv, bias) >> sh;
+      const std::int32_t dv = static_cast<std::int32_t>((static_cast<std::uint32_t>(d0) & 0xFFFFu) |
+                                                        (static_cast<std::uint32_t>(d1) << 16));
+      const std::int32_t phi = __qadd16(wv, dv);
+      std::memcpy(o, &phi, sizeof phi);
     }
   }
 #endif
