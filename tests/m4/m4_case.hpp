@@ -100,7 +100,7 @@ class Source {
 /// The kernels on awkward sizes: mac_q15 (every FIR, decimator and LMS
 /// output), FirQ15, DecimatorQ15 and lms_update_q15_fast over lengths 0..40,
 /// both halfword alignments, every update shift 1..47, with and without
-/// leakage, and full-range data with extremes. Calls report(name, hash, ok)
+/// leakage, full-range data with extremes, rounding ties and every r. Calls report(name, hash, ok)
 /// per kernel; ok compares the kernel with its plain loop in this build
 /// (mac: the scalar sum; update: lms_update_q15).
 template <class Report>
@@ -119,7 +119,7 @@ void kernel_sweep(Report&& report) {
       for (std::size_t n = 0; n < kMax; ++n)
         for (std::size_t oa = 0; oa < 2; ++oa)
           for (std::size_t ob = 0; ob < 2; ++ob) {
-            const std::int64_t acc0 = static_cast<std::int64_t>(g.next()) << 20;
+            const std::int64_t acc0 = std::int64_t{g.next()} * (std::int64_t{1} << 20);
             const std::int64_t got = anc::dsp::mac_q15(acc0, a + oa, b + ob, n);
             std::int64_t want = acc0;
             for (std::size_t i = 0; i < n; ++i) want += std::int64_t{a[oa + i]} * b[ob + i];
@@ -180,6 +180,40 @@ void kernel_sweep(Report&& report) {
             for (std::size_t i = 0; i < n; ++i) ok = ok && out[o + i] == ref[o + i];
             h.add(out + o, n);
           }
+    // Ties and their neighbours: α = −2^29 (μ = 1/2, e = −1) and r_i = b_i·2^(s−31)
+    // with odd b_i puts α·r_i / 2^s at an odd multiple of ½ (b_i at s = 30).
+    for (int s = 30; s <= 41; ++s)
+      for (int nudge = -1; nudge <= 1; ++nudge) {
+        constexpr std::size_t n = 13;
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::int32_t odd = 2 * static_cast<std::int32_t>(i) - 13;
+          r[i] = static_cast<q15_t>((s == 30 ? odd : odd * (std::int32_t{1} << (s - 31))) + nudge);
+          w[i] = g.edgy();
+        }
+        const anc::dsp::LmsStepQ15 st = anc::dsp::lms_step_q15(16384, -32768, 0, s - 30);
+        anc::dsp::lms_update_q15_fast(out, w, r, n, st);
+        anc::dsp::lms_update_q15(ref, w, r, n, st);
+        for (std::size_t i = 0; i < n; ++i) ok = ok && out[i] == ref[i];
+        h.add(out, n);
+      }
+    // Every r for a few steps α = μe at the shifts of plain LMS with p = 0..3
+    // and 7: each meets the rounding boundary of the 2^16-scaled products.
+    constexpr q15_t kMuE[][2] = {{16384, 32767}, {32767, 32767}, {32767, -32768}, {12345, -23456}, {1, 1}};
+    for (const int s : {30, 31, 32, 33, 37})
+      for (const auto& me : kMuE) {
+        const anc::dsp::LmsStepQ15 st = anc::dsp::lms_step_q15(me[0], me[1], 0, s - 30);
+        constexpr std::size_t n = 32;
+        for (std::int32_t r0 = -32768; r0 < 32768; r0 += static_cast<std::int32_t>(n)) {
+          for (std::size_t i = 0; i < n; ++i) {
+            r[i] = static_cast<q15_t>(r0 + static_cast<std::int32_t>(i));
+            w[i] = g.edgy();
+          }
+          anc::dsp::lms_update_q15_fast(out, w, r, n, st);
+          anc::dsp::lms_update_q15(ref, w, r, n, st);
+          for (std::size_t i = 0; i < n; ++i) ok = ok && out[i] == ref[i];
+          h.add(out, n);
+        }
+      }
     report("lms_update_q15", h.h, ok);
   }
 }
