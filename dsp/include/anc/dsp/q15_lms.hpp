@@ -177,7 +177,7 @@ ANC_REALTIME inline void lms_update_q15_fast(q15_t* out, const q15_t* w, const q
     }
   }
 #endif
-  lms_update_q15(out + done, w + done, r + done, n - done, st);
+  if (done < n) lms_update_q15(out + done, w + done, r + done, n - done, st);
 }
 
 }  // namespace anc::dsp
