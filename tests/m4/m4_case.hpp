@@ -198,7 +198,9 @@ void kernel_sweep(Report&& report) {
       }
     // Every r for a few steps α = μe at the shifts of plain LMS with p = 0..3
     // and 7: each meets the rounding boundary of the 2^16-scaled products.
-    constexpr q15_t kMuE[][2] = {{16384, 32767}, {32767, 32767}, {32767, -32768}, {12345, -23456}, {1, 1}};
+    // (μ = e = −32768, α = 2^30: the one step whose α >> 15 needs 17 bits.)
+    constexpr q15_t kMuE[][2] = {{16384, 32767},  {32767, 32767}, {32767, -32768},
+                                 {12345, -23456}, {1, 1},         {-32768, -32768}};
     for (const int s : {30, 31, 32, 33, 37})
       for (const auto& me : kMuE) {
         const anc::dsp::LmsStepQ15 st = anc::dsp::lms_step_q15(me[0], me[1], 0, s - 30);

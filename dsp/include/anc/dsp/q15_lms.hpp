@@ -113,9 +113,10 @@ ANC_REALTIME constexpr void lms_update_q15(q15_t* out, const q15_t* w, const q15
 
 /// lms_update_q15, bit for bit, 8 taps at a time with SSE2 (every x86-64; the
 /// rest, and other targets, by lms_update_q15) when there is no leakage
-/// (λ = 0) and 16 <= s <= 40 (plain LMS: s = 30 + p). Baseline x86-64 has no
-/// 64-bit vector product; instead α = α_h·2^15 + α_l (α_h = α >> 15 and
-/// 0 <= α_l < 2^15 both fit int16), A = α_h·r and B = α_l·r are exact
+/// (λ = 0), 16 <= s <= 40 (plain LMS: s = 30 + p) and α < 2^30 (only
+/// μ = e = −32768 gives α = 2^30). Baseline x86-64 has no 64-bit vector
+/// product; instead α = α_h·2^15 + α_l (α_h = α >> 15 and 0 <= α_l < 2^15
+/// both fit int16 for α < 2^30), A = α_h·r and B = α_l·r are exact
 /// 16 × 16-bit products, and
 ///   round((α·r) / 2^s) = ⌊(2^15·(A + 2^(s−16)) + B) / 2^s⌋
 ///                      = (A + 2^(s−16) + (B >> 15)) >> (s − 15),
@@ -135,7 +136,7 @@ ANC_REALTIME inline void lms_update_q15_fast(q15_t* out, const q15_t* w, const q
                                              const LmsStepQ15& st) noexcept {
   std::size_t done = 0;
 #if defined(__SSE2__)
-  if (st.lambda == 0 && st.shift >= 16 && st.shift <= 40) {
+  if (st.lambda == 0 && st.shift >= 16 && st.shift <= 40 && st.alpha < (std::int32_t{1} << 30)) {
     const __m128i vah = _mm_set1_epi16(static_cast<std::int16_t>(st.alpha >> 15));
     const __m128i val = _mm_set1_epi16(static_cast<std::int16_t>(st.alpha & 0x7FFF));
     const __m128i bias = _mm_set1_epi32(std::int32_t{1} << (st.shift - 16));
