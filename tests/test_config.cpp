@@ -349,3 +349,72 @@ TEST(ConfigCoupled, RoomKeysReachTheirFields) {
 }
 
 }  // namespace
+
+TEST(Config, OnlineModelAndPathChangeKeysReachTheirFields) {
+  const auto rc = parse_config(R"(
+[audio]
+sample_rate = 8000
+[network]
+nodes = 2
+[paths]
+secondary = [1.0, 0.5]
+[online_model]
+method = "akhtar"
+taps = 12
+noise_rms = 0.2
+noise_rms_min = 0.01
+schedule = "residual"
+noise_ratio_db = -9
+mu = 0.03
+normalized = false
+mu_min = 0.002
+mu_max = 0.04
+smoothing = 0.99
+seed = 5
+refilter = "transient"
+[path_change]
+at = 1.5
+delay = 2
+gain = -0.5
+)",
+                               "c.toml");
+  const anc::OnlineModelConfig& o = rc.engine.online;
+  EXPECT_EQ(o.method, anc::OnlineMethod::akhtar);
+  EXPECT_EQ(o.taps, 12u);
+  EXPECT_EQ(o.noise_rms, 0.2);
+  EXPECT_EQ(o.noise_rms_min, 0.01);
+  EXPECT_EQ(o.schedule, anc::OnlineModelConfig::Schedule::residual);
+  EXPECT_EQ(o.noise_ratio_db, -9.0);
+  EXPECT_EQ(o.mu, 0.03);
+  EXPECT_FALSE(o.normalized);
+  EXPECT_EQ(o.mu_min, 0.002);
+  EXPECT_EQ(o.mu_max, 0.04);
+  EXPECT_EQ(o.smoothing, 0.99);
+  EXPECT_EQ(o.seed, 5u);
+  EXPECT_EQ(o.refilter, anc::OnlineModelConfig::Refilter::transient);
+  EXPECT_EQ(rc.engine.plant_change.at, 12000u);
+  EXPECT_EQ(rc.engine.plant_change.secondary, (std::vector<std::vector<double>>{{0.0, 0.0, -0.5, -0.25}}));
+
+  const auto defaults = parse_config("[network]\nnodes = 1\n[paths]\nsecondary = [1.0]\n", "c.toml");
+  EXPECT_EQ(defaults.engine.online.method, anc::OnlineMethod::none);
+  EXPECT_FALSE(defaults.engine.plant_change.enabled());
+  EXPECT_EQ(anc::online_model_taps(defaults.engine), 9u);  // the model's length + 8
+
+  const auto error = [](const std::string& text) {
+    try {
+      (void)parse_config(text, "c.toml");
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string base = "[network]\nnodes = 1\n[paths]\nsecondary = [1.0, 0.5]\n";
+  EXPECT_EQ(error(base + "[path_change]\nat = 1\n"),
+            "c.toml: path_change.at needs audio.sample_rate (the change time is in seconds)");
+  EXPECT_EQ(error(base + "[online_model]\nmethod = \"lms\"\n"),
+            "c.toml: online_model.method must be none, eriksson or akhtar");
+  EXPECT_EQ(error(base + "[online_model]\nmethod = \"eriksson\"\ntaps = 1\n"),
+            "c.toml: online_model.taps (1) must be >= the initial model's length (2)");
+  EXPECT_EQ(error(base + "[filter]\nkernel = \"q15\"\n[online_model]\nmethod = \"eriksson\"\n"),
+            "c.toml: online_model.method: online modelling runs in f32 or f64, not q15");
+}

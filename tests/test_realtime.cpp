@@ -151,6 +151,64 @@ TEST(Realtime, OutputLimitNeverAllocates) {
   EXPECT_EQ(allocations_during_process<double>(Mode::anc_offline, EngineConfig::Layout::node_lanes, 0.5), 0);
 }
 
+/// Online secondary-path modelling (reference path) and the plant's change,
+/// in both refilter modes and both methods, with a node reset and a freeze.
+template <class T>
+long allocations_during_online_process(OnlineMethod method, OnlineModelConfig::Refilter refilter, Mode mode) {
+  EngineConfig c;
+  c.mode = mode;
+  c.nodes = 4;
+  c.normalized = true;
+  c.mu_fast = c.mu_slow = 0.05;
+  c.combination = combination_matrix(make_ring(4), Combination::metropolis);
+  c.secondary = {{0.8, 0.3, 0.1, -0.05}};
+  if (mode == Mode::anc_offline) {
+    c.plant_change.at = 3000;
+    c.plant_change.secondary = {{0.0, 0.0, 0.56, 0.21, 0.07}};
+  }
+  c.online.method = method;
+  c.online.refilter = refilter;
+  c.online.schedule = OnlineModelConfig::Schedule::residual;
+  c.telemetry_capacity = 64;
+  Engine<T> engine(c);
+  EXPECT_STREQ(engine.kernel_name(), "reference");
+  const std::size_t block = 64;
+  Rng rng(2);
+  const auto x = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
+  const auto d = test::cast_vector<T>(test::gaussian_signal(rng, c.nodes * block));
+  std::vector<T> e(c.nodes * block), y(c.nodes * block);
+  BlockIo<T> io;
+  io.frames = block;
+  io.x = {x.data(), block};
+  io.d = {d.data(), block};
+  io.e = {e.data(), block};
+  io.y = {y.data(), block};
+  TelemetryRecord r;
+  for (int i = 0; i < 20; ++i) engine.process(io);  // warm-up
+  g_allocations = 0;
+  g_counting = true;
+  for (int i = 0; i < 200; ++i) {
+    if (i == 50) (void)engine.control().try_push({ControlMessage::Kind::reset, 1, 0.0});
+    if (i == 80) (void)engine.control().try_push({ControlMessage::Kind::freeze, -1, 0.0});
+    if (i == 90) (void)engine.control().try_push({ControlMessage::Kind::resume, -1, 0.0});
+    engine.process(io);
+    while (engine.telemetry().try_pop(r)) {
+    }
+  }
+  g_counting = false;
+  return g_allocations.load();
+}
+
+TEST(Realtime, OnlineModellingNeverAllocates) {
+  using R = OnlineModelConfig::Refilter;
+  for (const OnlineMethod m : {OnlineMethod::eriksson, OnlineMethod::akhtar})
+    for (const R f : {R::recompute, R::transient}) {
+      EXPECT_EQ(allocations_during_online_process<float>(m, f, Mode::anc_offline), 0);
+      EXPECT_EQ(allocations_during_online_process<double>(m, f, Mode::anc_offline), 0);
+      EXPECT_EQ(allocations_during_online_process<float>(m, f, Mode::anc_live), 0);
+    }
+}
+
 TEST(Realtime, Q15ProcessWithOutputLimitNeverAllocates) {
   EngineConfig c;
   c.nodes = 10;

@@ -61,6 +61,11 @@ class Backend {
   virtual void weight_energies(T* out, std::size_t nodes) const noexcept {
     for (std::size_t k = 0; k < nodes; ++k) out[k] = weight_energy(k);
   }
+  /// ŝ_k as the backend uses it now (online modelling adapts it), or an
+  /// empty span when the backend keeps the models as built.
+  virtual std::span<const T> model(std::size_t) const noexcept { return {}; }
+  /// RMS of node k's auxiliary noise at the last sample (online modelling).
+  virtual double auxiliary_rms(std::size_t) const noexcept { return 0.0; }
   /// "reference", "soa-avx512", "taps-avx2", ... (Engine::kernel_name).
   virtual const char* name() const noexcept = 0;
 };
@@ -77,6 +82,7 @@ struct BackendInputs {
   std::size_t ls_model = 0;
   std::span<const T> plant_taps;  // n × ls_plant (anc_offline)
   std::size_t ls_plant = 0;
+  std::span<const T> plant_taps_new;  // n × ls_plant after EngineConfig::plant_change (or empty)
   double* acc_e = nullptr;
   double* acc_d = nullptr;
 };

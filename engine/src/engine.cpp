@@ -32,6 +32,11 @@ std::vector<T> per_node_rows(const std::vector<std::vector<double>>& rows, std::
 
 }  // namespace
 
+std::size_t online_model_taps(const EngineConfig& c) {
+  if (c.online.taps) return c.online.taps;
+  return detail::longest(c.secondary_model.empty() ? c.secondary : c.secondary_model) + 8;
+}
+
 std::vector<double> decimator_taps_for(const EngineConfig& c) {
   if (!c.decimator_coeffs.empty()) return c.decimator_coeffs;
   const std::size_t n = c.decimator_taps ? c.decimator_taps : dsp::default_decimator_taps(c.decimation);
@@ -68,6 +73,8 @@ struct Engine<T>::State {
   bool energy_valid = false;
 
   std::unique_ptr<detail::Backend<T>> backend;
+  std::vector<T> model_rows;  // ŝ as built, n × ls_model (for backends that keep it fixed)
+  std::size_t ls_model = 0;
 
   explicit State(const EngineConfig& c)
       : cfg(c),
@@ -213,18 +220,27 @@ Engine<T>::Engine(const EngineConfig& config) {
   } else if (c.mode != Mode::estimation) {
     const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
     in.ls_model = detail::longest(model);
+    if (c.online.enabled()) in.ls_model = online_model_taps(c);  // zero-padded to L
     model_taps = per_node_rows<T>(model, st.n, in.ls_model);
     in.model_taps = model_taps;
   }
+  std::vector<T> plant_taps_new;
   if (c.mode == Mode::anc_offline && !c.coupled()) {
-    in.ls_plant = detail::longest(c.secondary);
+    in.ls_plant = std::max(detail::longest(c.secondary), detail::longest(c.plant_change.secondary));
     plant_taps = per_node_rows<T>(c.secondary, st.n, in.ls_plant);
     in.plant_taps = plant_taps;
+    if (c.plant_change.enabled()) {
+      plant_taps_new = per_node_rows<T>(c.plant_change.secondary, st.n, in.ls_plant);
+      in.plant_taps_new = plant_taps_new;
+    }
   }
+  st.model_rows = model_taps;
+  st.ls_model = in.ls_model;
   in.acc_e = st.acc_e.data();
   in.acc_d = st.acc_d.data();
-  // Dropped links (tests only) are a feature of the reference path.
-  const bool reference = c.reference || !c.drop_links.empty();
+  // Dropped links (tests only), online modelling and the plant's change
+  // are features of the reference path.
+  const bool reference = c.reference || !c.drop_links.empty() || c.online.enabled() || c.plant_change.enabled();
   if (c.coupled()) {
     st.backend = detail::make_coupled_backend(in);
   } else {
@@ -343,6 +359,17 @@ double Engine<T>::decimator_group_delay() const noexcept {
 template <class T>
 std::uint32_t Engine<T>::watchdog_resets(std::size_t k) const noexcept {
   return s_->resets[k];
+}
+template <class T>
+std::span<const T> Engine<T>::secondary_model(std::size_t k) const noexcept {
+  const State& st = *s_;
+  if (k >= st.n || st.ls_model == 0) return {};
+  if (auto m = st.backend->model(k); !m.empty()) return m;
+  return {st.model_rows.data() + k * st.ls_model, st.ls_model};
+}
+template <class T>
+double Engine<T>::auxiliary_rms(std::size_t k) const noexcept {
+  return k < s_->n ? s_->backend->auxiliary_rms(k) : 0.0;
 }
 template <class T>
 std::uint64_t Engine<T>::limited_samples(std::size_t k) const noexcept {

@@ -12,6 +12,7 @@
 #include "anc/dsp/two_rate_regressor.hpp"
 #include "backend.hpp"
 #include "engine_common.hpp"
+#include "online_model.hpp"
 
 namespace anc::detail {
 namespace {
@@ -35,6 +36,13 @@ class ReferenceBackend final : public Backend<T> {
     ls_model = in.ls_model;
     ls_plant = in.ls_plant;
     build_node_units(*this, cfg);
+    model_taps0 = model_taps;
+    plant_taps0 = plant_taps;
+    plant_taps_new.assign(in.plant_taps_new.begin(), in.plant_taps_new.end());
+    if (cfg.online.enabled()) {
+      online.reserve(n);
+      for (std::size_t k = 0; k < n; ++k) online.emplace_back(cfg, k, model_taps.data() + k * ls_model, ls_model);
+    }
     nb_row.assign(n + 1, 0);
     for (std::size_t k = 0; k < n; ++k) {
       for (std::size_t l = 0; l < n; ++l) {
@@ -55,6 +63,9 @@ class ReferenceBackend final : public Backend<T> {
     const T out_limit = static_cast<T>(cfg.watchdog_output_limit);
     std::size_t& until_slow = *sched.until_slow;
     for (std::size_t i = 0; i < io.frames; ++i) {
+      if (time == cfg.plant_change.at && !plant_taps_new.empty())
+        std::copy(plant_taps_new.begin(), plant_taps_new.end(), plant_taps.begin());
+      ++time;
       const bool slow_instant = (until_slow == 0);
       until_slow = slow_instant ? cfg.decimation - 1 : until_slow - 1;
       const bool adapt = !sched.frozen && !sched.bypass && (cfg.update == Update::every_sample || slow_instant);
@@ -76,6 +87,7 @@ class ReferenceBackend final : public Backend<T> {
     std::fill_n(psi + k * m2, m2, T{});
     reg[k].clear();  // histories only: the slow schedule stays on global time
     err[k] = T{};
+    if (!online.empty()) online[k].reset();  // the model stays
   }
 
   void reset_all() noexcept override {
@@ -85,6 +97,9 @@ class ReferenceBackend final : public Backend<T> {
     for (std::size_t k = 0; k < n; ++k) reset_node(k);
     for (auto& r : reg) r.reset();
     for (auto& p : plant) p.reset();
+    std::copy(model_taps0.begin(), model_taps0.end(), model_taps.begin());
+    std::copy(plant_taps0.begin(), plant_taps0.end(), plant_taps.begin());
+    time = 0;
   }
 
   bool load_weights(std::size_t k, const T* wv, const T* hv) noexcept override {
@@ -98,6 +113,10 @@ class ReferenceBackend final : public Backend<T> {
   }
   T weight_energy(std::size_t k) const noexcept override { return dsp::energy(wk(k), m1) + dsp::energy(hk(k), m2); }
   const char* name() const noexcept override { return "reference"; }
+  std::span<const T> model(std::size_t k) const noexcept override {
+    return {model_taps.data() + k * ls_model, ls_model};
+  }
+  double auxiliary_rms(std::size_t k) const noexcept override { return online.empty() ? 0.0 : online[k].rms(); }
 
   // The members build_node_units fills (the same names as EngineQ15's state).
   const EngineConfig& cfg;
@@ -116,6 +135,12 @@ class ReferenceBackend final : public Backend<T> {
   T* phi = nullptr;
   T* psi = nullptr;
   std::vector<T> err;  // e_k of the current sample used for adaptation
+  // Online modelling: the models as built (reset_all restores them), one
+  // state per node. The plant as built and after its change; `time` counts
+  // fast samples since the reset.
+  std::vector<T> model_taps0, plant_taps0, plant_taps_new;
+  std::vector<OnlineModelNode<T>> online;
+  std::uint64_t time = 0;
 
  private:
   double* acc_e;
@@ -161,32 +186,45 @@ class ReferenceBackend final : public Backend<T> {
       if (!finite(s)) s = T{};
     }
     reg[k].step(x, s);
+    if (!online.empty()) online[k].refilter(x, reg[k].held_slow());
     T y = sched.bypass ? T{} : dsp::dot(wk(k), reg[k].fast(), m1) + dsp::dot(hk(k), reg[k].slow(), m2);
     if (!(std::abs(y) <= out_limit)) {  // also catches NaN
       sched.trip(sched.ctx, k);
       y = T{};
     }
+    const T g = (online.empty() || sched.bypass) ? T{} : online[k].next_noise();
+    const T speaker = y + g;
     T e;
     switch (cfg.mode) {
       case Mode::estimation:
         e = d - y;
         break;
       case Mode::anc_offline:
-        e = d - plant[k].step(y);
+        e = d - plant[k].step(speaker);
         break;
       default:
         e = d;
         break;  // anc_live: d carries the measured error
     }
     err[k] = e;
+    if (!online.empty()) {
+      const T ehat = online[k].update(e, sched.frozen || sched.bypass);
+      if (cfg.online.method == OnlineMethod::akhtar) err[k] = ehat;
+    }
     if (io.e) io.e.channel(k)[i] = e;
-    if (io.y) io.y.channel(k)[i] = y;
+    if (io.y) io.y.channel(k)[i] = speaker;
     acc_e[k] += static_cast<double>(e) * static_cast<double>(e);
     acc_d[k] += static_cast<double>(d) * static_cast<double>(d);
   }
 
-  const T* fast_regressor(std::size_t k) const noexcept { return filtered ? reg[k].filtered_fast() : reg[k].fast(); }
-  const T* slow_regressor(std::size_t k) const noexcept { return filtered ? reg[k].filtered_slow() : reg[k].slow(); }
+  const T* fast_regressor(std::size_t k) const noexcept {
+    if (!online.empty() && online[k].recompute()) return online[k].filtered_fast();
+    return filtered ? reg[k].filtered_fast() : reg[k].fast();
+  }
+  const T* slow_regressor(std::size_t k) const noexcept {
+    if (!online.empty() && online[k].recompute()) return online[k].filtered_slow();
+    return filtered ? reg[k].filtered_slow() : reg[k].slow();
+  }
 
   /// μ' scale for node k: 1 (plain) or 1/(ε + ‖r_fast‖² + ‖r_slow‖²) (NLMS).
   T norm_scale(std::size_t k) const noexcept {

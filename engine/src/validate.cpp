@@ -140,6 +140,55 @@ Issue check_format_limits(const EngineConfig& c, SampleFormat f) {
   return {};
 }
 
+/// [online_model] and the plant's change ([path_change]).
+Issue check_online(const EngineConfig& c, SampleFormat f) {
+  const OnlineModelConfig& o = c.online;
+  if (o.enabled()) {
+    if (f == SampleFormat::q15)
+      return issue("online_model.method", "online_model.method: online modelling runs in f32 or f64, not q15");
+    if (c.mode == Mode::estimation)
+      return issue("online_model.method", "online_model.method: online modelling is for ANC, not estimation");
+    if (c.coupled())
+      return issue("online_model.method",
+                   "online_model.method: the coupled plant keeps its identified cross paths (no online modelling)");
+    std::size_t model = 0;
+    for (const auto& r : c.secondary_model.empty() ? c.secondary : c.secondary_model) model = std::max(model, r.size());
+    if (o.taps != 0 && o.taps < model)
+      return issue("online_model.taps", "online_model.taps (" + std::to_string(o.taps) +
+                                            ") must be >= the initial model's length (" + std::to_string(model) + ")");
+    if (o.taps > (std::size_t{1} << 16)) return issue("online_model.taps", "online_model.taps must be <= 65536");
+    const auto positive = [](const char* key, double v) -> Issue {
+      if (!(v > 0.0) || !std::isfinite(v)) return issue(key, std::string(key) + " must be finite and > 0");
+      return {};
+    };
+    const auto non_negative = [](const char* key, double v) -> Issue {
+      if (!(v >= 0.0) || !std::isfinite(v)) return issue(key, std::string(key) + " must be finite and >= 0");
+      return {};
+    };
+    if (Issue i = positive("online_model.noise_rms", o.noise_rms)) return i;
+    if (Issue i = non_negative("online_model.noise_rms_min", o.noise_rms_min)) return i;
+    if (o.noise_rms_min > o.noise_rms)
+      return issue("online_model.noise_rms_min", "online_model.noise_rms_min must be <= online_model.noise_rms");
+    if (!std::isfinite(o.noise_ratio_db))
+      return issue("online_model.noise_ratio_db", "online_model.noise_ratio_db must be finite");
+    if (Issue i = non_negative("online_model.mu", o.mu)) return i;
+    if (Issue i = non_negative("online_model.mu_min", o.mu_min)) return i;
+    if (Issue i = non_negative("online_model.mu_max", o.mu_max)) return i;
+    if (o.mu_min > o.mu_max) return issue("online_model.mu_min", "online_model.mu_min must be <= online_model.mu_max");
+    if (o.normalized && (o.mu >= 2.0 || o.mu_max >= 2.0))
+      return issue("online_model.mu", "online_model.mu and mu_max must be < 2 with normalized = true (NLMS)");
+    if (!(o.smoothing >= 0.0 && o.smoothing < 1.0))
+      return issue("online_model.smoothing", "online_model.smoothing must be in [0, 1)");
+  }
+  if (c.plant_change.enabled()) {
+    if (c.mode != Mode::anc_offline || c.coupled())
+      return issue("path_change.at", "path_change: only the simulated decoupled plant (anc_offline) can change");
+    if (f == SampleFormat::q15) return issue("path_change.at", "path_change: runs in f32 or f64, not q15");
+    if (Issue i = check_paths(c.plant_change.secondary, c.nodes, "path_change.secondary")) return i;
+  }
+  return {};
+}
+
 }  // namespace
 
 std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat f) {
@@ -166,6 +215,7 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
       return issue("network.drop_link", "network.drop_link: only diffusion with kernel f32 or f64");
   }
   if (Issue i = check_coupled(c, f)) return i;
+  if (Issue i = check_online(c, f)) return i;
   if (c.mode == Mode::anc_offline && c.secondary.empty() && !c.coupled())
     return issue("paths.secondary", "paths.secondary is required for ANC with a simulated plant");
   if (!c.secondary.empty())

@@ -41,6 +41,10 @@ constexpr std::string_view kPathsKeys[] = {"secondary",
                                            "secondary_matrix_file",
                                            "secondary_model_matrix",
                                            "secondary_model_matrix_file"};
+constexpr std::string_view kOnlineKeys[] = {"method",         "taps", "noise_rms",  "noise_rms_min", "schedule",
+                                            "noise_ratio_db", "mu",   "normalized", "mu_min",        "mu_max",
+                                            "smoothing",      "seed", "refilter"};
+constexpr std::string_view kPathChangeKeys[] = {"at", "delay", "gain", "secondary"};
 constexpr std::string_view kRoomKeys[] = {"size", "beta",         "order",          "source",        "speakers",
                                           "mics", "primary_taps", "secondary_taps", "primary_delay", "coupling"};
 
@@ -48,9 +52,10 @@ struct TableKeys {
   std::string_view table;
   std::span<const std::string_view> keys;
 };
-constexpr TableKeys kTables[] = {{"audio", kAudioKeys},   {"rates", kRatesKeys}, {"network", kNetworkKeys},
-                                 {"filter", kFilterKeys}, {"paths", kPathsKeys}, {"transport", kTransportKeys},
-                                 {"room", kRoomKeys}};
+constexpr TableKeys kTables[] = {
+    {"audio", kAudioKeys},   {"rates", kRatesKeys},         {"network", kNetworkKeys},
+    {"filter", kFilterKeys}, {"paths", kPathsKeys},         {"transport", kTransportKeys},
+    {"room", kRoomKeys},     {"online_model", kOnlineKeys}, {"path_change", kPathChangeKeys}};
 
 std::span<const std::string_view> keys_of(std::string_view table) {
   for (const TableKeys& t : kTables)
@@ -396,6 +401,72 @@ void read_paths(TomlSection& paths, const std::string& name, RunConfig& rc) {
   check_rows(paths, "primary", rc.primary, c.nodes);
 }
 
+/// [online_model]: online secondary-path modelling (docs/online-modelling.md).
+/// Ranges are the engine validator's (check_with_validator).
+void read_online(TomlSection& t, RunConfig& rc) {
+  OnlineModelConfig& o = rc.engine.online;
+  const std::string method = t.string("method").value_or("none");
+  if (method == "none") {
+    o.method = OnlineMethod::none;
+  } else if (method == "eriksson") {
+    o.method = OnlineMethod::eriksson;
+  } else if (method == "akhtar") {
+    o.method = OnlineMethod::akhtar;
+  } else {
+    t.fail("method", "must be none, eriksson or akhtar");
+  }
+  o.taps = t.count("taps", 0, 0);
+  o.noise_rms = t.number("noise_rms").value_or(o.noise_rms);
+  o.noise_rms_min = t.number("noise_rms_min").value_or(o.noise_rms_min);
+  const std::string schedule = t.string("schedule").value_or("fixed");
+  if (schedule == "fixed") {
+    o.schedule = OnlineModelConfig::Schedule::fixed;
+  } else if (schedule == "residual") {
+    o.schedule = OnlineModelConfig::Schedule::residual;
+  } else {
+    t.fail("schedule", "must be fixed or residual");
+  }
+  o.noise_ratio_db = t.number("noise_ratio_db").value_or(o.noise_ratio_db);
+  o.mu = t.number("mu").value_or(o.mu);
+  o.normalized = t.boolean("normalized").value_or(o.normalized);
+  o.mu_min = t.number("mu_min").value_or(o.mu_min);
+  o.mu_max = t.number("mu_max").value_or(o.mu_max);
+  o.smoothing = t.number("smoothing").value_or(o.smoothing);
+  o.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0));
+  const std::string refilter = t.string("refilter").value_or("recompute");
+  if (refilter == "recompute") {
+    o.refilter = OnlineModelConfig::Refilter::recompute;
+  } else if (refilter == "transient") {
+    o.refilter = OnlineModelConfig::Refilter::transient;
+  } else {
+    t.fail("refilter", "must be recompute or transient");
+  }
+  t.reject_unknown();
+}
+
+/// [path_change]: the simulated plant changes at `at` seconds to
+/// gain · (delay zeros, then `secondary` or paths.secondary).
+void read_path_change(TomlSection& t, bool present, RunConfig& rc) {
+  EngineConfig& c = rc.engine;
+  const auto at = t.number("at");
+  const auto delay = static_cast<std::size_t>(t.integer("delay", 0, 0, static_cast<std::int64_t>(kMaxTaps)));
+  const double gain = t.number("gain").value_or(1.0);
+  std::vector<std::vector<double>> base = t.rows("secondary").value_or(c.secondary);
+  t.reject_unknown();
+  if (!present) return;
+  if (!at) t.fail("at", "is required in [path_change] (seconds)");
+  if (!(*at >= 0.0)) t.fail("at", "must be >= 0");
+  if (!rc.sample_rate) t.fail("at", "needs audio.sample_rate (the change time is in seconds)");
+  if (base.empty()) t.fail("secondary", "is required when paths.secondary is not given");
+  check_rows(t, "secondary", base, c.nodes);
+  for (auto& row : base) {
+    for (double& v : row) v *= gain;
+    row.insert(row.begin(), delay, 0.0);
+  }
+  c.plant_change.at = static_cast<std::uint64_t>(std::llround(*at * *rc.sample_rate));
+  c.plant_change.secondary = std::move(base);
+}
+
 /// Upper bounds on every size (docs/configuration.md, "Size limits"), so that
 /// no value ends in an allocation failure or in minutes per block.
 void check_sizes(const RunConfig& rc, const std::string& name) {
@@ -419,6 +490,7 @@ void check_sizes(const RunConfig& rc, const std::string& name) {
   rows("paths.primary", rc.primary);
   rows("paths.secondary_matrix", c.secondary_matrix);
   rows("paths.secondary_model_matrix", c.secondary_model_matrix);
+  rows("path_change.secondary", c.plant_change.secondary);
   if (rc.room) {
     over("room.primary_taps", rc.room->primary_taps, kMaxTaps);
     over("room.secondary_taps", rc.room->secondary_taps, kMaxTaps);
@@ -516,6 +588,10 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   read_paths(paths, name, rc);
   TomlSection transport = section("transport");
   read_transport(transport, rc);
+  TomlSection online = section("online_model");
+  read_online(online, rc);
+  TomlSection change = section("path_change");
+  read_path_change(change, root.contains("path_change"), rc);
   check_sizes(rc, name);
   check_float_range(rc, name);
   check_with_validator(rc, name);

@@ -60,6 +60,48 @@ struct DroppedLink {
   std::uint64_t step = 0;
 };
 
+/// Online secondary-path modelling (docs/online-modelling.md): node k adds
+/// zero-mean white auxiliary noise g_k to its loudspeaker signal and adapts
+/// its model ŝ_k on ê_k = e_k + ŝ_kᵀ g_k (Eriksson & Allie 1989); akhtar
+/// adds the variable model step of Akhtar, Abe & Kawamata (2006) and
+/// adapts the controller on ê_k instead of e_k.
+enum class OnlineMethod : std::uint8_t { none, eriksson, akhtar };
+
+struct OnlineModelConfig {
+  OnlineMethod method = OnlineMethod::none;
+  /// L, the model length; 0 = the initial model's length + 8.
+  std::size_t taps = 0;
+  /// The auxiliary noise's RMS; with schedule = residual, its largest value.
+  double noise_rms = 0.01;
+  /// residual: the noise's RMS follows the residual the noise is not part
+  /// of, rms = clip(10^(ratio/20)·sqrt(P_ê)/‖ŝ‖, noise_rms_min, noise_rms),
+  /// so that the noise heard at the mic is `noise_ratio_db` below it.
+  enum class Schedule : std::uint8_t { fixed, residual };
+  Schedule schedule = Schedule::fixed;
+  double noise_rms_min = 0.0;
+  double noise_ratio_db = -6.0;
+  double mu = 0.005;       // μ_s (eriksson)
+  bool normalized = true;  // NLMS: μ_s / (ε + ‖g_k‖²), ε = filter.epsilon
+  double mu_min = 0.001;   // akhtar: μ_s = r μ_min + (1 − r) μ_max, r = clip(P_ê/P_e, 0, 1)
+  double mu_max = 0.01;
+  double smoothing = 0.999;  // λ of the smoothed powers P ← λP + (1 − λ)v²
+  std::uint64_t seed = 1;    // g_k from Rng(seed, k)
+  /// How the filtered histories x', u' follow a changing ŝ: recompute
+  /// every entry from the raw histories with the current ŝ at every sample,
+  /// or keep each entry as it was filtered when it entered (transient).
+  enum class Refilter : std::uint8_t { recompute, transient };
+  Refilter refilter = Refilter::recompute;
+  bool enabled() const noexcept { return method != OnlineMethod::none; }
+};
+
+/// A change of the simulated plant (anc_offline): from fast sample `at` on,
+/// e_k = d_k − s_new,k ∗ (loudspeaker signal). Rows as `secondary`.
+struct PlantChange {
+  std::uint64_t at = UINT64_MAX;  // UINT64_MAX = never
+  std::vector<std::vector<double>> secondary;
+  bool enabled() const noexcept { return !secondary.empty(); }
+};
+
 struct EngineConfig {
   Mode mode = Mode::anc_offline;
   std::size_t nodes = 1;
@@ -99,6 +141,11 @@ struct EngineConfig {
   std::vector<std::vector<double>> secondary_matrix;        // the plant (anc_offline)
   std::vector<std::vector<double>> secondary_model_matrix;  // ŝ_lk; empty = secondary_matrix
   Algorithm algorithm = Algorithm::fxdmlms;
+  /// [online_model]: runs on the reference path (the optimized layouts do
+  /// not implement it; the engine selects the reference backend).
+  OnlineModelConfig online;
+  /// The simulated plant's change ([path_change]); the reference path too.
+  PlantChange plant_change;
   bool coupled() const noexcept { return !secondary_matrix.empty() || !secondary_model_matrix.empty(); }
 
   /// Slow channel source: false = the node's own reference (default), true =
@@ -235,6 +282,11 @@ class Engine {
   std::span<const T> decimator_taps() const noexcept;
   double decimator_group_delay() const noexcept;
   std::uint32_t watchdog_resets(std::size_t k) const noexcept;
+  /// ŝ_k as the engine uses it now (L taps; online modelling adapts it).
+  std::span<const T> secondary_model(std::size_t k) const noexcept;
+  /// The RMS of node k's auxiliary noise at the last sample (0 without
+  /// online modelling).
+  double auxiliary_rms(std::size_t k) const noexcept;
   /// Samples of node k's e and y clamped to ±watchdog_output_limit so far.
   std::uint64_t limited_samples(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
@@ -252,6 +304,9 @@ class Engine {
 
 extern template class Engine<float>;
 extern template class Engine<double>;
+
+/// L of online modelling: online.taps, or the initial model's length + 8.
+std::size_t online_model_taps(const EngineConfig& config);
 
 /// The decimator taps an EngineConfig selects (explicit, or the default design).
 std::vector<double> decimator_taps_for(const EngineConfig& config);
