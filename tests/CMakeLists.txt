@@ -154,6 +154,7 @@ anc_add_test(test_room test_room.cpp LIBS anc::sim)
 anc_add_test(test_coupled test_coupled.cpp LIBS anc::engine)
 # Online secondary-path modelling against a naive model.
 anc_add_test(test_online_model test_online_model.cpp LIBS anc::engine)
+anc_add_test(test_online_recovery test_online_recovery.cpp LIBS anc::sim)
 # E4 (acoustic coupling) and the multichannel Wiener floor.
 anc_add_test(test_experiment_e4 test_experiment_e4.cpp LIBS anc::sim)
 # The image-source room model against closed forms.

@@ -10,6 +10,7 @@ add_library(anc_sim
   src/experiment_e3.cpp
   src/experiment_e4.cpp
   src/image_source.cpp
+  src/path_change.cpp
   src/path_identifier.cpp
   src/room.cpp
   src/scenario.cpp
