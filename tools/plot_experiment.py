@@ -391,6 +391,32 @@ def e4_room(d):
     save(fig, os.path.join(d, "fig_e4_room.png"))
 
 
+def path_change(d):
+    c = read_csv(os.path.join(d, "path_change.csv"))
+    ev = read_csv(os.path.join(d, "path_change_event.csv"))
+    t = c["time_s"]
+    at = ev["change_at_s"][0]
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    a1.plot(t, c["attenuation_db_fixed"], lw=1.2, label="fixed ŝ (identified before the change)")
+    a1.plot(t, c["attenuation_db_online"], lw=1.2, label="online modelling")
+    a1.plot(t, c["attenuation_db_ideal_before"], lw=1, ls="--", color="0.5", label="true model, no noise: old plant")
+    a1.plot(t, c["attenuation_db_ideal_after"], lw=1, ls=":", color="0.2", label="true model, no noise: new plant")
+    top = max(5.0, min(30.0, max(c["attenuation_db_fixed"]) + 2))
+    a1.set_ylim(min(min(c["attenuation_db_ideal_before"]), min(c["attenuation_db_online"])) - 3, top)
+    a1.set_ylabel("attenuation 10 log10(Σe²/Σd²) [dB]")
+    a1.set_title("Path change at %g s: +%d samples, gain %g" % (at, ev["extra_delay"][0], ev["gain"][0]))
+    a2.plot(t, c["model_error_db_fixed"], lw=1.2, label="fixed ŝ")
+    a2.plot(t, c["model_error_db_online"], lw=1.2, label="online ŝ")
+    a2.axhline(-20, color="k", ls="--", lw=0.8, label="-20 dB")
+    a2.set_ylabel("model error ‖s − ŝ‖²/‖s‖² [dB]")
+    a2.set_xlabel("time [s]")
+    for ax in (a1, a2):
+        ax.axvline(at, color="r", lw=0.8)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    save(fig, os.path.join(d, "fig_path_change.png"))
+
+
 def main():
     if len(sys.argv) != 2:
         sys.exit("usage: plot_experiment.py DIR")
@@ -417,6 +443,8 @@ def main():
         e4_learning(d)
     if have("e4_layout.csv"):
         e4_room(d)
+    if have("path_change.csv"):
+        path_change(d)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@
 
 #include "anc/sim/experiment.hpp"
 #include "anc/sim/experiment_e4.hpp"
+#include "anc/sim/path_change.hpp"
 #include "commands.hpp"
 
 #ifndef ANC_SOURCE_DIR
@@ -42,12 +43,13 @@ namespace {
 namespace fs = std::filesystem;
 namespace ex = anc::experiment;
 
-/// The paper's experiments (shared with the Python module), then E4, which
-/// only the CLI runs.
+/// The paper's experiments (shared with the Python module), then E4 and
+/// path-change, which only the CLI runs.
 const std::vector<std::string>& cli_experiments() {
   static const std::vector<std::string> names = [] {
     std::vector<std::string> v = ex::experiment_names();
     v.emplace_back("e4-coupling");
+    v.emplace_back("path-change");
     return v;
   }();
   return names;
@@ -690,6 +692,64 @@ void run_e4_coupling(Context& cx) {
     << "`e4_layout.csv`, `e4_edges.csv`, `e4_room.csv`.\n\n";
 }
 
+// ------------------------------------------------------- path change ----
+
+void run_path_change(Context& cx) {
+  ex::PathChangeOptions o;
+  o.scenario.seed = cx.opt.seed;
+  std::fprintf(stderr, "  path-change: fixed model, online modelling, two noise-free references\n");
+  ex::RunOptions run = cx.run();
+  run.progress = progress_bar("path-change");
+  const ex::PathChangeResult r = ex::run_path_change(o, run);
+  const ex::PathChangeSummary m = ex::summarize(r);
+  const auto att = [](double e, double d) { return fmt("%.4f", 10.0 * std::log10(e / d)); };
+  std::ostringstream csv;
+  csv << "time_s,primary_db,attenuation_db_fixed,attenuation_db_online,attenuation_db_ideal_before,"
+         "attenuation_db_ideal_after,model_error_db_online,model_error_db_fixed,noise_rms_online\n";
+  for (std::size_t i = 0; i < r.time.size(); ++i)
+    csv << fmt("%.4f", r.time[i]) << ',' << fmt("%.4f", db(r.primary[i])) << ',' << att(r.fixed[i], r.primary[i]) << ','
+        << att(r.online[i], r.primary[i]) << ',' << att(r.ideal_before[i], r.primary[i]) << ','
+        << att(r.ideal_after[i], r.primary[i]) << ',' << fmt("%.4f", db(r.model_error[i])) << ','
+        << fmt("%.4f", db(r.fixed_model_error[i])) << ',' << fmt("%.6f", r.noise_rms[i]) << "\n";
+  write_file(cx.dir, "path_change.csv", csv.str());
+  std::ostringstream ev;
+  ev << "change_at_s,extra_delay,gain\n" << g17(o.change_at) << ',' << o.extra_delay << ',' << g17(o.gain) << "\n";
+  write_file(cx.dir, "path_change_event.csv", ev.str());
+
+  const OnlineModelConfig& om = o.online;
+  auto& s = cx.summary;
+  s << "## path-change (beyond the paper: online secondary-path modelling)\n\n"
+    << "- scenario: E3 (" << o.scenario.nodes << " nodes, M1 = " << o.scenario.fast_taps
+    << ", M2 = " << o.scenario.slow_taps << ", Δ = " << o.scenario.decimation
+    << ", plain LMS μ = " << fmt("%g", o.scenario.mu) << ", seed " << o.scenario.seed << ") with P delayed by "
+    << o.primary_delay << " samples, at " << fmt("%g", o.sample_rate) << " Hz for " << fmt("%g", o.duration)
+    << " s; the watchdog's output limit " << fmt("%g", o.output_limit) << "\n"
+    << "- at " << fmt("%g", o.change_at) << " s every s_k becomes " << fmt("%g", o.gain) << " × (" << o.extra_delay
+    << " zeros, then s_k)\n"
+    << "- fixed: the identified ŝ = s throughout; online: "
+    << (om.method == OnlineMethod::akhtar ? "akhtar" : "eriksson")
+    << " from ŝ = s, L = s's length + 8, NLMS μ_s = " << fmt("%g", om.mu) << ", residual schedule at "
+    << fmt("%g", om.noise_ratio_db) << " dB up to RMS " << fmt("%g", om.noise_rms)
+    << ", refilter = " << (om.refilter == OnlineModelConfig::Refilter::recompute ? "recompute" : "transient")
+    << "; ideal: noise-free runs with the true model, before (plant s) and after (plant s_new)\n"
+    << "- " << cx.opt.trials << " trials; attenuation A = 10 log10(Σ e² / Σ d²) per " << fmt("%g", o.window)
+    << " s window, all nodes and trials\n\n"
+    << "| figure | value |\n|---|---|\n"
+    << "| A before the change (online; fixed) | " << fmt("%.2f", m.before_db) << " dB; "
+    << fmt("%.2f", m.fixed_before_db) << " dB |\n"
+    << "| A over the last second, fixed ŝ | " << fmt("%.2f", m.fixed_after_db) << " dB (" << m.fixed_resets
+    << " watchdog resets) |\n"
+    << "| A over the last second, online | " << fmt("%.2f", m.online_after_db) << " dB (" << m.online_resets
+    << " watchdog resets) |\n"
+    << "| A of online over change + [2.5, 3] s | " << fmt("%.2f", m.online_at_3s_db) << " dB |\n"
+    << "| online back within 3 dB of before | " << fmt("%.2f", m.recovery_s) << " s after the change |\n"
+    << "| model error ‖s − ŝ‖²/‖s‖² at the end | " << fmt("%.2f", m.model_error_end_db) << " dB |\n"
+    << "| cost of the auxiliary noise (A online − A ideal), before; end | " << fmt("%.2f", m.cost_before_db) << " dB; "
+    << fmt("%.2f", m.cost_after_db) << " dB |\n\n"
+    << "Figure: `fig_path_change.png` (attenuation and model error over time); data: `path_change.csv`, "
+    << "`path_change_event.csv`.\n\n";
+}
+
 /// Runs `python script dir`; throws with the exit status on failure.
 void run_plot_script(const fs::path& dir) {
   const char* py_env = std::getenv("ANC_PYTHON");
@@ -752,6 +812,8 @@ void run_experiment(const ExperimentOptions& o) {
       run_e3_stepsize(cx);
     else if (name == "e4-coupling")
       run_e4_coupling(cx);
+    else if (name == "path-change")
+      run_path_change(cx);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     timing << "- " << name << ": " << fmt("%.1f", secs) << " s\n";
   }
