@@ -29,7 +29,7 @@ anc_add_test(test_network test_network.cpp LIBS anc::engine)
 anc_add_test(test_node test_node.cpp LIBS anc::engine)
 anc_add_test(test_engine test_engine.cpp test_gradient.cpp test_convergence.cpp LIBS anc::sim)
 # Replaces global operator new/malloc: its own executable, nothing else linked in.
-anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine LABEL replaces_allocator)
+anc_add_test(test_realtime test_realtime.cpp LIBS anc::engine anc::sim LABEL replaces_allocator)
 
 # Q15 fixed-point path.
 anc_add_test(test_q15_kernels test_q15_kernels.cpp LIBS anc::dsp anc::engine)
@@ -120,6 +120,10 @@ if(ANC_BUILD_TOOLS)
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
   # Real-time JACK runs, and anc_rtcheck wraps malloc and the pthread locks.
   set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
+  # The coupled room (SPEC §12): plant, identify of the N x N matrix, live adfxlms.
+  add_test(NAME live_loopback_coupled
+    COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live_coupled.sh $<TARGET_FILE:anc_rtcheck>)
+  set_tests_properties(live_loopback_coupled PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
   # Faults of the live loop, a few seconds each (tools/live/test_live_faults.sh).
   foreach(fault server-kill silence nonfinite nodes period-mismatch limit)
     add_test(NAME live_fault_${fault}

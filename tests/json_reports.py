@@ -67,7 +67,8 @@ KINDS = {
     "plant": {
         "schema": "int", "version": "str", "ok": "bool", "stop_reason": "str", "sample_rate": NUM_OR_NULL, "period": "int",
         "nodes": "int", "source": "str", "level": NUM_OR_NULL, "primary_delay": "int", "secondary_delay": "int",
-        "secondary_bulk_delay": "int", "secondary": [[NUM_OR_NULL]],
+        "secondary_bulk_delay": "int", "secondary": [[NUM_OR_NULL]], "coupled": "bool",
+        "secondary_matrix": Opt([[NUM_OR_NULL]]),
         "anc_off": {"seconds": NUM_OR_NULL, "d_power_db": [NUM_OR_NULL]},
         "xruns": "int", "nan_blocks": "int", "nonfinite_y": "int", "y_peak": [NUM_OR_NULL],
         "timeline": [{
@@ -78,7 +79,8 @@ KINDS = {
     },
     "loopback": {
         "schema": "int", "source": "str", "sample_rate": NUM, "period": "int", "nodes": "int",
-        "identified_delay": ["int"], "expected_delay": "int", "model_error_db": [NUM],
+        "coupled": "bool", "identified_delay": ["int"], "expected_delay": "int", "model_error_db": [NUM],
+        "matrix_model_error_db": NUM_OR_NULL, "cross_model_error_db": NUM_OR_NULL,
         "latency_samples": ["int"], "attenuation_db": [NUM], "total_attenuation_db": NUM,
         "median_interval_total_db": NUM, "attenuation_with_xruns_db": [NUM], "total_with_xruns_db": NUM,
         "tail_seconds": NUM, "tail_seconds_with_xruns": NUM, "xrun_free_seconds": NUM,

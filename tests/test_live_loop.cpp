@@ -3,7 +3,8 @@
 // and anc live's engine (tools/live/live.toml) in the loop exactly as on the
 // JACK loopback (the plant hears y one period late), plus the divergence
 // supervisor of anc live (tools/anc/live_supervisor.hpp), and its summary of
-// the last third with and without the rows an xrun touched (live_common.hpp).
+// the last third with and without the rows an xrun touched (live_common.hpp);
+// the coupled room with adfxlms, and the loader's coupled model.
 //
 // Why: a tonal FxNLMS loop diverges once the step is too large for the loop
 // delay and the phase error of the identified model at the tone (measured on
@@ -14,12 +15,17 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
+#include <fstream>
 #include <initializer_list>
 #include <string>
 #include <vector>
 
 #include "anc/dsp/random.hpp"
 #include "anc/engine/engine.hpp"
+#include "anc/engine/network.hpp"
+#include "anc/io/config_error.hpp"
+#include "anc/sim/image_source.hpp"
 #include "anc/sim/room.hpp"
 #include "anc/sim/scenario.hpp"
 #include "live_common.hpp"
@@ -385,3 +391,148 @@ TEST(LiveSummary, LouderThanAncOffIsNotOk) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.stop_reason.find("watchdog"), std::string::npos) << r.stop_reason;
 }
+
+// The coupled room of tools/loopback --coupled without JACK: the room of
+// tools/live/plant_coupled.toml (built here with the same figures), anc
+// live's engine from tools/live/live_coupled.toml (adfxlms, plain LMS) with
+// the plant's true N x N matrix behind one period as its model (what anc
+// identify measures), in the loop with one period of delay. And the loader's
+// handling of a coupled model.
+namespace anc {
+namespace {
+
+RoomConfig coupled_room_config() {  // tools/live/plant_coupled.toml
+  ShoeboxRoom shoebox;
+  shoebox.size = {4.0, 3.0, 2.5};
+  shoebox.beta = 0.5;
+  shoebox.order = 2;
+  shoebox.sample_rate = kRate;
+  const RoomLayout layout = default_room_layout(shoebox, make_ring(4), {1.0, 1.2, 1.5});
+  RoomPaths paths = room_paths(shoebox, layout, 256, 256, 0, 1.0);
+  RoomConfig r;
+  r.nodes = 4;
+  r.sample_rate = kRate;
+  r.source = RoomSource::tonal;
+  r.level = 0.1;
+  r.frequency = 150.0;
+  r.harmonics = 4;
+  r.primary = std::move(paths.primary);
+  r.secondary_matrix = std::move(paths.secondary);
+  return r;
+}
+
+/// e²/d² in dB per node over the last 3 s of `seconds` of ANC (after 1 s of
+/// the room alone and 1 s of bypassed warm-up).
+std::vector<double> run_coupled_loop(double seconds) {
+  const std::string model_path = ::testing::TempDir() + "coupled_loop_model.txt";
+  Room room(coupled_room_config());
+  const std::size_t n = room.nodes();
+  {
+    std::ofstream f(model_path);
+    for (std::size_t l = 0; l < n; ++l)
+      for (std::size_t k = 0; k < n; ++k) {
+        std::vector<double> h(kPeriod, 0.0);
+        for (double v : room.secondary_response(l, k)) h.push_back(v);
+        for (std::size_t i = 0; i < h.size(); ++i) f << (i ? " " : "") << h[i];
+        f << "\n";
+      }
+  }
+  cli::LiveConfig lc = cli::load_live_config(ANC_SOURCE_DIR "/tools/live/live_coupled.toml", model_path);
+  std::remove(model_path.c_str());
+  EngineConfig c = lc.run.engine;
+  EXPECT_TRUE(c.coupled());
+  EXPECT_EQ(c.algorithm, Algorithm::adfxlms);
+  EXPECT_EQ(c.secondary_model_matrix.size(), n * n);
+  Engine<float> engine(c);
+  std::vector<float> x(n * kPeriod), e(n * kPeriod), y(n * kPeriod, 0.f), heard(n * kPeriod, 0.f);
+  std::vector<const float*> yp(n);
+  std::vector<float*> xp(n), ep(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    yp[k] = heard.data() + k * kPeriod;
+    xp[k] = x.data() + k * kPeriod;
+    ep[k] = e.data() + k * kPeriod;
+  }
+  const std::size_t second = static_cast<std::size_t>(kRate) / kPeriod;
+  const std::size_t blocks = static_cast<std::size_t>((seconds + 2.0) * kRate) / kPeriod;
+  std::vector<double> sd(n, 0.0), se(n, 0.0);
+  (void)engine.control().try_push({ControlMessage::Kind::bypass_on, -1, 0.0});
+  for (std::size_t b = 0; b < blocks; ++b) {
+    RoomBlock rb;
+    room.process(yp, xp, ep, kPeriod, rb);
+    if (b >= second) {
+      if (b == 2 * second) (void)engine.control().try_push({ControlMessage::Kind::bypass_off, -1, 0.0});
+      BlockIo<float> io;
+      io.frames = kPeriod;
+      io.x = {x.data(), kPeriod};  // x_1: the shared reference (every x_k carries it)
+      io.d = {e.data(), kPeriod};
+      io.y = {y.data(), kPeriod};
+      engine.process(io);
+      heard = y;
+    }
+    if (b + 3 * second >= blocks)
+      for (std::size_t k = 0; k < n; ++k) {
+        sd[k] += rb.d2[k];
+        se[k] += rb.e2[k];
+      }
+  }
+  std::vector<double> att(n);
+  for (std::size_t k = 0; k < n; ++k) att[k] = 10.0 * std::log10(std::max(se[k], 1e-300) / sd[k]);
+  EXPECT_EQ(
+      engine.watchdog_resets(0) + engine.watchdog_resets(1) + engine.watchdog_resets(2) + engine.watchdog_resets(3),
+      0u);
+  return att;
+}
+
+// The requirement of the JACK loopback (>= 15 dB at every node, coupling 1)
+// holds in the same loop without JACK's scheduling, with the true matrix.
+TEST(LiveLoop, CoupledRoomAdfxlmsAttenuatesEveryNode) {
+  const std::vector<double> att = run_coupled_loop(16.0);
+  for (std::size_t k = 0; k < att.size(); ++k) EXPECT_LT(att[k], -15.0) << "node " << k + 1;
+}
+
+std::string write_file(const std::string& name, const std::string& text) {
+  const std::string path = ::testing::TempDir() + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+std::string load_error(const std::string& config, const std::string& model = "") {
+  try {
+    (void)cli::load_live_config(config, model);
+  } catch (const io::ConfigError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(LiveConfig, CoupledModelRowsAndAlgorithm) {
+  const std::string base = "[network]\nnodes = 2\ntopology = \"full\"\n[filter]\nalgorithm = \"adfxlms\"\n";
+  const std::string cfg = write_file("coupled_live.toml", base);
+  const std::string four = write_file("coupled_model4.txt", "1 0.5\n0 0.1\n0 0.2\n1 0.4\n");
+  const std::string two = write_file("coupled_model2.txt", "1 0.5\n1 0.4\n");
+  const cli::LiveConfig lc = cli::load_live_config(cfg, four);
+  EXPECT_TRUE(lc.run.engine.coupled());
+  EXPECT_TRUE(lc.run.engine.secondary_model.empty());
+  ASSERT_EQ(lc.run.engine.secondary_model_matrix.size(), 4u);
+  EXPECT_EQ(lc.run.engine.secondary_model_matrix[2], (std::vector<double>{0, 0.2}));
+  EXPECT_EQ(lc.run.engine.algorithm, Algorithm::adfxlms);
+  // N rows: the decoupled model, which adfxlms cannot use.
+  EXPECT_NE(load_error(cfg, two).find("filter.algorithm = adfxlms needs the coupled plant's model"), std::string::npos)
+      << load_error(cfg, two);
+  // No model yet (anc identify): the algorithm is kept for anc live.
+  EXPECT_EQ(cli::load_live_config(cfg).run.engine.algorithm, Algorithm::adfxlms);
+  // The coupled model inline; the plant (secondary_matrix, [room]) is the room's.
+  const std::string inline_model =
+      write_file("coupled_inline.toml", base + "[paths]\nsecondary_model_matrix = [[1.0], [0.1], [0.2], [1.0]]\n");
+  EXPECT_EQ(cli::load_live_config(inline_model).run.engine.secondary_model_matrix.size(), 4u);
+  const std::string plant =
+      write_file("coupled_plant.toml", base + "[paths]\nsecondary_matrix = [[1.0], [0.1], [0.2], [1.0]]\n");
+  EXPECT_NE(load_error(plant).find("paths.secondary_matrix is the coupled plant"), std::string::npos)
+      << load_error(plant);
+  const std::string room = write_file("coupled_room.toml", base + "[room]\nsize = [4.0, 3.0, 2.5]\n");
+  EXPECT_NE(load_error(room).find("[room] is not used live"), std::string::npos) << load_error(room);
+  for (const std::string& f : {cfg, four, two, inline_model, plant, room}) std::remove(f.c_str());
+}
+
+}  // namespace
+}  // namespace anc

@@ -6,7 +6,8 @@
 // control messages, a node reset and telemetry flowing; and the networked
 // node's block path (NodeEngine::process with its exchange in use, both
 // synchronisation modes, blocks that span several combine steps; f32,
-// f64 and Q15); and the coupled plant's four controllers.
+// f64 and Q15); and the coupled plant's four controllers; the coupled room
+// of `anc plant` (anc::Room) and the matrix identifier of `anc identify`.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -20,6 +21,8 @@
 #include "anc/engine/engine_q15.hpp"
 #include "anc/engine/network.hpp"
 #include "anc/engine/node.hpp"
+#include "anc/sim/path_identifier.hpp"
+#include "anc/sim/room.hpp"
 #include "engine_harness.hpp"
 
 extern "C" void* __libc_malloc(std::size_t);
@@ -334,4 +337,38 @@ TEST(Realtime, NodeProcessNeverAllocates) {
   EXPECT_EQ(allocations_during_node_process<float>(SyncMode::latest, 64), 0);
   EXPECT_EQ(allocations_during_node_process<std::int16_t>(SyncMode::lockstep, 64), 0);  // Q15 (EngineQ15)
   EXPECT_EQ(allocations_during_node_process<std::int16_t>(SyncMode::latest, 64), 0);
+}
+
+/// The coupled room (N² paths, one source) and the N × N identifier, each
+/// over 10⁴ blocks of 64 after warm-up, feeding each other.
+TEST(Realtime, CoupledRoomAndMatrixIdentifierNeverAllocate) {
+  const std::size_t n = 4, block = 64;
+  RoomConfig rc;
+  rc.nodes = n;
+  rc.primary = {{0.5, 0.2}};
+  for (std::size_t lk = 0; lk < n * n; ++lk) rc.secondary_matrix.push_back({0.0, lk % (n + 1) == 0 ? 0.8 : 0.1, 0.05});
+  Room room(rc);
+  PathIdentifierConfig pc{n, 32, 0.05, 0.3, 0.03, 1, UINT64_MAX};
+  pc.matrix = true;
+  PathIdentifier id(pc);
+  std::vector<std::vector<float>> x(n, std::vector<float>(block)), e = x, y = x;
+  std::vector<const float*> yc(n), ec(n);
+  std::vector<float*> xp(n), ep(n), yp(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    xp[k] = x[k].data();
+    ep[k] = e[k].data();
+    yp[k] = y[k].data();
+    yc[k] = y[k].data();
+    ec[k] = e[k].data();
+  }
+  for (int i = 0; i < 10100; ++i) {
+    if (i >= 100) g_counting = true;
+    if (i == 100) g_allocations = 0;
+    RoomBlock b;
+    room.process(yc, xp, ep, block, b);
+    id.process(ec, yp, block);
+    g_counting = false;
+  }
+  EXPECT_GT(id.active_samples(), 0u);
+  EXPECT_EQ(g_allocations.load(), 0);
 }

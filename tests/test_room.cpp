@@ -3,7 +3,8 @@
 // P_k ∗ s_k (after the primary bulk delay) − S_k ∗ y_k (after the secondary
 // one) computed by direct double-precision convolution, exact delays, source
 // and sensor-noise levels, block-split invariance, NaN injection and the
-// per-interval statistics.
+// per-interval statistics; the coupled room (e_l = d_l − Σ_k S_lk ∗ y_k,
+// one shared reference) against the same naive sum.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -235,6 +236,55 @@ TEST(RoomStatistics, IntervalsAreMeanSquaresOfTheBlocks) {
   EXPECT_DOUBLE_EQ(stats.seconds(), 3000.0 / 16000.0);
 }
 
+/// The coupled room of SPEC §12: 3 mics, 3 speakers, S_lk all different.
+RoomConfig coupled_config() {
+  RoomConfig c = base_config();
+  c.secondary.clear();
+  for (std::size_t l = 0; l < c.nodes; ++l)
+    for (std::size_t k = 0; k < c.nodes; ++k) {
+      const double a = l == k ? 0.8 : 0.2 + 0.05 * static_cast<double>(l + 2 * k);
+      std::vector<double> row(1 + (l + k) % 3, 0.0);
+      row.push_back(a);
+      row.push_back(-0.3 * a);
+      c.secondary_matrix.push_back(row);
+    }
+  return c;
+}
+
+TEST(Room, CoupledErrorMicEqualsNaiveSumOverEverySpeaker) {
+  const RoomConfig c = coupled_config();
+  Room room(c);
+  const std::size_t n = c.nodes, total = 3000;
+  const auto y = noise(n, total, 0.1, 9);
+  const RoomRun r = run(room, y, 37);
+  for (std::size_t l = 0; l < n; ++l) {
+    for (std::size_t t = 0; t < total; ++t) ASSERT_EQ(r.x[l][t], r.x[0][t]) << "the shared reference, mic " << l;
+    const auto& P = c.primary[l];
+    double err2 = 0.0, ref2 = 0.0;
+    for (std::size_t t = 0; t < total; ++t) {
+      double d = 0.0, sy = 0.0;
+      for (std::size_t j = 0; j < P.size(); ++j)
+        if (t >= c.primary_delay + j) d += P[j] * r.x[0][t - c.primary_delay - j];
+      for (std::size_t k = 0; k < n; ++k) {
+        const auto& S = c.secondary_matrix[l * n + k];
+        for (std::size_t j = 0; j < S.size(); ++j)
+          if (t >= c.secondary_delay + j) sy += S[j] * y[k][t - c.secondary_delay - j];
+      }
+      const double ref = d - sy;
+      err2 += (r.e[l][t] - ref) * (r.e[l][t] - ref);
+      ref2 += ref * ref;
+    }
+    EXPECT_LT(10.0 * std::log10(err2 / ref2), -120.0) << "mic " << l;
+  }
+  const std::vector<double> s21 = room.secondary_response(2, 1);
+  ASSERT_EQ(s21.size(), c.secondary_delay + c.secondary_matrix[2 * n + 1].size());
+  EXPECT_EQ(s21[c.secondary_delay + 1], c.secondary_matrix[2 * n + 1][1]);
+  // Any block split gives the same output.
+  Room again(c);
+  const RoomRun r1 = run(again, y, 1);
+  for (std::size_t l = 0; l < n; ++l) EXPECT_EQ(r1.e[l], r.e[l]) << "mic " << l;
+}
+
 TEST(Room, InvalidSetupsAreRejected) {
   RoomConfig c = base_config();
   c.secondary = {{1.0}, {1.0}};
@@ -245,6 +295,12 @@ TEST(Room, InvalidSetupsAreRejected) {
   EXPECT_THROW(Room{c}, std::invalid_argument);
   c = base_config();
   c.nodes = anc::kRoomMaxNodes + 1;
+  EXPECT_THROW(Room{c}, std::invalid_argument);
+  c = coupled_config();
+  c.secondary_matrix.pop_back();  // N² - 1 rows
+  EXPECT_THROW(Room{c}, std::invalid_argument);
+  c = coupled_config();
+  c.secondary = {{1.0}};  // both plants
   EXPECT_THROW(Room{c}, std::invalid_argument);
 }
 
@@ -290,6 +346,60 @@ TEST(PathIdentifier, ConvergesToTheDelayedSecondaryPath) {
   // Finished: the probe stops.
   id.process(std::span<const float* const>(ep, 1), std::span<float* const>(yp, 1), B);
   for (float v : y) EXPECT_EQ(v, 0.f);
+}
+
+// The coupled plant: all N probes at once, e_l = d_l − Σ_k s_lk ∗ y_k one
+// block late, with a tonal primary noise d_l on every mic; every ŝ_lk must
+// converge to s_lk shifted by B (checked pair by pair against the truth).
+TEST(PathIdentifier, MatrixModeIdentifiesEveryPathAtOnce) {
+  const std::size_t n = 3, B = 16, L = 40, blocks = 6000;
+  std::vector<std::vector<double>> s(n * n);
+  anc::Rng rng(11, 5);
+  for (std::size_t lk = 0; lk < n * n; ++lk) {
+    const bool own = lk / n == lk % n;
+    s[lk].assign(1 + lk % 4, 0.0);  // bulk delays 0..3
+    for (int j = 0; j < 6; ++j) s[lk].push_back((own ? 0.6 : 0.15) * rng.gaussian() * std::exp(-0.4 * j));
+  }
+  anc::PathIdentifierConfig pc{n, L, 0.05, 0.3, 0.01, 3, blocks * B / 2};
+  pc.matrix = true;
+  anc::PathIdentifier id(pc);
+  std::vector<std::vector<float>> y_all(n);
+  std::vector<std::vector<float>> e(n, std::vector<float>(B, 0.f)), y(n, std::vector<float>(B));
+  std::vector<const float*> ep(n);
+  std::vector<float*> yp(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    ep[k] = e[k].data();
+    yp[k] = y[k].data();
+  }
+  for (std::size_t b = 0; b < blocks && !id.finished(); ++b) {
+    for (std::size_t l = 0; l < n; ++l)
+      for (std::size_t i = 0; i < B; ++i) {
+        const std::size_t t = b * B + i;
+        double v = 0.0;
+        for (std::size_t k = 0; k < n; ++k)
+          for (std::size_t j = 0; j < s[l * n + k].size(); ++j)
+            if (t >= B + j) v += s[l * n + k][j] * y_all[k][t - B - j];
+        const double d = 0.005 * std::sin(0.05 * static_cast<double>(t) + static_cast<double>(l));
+        e[l][i] = static_cast<float>(d - v);
+      }
+    id.process(ep, yp, B);
+    for (std::size_t k = 0; k < n; ++k) y_all[k].insert(y_all[k].end(), y[k].begin(), y[k].end());
+  }
+  ASSERT_TRUE(id.finished());
+  for (std::size_t l = 0; l < n; ++l)
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::vector<double> w = id.model(l, k);
+      ASSERT_EQ(w.size(), L);
+      double err2 = 0.0, ref2 = 0.0;
+      for (std::size_t j = 0; j < L; ++j) {
+        const auto& sk = s[l * n + k];
+        const double ref = j >= B && j - B < sk.size() ? sk[j - B] : 0.0;
+        err2 += (w[j] - ref) * (w[j] - ref);
+        ref2 += ref * ref;
+      }
+      EXPECT_LT(10.0 * std::log10(err2 / ref2), -30.0) << "s_" << l << k;
+    }
+  EXPECT_EQ(id.model(1), id.model(1, 1));
 }
 
 }  // namespace

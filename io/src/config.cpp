@@ -328,8 +328,9 @@ std::array<double, 3> read_point(TomlSection& room, const std::string& key, cons
   return {row[0], row[1], row[2]};
 }
 
-/// [room]: the image-source model (SPEC §12).
-void read_room(TomlSection& room, bool present, RunConfig& rc) {
+}  // namespace
+
+RoomSettings read_room_settings(TomlSection& room, std::size_t nodes) {
   RoomSettings r;
   if (const auto sz = room.rows("size")) {
     if (sz->size() != 1 || (*sz)[0].size() != 3) room.fail("size", "must be [Lx, Ly, Lz] in m");
@@ -344,7 +345,7 @@ void read_room(TomlSection& room, bool present, RunConfig& rc) {
     if (src->size() != 1) room.fail("source", "must be [x, y, z] in m");
     r.source = read_point(room, "source", (*src)[0], r.size);
   }
-  const std::size_t n = rc.engine.nodes;
+  const std::size_t n = nodes;
   for (const char* key : {"speakers", "mics"}) {
     const auto pts = room.rows(key);
     if (!pts) continue;
@@ -356,6 +357,14 @@ void read_room(TomlSection& room, bool present, RunConfig& rc) {
   r.secondary_taps = room.count("secondary_taps", 512, 1);
   r.primary_delay = static_cast<std::size_t>(room.integer("primary_delay", 0, 0, 65536));
   r.coupling = room.number("coupling", 1.0, 0.0, false, 1.0);
+  return r;
+}
+
+namespace {
+
+/// [room]: the image-source model (SPEC §12).
+void read_room(TomlSection& room, bool present, RunConfig& rc) {
+  const RoomSettings r = read_room_settings(room, rc.engine.nodes);
   room.reject_unknown();
   if (!present) return;
   if (!rc.sample_rate) room.fail("size", "needs audio.sample_rate (the room's responses are sampled at it)");

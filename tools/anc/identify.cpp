@@ -5,6 +5,11 @@
 // every output y_k, NLMS per node on −e_k) in the PortAudio callback, so the
 // model includes the audio path's bulk delay, then writes a taps file (one
 // row per node) that `anc live --secondary-model` reads.
+//
+// identify.matrix (the coupled plant, SPEC §12): every speaker's probe is
+// independent white noise, all at once, and each mic's multichannel NLMS
+// identifies every ŝ_lk; the file then has N² rows, row l·N + k = ŝ_lk
+// (paths.secondary_model_matrix_file's format).
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -35,7 +40,7 @@ struct IdentifyOptions {
 class IdentifyProcessor final : public audio::BlockProcessor {
  public:
   IdentifyProcessor(std::size_t nodes, const IdentifySettings& s, std::uint64_t samples)
-      : id_({nodes, s.taps, s.level, s.mu, s.mu_final, s.seed, samples}), n_(nodes), e_(nodes), y_(nodes) {}
+      : id_({nodes, s.taps, s.level, s.mu, s.mu_final, s.seed, samples, s.matrix}), n_(nodes), e_(nodes), y_(nodes) {}
 
   ANC_REALTIME void process(audio::PlanarIn in, audio::PlanarOut out, std::size_t frames) noexcept override {
     for (std::size_t k = 0; k < n_; ++k) {
@@ -82,9 +87,10 @@ void run_identify(const IdentifyOptions& o) {
   audio::DuplexStream stream(audio, so, proc);
   install_stop_signals();
   std::fprintf(stderr,
-               "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz; waiting for signal on the "
+               "anc identify: %zu outputs, probe %.3g RMS, %zu taps, %.1f s at %.0f Hz%s; waiting for signal on the "
                "error inputs\n",
-               n, s.level, s.taps, seconds, rate);
+               n, s.level, s.taps, seconds, rate,
+               s.matrix ? ", every speaker into every mic (N x N, multichannel NLMS)" : "");
   stream.start();
   const auto t0 = std::chrono::steady_clock::now();
   StreamWatch watch(stream);
@@ -115,13 +121,28 @@ void run_identify(const IdentifyOptions& o) {
         "anc identify: the audio stream did not stop within 2 s (JACK server gone?); no model "
         "written");
   std::vector<std::vector<double>> rows;
+  const auto energy_of = [](const std::vector<double>& r) {
+    double e = 0.0;
+    for (double v : r) e += v * v;
+    return e;
+  };
   for (std::size_t k = 0; k < n; ++k) {
-    rows.push_back(proc.identifier().model(k));
-    const std::size_t dly = bulk_delay(rows.back());
-    double energy = 0.0;
-    for (double v : rows.back()) energy += v * v;
+    const std::vector<double> own = proc.identifier().model(k);
+    const std::size_t dly = bulk_delay(own);
     std::printf("anc identify: node %zu: bulk delay %zu samples (%.2f ms), energy %.3f, residual %.1f dB of e\n", k + 1,
-                dly, 1e3 * static_cast<double>(dly) / rate, energy, proc.identifier().residual_db(k));
+                dly, 1e3 * static_cast<double>(dly) / rate, energy_of(own), proc.identifier().residual_db(k));
+    if (!s.matrix) rows.push_back(own);
+  }
+  if (s.matrix) {
+    for (std::size_t l = 0; l < n; ++l) {
+      double cross = 0.0;
+      for (std::size_t k = 0; k < n; ++k) {
+        rows.push_back(proc.identifier().model(l, k));
+        if (k != l) cross += energy_of(rows.back());
+      }
+      std::printf("anc identify: mic %zu: cross paths (every other speaker) energy %.4g, %.1f dB of its own path\n",
+                  l + 1, cross, power_db(cross) - power_db(energy_of(rows[l * n + l])));
+    }
   }
   // The loop the model was measured in, for anc live's loop-delay check
   // (a comment: the taps reader skips it).
@@ -136,7 +157,8 @@ void run_identify(const IdentifyOptions& o) {
     text += "\n";
   }
   write_file_atomically(o.out, text);
-  std::printf("anc identify: wrote %s (%zu rows of %zu taps)\n", o.out.c_str(), n, s.taps);
+  std::printf("anc identify: wrote %s (%zu rows of %zu taps%s)\n", o.out.c_str(), rows.size(), s.taps,
+              s.matrix ? "; row l*N + k: speaker k -> mic l" : "");
 }
 
 }  // namespace
@@ -146,7 +168,8 @@ void add_identify(CLI::App& app) {
   CLI::App* cmd =
       app.add_subcommand("identify", "Measure the secondary paths (incl. audio I/O delay) with white noise");
   cmd->add_option("--config", o->config, "TOML configuration (see docs/live.md)")->required();
-  cmd->add_option("--out", o->out, "taps file to write (one row per node)")->required();
+  cmd->add_option("--out", o->out, "taps file to write (one row per node; identify.matrix: N² rows, l·N + k)")
+      ->required();
   cmd->add_option("--seconds", o->seconds, "length of the measurement (default [identify] seconds)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--device", o->device, "device name, name substring or index (see `anc devices`)");

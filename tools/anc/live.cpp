@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 // `anc live`: FxDMLMS with measured error on a PortAudio duplex stream.
 //
-// Inputs x_1…x_N, e_1…e_N; outputs y_1…y_N. The audio callback runs
+// Inputs x_1…x_N, e_1…e_N; outputs y_1…y_N (a coupled model, SPEC §12:
+// x_1 is the shared reference, filter.algorithm the controller). The audio callback runs
 // Engine<float>::process (anc_live); this thread is the only producer of
 // control messages (keyboard, warm-up) and the only consumer of telemetry
 // (engine records and callback records). It shows a status line, writes the
@@ -82,13 +83,16 @@ LiveSetup load_setup(const LiveOptions& o) {
   s.lc = load_live_config(o.config, o.model);
   if (!o.device.empty()) s.lc.live.device = o.device;
   EngineConfig& c = s.lc.run.engine;
-  if (c.secondary_model.empty())
+  if (c.secondary_model.empty() && c.secondary_model_matrix.empty())
     throw std::runtime_error(o.config +
                              ": no secondary-path model: give --secondary-model FILE or [live] secondary_model_file "
                              "(measure one with `anc identify`)");
   c.telemetry_capacity = 1 << 15;
   c.measure_time = true;
   for (const auto& row : c.secondary_model) s.loop_delay = std::max(s.loop_delay, bulk_delay(row));
+  // The coupled model: the loops the nodes close through their own paths ŝ_kk.
+  for (std::size_t k = 0; k < c.nodes && !c.secondary_model_matrix.empty(); ++k)
+    s.loop_delay = std::max(s.loop_delay, bulk_delay(c.secondary_model_matrix[k * c.nodes + k]));
   if (!s.lc.model_file.empty()) {
     std::ifstream in(s.lc.model_file);
     std::string head, line;

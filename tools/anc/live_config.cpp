@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 
+#include "anc/engine/validate.hpp"
 #include "anc/io/taps_file.hpp"
 #include "anc/io/toml_section.hpp"
 
@@ -75,22 +76,44 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     s.mu = t.number("mu", s.mu, 0.0, true, 1.0);
     s.mu_final = t.number("mu_final", s.mu_final, 0.0, true, 1.0);
     s.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0));
+    s.matrix = t.boolean("matrix").value_or(s.matrix);
     t.reject_unknown();
   }
   root.erase("live");
   root.erase("identify");
 
-  // The coupled plant (SPEC §12) is offline only for now.
-  const toml::table* paths_in = root["paths"].as_table();
-  const bool matrix =
-      paths_in && (paths_in->contains("secondary_matrix") || paths_in->contains("secondary_matrix_file") ||
-                   paths_in->contains("secondary_model_matrix") || paths_in->contains("secondary_model_matrix_file"));
-  if (matrix || root.contains("room"))
-    throw io::ConfigError(path + ": anc live does not run the coupled plant (paths.secondary_*matrix*, [room]) yet");
+  // The coupled plant (SPEC §12): live, the room is the plant (anc plant),
+  // so only its model ŝ_lk is given, N² rows (paths.secondary_model_matrix*
+  // or a model file of N² rows).
+  std::vector<std::vector<double>> model_matrix;
+  if (toml::table* paths_in = root["paths"].as_table()) {
+    for (const char* key : {"secondary_matrix", "secondary_matrix_file"})
+      if (paths_in->contains(key))
+        throw io::ConfigError(path + ": paths." + key +
+                              " is the coupled plant, which is not used live (the room is the plant); give its "
+                              "model, paths.secondary_model_matrix_file");
+    io::TomlSection m(paths_in, "paths", path);
+    model_matrix = io::taps_entry(m, "secondary_model_matrix", "secondary_model_matrix_file", base);
+    paths_in->erase("secondary_model_matrix");
+    paths_in->erase("secondary_model_matrix_file");
+  }
+  if (root.contains("room"))
+    throw io::ConfigError(path +
+                          ": [room] is not used live (the room is the plant: give it to anc plant, and the model "
+                          "ŝ_lk here)");
 
   // io::parse_config requires the plant's secondary path, which a live run
   // does not have (the room is the plant): put a placeholder in and drop it.
+  // With a coupled model the placeholder is the decoupled plant, which
+  // filter.algorithm (anything but fxdmlms needs a coupled plant) must not
+  // see: it is checked once the model is in place.
   bool placeholder = false;
+  std::string algorithm;
+  if (toml::table* f = root["filter"].as_table())
+    if (const auto a = f->get_as<std::string>("algorithm")) {
+      algorithm = a->get();
+      f->erase("algorithm");
+    }
   if (!root.contains("paths")) root.insert("paths", toml::table{});
   if (toml::table* p = root["paths"].as_table()) {
     if (!p->contains("secondary") && !p->contains("secondary_file")) {
@@ -118,10 +141,34 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   if (!model_file.empty()) c.secondary_model = io::read_taps_file(model_file);
   lc.model_file = model_file;
   const std::string model_name = model_file.empty() ? path : model_file;
+  if (c.secondary_model.empty() && !model_matrix.empty()) {
+    c.secondary_model_matrix = std::move(model_matrix);
+  } else if (c.nodes > 1 && c.secondary_model.size() == c.nodes * c.nodes) {
+    c.secondary_model_matrix = std::move(c.secondary_model);  // N² rows: the coupled model (anc identify, matrix)
+    c.secondary_model.clear();
+  }
   if (!c.secondary_model.empty() && c.secondary_model.size() != 1 && c.secondary_model.size() != c.nodes)
     throw io::ConfigError(model_name + ": the secondary-path model has " + std::to_string(c.secondary_model.size()) +
-                          " rows; expected 1 or network.nodes = " + std::to_string(c.nodes));
+                          " rows; expected 1 or network.nodes = " + std::to_string(c.nodes) + " (or N² = " +
+                          std::to_string(c.nodes * c.nodes) + ", the coupled plant's ŝ_lk, row l·N + k)");
   check_float_taps(c.secondary_model, model_name, "the secondary-path model");
+  check_float_taps(c.secondary_model_matrix, model_name, "the coupled secondary-path model");
+  if (!algorithm.empty()) {
+    try {
+      c.algorithm = parse_algorithm(algorithm);
+    } catch (const std::invalid_argument&) {
+      throw io::ConfigError(path + ": filter.algorithm must be one of fxdmlms, adfxlms, multichannel, none");
+    }
+  }
+  // No model at all (anc identify, or anc live that then asks for one): nothing to check it against.
+  const bool model = c.coupled() || !c.secondary_model.empty();
+  if (model && c.algorithm != Algorithm::fxdmlms && !c.coupled())
+    throw io::ConfigError(path + ": filter.algorithm = " + std::string(to_string(c.algorithm)) +
+                          " needs the coupled plant's model (N² rows: paths.secondary_model_matrix_file, or "
+                          "--secondary-model from `anc identify` with identify.matrix = true)");
+  if (c.coupled())
+    if (const auto issue = find_config_issue(c, SampleFormat::floating))
+      throw io::ConfigError(model_name + ": " + issue->message);
   return lc;
 }
 

@@ -36,6 +36,7 @@ struct IdentifySettings {
   double mu = 0.05;         // NLMS step for the first half
   double mu_final = 0.005;  // NLMS step for the second half (lower misadjustment)
   std::uint64_t seed = 1;
+  bool matrix = false;  // the coupled plant: every s_lk (N² rows), all probes at once
 };
 
 struct LiveConfig {

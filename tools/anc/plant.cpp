@@ -10,6 +10,10 @@
 // last, so it is the one JACK treats as the feedback edge of the loop: the
 // plant hears y one period late, a fixed, known delay.
 //
+// The coupled room (SPEC §12; a [room] table, the image-source model, or
+// paths.secondary_matrix_file): one source, every loudspeaker into every
+// error microphone, and the one shared reference on every x_k port.
+//
 // The JACK process callback runs Room::process, allocates nothing and takes
 // no lock; it pushes per-block powers to this thread over an SPSC queue. The
 // report (JSON) has the attenuation per node and in total over time.
@@ -21,6 +25,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -28,9 +33,11 @@
 
 #include "anc/audio/jack_client.hpp"
 #include "anc/dsp/random.hpp"
+#include "anc/io/config.hpp"
 #include "anc/io/sound_file.hpp"
 #include "anc/io/toml_section.hpp"
 #include "anc/platform/spsc_queue.hpp"
+#include "anc/sim/image_source.hpp"
 #include "anc/sim/room.hpp"
 #include "anc/sim/scenario.hpp"
 #include "commands.hpp"
@@ -51,13 +58,17 @@ struct PlantConfig {
   double nan_at_seconds = 0.0;
   std::string source_name = "tonal";
   std::string file;
+  /// [room]: the coupled room's paths from the image-source model, computed
+  /// at the server's rate (resolve_room_model).
+  std::optional<io::RoomSettings> room_model;
 };
 
 PlantConfig load_plant_config(const std::string& path) {
   toml::table root = io::parse_toml_file(path);
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
-    if (key != "plant" && key != "source" && key != "paths") throw io::ConfigError(path + ": unknown key " + key);
+    if (key != "plant" && key != "source" && key != "paths" && key != "room")
+      throw io::ConfigError(path + ": unknown key " + key);
     if (!v.is_table()) throw io::ConfigError(path + ": " + key + " must be a table ([" + key + "])");
   }
   const std::filesystem::path base = std::filesystem::path(path).parent_path();
@@ -100,26 +111,79 @@ PlantConfig load_plant_config(const std::string& path) {
   io::TomlSection t(root["paths"].as_table(), "paths", path);
   r.primary = io::taps_entry(t, "primary", "primary_file", base);
   r.secondary = io::taps_entry(t, "secondary", "secondary_file", base);
+  r.secondary_matrix = io::taps_entry(t, "secondary_matrix", "secondary_matrix_file", base);
   r.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
   r.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
   t.reject_unknown();
   check_float_taps(r.primary, path, "paths.primary");  // the room's signals are floats
   check_float_taps(r.secondary, path, "paths.secondary");
+  check_float_taps(r.secondary_matrix, path, "paths.secondary_matrix");
   for (const auto* rows : {&r.primary, &r.secondary})
     if (!rows->empty() && rows->size() != 1 && rows->size() != r.nodes)
       throw io::ConfigError(path + ": paths." + (rows == &r.primary ? "primary" : "secondary") +
                             " must have 1 row or one per node (" + std::to_string(r.nodes) + "), got " +
                             std::to_string(rows->size()));
+  if (!r.secondary_matrix.empty() && r.secondary_matrix.size() != r.nodes * r.nodes)
+    throw io::ConfigError(path + ": paths.secondary_matrix must have N² = " + std::to_string(r.nodes * r.nodes) +
+                          " rows (row l·N + k: speaker k -> mic l), got " + std::to_string(r.secondary_matrix.size()));
+  if (!r.secondary_matrix.empty() && !r.secondary.empty())
+    throw io::ConfigError(path + ": paths.secondary_matrix and paths.secondary are both given; use one");
+
+  if (root.contains("room")) {
+    io::TomlSection m(root["room"].as_table(), "room", path);
+    if (m.has("primary_delay"))
+      m.fail("primary_delay", "is paths.primary_delay in a plant file (the bulk delay on top of the room's response)");
+    c.room_model = io::read_room_settings(m, r.nodes);
+    m.reject_unknown();
+    if (!r.primary.empty() || !r.secondary.empty() || !r.secondary_matrix.empty())
+      throw io::ConfigError(path +
+                            ": [room] computes the primary and secondary paths; [paths] then holds only "
+                            "primary_delay and secondary_delay");
+    return c;
+  }
   // Defaults: the E3 paths of the paper (random, exponential envelope, unit energy).
   if (r.primary.empty()) {
     Rng rng(r.seed, 1000);
     r.primary = {random_path(rng, 16)};
   }
-  if (r.secondary.empty()) {
+  if (r.secondary.empty() && r.secondary_matrix.empty()) {
     Rng rng(r.seed, 1001);
     r.secondary = {random_path(rng, 8)};
   }
   return c;
+}
+
+/// [room]: the coupled room's primary rows p_l and secondary matrix s_lk
+/// from the image-source model at the server's rate (SPEC §12). The default
+/// layout: the nodes on the ring's circle in the unit square scaled to the
+/// floor plan, as for a run configuration with network.topology = "ring".
+void resolve_room_model(PlantConfig& c, const std::string& path) {
+  if (!c.room_model) return;
+  const io::RoomSettings& r = *c.room_model;
+  ShoeboxRoom room;
+  room.size = r.size;
+  room.beta = r.beta;
+  room.order = r.order;
+  room.sample_rate = c.room.sample_rate;
+  const Point3 source = r.source.value_or(Point3{0.5 * r.size[0], 0.5 * r.size[1], 0.5 * r.size[2]});
+  try {
+    RoomLayout layout = default_room_layout(room, make_ring(c.room.nodes), source);
+    if (!r.speakers.empty()) layout.speakers = r.speakers;
+    if (!r.mics.empty()) {
+      layout.mics = r.mics;
+    } else if (!r.speakers.empty()) {  // 0.1 m from each given speaker, towards the centre
+      for (std::size_t k = 0; k < layout.speakers.size(); ++k) {
+        Point3 m = layout.speakers[k];
+        m[0] += m[0] < 0.5 * r.size[0] ? 0.1 : -0.1;
+        layout.mics[k] = m;
+      }
+    }
+    RoomPaths paths = room_paths(room, layout, r.primary_taps, r.secondary_taps, 0, r.coupling);
+    c.room.primary = std::move(paths.primary);
+    c.room.secondary_matrix = std::move(paths.secondary);
+  } catch (const std::invalid_argument& e) {
+    throw io::ConfigError(path + ": " + e.what());
+  }
 }
 
 /// The JACK callback's work: outputs x_1, e_1, x_2, e_2, … (registration
@@ -406,7 +470,15 @@ std::string PlantLoop::report_json(const Room& room) const {
   js["secondary_bulk_delay"] = bulk_delay(room.secondary_response(0));
   Json secondary = Json::array();
   for (std::size_t k = 0; k < n_; ++k) secondary.push_back(json_array(room.secondary_response(k), "%.17g"));
-  js["secondary"] = std::move(secondary);
+  js["secondary"] = std::move(secondary);  // the coupled room: the own paths s_kk
+  js["coupled"] = room.config().coupled();
+  Json matrix;  // null unless coupled: N² rows l·N + k, with the bulk delay
+  if (room.config().coupled()) {
+    matrix = Json::array();
+    for (std::size_t l = 0; l < n_; ++l)
+      for (std::size_t k = 0; k < n_; ++k) matrix.push_back(json_array(room.secondary_response(l, k), "%.17g"));
+  }
+  js["secondary_matrix"] = std::move(matrix);
   js["anc_off"] = {{"seconds", json_number(c_.anc_off_seconds)}, {"d_power_db", json_array(off_db, "%.2f")}};
   js["xruns"] = jc_.xruns();
   js["nan_blocks"] = stats_.nan_blocks();
@@ -424,6 +496,7 @@ void run_plant(const PlantOptions& o) {
   const double rate = jc->sample_rate();
   const std::size_t period = jc->period();
   c.room.sample_rate = rate;
+  resolve_room_model(c, o.config);
   c.room.nan_block = c.nan_at_seconds > 0
                          ? static_cast<std::uint64_t>(c.nan_at_seconds * rate / static_cast<double>(period))
                          : UINT64_MAX;
@@ -431,8 +504,10 @@ void run_plant(const PlantOptions& o) {
   RoomProcessor proc(room);
   activate_ports(*jc, n, proc);
   install_stop_signals();
-  std::fprintf(stderr, "anc plant: %s, %zu nodes, %s source (RMS %.3g), %.0f Hz, period %zu; ANC off for %.1f s\n",
-               jc->name().c_str(), n, c.source_name.c_str(), c.room.level, rate, period, c.anc_off_seconds);
+  std::fprintf(stderr, "anc plant: %s, %zu nodes%s, %s source (RMS %.3g), %.0f Hz, period %zu; ANC off for %.1f s\n",
+               jc->name().c_str(), n,
+               c.room.coupled() ? " (coupled room: every speaker into every mic, one shared reference)" : "",
+               c.source_name.c_str(), c.room.level, rate, period, c.anc_off_seconds);
 
   PlantLoop loop(c, *jc, proc, rate, period);
   loop.run(o.duration);

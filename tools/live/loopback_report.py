@@ -3,7 +3,9 @@
 
 Reads plant.json (the room's truth and its timeline), secondary.txt (from
 anc identify) and live.json (anc live's summary); prints the identified
-delay against the known one, the secondary-path model error, the attenuation
+delay against the known one, the secondary-path model error (the coupled
+room: per mic over its row of N paths, over the whole N x N matrix and over
+the cross paths alone), the attenuation
 per node and in total after convergence (the plant's own e and d powers over
 the last third of the anc_live period, energy ratio 10 log10(sum e^2 / sum d^2)),
 the loop latency and the callback times; writes DIR/loopback.json.
@@ -25,15 +27,36 @@ def main(out):
             for line in open(f"{out}/secondary.txt") if line.strip() and not line.startswith("#")]
     n, period = plant["nodes"], plant["period"]
     expected = plant["secondary_bulk_delay"] + period
-    delays, errors = [], []
-    for k, s_hat in enumerate(rows):
-        true = plant["secondary"][k if len(plant["secondary"]) > 1 else 0]
-        true = [0.0] * period + true  # the JACK loop: one period
+    coupled = bool(plant.get("coupled"))
+
+    def misfit(s_hat, true):  # (squared error, energy of the truth) with the JACK loop's one period
+        true = [0.0] * period + true
         true = (true + [0.0] * len(s_hat))[:len(s_hat)]
-        num = sum((a - b) ** 2 for a, b in zip(s_hat, true))
-        den = sum(b * b for b in true)
-        delays.append(bulk(s_hat))
-        errors.append(10 * math.log10(max(num, 1e-30) / den))
+        return sum((a - b) ** 2 for a, b in zip(s_hat, true)), sum(b * b for b in true)
+
+    def db(num, den):
+        return 10 * math.log10(max(num, 1e-30) / den)
+
+    delays, errors = [], []
+    matrix_error = cross_error = None
+    if coupled:
+        # secondary.txt has N² rows l·N + k (ŝ_lk); the error per mic l is
+        # over its whole row of paths, the matrix's over all of them.
+        if len(rows) != n * n:
+            raise SystemExit(f"loopback: {out}/secondary.txt has {len(rows)} rows; the coupled room needs {n * n}")
+        fit = [misfit(rows[lk], plant["secondary_matrix"][lk]) for lk in range(n * n)]
+        for l in range(n):
+            row = fit[l * n:(l + 1) * n]
+            errors.append(db(sum(a for a, _ in row), sum(b for _, b in row)))
+            delays.append(bulk(rows[l * n + l]))
+        matrix_error = db(sum(a for a, _ in fit), sum(b for _, b in fit))
+        cross = [fit[lk] for lk in range(n * n) if lk // n != lk % n]
+        cross_error = db(sum(a for a, _ in cross), sum(b for _, b in cross))
+    else:
+        for k, s_hat in enumerate(rows):
+            num, den = misfit(s_hat, plant["secondary"][k if len(plant["secondary"]) > 1 else 0])
+            delays.append(bulk(s_hat))
+            errors.append(db(num, den))
     iv = [e for e in plant["timeline"] if e["client"] == "anc_live"][1:-1]  # drop partial intervals
     tail_all = iv[len(iv) * 2 // 3:]
     # Steady state: the intervals without a JACK xrun (an xrun misaligns the
@@ -56,7 +79,8 @@ def main(out):
     res = {
         "schema": 1,  # tests/json_reports.py lists the fields
         "source": plant["source"], "sample_rate": plant["sample_rate"], "period": period, "nodes": n,
-        "identified_delay": delays, "expected_delay": expected, "model_error_db": errors,
+        "coupled": coupled, "identified_delay": delays, "expected_delay": expected, "model_error_db": errors,
+        "matrix_model_error_db": matrix_error, "cross_model_error_db": cross_error,
         "latency_samples": [d - plant["secondary_bulk_delay"] for d in delays],
         "attenuation_db": att, "total_attenuation_db": total, "median_interval_total_db": median,
         "attenuation_with_xruns_db": att_all, "total_with_xruns_db": total_all,
@@ -72,7 +96,10 @@ def main(out):
     print(f"loopback: {plant['source']} noise, {n} nodes, {plant['sample_rate']:.0f} Hz, period {period}")
     print(f"  identified bulk delay: {delays} samples (expected {expected} = plant secondary "
           f"{plant['secondary_bulk_delay']} + JACK period {period}); model error "
-          + ", ".join(f"{e:.1f}" for e in errors) + " dB")
+          + ", ".join(f"{e:.1f}" for e in errors) + " dB" + (" per mic (its row of N paths)" if coupled else ""))
+    if coupled:
+        print(f"  coupled room: the identified N x N matrix, model error {matrix_error:.1f} dB over all "
+              f"{n * n} paths, {cross_error:.1f} dB over the {n * n - n} cross paths alone")
     print(f"  loop latency (engine output -> plant -> engine input): {res['latency_samples']} samples; "
           "the engine computes y(n) from x(n), adding none")
     print("  attenuation after convergence (%.1f xrun-free s of the last %.1f s): " % (

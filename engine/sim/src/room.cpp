@@ -80,23 +80,39 @@ Room::Room(RoomConfig c) : c_(std::move(c)) {
   if (n < 1 || n > kRoomMaxNodes)
     throw std::invalid_argument("plant.nodes must be in 1.." + std::to_string(kRoomMaxNodes));
   if (!(c_.sample_rate > 0.0)) throw std::invalid_argument("plant.sample_rate must be > 0");
-  for (const auto* rows : {&c_.primary, &c_.secondary}) {
-    const char* key = rows == &c_.primary ? "paths.primary" : "paths.secondary";
-    if (rows->size() != 1 && rows->size() != n)
+  const bool coupled = c_.coupled();
+  if (coupled && !c_.secondary.empty())
+    throw std::invalid_argument("paths.secondary_matrix and paths.secondary are both given; use one");
+  for (const auto* rows : {&c_.primary, &c_.secondary, &c_.secondary_matrix}) {
+    if (rows == &c_.secondary && coupled) continue;
+    if (rows == &c_.secondary_matrix && !coupled) continue;
+    const char* key = rows == &c_.primary     ? "paths.primary"
+                      : rows == &c_.secondary ? "paths.secondary"
+                                              : "paths.secondary_matrix";
+    if (rows == &c_.secondary_matrix) {
+      if (rows->size() != n * n)
+        throw std::invalid_argument(std::string(key) + " must have N² = " + std::to_string(n * n) +
+                                    " rows (row l·N + k: speaker k -> mic l), got " + std::to_string(rows->size()));
+    } else if (rows->size() != 1 && rows->size() != n) {
       throw std::invalid_argument(std::string(key) + " must have 1 row or one per node (" + std::to_string(n) +
                                   "), got " + std::to_string(rows->size()));
+    }
     for (const auto& r : *rows)
       if (r.empty()) throw std::invalid_argument(std::string(key) + " must not be empty");
   }
   // Sized once: the FIRs and delay lines point into their Path's vectors.
   primary_.resize(n);
-  secondary_.resize(n);
+  secondary_.resize(coupled ? n * n : n);
   for (std::size_t k = 0; k < n; ++k) {
     sources_.emplace_back(c_, k);
     sensor_.emplace_back(c_.seed, 3000 + k);
     make_path(primary_[k], c_.primary.size() == 1 ? c_.primary[0] : c_.primary[k], c_.primary_delay);
-    make_path(secondary_[k], c_.secondary.size() == 1 ? c_.secondary[0] : c_.secondary[k], c_.secondary_delay);
+    if (!coupled)
+      make_path(secondary_[k], c_.secondary.size() == 1 ? c_.secondary[0] : c_.secondary[k], c_.secondary_delay);
   }
+  if (coupled)
+    for (std::size_t lk = 0; lk < n * n; ++lk) make_path(secondary_[lk], c_.secondary_matrix[lk], c_.secondary_delay);
+  yv_.assign(n, 0.0);
 }
 
 void Room::make_path(Path& p, const std::vector<double>& taps, std::size_t delay) {
@@ -115,8 +131,17 @@ std::vector<double> Room::primary_response(std::size_t k) const {
 }
 
 std::vector<double> Room::secondary_response(std::size_t k) const {
+  if (c_.coupled()) return secondary_response(k, k);
   std::vector<double> out(secondary_[k].d, 0.0);
   out.insert(out.end(), secondary_[k].taps.begin(), secondary_[k].taps.end());
+  return out;
+}
+
+std::vector<double> Room::secondary_response(std::size_t l, std::size_t k) const {
+  if (!c_.coupled()) return l == k ? secondary_response(k) : std::vector<double>{};
+  const Path& p = secondary_[l * c_.nodes + k];
+  std::vector<double> out(p.d, 0.0);
+  out.insert(out.end(), p.taps.begin(), p.taps.end());
   return out;
 }
 
@@ -127,6 +152,11 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
   b.frames = static_cast<std::uint32_t>(frames);
   const bool inject = block_ == c_.nan_block;
   b.nan_injected = inject;
+  if (c_.coupled()) {
+    process_coupled(y, x, e, frames, b);
+    ++block_;
+    return;
+  }
   for (std::size_t k = 0; k < c_.nodes; ++k) {
     double d2 = 0, e2 = 0, y2 = 0, peak = 0;
     for (std::size_t i = 0; i < frames; ++i) {
@@ -152,6 +182,36 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
     b.y2[k] = y2;
   }
   ++block_;
+}
+
+ANC_REALTIME void Room::process_coupled(std::span<const float* const> y, std::span<float* const> x,
+                                        std::span<float* const> e, std::size_t frames, RoomBlock& b) noexcept {
+  const std::size_t n = c_.nodes;
+  const bool inject = b.nan_injected;
+  for (std::size_t i = 0; i < frames; ++i) {
+    const double s = sources_[0].next();
+    const double xv = s + (c_.sensor_noise > 0 ? c_.sensor_noise * sensor_[0].gaussian() : 0.0);
+    for (std::size_t k = 0; k < n; ++k) {
+      double yv = y[k][i];
+      if (!std::isfinite(yv)) {
+        yv = 0.0;
+        ++b.nonfinite_y;
+      }
+      yv_[k] = yv;
+      b.y2[k] += yv * yv;
+      b.y_peak[k] = std::max(b.y_peak[k], std::abs(yv));
+    }
+    for (std::size_t l = 0; l < n; ++l) {
+      const double d = primary_[l].step(s);
+      double sy = 0.0;
+      for (std::size_t k = 0; k < n; ++k) sy += secondary_[l * n + k].step(yv_[k]);
+      const double ev = d - sy;
+      x[l][i] = inject ? NAN : static_cast<float>(xv);
+      e[l][i] = inject ? NAN : static_cast<float>(ev);
+      b.d2[l] += d * d;
+      b.e2[l] += ev * ev;
+    }
+  }
 }
 
 RoomStatistics::RoomStatistics(std::size_t nodes, double sample_rate, double interval_seconds, double anc_off_seconds)

@@ -73,6 +73,12 @@ struct RoomSettings {
   double coupling = 1.0;
 };
 
+class TomlSection;
+/// Reads the keys of a [room] table (the caller rejects unknown ones);
+/// `nodes` is the length room.speakers and room.mics must have. The run
+/// configuration's parser and `anc plant`'s coupled room share it.
+RoomSettings read_room_settings(TomlSection& room, std::size_t nodes);
+
 struct RunConfig {
   /// The engine's configuration: mode anc_offline, nodes, filter, rates,
   /// combination matrix (built from the graph) and paths.

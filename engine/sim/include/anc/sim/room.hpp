@@ -47,6 +47,11 @@ struct RoomConfig {
   double sensor_noise = 0.0;        // RMS of white noise added to every x_k
   /// 1 row (shared) or one per node; the acoustic responses without the bulk delays.
   std::vector<std::vector<double>> primary, secondary;
+  /// The coupled room: N² rows, row l·N + k = S_lk (speaker k -> mic l),
+  /// without the bulk delay; given instead of `secondary` (which must then
+  /// be empty), with `primary` of 1 row or one per mic.
+  std::vector<std::vector<double>> secondary_matrix;
+  bool coupled() const noexcept { return !secondary_matrix.empty(); }
   std::size_t primary_delay = 96, secondary_delay = 4;
   std::uint64_t seed = 1;
   std::uint64_t nan_block = UINT64_MAX;  // index of the block whose x and e are NaN; UINT64_MAX = never
@@ -97,6 +102,8 @@ class Room {
   /// The full responses including the bulk delays (primary_delay zeros, then P_k).
   std::vector<double> primary_response(std::size_t k) const;
   std::vector<double> secondary_response(std::size_t k) const;
+  /// The coupled room's S_lk with its bulk delay (speaker k -> mic l).
+  std::vector<double> secondary_response(std::size_t l, std::size_t k) const;
 
  private:
   struct Path {  // bulk delay, then FIR
@@ -110,11 +117,14 @@ class Room {
     }
   };
   void make_path(Path& p, const std::vector<double>& taps, std::size_t delay);
+  ANC_REALTIME void process_coupled(std::span<const float* const> y, std::span<float* const> x,
+                                    std::span<float* const> e, std::size_t frames, RoomBlock& stats) noexcept;
 
   RoomConfig c_;
   std::vector<Rng> sensor_;  // one stream per node: the output does not depend on the block size
   std::vector<RoomNoiseSource> sources_;
-  std::vector<Path> primary_, secondary_;
+  std::vector<Path> primary_, secondary_;  // secondary_: N paths, or N² (l·N + k) in the coupled room
+  std::vector<double> yv_;                 // the coupled room: one frame of y, sized once
   std::uint64_t block_ = 0;
 };
 
