@@ -69,6 +69,7 @@ KINDS = {
         "nodes": "int", "source": "str", "level": NUM_OR_NULL, "primary_delay": "int", "secondary_delay": "int",
         "secondary_bulk_delay": "int", "secondary": [[NUM_OR_NULL]], "coupled": "bool",
         "secondary_matrix": Opt([[NUM_OR_NULL]]),
+        "change_at": NUM_OR_NULL, "secondary_after": [[NUM_OR_NULL]],
         "anc_off": {"seconds": NUM_OR_NULL, "d_power_db": [NUM_OR_NULL]},
         "xruns": "int", "nan_blocks": "int", "nonfinite_y": "int", "y_peak": [NUM_OR_NULL],
         "timeline": [{

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 #include <vector>
 
 #include "anc/dsp/random.hpp"
@@ -100,6 +101,43 @@ TEST(Room, ErrorMicEqualsNaivePrimaryMinusSecondaryConvolution) {
     }
     EXPECT_LT(10.0 * std::log10(err2 / ref2), -120.0) << "node " << k;
   }
+}
+
+TEST(Room, PathChangeSwitchesToTheNewSecondaryPath) {
+  // At change_at = 0.1 s (sample 1600) S_k becomes −0.7 × (S_k behind 3 more
+  // samples); the naive model applies the new response to the whole past of y.
+  RoomConfig c = base_config();
+  c.change_at = 0.1;
+  c.change_delay = 3;
+  c.change_gain = -0.7;
+  Room room(c);
+  const std::size_t total = 4000, at = 1600;
+  const auto y = noise(c.nodes, total, 0.1, 6);
+  const RoomRun r = run(room, y, 37);
+  EXPECT_EQ(room.secondary_response_after(0).size(), c.secondary_delay + 3 + c.secondary[0].size());
+  for (std::size_t k = 0; k < c.nodes; ++k) {
+    const auto& P = c.primary[k];
+    const auto& S = c.secondary[0];
+    double err2 = 0.0, ref2 = 0.0;
+    for (std::size_t t = 0; t < total; ++t) {
+      const bool after = t >= at;
+      const std::size_t delay = c.secondary_delay + (after ? 3 : 0);
+      const double gain = after ? -0.7 : 1.0;
+      double d = 0.0, sy = 0.0;
+      for (std::size_t j = 0; j < P.size(); ++j)
+        if (t >= c.primary_delay + j) d += P[j] * r.x[k][t - c.primary_delay - j];
+      for (std::size_t j = 0; j < S.size(); ++j)
+        if (t >= delay + j) sy += gain * S[j] * y[k][t - delay - j];
+      const double ref = d - sy;
+      err2 += (r.e[k][t] - ref) * (r.e[k][t] - ref);
+      ref2 += ref * ref;
+    }
+    EXPECT_LT(10.0 * std::log10(err2 / ref2), -120.0) << "node " << k;
+  }
+  RoomConfig bad = base_config();
+  bad.change_at = 1.0;
+  bad.change_secondary = {{1.0}, {1.0}};
+  EXPECT_THROW(Room{bad}, std::invalid_argument);
 }
 
 TEST(Room, BulkDelaysAreExact) {

@@ -114,7 +114,13 @@ PlantConfig load_plant_config(const std::string& path) {
   r.secondary_matrix = io::taps_entry(t, "secondary_matrix", "secondary_matrix_file", base);
   r.primary_delay = static_cast<std::size_t>(t.integer("primary_delay", 96, 0, 1 << 16));
   r.secondary_delay = static_cast<std::size_t>(t.integer("secondary_delay", 4, 0, 1 << 16));
+  // The paths' change (tests of online modelling, docs/online-modelling.md).
+  r.change_at = t.number("change_at", -1.0, -1.0, false, 1e6);
+  r.change_delay = static_cast<std::size_t>(t.integer("change_delay", 0, 0, 1 << 16));
+  r.change_gain = t.number("change_gain", 1.0, -1e3, false, 1e3);
+  r.change_secondary = io::taps_entry(t, "change_secondary", "change_secondary_file", base);
   t.reject_unknown();
+  check_float_taps(r.change_secondary, path, "paths.change_secondary");
   check_float_taps(r.primary, path, "paths.primary");  // the room's signals are floats
   check_float_taps(r.secondary, path, "paths.secondary");
   check_float_taps(r.secondary_matrix, path, "paths.secondary_matrix");
@@ -468,6 +474,10 @@ std::string PlantLoop::report_json(const Room& room) const {
   js["primary_delay"] = c_.room.primary_delay;
   js["secondary_delay"] = c_.room.secondary_delay;
   js["secondary_bulk_delay"] = bulk_delay(room.secondary_response(0));
+  js["change_at"] = json_number(c_.room.change_at);
+  Json after = Json::array();
+  for (std::size_t k = 0; k < n_; ++k) after.push_back(json_array(room.secondary_response_after(k), "%.17g"));
+  js["secondary_after"] = std::move(after);
   Json secondary = Json::array();
   for (std::size_t k = 0; k < n_; ++k) secondary.push_back(json_array(room.secondary_response(k), "%.17g"));
   js["secondary"] = std::move(secondary);  // the coupled room: the own paths s_kk

@@ -100,19 +100,44 @@ Room::Room(RoomConfig c) : c_(std::move(c)) {
     for (const auto& r : *rows)
       if (r.empty()) throw std::invalid_argument(std::string(key) + " must not be empty");
   }
+  const bool change = c_.change_at >= 0.0;
+  if (change) {
+    if (coupled) throw std::invalid_argument("paths.change_at: not with the coupled room");
+    if (!std::isfinite(c_.change_at)) throw std::invalid_argument("paths.change_at must be finite");
+    if (!std::isfinite(c_.change_gain)) throw std::invalid_argument("paths.change_gain must be finite");
+    if (!c_.change_secondary.empty() && c_.change_secondary.size() != 1 && c_.change_secondary.size() != n)
+      throw std::invalid_argument("paths.change_secondary must have 1 row or one per node (" + std::to_string(n) +
+                                  "), got " + std::to_string(c_.change_secondary.size()));
+    for (const auto& r : c_.change_secondary)
+      if (r.empty()) throw std::invalid_argument("paths.change_secondary must not be empty");
+    change_sample_ = static_cast<std::uint64_t>(std::llround(c_.change_at * c_.sample_rate));
+  }
   // Sized once: the FIRs and delay lines point into their Path's vectors.
   primary_.resize(n);
   secondary_.resize(coupled ? n * n : n);
+  if (change) changed_.resize(n);
   for (std::size_t k = 0; k < n; ++k) {
     sources_.emplace_back(c_, k);
     sensor_.emplace_back(c_.seed, 3000 + k);
     make_path(primary_[k], c_.primary.size() == 1 ? c_.primary[0] : c_.primary[k], c_.primary_delay);
     if (!coupled)
       make_path(secondary_[k], c_.secondary.size() == 1 ? c_.secondary[0] : c_.secondary[k], c_.secondary_delay);
+    if (!change) continue;
+    const auto& rows = c_.change_secondary.empty() ? c_.secondary : c_.change_secondary;
+    std::vector<double> taps = rows.size() == 1 ? rows[0] : rows[k];
+    for (double& v : taps) v *= c_.change_gain;
+    make_path(changed_[k], taps, c_.secondary_delay + c_.change_delay);
   }
   if (coupled)
     for (std::size_t lk = 0; lk < n * n; ++lk) make_path(secondary_[lk], c_.secondary_matrix[lk], c_.secondary_delay);
   yv_.assign(n, 0.0);
+}
+
+std::vector<double> Room::secondary_response_after(std::size_t k) const {
+  if (changed_.empty()) return secondary_response(k);
+  std::vector<double> out(changed_[k].d, 0.0);
+  out.insert(out.end(), changed_[k].taps.begin(), changed_[k].taps.end());
+  return out;
 }
 
 void Room::make_path(Path& p, const std::vector<double>& taps, std::size_t delay) {
@@ -155,6 +180,7 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
   if (c_.coupled()) {
     process_coupled(y, x, e, frames, b);
     ++block_;
+    time_ += frames;
     return;
   }
   for (std::size_t k = 0; k < c_.nodes; ++k) {
@@ -168,7 +194,13 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
         yv = 0.0;
         ++b.nonfinite_y;
       }
-      const double ev = d - secondary_[k].step(yv);
+      // Both paths hear every y, so the new one has its history at the change.
+      double sy = secondary_[k].step(yv);
+      if (!changed_.empty()) {
+        const double sy_new = changed_[k].step(yv);
+        if (time_ + i >= change_sample_) sy = sy_new;
+      }
+      const double ev = d - sy;
       x[k][i] = inject ? NAN : static_cast<float>(xv);
       e[k][i] = inject ? NAN : static_cast<float>(ev);
       d2 += d * d;
@@ -182,6 +214,7 @@ ANC_REALTIME void Room::process(std::span<const float* const> y, std::span<float
     b.y2[k] = y2;
   }
   ++block_;
+  time_ += frames;
 }
 
 ANC_REALTIME void Room::process_coupled(std::span<const float* const> y, std::span<float* const> x,

@@ -55,6 +55,13 @@ struct RoomConfig {
   std::size_t primary_delay = 96, secondary_delay = 4;
   std::uint64_t seed = 1;
   std::uint64_t nan_block = UINT64_MAX;  // index of the block whose x and e are NaN; UINT64_MAX = never
+  /// The secondary paths change at change_at seconds (< 0: never), from the
+  /// sample nearest to it on: S_k becomes change_gain × (change_secondary,
+  /// or secondary when empty) behind secondary_delay + change_delay.
+  double change_at = -1.0;
+  std::size_t change_delay = 0;
+  double change_gain = 1.0;
+  std::vector<std::vector<double>> change_secondary;
 };
 
 /// Powers (sums of squares) of one processed block.
@@ -104,6 +111,8 @@ class Room {
   std::vector<double> secondary_response(std::size_t k) const;
   /// The coupled room's S_lk with its bulk delay (speaker k -> mic l).
   std::vector<double> secondary_response(std::size_t l, std::size_t k) const;
+  /// The same after the change (= secondary_response without one).
+  std::vector<double> secondary_response_after(std::size_t k) const;
 
  private:
   struct Path {  // bulk delay, then FIR
@@ -124,8 +133,10 @@ class Room {
   std::vector<Rng> sensor_;  // one stream per node: the output does not depend on the block size
   std::vector<RoomNoiseSource> sources_;
   std::vector<Path> primary_, secondary_;  // secondary_: N paths, or N² (l·N + k) in the coupled room
+  std::vector<Path> changed_;              // the decoupled room's S_k after the change (empty: none)
   std::vector<double> yv_;                 // the coupled room: one frame of y, sized once
   std::uint64_t block_ = 0;
+  std::uint64_t time_ = 0, change_sample_ = UINT64_MAX;
 };
 
 /// Per-interval mean powers, as reported by `anc plant`.
