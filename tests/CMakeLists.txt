@@ -119,7 +119,7 @@ if(ANC_BUILD_TOOLS)
   add_test(NAME live_loopback
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live.sh $<TARGET_FILE:anc> $<TARGET_FILE:anc_rtcheck>)
   # Real-time JACK runs, and anc_rtcheck wraps malloc and the pthread locks.
-  set_tests_properties(live_loopback PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
+  set_tests_properties(live_loopback PROPERTIES TIMEOUT 500 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
   # The coupled room (SPEC §12): plant, identify of the N x N matrix, live adfxlms.
   add_test(NAME live_loopback_coupled
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live_coupled.sh $<TARGET_FILE:anc_rtcheck>)

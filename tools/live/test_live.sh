@@ -17,7 +17,10 @@
 #     step and still attenuate the tone by 20 dB, judged like 1. on the
 #     xrun-free intervals of the last third).
 #  7. a JSON report (anc plant's, anc live's, the loopback report's) that
-#     does not parse or lacks "schema" or one of its fields (tests/json_reports.py).
+#     does not parse or lacks "schema" or one of its fields (tests/json_reports.py);
+#  8. online secondary-path modelling on a plant whose paths change
+#     (tools/loopback --path-change, rt-check build): any allocation or lock
+#     in the callback, a failed run, or no report.
 set -uo pipefail
 anc=$1 rtcheck=$2
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -57,6 +60,21 @@ if timeout 150 "$here/tools/loopback" --duration 15 --noise white --anc "$anc" -
   json_ok plant "$work/white/plant.json"; json_ok live "$work/white/live.json"; json_ok loopback "$work/white/loopback.json"
 else
   echo "FAIL: white loopback run"; cat "$work/white.err"; fail=1
+fi
+
+echo "== 8: path change, online modelling (rt-check build)"
+if timeout 200 "$here/tools/loopback" --path-change --duration 12 --anc "$rtcheck" --out "$work/change" \
+    --server "anc_test_change_$$" 2>"$work/change.err"; then
+  n=$(grep -hc 'rt-check: [1-9][0-9]* callbacks checked: 0 allocations, 0 frees, 0 lock operations' "$work/change.err")
+  [ "$n" -ge 2 ] && echo "PASS: no allocation or lock in the callback, fixed and online model ($n runs checked)" ||
+    { echo "FAIL: rt-check of the path-change runs"; grep 'rt-check' "$work/change.err"; fail=1; }
+  [ -f "$work/change/path_change.json" ] && echo "PASS: path-change report written" ||
+    { echo "FAIL: no path_change.json"; fail=1; }
+  json_ok plant "$work/change/plant_fixed.json" "$work/change/plant_online.json"
+  json_ok live "$work/change/live_fixed.json" "$work/change/live_online.json"
+  grep 'path change, model' "$work/change.err" || true
+else
+  echo "FAIL: path-change loopback run"; cat "$work/change.err"; fail=1
 fi
 
 echo "== 3: the rt-check fails on a violation (self-test)"
