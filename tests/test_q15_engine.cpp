@@ -51,69 +51,73 @@ Vec run_q15(anc::EngineQ15& eng, const Vec& x, const Vec& d, std::size_t frames,
 
 TEST(EngineQ15, BitExactAgainstReferenceNetwork) {
   anc::Rng rng(21);
-  const std::size_t nodes = 3, frames = 600;
-  const auto cm = anc::combination_matrix(anc::make_line(nodes), anc::Combination::metropolis);
-  struct Case {
-    bool anc, normalized;
-    double leak;
-    std::size_t m1, m2, factor, phase;
-    int p;
-  };
-  const Case cases[] = {{true, false, 0.0, 13, 2, 2, 1, 2},
-                        {true, true, 0.01, 2, 13, 3, 2, 1},
-                        {false, false, 0.05, 1, 0, 1, 0, 0},
-                        {false, true, 0.0, 33, 1, 2, 0, 3},
-                        {true, false, 0.0, 13, 13, 2, 0, 0}};
-  for (const Case& cs : cases) {
-    anc::EngineConfig c;
-    c.mode = cs.anc ? anc::Mode::anc_offline : anc::Mode::estimation;
-    c.nodes = nodes;
-    c.fast_taps = cs.m1;
-    c.slow_taps = cs.m2;
-    c.decimation = cs.factor;
-    c.phase = cs.phase;
-    c.decimator_taps = 13;
-    c.mu_fast = 0.3;
-    c.mu_slow = 0.2;
-    c.normalized = cs.normalized;
-    c.epsilon = 1e-3;
-    c.leakage = cs.leak;
-    c.q15_post_shift = cs.p;
-    c.combination = cm;
-    std::vector<double> path = {0.6, -0.3, 0.2, 0.1, -0.05};
-    c.secondary = {path};
+  const std::size_t frames = 600;
+  // One node: the identity combination (EngineQ15 adapts in place).
+  for (const std::size_t nodes : {std::size_t{3}, std::size_t{1}}) {
+    const auto cm = anc::combination_matrix(anc::make_line(nodes), anc::Combination::metropolis);
+    struct Case {
+      bool anc, normalized;
+      double leak;
+      std::size_t m1, m2, factor, phase;
+      int p;
+    };
+    const Case cases[] = {{true, false, 0.0, 13, 2, 2, 1, 2},
+                          {true, true, 0.01, 2, 13, 3, 2, 1},
+                          {false, false, 0.05, 1, 0, 1, 0, 0},
+                          {false, true, 0.0, 33, 1, 2, 0, 3},
+                          {true, false, 0.0, 13, 13, 2, 0, 0}};
+    for (const Case& cs : cases) {
+      anc::EngineConfig c;
+      c.mode = cs.anc ? anc::Mode::anc_offline : anc::Mode::estimation;
+      c.nodes = nodes;
+      c.fast_taps = cs.m1;
+      c.slow_taps = cs.m2;
+      c.decimation = cs.factor;
+      c.phase = cs.phase;
+      c.decimator_taps = 13;
+      c.mu_fast = 0.3;
+      c.mu_slow = 0.2;
+      c.normalized = cs.normalized;
+      c.epsilon = 1e-3;
+      c.leakage = cs.leak;
+      c.q15_post_shift = cs.p;
+      c.combination = cm;
+      std::vector<double> path = {0.6, -0.3, 0.2, 0.1, -0.05};
+      c.secondary = {path};
 
-    q15ref::NetworkSpec sp;
-    sp.nodes = nodes;
-    sp.m1 = cs.m1;
-    sp.m2 = cs.m2;
-    sp.factor = cs.factor;
-    sp.phase = cs.phase;
-    sp.anc = cs.anc;
-    sp.normalized = cs.normalized;
-    sp.p = cs.p;
-    sp.mu1 = quantize(0.3);
-    sp.mu2 = quantize(0.2);
-    sp.gamma_q32 = static_cast<std::uint32_t>(std::llround(std::ldexp(cs.leak, 32)));
-    sp.eps = std::llround(std::ldexp(1e-3, 30));
-    for (double v : anc::decimator_taps_for(c)) sp.dec.push_back(std::min<q15_t>(quantize(v), 32767));
-    for (double v : path) sp.path.push_back(quantize(v));
-    for (std::size_t k = 0; k < nodes; ++k) {
-      std::vector<double> col(nodes);
-      for (std::size_t l = 0; l < nodes; ++l) col[l] = cm(l, k);
-      sp.c.push_back(q15ref::quantize_column(col));
-    }
+      q15ref::NetworkSpec sp;
+      sp.nodes = nodes;
+      sp.m1 = cs.m1;
+      sp.m2 = cs.m2;
+      sp.factor = cs.factor;
+      sp.phase = cs.phase;
+      sp.anc = cs.anc;
+      sp.normalized = cs.normalized;
+      sp.p = cs.p;
+      sp.mu1 = quantize(0.3);
+      sp.mu2 = quantize(0.2);
+      sp.gamma_q32 = static_cast<std::uint32_t>(std::llround(std::ldexp(cs.leak, 32)));
+      sp.eps = std::llround(std::ldexp(1e-3, 30));
+      for (double v : anc::decimator_taps_for(c)) sp.dec.push_back(std::min<q15_t>(quantize(v), 32767));
+      for (double v : path) sp.path.push_back(quantize(v));
+      for (std::size_t k = 0; k < nodes; ++k) {
+        std::vector<double> col(nodes);
+        for (std::size_t l = 0; l < nodes; ++l) col[l] = cm(l, k);
+        sp.c.push_back(q15ref::quantize_column(col));
+      }
 
-    Vec x(nodes * frames), d(nodes * frames);
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      x[i] = quantize(0.5 * (2 * rng.uniform() - 1));
-      d[i] = static_cast<q15_t>(i % 97 == 0 ? -32768 : quantize(0.9 * (2 * rng.uniform() - 1)));
-    }
-    const Vec want = q15ref::network(sp, x, d, frames);
-    for (std::size_t block : {1u, 7u, 64u, 300u}) {
-      anc::EngineQ15 eng(c);
-      const Vec got = run_q15(eng, x, d, frames, nodes, block);
-      ASSERT_EQ(got, want) << "anc " << cs.anc << " nlms " << cs.normalized << " block " << block;
+      Vec x(nodes * frames), d(nodes * frames);
+      for (std::size_t i = 0; i < x.size(); ++i) {
+        x[i] = quantize(0.5 * (2 * rng.uniform() - 1));
+        d[i] = static_cast<q15_t>(i % 97 == 0 ? -32768 : quantize(0.9 * (2 * rng.uniform() - 1)));
+      }
+      const Vec want = q15ref::network(sp, x, d, frames);
+      for (std::size_t block : {1u, 7u, 64u, 300u}) {
+        anc::EngineQ15 eng(c);
+        const Vec got = run_q15(eng, x, d, frames, nodes, block);
+        ASSERT_EQ(got, want) << "nodes " << nodes << " anc " << cs.anc << " nlms " << cs.normalized << " block "
+                             << block;
+      }
     }
   }
 }

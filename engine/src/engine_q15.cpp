@@ -136,6 +136,7 @@ struct EngineQ15::State {
   std::vector<std::uint32_t> nb_row, nb_col;
   std::vector<std::int32_t> nb_c;  // Q15 in [0, 32768], columns sum to 32768
   bool pairs16 = true;             // every nb_c < 32768 (fits int16: the SSE2 combine)
+  bool identity = false;           // every column is c_kk = 32768 alone: the combine copies φ to w
 
   std::size_t until_slow = 0, until_combine = 0;
   std::uint64_t samples = 0, blocks = 0;
@@ -196,6 +197,10 @@ struct EngineQ15::State {
   }
 
   void adapt_diffusion() noexcept {
+    // An identity combination (one node, or isolated nodes) gives
+    // w = sat16(round(2^15·φ / 2^15)) = φ bit for bit: adapt in place.
+    q15_t* const out_w = identity ? w : phi;
+    q15_t* const out_h = identity ? h : psi;
     for (std::size_t k = 0; k < n; ++k) {
       const q15_t* rf = fast_regressor(k);
       const q15_t* rs = slow_regressor(k);
@@ -208,8 +213,12 @@ struct EngineQ15::State {
         s1 = dsp::lms_step_q15(mu1, err[k], lam1, p);
         s2 = dsp::lms_step_q15(mu2, err[k], lam2, p);
       }
-      dsp::lms_update_q15_fast(phi + k * m1, wk(k), rf, m1, s1);
-      dsp::lms_update_q15_fast(psi + k * m2, hk(k), rs, m2, s2);
+      dsp::lms_update_q15_fast(out_w + k * m1, wk(k), rf, m1, s1);
+      dsp::lms_update_q15_fast(out_h + k * m2, hk(k), rs, m2, s2);
+    }
+    if (identity) {
+      until_combine = until_combine != 0 ? until_combine - 1 : cfg.combine_every - 1;
+      return;
     }
     if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
     for (std::size_t k = 0; k < n; ++k) {
@@ -382,6 +391,10 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
     st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
   }
   for (const std::int32_t v : st.nb_c) st.pairs16 = st.pairs16 && v < 32768;
+  st.identity = true;
+  for (std::size_t k = 0; k < st.n; ++k)
+    st.identity = st.identity && st.nb_row[k + 1] - st.nb_row[k] == 1 && st.nb_col[st.nb_row[k]] == k &&
+                  st.nb_c[st.nb_row[k]] == dsp::kQ15One;
   s_ = std::move(s);
   reset();
 }
