@@ -634,8 +634,14 @@ std::uint64_t work_per_frame(const RunConfig& rc) {
   const std::uint64_t dec = c.decimator_coeffs.empty() ? c.decimator_taps : c.decimator_coeffs.size();
   std::uint64_t matrix = c.nodes * (longest(c.secondary_matrix) + longest(c.secondary_model_matrix));
   if (rc.room) matrix = c.nodes * 2 * (rc.room->secondary_taps + rc.room->primary_taps);
-  return c.nodes * (4 * m + longest(c.secondary) + longest(c.secondary_model) + longest(rc.primary) + dec) + links * m +
-         c.nodes * matrix;
+  std::uint64_t online = 0;  // the model's output, update and norms, and the refiltered histories
+  if (c.online.enabled() && !c.coupled()) {
+    const std::uint64_t taps =
+        c.online.taps ? c.online.taps : std::max(longest(c.secondary), longest(c.secondary_model)) + 8;
+    online = 4 * taps + (c.online.refilter == OnlineModelConfig::Refilter::recompute ? m * taps : 0);
+  }
+  return c.nodes * (4 * m + longest(c.secondary) + longest(c.secondary_model) + longest(rc.primary) + dec + online) +
+         links * m + c.nodes * matrix;
 }
 
 RunConfig load_config(const std::string& path) {
