@@ -146,6 +146,51 @@ TEST(Process, F64OutputEqualsTheEngineCalledDirectly) {
   EXPECT_LT(10.0 * std::log10(power_e / power_d), -10.0);
 }
 
+TEST(Process, OnlineModellingAndPathChangeReachTheEngine) {
+  // [online_model] and [path_change] through the file: anc process (blocks
+  // of 37) writes what the engine of the same configuration computes in one
+  // block, and the loudspeaker output carries the auxiliary noise.
+  ScratchDir dir;
+  const std::size_t n = 2, frames = 12007;
+  std::string text = subst(config_text(n, "kernel = \"f64\"\n",
+                                       "[online_model]\nmethod = \"akhtar\"\nschedule = \"residual\"\nnoise_rms = "
+                                       "0.05\nmu_min = 0.002\nmu_max = 0.02\n[path_change]\nat = 0.5\ndelay = "
+                                       "0\ngain = 0.8\n"),
+                           "block_size = 64", "sample_rate = 16000\nblock_size = 37");
+  write_text(dir / "c.toml", text);
+  const auto sig = make_signals(n, frames, 4, false);
+  write_wav(dir / "in.wav", 2 * n, 16000, SF_FORMAT_DOUBLE, sig);
+  const RunResult r = run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "out.wav", "--anti-noise",
+                               dir / "y.wav", "--quiet"},
+                              dir);
+  ASSERT_EQ(r.status, 0) << r.err;
+  const Audio e = read_audio(dir / "out.wav");
+  const Audio y = read_audio(dir / "y.wav");
+  ASSERT_EQ(e.frames(), frames);
+  const anc::io::RunConfig rc = anc::io::parse_config(text, "c.toml");
+  ASSERT_EQ(rc.engine.plant_change.at, 8000u);
+  anc::Engine<double> engine(rc.engine);
+  EXPECT_STREQ(engine.kernel_name(), "reference");
+  std::vector<double> de(n * frames), dy(n * frames);
+  anc::BlockIo<double> io;
+  io.frames = frames;
+  io.x = {sig.data(), frames};
+  io.d = {sig.data() + n * frames, frames};
+  io.e = {de.data(), frames};
+  io.y = {dy.data(), frames};
+  engine.process(io);
+  std::size_t mismatches = 0;
+  for (std::size_t k = 0; k < n; ++k)
+    for (std::size_t t = 0; t < frames; ++t)
+      mismatches +=
+          (e.at(t, static_cast<int>(k)) != de[k * frames + t]) + (y.at(t, static_cast<int>(k)) != dy[k * frames + t]);
+  EXPECT_EQ(mismatches, 0u);
+  // The controller starts at zero: the first samples of y are the noise alone.
+  double y2 = 0.0;
+  for (std::size_t t = 0; t < 16; ++t) y2 += y.at(t, 0) * y.at(t, 0);
+  EXPECT_GT(y2, 0.0);
+}
+
 TEST(Process, PrimaryPathSynthesizesDAsTheConvolution) {
   ScratchDir dir;
   const std::size_t n = 2, frames = 3001;
