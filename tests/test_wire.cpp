@@ -136,12 +136,53 @@ TEST(Wire, HeaderFieldsAreChecked) {
   auto type = estimate(1, 9, kValues);
   type[7] = static_cast<unsigned char>(SampleType::f32);
   reseal(type);
-  EXPECT_EQ(decode_d(type, expect_for(0), out), Reject::wrong_size);
+  EXPECT_EQ(decode_d(type, expect_for(0), out), Reject::wrong_type);
   // Sizes of another network (same total, split differently).
   const auto split = estimate(1, 9, kValues, 4, 4);
   EXPECT_EQ(decode_d(split, expect_for(0), out), Reject::wrong_size);
   const auto fewer = estimate(1, 9, std::vector<double>(kValues.begin(), kValues.begin() + 6), 3, 3);
   EXPECT_EQ(decode_d(fewer, expect_for(0), out), Reject::wrong_size);
+}
+
+// A message is read only as the sample type it carries: an f64 estimate of
+// 8 values is 64 payload bytes, and read as float it would give 16 values
+// of garbage (or, with an f32 expectation, pass every size check). Each
+// mismatch of message, expectation and T is counted as wrong_type, and
+// nothing is written to the values.
+TEST(Wire, SampleTypeMustMatchTheDecodersType) {
+  const auto f64 = estimate(1, 9, kValues);
+  WireHeader h;
+  std::vector<float> f(16, -7.f);
+  WireExpect as_f32 = expect_for(0);
+  as_f32.type = SampleType::f32;
+  EXPECT_EQ(decode<float>(f64, as_f32, h, f.data()), Reject::wrong_type);         // message f64, T float
+  EXPECT_EQ(decode<float>(f64, expect_for(0), h, f.data()), Reject::wrong_type);  // expectation f64, T float
+  for (float v : f) EXPECT_EQ(v, -7.f);
+  std::vector<std::int16_t> q(16, 7);
+  WireExpect as_q15 = expect_for(0);
+  as_q15.type = SampleType::q15;
+  EXPECT_EQ(decode<std::int16_t>(f64, as_q15, h, q.data()), Reject::wrong_type);
+  for (std::int16_t v : q) EXPECT_EQ(v, 7);
+  // An f32 message of the network's sizes, read as double.
+  WireHeader hf;
+  hf.kind = MsgKind::estimate;
+  hf.sender = 1;
+  hf.m1 = 5;
+  hf.m2 = 3;
+  const std::vector<float> fv(8, 0.25f);
+  std::vector<unsigned char> f32;
+  encode<float>(hf, fv.data(), f32);
+  std::vector<double> out;
+  EXPECT_EQ(decode_d(f32, expect_for(0), out), Reject::wrong_type);
+  for (double v : out) EXPECT_EQ(v, -7.0);
+  EXPECT_EQ(decode<float>(f32, as_f32, h, f.data()), Reject::ok);  // the same message, read as what it is
+  EXPECT_EQ(f[0], 0.25f);
+  // Counted by class.
+  RejectCounts counts;
+  counts.add(decode<float>(f64, as_f32, h, f.data()));
+  EXPECT_EQ(counts.n[static_cast<std::size_t>(Reject::wrong_type)], 1u);
+  EXPECT_EQ(counts.total(), 1u);
+  EXPECT_STREQ(to_string(Reject::wrong_type), "wrong_type");
 }
 
 TEST(Wire, EveryCorruptedByteIsRejected) {

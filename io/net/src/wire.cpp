@@ -70,7 +70,8 @@ void encode(const WireHeader& h, const T* values, std::vector<unsigned char>& ou
 
 template <class T>
 Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader& h, T* values) noexcept {
-  const std::size_t largest = kWireHeader + (std::size_t{x.m1} + x.m2) * sizeof(T) + kWireTrailer;
+  // No valid message of this network, of any sample type (f64 the widest), is longer.
+  const std::size_t largest = kWireHeader + (std::size_t{x.m1} + x.m2) * sizeof(double) + kWireTrailer;
   if (b.size() < kWireHeader + kWireTrailer) return Reject::truncated;
   if (b.size() > largest) return Reject::oversized;
   const unsigned char* p = b.data();
@@ -80,6 +81,9 @@ Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader&
   if (kind < 1 || kind > 3) return Reject::bad_kind;
   h.kind = static_cast<MsgKind>(kind);
   h.type = static_cast<SampleType>(get<std::uint8_t>(p + 7));
+  // An estimate is read only as T: its type, and the expected one, are T's.
+  const bool estimate = h.kind == MsgKind::estimate;
+  if (estimate && (h.type != sample_type_of<T>() || x.type != sample_type_of<T>())) return Reject::wrong_type;
   h.sender = get<std::uint32_t>(p + 8);
   h.target = get<std::uint32_t>(p + 12);
   h.step = get<std::uint64_t>(p + 16);
@@ -89,7 +93,6 @@ Reject decode(std::span<const unsigned char> b, const WireExpect& x, WireHeader&
   h.config_hash = get<std::uint64_t>(p + 36);
   // The sizes the header claims, checked without overflow before the
   // checksum is read at the end they imply.
-  const bool estimate = h.kind == MsgKind::estimate;
   if (estimate && (h.m1 != x.m1 || h.m2 != x.m2 || h.type != x.type)) {
     if (std::uint64_t{h.m1} + h.m2 > std::uint64_t{x.m1} + x.m2) return Reject::oversized;
     return Reject::wrong_size;
@@ -131,6 +134,8 @@ const char* to_string(Reject r) noexcept {
       return "bad_checksum";
     case Reject::wrong_size:
       return "wrong_size";
+    case Reject::wrong_type:
+      return "wrong_type";
     case Reject::non_finite:
       return "non_finite";
     case Reject::unknown_sender:

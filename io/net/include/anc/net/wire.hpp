@@ -77,6 +77,7 @@ enum class Reject : std::uint8_t {
   bad_kind,
   bad_checksum,
   wrong_size,      // m1, m2 or sample type not this network's
+  wrong_type,      // an estimate whose sample type (or the expected one) is not T's
   non_finite,      // NaN or Inf in the payload (f32, f64)
   unknown_sender,  // not a neighbour of this node (or the node itself)
   wrong_target,    // addressed to another node
@@ -95,7 +96,9 @@ struct WireExpect {
 };
 
 /// Checks `bytes` against `expect`; on ok fills `h` and, for an estimate,
-/// copies the payload into `values` (m1 + m2 entries of T).
+/// copies the payload into `values` (m1 + m2 entries of T). An estimate is
+/// read only as the type it carries: its sample type, and expect.type, must
+/// be sample_type_of<T>() (else Reject::wrong_type, nothing copied).
 template <class T>
 Reject decode(std::span<const unsigned char> bytes, const WireExpect& expect, WireHeader& h, T* values) noexcept;
 
