@@ -138,7 +138,14 @@ INSTANTIATE_TEST_SUITE_P(Variants, OnlineVsNaive,
                                            Case{OnlineMethod::eriksson, R::transient, S::fixed, true, true},
                                            Case{OnlineMethod::akhtar, R::recompute, S::residual, true, true},
                                            Case{OnlineMethod::akhtar, R::transient, S::residual, false, false},
-                                           Case{OnlineMethod::eriksson, R::recompute, S::residual, true, true}));
+                                           Case{OnlineMethod::eriksson, R::recompute, S::residual, true, true}),
+                         [](const ::testing::TestParamInfo<Case>& i) {
+                           const Case& c = i.param;
+                           return std::string(c.method == OnlineMethod::akhtar ? "akhtar" : "eriksson") +
+                                  (c.refilter == R::recompute ? "_recompute" : "_transient") +
+                                  (c.schedule == S::residual ? "_residual" : "_fixed") +
+                                  (c.normalized ? "_nlms" : "_lms") + (c.change ? "_change" : "");
+                         });
 
 TEST(OnlineModel, AnyBlockSplitIsBitIdentical) {
   const EngineConfig c = online_config({OnlineMethod::akhtar, R::recompute, S::residual, true, true});
