@@ -172,28 +172,46 @@ struct NetworkSpec {
   i64 eps = 1;
   std::vector<i16> dec, path;                // decimator, secondary path (= model)
   std::vector<std::vector<std::int32_t>> c;  // c[k][l] = c_lk, quantized
+  /// The coupled plant (SPEC §12, anc): N² paths, row l·N + k = s_lk (plant
+  /// = model), one shared reference (x row 0); node k's model is s_kk and
+  /// e_l = d_l − Σ_k (s_lk ∗ y_k), each term rounded as one FIR output.
+  std::vector<std::vector<i16>> matrix;
 };
 
 /// Returns e_k(n) for node k at [k·len + n]; x, d planar likewise.
 inline std::vector<i16> network(const NetworkSpec& sp, const std::vector<i16>& x, const std::vector<i16>& d,
                                 std::size_t len) {
   const std::size_t N = sp.nodes;
+  const bool coupled = !sp.matrix.empty();
   std::vector<TwoRate> reg;
   for (std::size_t k = 0; k < N; ++k) {
-    std::vector<i16> xk(x.begin() + static_cast<std::ptrdiff_t>(k * len),
-                        x.begin() + static_cast<std::ptrdiff_t>((k + 1) * len));
-    reg.push_back(two_rate(sp.m1, sp.m2, sp.factor, sp.phase, sp.dec, sp.anc ? sp.path : std::vector<i16>{}, xk, xk));
+    const std::size_t row = coupled ? 0 : k;
+    std::vector<i16> xk(x.begin() + static_cast<std::ptrdiff_t>(row * len),
+                        x.begin() + static_cast<std::ptrdiff_t>((row + 1) * len));
+    const std::vector<i16> model = coupled ? sp.matrix[k * N + k] : sp.path;
+    reg.push_back(two_rate(sp.m1, sp.m2, sp.factor, sp.phase, sp.dec, sp.anc ? model : std::vector<i16>{}, xk, xk));
   }
   std::vector<std::vector<i16>> w(N, std::vector<i16>(sp.m1, 0)), h(N, std::vector<i16>(sp.m2, 0));
   std::vector<std::vector<i16>> y(N);  // controller outputs so far (plant input)
   std::vector<i16> e(N * len);
   for (std::size_t n = 0; n < len; ++n) {
     std::vector<std::vector<i16>> phi(N), psi(N);
+    if (coupled)  // every output first: every mic hears every speaker
+      for (std::size_t k = 0; k < N; ++k) y[k].push_back(lms_output(w[k], reg[k].fast[n], h[k], reg[k].slow[n], sp.p));
     for (std::size_t k = 0; k < N; ++k) {
-      const i16 yk = lms_output(w[k], reg[k].fast[n], h[k], reg[k].slow[n], sp.p);
-      y[k].push_back(yk);
+      const i16 yk = coupled ? y[k][n] : lms_output(w[k], reg[k].fast[n], h[k], reg[k].slow[n], sp.p);
+      if (!coupled) y[k].push_back(yk);
       i16 ek;
-      if (sp.anc) {
+      if (coupled) {
+        i64 sum = 0;  // mic k: Σ_j (s_kj ∗ y_j)(n)
+        for (std::size_t j = 0; j < N; ++j) {
+          const auto& s_kj = sp.matrix[k * N + j];
+          i64 acc = 0;
+          for (std::size_t t = 0; t < s_kj.size() && t <= n; ++t) acc += i64{s_kj[t]} * y[j][n - t];
+          sum += clamp16(floor_div(acc, 15));
+        }
+        ek = clamp16(i64{d[k * len + n]} - sum);
+      } else if (sp.anc) {
         i64 acc = 0;  // plant: FIR of the output history
         for (std::size_t j = 0; j < sp.path.size() && j <= n; ++j) acc += i64{sp.path[j]} * y[k][n - j];
         ek = clamp16(i64{d[k * len + n]} - clamp16(floor_div(acc, 15)));

@@ -280,9 +280,9 @@ TEST(Config, MuZeroIsAccepted) {
 
 namespace {
 
-std::string matrix_rows(std::size_t rows) {
+std::string matrix_rows(std::size_t rows, double first = 0.5) {
   std::string s = "[";
-  for (std::size_t i = 0; i < rows; ++i) s += (i ? ", " : "") + std::string("[0.5, 0.1]");
+  for (std::size_t i = 0; i < rows; ++i) s += (i ? ", [" : "[") + std::to_string(first) + ", 0.1]";
   return s + "]";
 }
 
@@ -321,8 +321,13 @@ TEST(ConfigCoupled, BadValuesAreRejectedNamingTheKey) {
   EXPECT_TRUE(has(m, "room.source must lie inside room.size")) << m;
   m = error_of("[audio]\nsample_rate = 8000\n" + net + "[room]\n[paths]\nsecondary = [1.0]\n");
   EXPECT_TRUE(has(m, "[room] computes the primary and secondary paths")) << m;
-  m = error_of(net + "[filter]\nkernel = \"q15\"\n[paths]\nsecondary_matrix = " + matrix_rows(9) + "\n");
-  EXPECT_TRUE(has(m, "q15 does not run the coupled plant")) << m;
+  m = error_of(net + "[filter]\nkernel = \"q15\"\nalgorithm = \"adfxlms\"\n[paths]\nsecondary_matrix = " +
+               matrix_rows(9) + "\n");
+  EXPECT_TRUE(has(m, "q15 runs the coupled plant with fxdmlms or none, not adfxlms")) << m;
+  EXPECT_EQ(error_of(net + "[filter]\nkernel = \"q15\"\n[paths]\nsecondary_matrix = " + matrix_rows(9) + "\n"), "");
+  m = error_of(net + "[filter]\nkernel = \"q15\"\nalgorithm = \"none\"\n[paths]\nsecondary_matrix = " +
+               matrix_rows(9, 1.5) + "\n");
+  EXPECT_TRUE(has(m, "paths.secondary_matrix (node 0): tap 0 (1.500000) does not fit Q15")) << m;
 }
 
 TEST(ConfigCoupled, RoomKeysReachTheirFields) {

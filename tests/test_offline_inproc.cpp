@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "anc/engine/engine.hpp"
+#include "anc/engine/engine_q15.hpp"
 #include "anc/io/config.hpp"
 #include "anc/io/offline.hpp"
 #include "anc/io/sound_file.hpp"
@@ -120,6 +121,64 @@ TEST(OfflineInProcess, CoupledPlantReadsOneSharedReference) {
     for (std::size_t t = 0; t < frames; ++t)
       for (std::size_t j = 0; j < rc.primary[l].size() && j <= t; ++j) d[l * frames + t] += rc.primary[l][j] * x[t - j];
   EXPECT_LT(max_error_against_the_engine(rc, x, d, n, frames, out), 1e-12);
+  fs::remove_all(dir);
+}
+
+// The coupled plant in Q15 (fxdmlms): a PCM16 file of x and d_1..d_N
+// through anc process's pipeline equals EngineQ15 run on the same samples.
+TEST(OfflineInProcess, CoupledPlantInQ15MatchesTheEngine) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("anc-inproc-q-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::size_t n = 3, frames = 4000;
+  std::string m = "[";
+  for (std::size_t l = 0; l < n; ++l)
+    for (std::size_t k = 0; k < n; ++k)
+      m += std::string(l + k ? ", " : "") +
+           (l == k ? "[0.7, 0.1]" : "[0.0, " + std::to_string(0.15 * double(l + 1)) + "]");
+  m += "]";
+  const std::string text =
+      "[audio]\nblock_size = 37\n[network]\nnodes = 3\n[filter]\nkernel = \"q15\"\nfast_taps = 8\n"
+      "slow_taps = 4\nmu_fast = 0.05\nmu_slow = 0.05\nnormalized = true\n[paths]\nsecondary_matrix = " +
+      m + "\n";
+  const anc::io::RunConfig rc = anc::io::parse_config(text, (dir / "c.toml").string());
+  ASSERT_EQ(rc.input_channels(), 1u + n);
+  std::mt19937_64 rng(13);
+  std::uniform_int_distribution<int> u(-9000, 9000);
+  std::vector<std::int16_t> in16((1 + n) * frames);
+  for (auto& v : in16) v = static_cast<std::int16_t>(u(rng));
+  const std::string in = (dir / "in.wav").string(), out = (dir / "out.wav").string();
+  {
+    std::vector<double> planar(in16.size());
+    for (std::size_t i = 0; i < in16.size(); ++i) planar[i] = in16[i] / 32768.0;
+    anc::io::SoundWriter w(
+        in, 1 + n, 16000,
+        anc::io::output_format(0x0002 /* SF_FORMAT_PCM_16 */, anc::io::SampleFormat::same, in, 1 + n, 16000));
+    w.write(planar.data(), frames, frames);
+    w.commit();
+  }
+  anc::io::OfflineJob job;
+  job.input = in;
+  job.output = out;
+  (void)anc::io::process_offline(rc, job);
+
+  anc::EngineConfig c = rc.engine;
+  c.q15_post_shift = rc.post_shift;
+  anc::EngineQ15 engine(c);
+  std::vector<std::int16_t> e(n * frames);
+  anc::BlockIoQ15 io;
+  io.frames = frames;
+  io.x = {in16.data(), frames};
+  io.d = {in16.data() + frames, frames};
+  io.e = {e.data(), frames};
+  engine.process(io);
+  anc::io::SoundReader r(out);
+  ASSERT_EQ(r.channels(), n);
+  std::vector<double> got(n * frames);
+  ASSERT_EQ(r.read(got.data(), frames, frames), frames);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) differ += std::lround(got[i] * 32768.0) != e[i];
+  EXPECT_EQ(differ, 0u);
   fs::remove_all(dir);
 }
 

@@ -5,6 +5,7 @@
 // q15_learning_curve.csv in the working directory).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -120,6 +121,114 @@ TEST(EngineQ15, BitExactAgainstReferenceNetwork) {
       }
     }
   }
+}
+
+/// A coupled plant of `nodes` (SPEC §12): own paths around 0.6, cross paths
+/// `cross` times smaller and delayed by 1 + (l + k) % 3.
+std::vector<std::vector<double>> coupled_matrix(std::size_t nodes, double cross) {
+  std::vector<std::vector<double>> m;
+  for (std::size_t l = 0; l < nodes; ++l)
+    for (std::size_t k = 0; k < nodes; ++k) {
+      const std::vector<double> own = {0.6 - 0.1 * static_cast<double>(k), -0.3, 0.2, 0.1, -0.05};
+      std::vector<double> row(l == k ? 0 : 1 + (l + k) % 3, 0.0);
+      for (double v : own) row.push_back(l == k ? v : cross * v);
+      m.push_back(row);
+    }
+  return m;
+}
+
+// The coupled plant in Q15 (fxdmlms on a line graph, and none) against the
+// formula-by-formula network of q15_reference.hpp, for any block size.
+TEST(EngineQ15, CoupledFxdmlmsAndNoneBitExactAgainstReference) {
+  anc::Rng rng(23);
+  const std::size_t nodes = 3, frames = 600;
+  const auto cm = anc::combination_matrix(anc::make_line(nodes), anc::Combination::metropolis);
+  const auto matrix = coupled_matrix(nodes, 0.4);
+  Vec x(nodes * frames), d(nodes * frames);
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    x[i] = quantize(0.5 * (2 * rng.uniform() - 1));
+    d[i] = quantize(0.6 * (2 * rng.uniform() - 1));
+  }
+  for (const anc::Algorithm a : {anc::Algorithm::fxdmlms, anc::Algorithm::none})
+    for (const bool normalized : {false, true}) {
+      anc::EngineConfig c;
+      c.mode = anc::Mode::anc_offline;
+      c.nodes = nodes;
+      c.fast_taps = 13;
+      c.slow_taps = 4;
+      c.decimation = 2;
+      c.phase = 1;
+      c.decimator_taps = 13;
+      c.mu_fast = 0.3;
+      c.mu_slow = 0.2;
+      c.normalized = normalized;
+      c.epsilon = 1e-3;
+      c.combination = cm;
+      c.secondary_matrix = matrix;
+      c.algorithm = a;
+
+      q15ref::NetworkSpec sp;
+      sp.nodes = nodes;
+      sp.m1 = 13;
+      sp.m2 = 4;
+      sp.factor = 2;
+      sp.phase = 1;
+      sp.normalized = normalized;
+      sp.p = c.q15_post_shift;
+      sp.mu1 = quantize(0.3);
+      sp.mu2 = quantize(0.2);
+      sp.eps = std::llround(std::ldexp(1e-3, 30));
+      for (double v : anc::decimator_taps_for(c)) sp.dec.push_back(std::min<q15_t>(quantize(v), 32767));
+      for (const auto& row : matrix) {
+        sp.matrix.emplace_back();
+        for (double v : row) sp.matrix.back().push_back(quantize(v));
+      }
+      for (std::size_t k = 0; k < nodes; ++k) {
+        std::vector<double> col(nodes);
+        for (std::size_t l = 0; l < nodes; ++l) col[l] = a == anc::Algorithm::none ? (l == k ? 1.0 : 0.0) : cm(l, k);
+        sp.c.push_back(q15ref::quantize_column(col));
+      }
+      const Vec want = q15ref::network(sp, x, d, frames);
+      for (std::size_t block : {1u, 7u, 64u}) {
+        anc::EngineQ15 eng(c);
+        const Vec got = run_q15(eng, x, d, frames, nodes, block);
+        ASSERT_EQ(got, want) << anc::to_string(a) << " nlms " << normalized << " block " << block;
+      }
+    }
+}
+
+// At coupling 0 the coupled fxdmlms is the decoupled Q15 engine bit for bit
+// (the same own paths, the shared reference on every node).
+TEST(EngineQ15, CoupledAtCouplingZeroIsTheDecoupledEngine) {
+  anc::Rng rng(29);
+  const std::size_t nodes = 4, frames = 2000;
+  anc::EngineConfig c;
+  c.mode = anc::Mode::anc_offline;
+  c.nodes = nodes;
+  c.fast_taps = 16;
+  c.slow_taps = 8;
+  c.mu_fast = c.mu_slow = 0.05;
+  c.normalized = true;
+  c.combination = anc::combination_matrix(anc::make_ring(nodes), anc::Combination::metropolis);
+  anc::EngineConfig decoupled = c;
+  c.secondary_matrix = coupled_matrix(nodes, 0.0);
+  for (std::size_t k = 0; k < nodes; ++k) decoupled.secondary.push_back(c.secondary_matrix[k * nodes + k]);
+  Vec x(nodes * frames), d(nodes * frames);
+  for (std::size_t i = 0; i < frames; ++i) {
+    const q15_t v = quantize(0.4 * (2 * rng.uniform() - 1));
+    for (std::size_t k = 0; k < nodes; ++k) x[k * frames + i] = v;  // the shared reference
+  }
+  for (q15_t& v : d) v = quantize(0.3 * (2 * rng.uniform() - 1));
+  anc::EngineQ15 a(c), b(decoupled);
+  const Vec ea = run_q15(a, x, d, frames, nodes, 64), eb = run_q15(b, x, d, frames, nodes, 64);
+  EXPECT_EQ(ea, eb);
+  for (std::size_t k = 0; k < nodes; ++k) {
+    const auto wa = a.fast_weights(k), wb = b.fast_weights(k);
+    EXPECT_TRUE(std::equal(wa.begin(), wa.end(), wb.begin())) << "node " << k;
+  }
+  // adfxlms and multichannel stay f32/f64.
+  c.algorithm = anc::Algorithm::adfxlms;
+  EXPECT_THROW(anc::EngineQ15{c}, std::invalid_argument);
 }
 
 TEST(EngineQ15, RejectsValuesThatDoNotFitQ15NamingTheKey) {

@@ -246,6 +246,47 @@ TEST(Realtime, Q15ProcessWithOutputLimitNeverAllocates) {
   EXPECT_GT(engine.limited_samples(0), 0u);
 }
 
+// The coupled plant in Q15 (fxdmlms and none; offline with the N² plant, and
+// live with the model only), a node reset and telemetry flowing.
+TEST(Realtime, Q15CoupledProcessNeverAllocates) {
+  for (const Algorithm a : {Algorithm::fxdmlms, Algorithm::none})
+    for (const Mode mode : {Mode::anc_offline, Mode::anc_live}) {
+      EngineConfig c;
+      c.mode = mode;
+      c.nodes = 6;
+      c.algorithm = a;
+      c.mu_fast = c.mu_slow = 0.1;
+      c.combination = combination_matrix(make_ring(6), Combination::metropolis);
+      for (std::size_t lk = 0; lk < 36; ++lk) c.secondary_matrix.push_back({lk % 7 == 0 ? 0.8 : 0.1, 0.3, -0.05});
+      if (mode == Mode::anc_live) std::swap(c.secondary_matrix, c.secondary_model_matrix);
+      c.telemetry_capacity = 64;
+      EngineQ15 engine(c);
+      const std::size_t block = 64;
+      Rng rng(4);
+      std::vector<std::int16_t> x(block), d(c.nodes * block), e(c.nodes * block), y(c.nodes * block);
+      for (auto& v : x) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 8000.0, -32768.0, 32767.0));
+      for (auto& v : d) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 8000.0, -32768.0, 32767.0));
+      BlockIoQ15 io;
+      io.frames = block;
+      io.x = {x.data(), block};
+      io.d = {d.data(), block};
+      io.e = {e.data(), block};
+      io.y = {y.data(), block};
+      TelemetryRecord r;
+      for (int i = 0; i < 20; ++i) engine.process(io);
+      g_allocations = 0;
+      g_counting = true;
+      for (int i = 0; i < 500; ++i) {
+        if (i == 50) (void)engine.control().try_push({ControlMessage::Kind::reset, 1, 0.0});
+        engine.process(io);
+        while (engine.telemetry().try_pop(r)) {
+        }
+      }
+      g_counting = false;
+      EXPECT_EQ(g_allocations.load(), 0) << to_string(a) << (mode == Mode::anc_live ? " live" : " offline");
+    }
+}
+
 namespace {
 
 /// The coupled plant (SPEC §12), N = 6 on a ring, every controller, with a

@@ -124,7 +124,9 @@ struct EngineQ15::State {
   std::size_t ls_model = 0, ls_plant = 0;
   std::vector<q15_t> reg_storage, plant_storage;
   std::vector<dsp::TwoRateRegressorQ15> reg;
-  std::vector<dsp::FirQ15> plant;
+  std::vector<dsp::FirQ15> plant;  // N, or N² (l·N + k) for the coupled plant
+  bool coupled = false;            // SPEC §12 (fxdmlms, none): one shared x, e_l = d_l − Σ_k s_lk ∗ y_k
+  std::vector<q15_t> yq;           // the coupled plant: one frame of outputs
 
   std::vector<q15_t> wbuf[2], hbuf[2];
   q15_t* w = nullptr;
@@ -241,6 +243,37 @@ struct EngineQ15::State {
     return dsp::energy_q15(wk(k), m1) + dsp::energy_q15(hk(k), m2);
   }
 
+  /// The coupled plant (fxdmlms, none) at frame i: every node's output from
+  /// the shared x, then every mic's error from every output; the own-path
+  /// regressors. With the cross paths zero this is the decoupled frame.
+  void step_coupled(const BlockIoQ15& io, std::size_t i) noexcept {
+    const q15_t x = io.x.channel(0)[i];
+    for (std::size_t k = 0; k < n; ++k) {
+      reg[k].step(x, x);
+      std::int64_t yw = bypass ? 0 : dsp::lms_output_wide_q15(wk(k), reg[k].fast(), m1, hk(k), reg[k].slow(), m2, p);
+      if (yw > out_limit || yw < -out_limit) {
+        trip(k);
+        yw = 0;
+      }
+      sat[k] += (yw > dsp::kQ15Max || yw < dsp::kQ15Min) ? 1u : 0u;
+      yq[k] = dsp::sat16(yw);
+      if (io.y) io.y.channel(k)[i] = yq[k];
+    }
+    for (std::size_t l = 0; l < n; ++l) {
+      const q15_t d = io.d ? io.d.channel(l)[i] : q15_t{0};
+      std::int32_t ew = d;
+      if (cfg.mode == Mode::anc_offline)
+        for (std::size_t k = 0; k < n; ++k) ew -= plant[l * n + k].step(yq[k]);
+      const bool saturated = ew > dsp::kQ15Max || ew < dsp::kQ15Min;
+      const q15_t e = dsp::sat16(ew);
+      sat[l] += saturated ? 1u : 0u;
+      err[l] = e;
+      if (io.e) io.e.channel(l)[i] = e;
+      acc_e[l] += std::int32_t{e} * e;
+      acc_d[l] += std::int32_t{d} * d;
+    }
+  }
+
   void process(const BlockIoQ15& io) noexcept {
     std::chrono::steady_clock::time_point t0{};
     if (cfg.measure_time) t0 = std::chrono::steady_clock::now();
@@ -253,6 +286,11 @@ struct EngineQ15::State {
       until_slow = slow_instant ? cfg.decimation - 1 : until_slow - 1;
       const bool adapt = !frozen && !bypass && (cfg.update == Update::every_sample || slow_instant);
 
+      if (coupled) {
+        step_coupled(io, i);
+        if (adapt) adapt_diffusion();
+        continue;
+      }
       for (std::size_t k = 0; k < n; ++k) {
         const q15_t x = io.x.channel(k)[i];
         const q15_t d = io.d ? io.d.channel(k)[i] : q15_t{0};
@@ -357,17 +395,40 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   } else {
     to_q15_taps(dec, st.dec_taps.data());
   }
-  if (st.filtered) {
+  st.coupled = c.coupled();
+  if (st.coupled) {  // fxdmlms, none (validated): node k's model is its own path ŝ_kk
+    const auto& model = c.secondary_model_matrix.empty() ? c.secondary_matrix : c.secondary_model_matrix;
+    std::vector<std::vector<double>> own;
+    for (std::size_t k = 0; k < st.n; ++k) own.push_back(model[k * st.n + k]);
+    st.ls_model = detail::longest(own);
+    st.model_taps = per_node_q15(own, st.n, st.ls_model);
+    if (c.mode == Mode::anc_offline) {
+      st.ls_plant = detail::longest(c.secondary_matrix);
+      st.plant_taps = per_node_q15(c.secondary_matrix, st.n * st.n, st.ls_plant);
+    }
+  } else if (st.filtered) {
     const auto& model = c.secondary_model.empty() ? c.secondary : c.secondary_model;
     st.ls_model = detail::longest(model);
     st.model_taps = per_node_q15(model, st.n, st.ls_model);
   }
-  if (c.mode == Mode::anc_offline) {
+  if (c.mode == Mode::anc_offline && !st.coupled) {
     st.ls_plant = detail::longest(c.secondary);
     st.plant_taps = per_node_q15(c.secondary, st.n, st.ls_plant);
   }
 
   detail::build_node_units(st, c);
+  if (st.coupled) {
+    st.yq.assign(st.n, 0);
+    if (c.mode == Mode::anc_offline) {  // N² plant paths (build_node_units made N)
+      const std::size_t per_fir = dsp::FirQ15::state_size(st.ls_plant);
+      st.plant.clear();
+      st.plant_storage.assign(per_fir * st.n * st.n, 0);
+      st.plant.reserve(st.n * st.n);
+      for (std::size_t lk = 0; lk < st.n * st.n; ++lk)
+        st.plant.emplace_back(std::span<const q15_t>(st.plant_taps).subspan(lk * st.ls_plant, st.ls_plant),
+                              std::span<q15_t>(st.plant_storage).subspan(lk * per_fir, per_fir));
+    }
+  }
   st.resets.assign(st.n, 0);
   st.sat.assign(st.n, 0);
   st.limited.assign(st.n, 0);
@@ -379,7 +440,9 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
   std::vector<double> col(st.n);
   std::vector<std::int32_t> qcol(st.n);
   for (std::size_t k = 0; k < st.n; ++k) {
-    for (std::size_t l = 0; l < st.n; ++l) col[l] = detail::combination_weight(c, l, k);
+    for (std::size_t l = 0; l < st.n; ++l)
+      col[l] =
+          st.coupled && c.algorithm == Algorithm::none ? (l == k ? 1.0 : 0.0) : detail::combination_weight(c, l, k);
     if (!dsp::quantize_column_q15(col.data(), st.n, qcol.data()))
       bad("network: combination column " + std::to_string(k) + " must be non-negative and sum to 1");
     for (std::size_t l = 0; l < st.n; ++l) {

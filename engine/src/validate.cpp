@@ -59,8 +59,9 @@ Issue check_coupled(const EngineConfig& c, SampleFormat f) {
     if (Issue i = check_matrix(c.secondary_matrix, c.nodes, "paths.secondary_matrix")) return i;
   if (!c.secondary_model_matrix.empty())
     if (Issue i = check_matrix(c.secondary_model_matrix, c.nodes, "paths.secondary_model_matrix")) return i;
-  if (f == SampleFormat::q15)
-    return issue("filter.kernel", "filter.kernel = q15 does not run the coupled plant (use f32 or f64)");
+  if (f == SampleFormat::q15 && c.algorithm != Algorithm::fxdmlms && c.algorithm != Algorithm::none)
+    return issue("filter.kernel", std::string("filter.kernel = q15 runs the coupled plant with fxdmlms or none, not ") +
+                                      to_string(c.algorithm) + " (use f32 or f64)");
   if (c.strategy != Strategy::diffusion)
     return issue("network.strategy", "network.strategy: the coupled plant has its own controllers (filter.algorithm)");
   if (c.separate_slow_input)
@@ -240,6 +241,14 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
         return i;
     if (c.mode == Mode::anc_offline)
       if (Issue i = check_q15_taps(c.secondary, "paths.secondary")) return i;
+    // The coupled plant (fxdmlms, none): the model's own paths, the whole plant.
+    const bool own_matrix = !c.secondary_model_matrix.empty();
+    if (c.coupled())
+      if (Issue i = check_q15_taps(own_matrix ? c.secondary_model_matrix : c.secondary_matrix,
+                                   own_matrix ? "paths.secondary_model_matrix" : "paths.secondary_matrix"))
+        return i;
+    if (c.coupled() && c.mode == Mode::anc_offline)
+      if (Issue i = check_q15_taps(c.secondary_matrix, "paths.secondary_matrix")) return i;
   }
   return {};
 }

@@ -249,7 +249,10 @@ OfflineSummary make_summary(const RunConfig& rc, const OfflineJob& job, const Po
     ns.nonfinite = out_e.nonfinite(k) + (out_y ? out_y->nonfinite(k) : 0);
     ns.limited = engine.limited_samples(k);
     if constexpr (std::is_same_v<EngineT, EngineQ15>) {
-      ns.clipped_in = reader.clipped(k) + (rc.primary.empty() ? reader.clipped(n + k) : 0);  // decoupled only (q15)
+      // Input channels: x_1..x_N then d_1..d_N, or the coupled plant's one x then d_1..d_N.
+      const std::size_t refs = rc.coupled() ? 1 : n;
+      const std::size_t x_clipped = rc.coupled() ? (k == 0 ? reader.clipped(0) : 0) : reader.clipped(k);
+      ns.clipped_in = x_clipped + (rc.primary.empty() ? reader.clipped(refs + k) : 0);
       ns.saturated = engine.saturations(k);
     }
     s.node.push_back(ns);
