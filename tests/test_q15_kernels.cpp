@@ -255,8 +255,26 @@ TEST(Q15Mac, BitExactAgainstInt64LoopIncludingTheWrappingPair) {
       ASSERT_EQ(anc::dsp::mac_q15(acc0, a.data(), b.data(), n), naive(acc0, a, b)) << "n " << n << " trial " << trial;
     }
   }
+  // Every misalignment of either operand, full-scale runs mixed with random values.
+  for (std::size_t n = 0; n <= 40; ++n)
+    for (std::size_t oa = 0; oa < 8; ++oa)
+      for (std::size_t ob = 0; ob < 8; ++ob) {
+        Vec a = random_q15(rng, n + 8), b = random_q15(rng, n + 8);
+        for (std::size_t i = 0; i < a.size(); ++i)
+          if (i % 5 < 2) a[i] = b[i] = q15_t{-32768};
+        const Vec as(a.begin() + static_cast<std::ptrdiff_t>(oa), a.begin() + static_cast<std::ptrdiff_t>(oa + n));
+        const Vec bs(b.begin() + static_cast<std::ptrdiff_t>(ob), b.begin() + static_cast<std::ptrdiff_t>(ob + n));
+        ASSERT_EQ(anc::dsp::mac_q15(-7, a.data() + oa, b.data() + ob, n), naive(-7, as, bs))
+            << "n " << n << " offsets " << oa << " " << ob;
+      }
   Vec a(4099, q15_t{-32768}), b(4099, q15_t{-32768});
   EXPECT_EQ(anc::dsp::mac_q15(0, a.data(), b.data(), a.size()), std::int64_t{4099} << 30);
+  // The longest arrays of the vector loop (n < 2^17) and beyond, at both extremes.
+  for (const std::size_t n : {(std::size_t{1} << 17) - 1, std::size_t{1} << 17}) {
+    Vec big(n, q15_t{-32768}), pos(n, q15_t{32767});
+    EXPECT_EQ(anc::dsp::mac_q15(0, big.data(), big.data(), n), static_cast<std::int64_t>(n) << 30) << n;
+    EXPECT_EQ(anc::dsp::mac_q15(0, big.data(), pos.data(), n), -static_cast<std::int64_t>(n) * 32768 * 32767) << n;
+  }
   static_assert(anc::dsp::mac_q15(0, nullptr, nullptr, 0) == 0);
 }
 

@@ -59,8 +59,11 @@ ANC_REALTIME inline std::int32_t load_pair_q15(const q15_t* p) noexcept {
 /// At run time on x86 (SSE2, every x86-64), 8 products at a time: `pmaddwd`
 /// sums pairs into int32. A pair sum lies in [−2^31 + 2^16, 2^31] and only
 /// 2^31 (all four operands −32768) wraps, to −2^31; minus 2^16 every pair sum
-/// is exact in int32, so the lanes are widened to int64 and summed, and
-/// 2^16 per pair is added back. The same integer, so bit for bit the loop.
+/// p is exact in int32. The lanes keep two int32 sums and never widen: S = Σ p
+/// modulo 2^32 and H = Σ ⌊p / 2^16⌋, exact (|H| <= n·2^14). Then Σ p =
+/// 2^16·H + L with L = Σ (p mod 2^16) in [0, 2^32) for n < 2^17, so
+/// L = (S − 2^16·H) mod 2^32, and 2^16 per pair is added back. The same
+/// integer, so bit for bit the loop (longer arrays take the loop).
 ///
 /// On Arm cores with the DSP extension (__ARM_FEATURE_DSP: Cortex-M4, M7,
 /// M33 with DSP, A-profile AArch32), 4 products per two `smlald`: each adds
@@ -69,21 +72,25 @@ ANC_REALTIME inline std::int32_t load_pair_q15(const q15_t* p) noexcept {
 ANC_REALTIME constexpr std::int64_t mac_q15(std::int64_t acc, const q15_t* a, const q15_t* b, std::size_t n) noexcept {
   std::size_t i = 0;
 #if defined(__SSE2__)
-  if (!std::is_constant_evaluated() && n >= 8) {
+  if (!std::is_constant_evaluated() && n >= 8 && n < (std::size_t{1} << 17)) {
     const __m128i off = _mm_set1_epi32(1 << 16);
-    __m128i s0 = _mm_setzero_si128(), s1 = _mm_setzero_si128();
+    __m128i sum = _mm_setzero_si128(), high = _mm_setzero_si128();
     for (; i + 8 <= n; i += 8) {
       const __m128i p = _mm_sub_epi32(_mm_madd_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(a + i)),
                                                      _mm_loadu_si128(reinterpret_cast<const __m128i*>(b + i))),
                                       off);
-      const __m128i sign = _mm_srai_epi32(p, 31);
-      s0 = _mm_add_epi64(s0, _mm_unpacklo_epi32(p, sign));
-      s1 = _mm_add_epi64(s1, _mm_unpackhi_epi32(p, sign));
+      sum = _mm_add_epi32(sum, p);
+      high = _mm_add_epi32(high, _mm_srai_epi32(p, 16));
     }
-    const __m128i s = _mm_add_epi64(s0, s1);
-    std::int64_t lanes[2];
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(lanes), s);
-    acc += lanes[0] + lanes[1] + static_cast<std::int64_t>(i / 2) * (std::int64_t{1} << 16);
+    sum = _mm_add_epi32(sum, _mm_shuffle_epi32(sum, 0x4E));
+    high = _mm_add_epi32(high, _mm_shuffle_epi32(high, 0x4E));
+    sum = _mm_add_epi32(sum, _mm_shuffle_epi32(sum, 0xB1));
+    high = _mm_add_epi32(high, _mm_shuffle_epi32(high, 0xB1));
+    const std::int64_t h = _mm_cvtsi128_si32(high);
+    const std::uint32_t low =
+        static_cast<std::uint32_t>(_mm_cvtsi128_si32(sum)) - (static_cast<std::uint32_t>(h) << 16);
+    acc += h * (std::int64_t{1} << 16) + static_cast<std::int64_t>(low) +
+           static_cast<std::int64_t>(i / 2) * (std::int64_t{1} << 16);
   }
 #elif defined(__ARM_FEATURE_DSP)
   if (!std::is_constant_evaluated()) {
