@@ -8,12 +8,24 @@
 // index arithmetic. Non-copyable: copying audio state by accident is a bug.
 //
 // Real-time: push() and window() are O(1), never allocate or throw.
+//
+// On x86 (SSE2) a line of int16 samples (Q15) with L >= 8 writes the first 8
+// samples of the new window with one 16-byte store (the 7 older ones are
+// rewritten with their own values), so that a kernel's 16-byte load of the
+// window right after push() is forwarded from that store; a 2-byte store
+// cannot forward to a wider load and would stall it until the store retires.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
+#include <type_traits>
 
 #include "anc/dsp/realtime.hpp"
+
+#if defined(__SSE2__)
+#  include <emmintrin.h>
+#endif
 
 namespace anc::dsp {
 
@@ -53,6 +65,18 @@ class DelayLine {
   ANC_REALTIME void push(T x) noexcept {
     if (len_ == 0) return;
     pos_ = (pos_ == 0 ? len_ : pos_) - 1;
+#if defined(__SSE2__)
+    if constexpr (std::is_same_v<T, std::int16_t>) {
+      if (len_ >= 8) {
+        // buf_[pos_ + 1 ..] is the previous window (at pos_ == len_ − 1 its
+        // mirror); pos_ + 8 < 2·len_ for len_ >= 8.
+        const __m128i older = _mm_loadu_si128(reinterpret_cast<const __m128i*>(buf_ + pos_ + 1));
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(buf_ + pos_), _mm_insert_epi16(_mm_slli_si128(older, 2), x, 0));
+        buf_[pos_ + len_] = x;
+        return;
+      }
+    }
+#endif
     buf_[pos_] = x;
     buf_[pos_ + len_] = x;
   }

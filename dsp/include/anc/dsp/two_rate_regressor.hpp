@@ -20,12 +20,18 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
 #include <span>
+#include <type_traits>
 
 #include "anc/dsp/arena.hpp"
 #include "anc/dsp/decimator.hpp"
 #include "anc/dsp/delay_line.hpp"
 #include "anc/dsp/kernels.hpp"
+
+#if defined(__SSE2__)
+#  include <emmintrin.h>
+#endif
 
 namespace anc::dsp {
 
@@ -131,7 +137,24 @@ class TwoRateRegressor {
     ubar_.push(held_);
     f_.push(Arith::dot(model_.data(), ubar_.window(), shape_.model_taps));
     const T* f = f_.window();
-    for (std::size_t i = 0; i < shape_.slow_taps; ++i) uf_[i] = f[i * shape_.factor];
+    std::size_t i = 0;
+#if defined(__SSE2__)
+    // Q15, Δ = 2 on x86: 8 even samples per step (the low halves of the
+    // 32-bit lanes, sign-extended and packed back, exactly), stored with one
+    // 16-byte store that the update's 16-byte load of u' is forwarded from.
+    // f[2i + 15] lies in the doubled line for i + 8 <= M2 (its length is 2·M2 − 1).
+    if constexpr (std::is_same_v<T, std::int16_t>) {
+      if (shape_.factor == 2)
+        for (; i + 8 <= shape_.slow_taps; i += 8) {
+          const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(f + 2 * i));
+          const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(f + 2 * i + 8));
+          _mm_storeu_si128(
+              reinterpret_cast<__m128i*>(uf_ + i),
+              _mm_packs_epi32(_mm_srai_epi32(_mm_slli_epi32(a, 16), 16), _mm_srai_epi32(_mm_slli_epi32(b, 16), 16)));
+        }
+    }
+#endif
+    for (; i < shape_.slow_taps; ++i) uf_[i] = f[i * shape_.factor];
   }
 
   /// True when the last step was at a kept slow instant n = Δm + δ.
