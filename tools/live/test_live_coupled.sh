@@ -30,8 +30,23 @@ json_ok() {
 }
 
 r=$work/c/loopback.json
-if timeout 200 "$here/tools/loopback" --coupled --duration 20 --anc "$rtcheck" --out "$work/c" \
-    --server "anc_test_coupled_$$" 2>"$work/c.err"; then
+run() { timeout 200 "$here/tools/loopback" --coupled --duration 20 --anc "$rtcheck" --out "$work/c" \
+    --server "anc_test_coupled_$$_$1" 2>"$work/c.err"; }
+# On a loaded host the synchronous JACK dummy server can stop calling a
+# client for good (anc identify then stops: "the audio stream stalled", no
+# model written; jackd logs an 80 ms timeout every cycle), seen in about one
+# run in three at a load average of 10-12; the
+# matrix identifier's callback (about 0.2 ms per period) meets it more often
+# than the decoupled one. Such a run is shown and repeated once.
+ok=0
+if run 1; then ok=1
+elif grep -q 'anc identify: the audio stream stalled' "$work/c.err"; then
+  echo "NOTE: the JACK server stalled during anc identify (first run, below); repeating once"
+  grep -h 'stalled' "$work/c.err"
+  rm -rf "$work/c"
+  run 2 && ok=1
+fi
+if [ "$ok" -eq 1 ]; then
   check "coupled room: tonal attenuation >= 15 dB (total and every node)" \
     "r['coupled'] and r['total_attenuation_db'] <= -15 and max(r['attenuation_db']) <= -15" "$r"
   check "identified matrix: model error < -20 dB per mic and over all N² paths" \

@@ -92,12 +92,18 @@ ANC_REALTIME void PathIdentifier::process_matrix(std::span<const float* const> e
     if (!started_) continue;
     for (std::size_t l = 0; l < n; ++l) {
       const double target = std::isfinite(e_in[l][i]) ? -static_cast<double>(e_in[l][i]) : 0.0;
-      double yh = 0.0;
+      // Four partial sums (independent chains the compiler can keep in
+      // vector registers): the N·L-tap dot product is the callback's cost.
+      double acc[4] = {0.0, 0.0, 0.0, 0.0};
       for (std::size_t k = 0; k < n; ++k) {
         const double* w = w_.data() + (l * n + k) * L;
         const double* win = hist_.data() + k * 2 * L + p;
-        for (std::size_t j = 0; j < L; ++j) yh += w[j] * win[j];
+        std::size_t j = 0;
+        for (; j + 4 <= L; j += 4)
+          for (std::size_t q = 0; q < 4; ++q) acc[q] += w[j + q] * win[j + q];
+        for (; j < L; ++j) acc[0] += w[j] * win[j];
       }
+      const double yh = (acc[0] + acc[1]) + (acc[2] + acc[3]);
       const double err = target - yh;
       const double g = mu * err / (1e-9 + energy);
       for (std::size_t k = 0; k < n; ++k) {
