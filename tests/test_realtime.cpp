@@ -212,38 +212,41 @@ TEST(Realtime, OnlineModellingNeverAllocates) {
     }
 }
 
+// Ten nodes on a ring, and one node (the identity combination: in place).
 TEST(Realtime, Q15ProcessWithOutputLimitNeverAllocates) {
-  EngineConfig c;
-  c.nodes = 10;
-  c.mu_fast = c.mu_slow = 0.1;
-  c.combination = combination_matrix(make_ring(10), Combination::metropolis);
-  c.secondary = {{0.8, 0.3, 0.1, -0.05}};
-  c.telemetry_capacity = 64;
-  c.watchdog_output_limit = 0.25;  // below full scale: the clamp runs
-  EngineQ15 engine(c);
-  const std::size_t block = 64;
-  Rng rng(3);
-  std::vector<std::int16_t> x(c.nodes * block), d(c.nodes * block), e(c.nodes * block), y(c.nodes * block);
-  for (auto& v : x) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
-  for (auto& v : d) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
-  BlockIoQ15 io;
-  io.frames = block;
-  io.x = {x.data(), block};
-  io.d = {d.data(), block};
-  io.e = {e.data(), block};
-  io.y = {y.data(), block};
-  TelemetryRecord r;
-  for (int i = 0; i < 100; ++i) engine.process(io);
-  g_allocations = 0;
-  g_counting = true;
-  for (int i = 0; i < 2000; ++i) {
-    engine.process(io);
-    while (engine.telemetry().try_pop(r)) {
+  for (const std::size_t nodes : {std::size_t{10}, std::size_t{1}}) {
+    EngineConfig c;
+    c.nodes = nodes;
+    c.mu_fast = c.mu_slow = 0.1;
+    if (nodes > 1) c.combination = combination_matrix(make_ring(nodes), Combination::metropolis);
+    c.secondary = {{0.8, 0.3, 0.1, -0.05}};
+    c.telemetry_capacity = 64;
+    c.watchdog_output_limit = 0.25;  // below full scale: the clamp runs
+    EngineQ15 engine(c);
+    const std::size_t block = 64;
+    Rng rng(3);
+    std::vector<std::int16_t> x(c.nodes * block), d(c.nodes * block), e(c.nodes * block), y(c.nodes * block);
+    for (auto& v : x) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
+    for (auto& v : d) v = static_cast<std::int16_t>(std::clamp(rng.gaussian() * 10000.0, -32768.0, 32767.0));
+    BlockIoQ15 io;
+    io.frames = block;
+    io.x = {x.data(), block};
+    io.d = {d.data(), block};
+    io.e = {e.data(), block};
+    io.y = {y.data(), block};
+    TelemetryRecord r;
+    for (int i = 0; i < 100; ++i) engine.process(io);
+    g_allocations = 0;
+    g_counting = true;
+    for (int i = 0; i < 2000; ++i) {
+      engine.process(io);
+      while (engine.telemetry().try_pop(r)) {
+      }
     }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << nodes << " nodes";
+    EXPECT_GT(engine.limited_samples(0), 0u) << nodes << " nodes";
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
-  EXPECT_GT(engine.limited_samples(0), 0u);
 }
 
 // The coupled plant in Q15 (fxdmlms and none; offline with the N² plant, and
