@@ -79,7 +79,7 @@ if(TARGET anc_io)
     target_compile_definitions(test_process PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
     add_dependencies(test_process anc)
     # Networked nodes: anc cluster (processes over ZeroMQ) against anc process.
-    anc_add_test(test_cluster test_cluster.cpp LIBS anc::net PkgConfig::ANC_TEST_SNDFILE LABEL timing)
+    anc_add_test(test_cluster test_cluster.cpp LIBS anc::net anc::sim PkgConfig::ANC_TEST_SNDFILE LABEL timing)
     target_compile_definitions(test_cluster PRIVATE ANC_EXE="$<TARGET_FILE:anc>")
     add_dependencies(test_cluster anc)
   endif()

@@ -26,10 +26,19 @@
 //   truncated headers, huge sizes, NaN payloads and unknown senders during
 //   a lockstep run: no crash, the residual is identical to the clean run,
 //   and node 0 counted the rejected messages;
+// - CURVE (keys from `anc keygen`): the lockstep cluster equals anc process;
+//   during the run a CURVE client with a key that is not listed and a
+//   plain client send well-formed estimates as node 0's neighbour: the
+//   residual is identical, and node 0 counted the refused handshakes; a
+//   secret key that does not match its line of the public keys is refused;
 // - sync = "latest" with drop = 0.3 and delay = 4, the nodes paced at real
-//   time (transport.pace, so that late means late in time): E3 at μ = 0.04
-//   ends within 1 dB of lockstep (the non-cooperative figure is printed),
-//   E1 converges (its MSD from --weights is printed beside lockstep's);
+//   time (transport.pace, so that late means late in time), on the E3
+//   scenario of the experiments (anc::make_anc_scenario, seed 7: P, S and
+//   the graph of `anc experiment`, σ²_k ~ U[0.5, 1.5]) at μ1 = μ2 = 0.04,
+//   where non-cooperative FxLMS loses about 3 dB: latest ends within 1 dB
+//   of lockstep and at least 2 dB better than non-cooperative; E1 with
+//   blocks of 8 frames (so that a combine's estimates are at most a block
+//   and the delay old): its MSD from --weights within 3 dB of lockstep's;
 // - kill -9 of one node process mid-run: the cluster completes with status
 //   4 naming it, the others' outputs are complete and finite, and its
 //   neighbours, which had received its estimates, report it lost; its own
@@ -61,6 +70,7 @@
 #include "anc/engine/engine.hpp"
 #include "anc/engine/network.hpp"
 #include "anc/net/wire.hpp"
+#include "anc/sim/scenario.hpp"
 #include "anc_cli.hpp"
 
 using namespace anc_test;
@@ -221,9 +231,9 @@ struct E1Case {
 
 constexpr std::size_t kE1Nodes = 20, kE1M1 = 5, kE1M2 = 4, kE1Dec = 2;
 
-std::string e1_config(const std::string& kernel, int port, const std::string& transport_extra = "") {
+std::string e1_config(const std::string& kernel, int port, const std::string& transport_extra = "", int block = 64) {
   std::ostringstream c;
-  c << "[audio]\nblock_size = 64\n[rates]\ndecimation = 2\n"
+  c << "[audio]\nblock_size = " << block << "\n[rates]\ndecimation = 2\n"
     << "[network]\nnodes = 20\ntopology = \"geometric\"\nradius = 0.3\nseed = 1\ncombination = \"metropolis\"\n"
     << "[filter]\nmode = \"estimation\"\nkernel = \"" << kernel
     << "\"\nlayout = \"reference\"\nfast_taps = 5\nslow_taps = 4\nmu_fast = 0.1\nmu_slow = 0.1\n"
@@ -515,6 +525,90 @@ TEST(Cluster, HostileTrafficChangesNothing) {
 
 namespace {
 
+/// Sends well-formed estimates as node `neighbour` (every step from 0, each
+/// value 1000: far from any real weight) to `endpoint` until `stop`: with
+/// `server_key` as a CURVE client holding a fresh key pair of its own,
+/// without it as a plain client.
+std::size_t forge(const std::string& endpoint, const std::string& server_key, std::uint32_t neighbour,
+                  const std::atomic<bool>& stop) {
+  void* ctx = zmq_ctx_new();
+  void* sock = zmq_socket(ctx, ZMQ_PUSH);
+  int linger = 0, hwm = 100;
+  zmq_setsockopt(sock, ZMQ_LINGER, &linger, sizeof linger);
+  zmq_setsockopt(sock, ZMQ_SNDHWM, &hwm, sizeof hwm);
+  if (!server_key.empty()) {
+    char pub[41], sec[41];
+    zmq_curve_keypair(pub, sec);
+    zmq_setsockopt(sock, ZMQ_CURVE_SERVERKEY, server_key.c_str(), 40);
+    zmq_setsockopt(sock, ZMQ_CURVE_PUBLICKEY, pub, 40);
+    zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, 40);
+  }
+  zmq_connect(sock, endpoint.c_str());
+  std::vector<double> v(24, 1000.0);
+  std::size_t sent = 0;
+  for (std::uint64_t step = 0; step < 100000 && !stop.load(); ++step) {
+    anc::net::WireHeader h;
+    h.sender = neighbour;
+    h.step = step % 600;
+    h.m1 = 16;
+    h.m2 = 8;
+    std::vector<unsigned char> b;
+    anc::net::encode<double>(h, v.data(), b);
+    if (zmq_send(sock, b.data(), b.size(), ZMQ_DONTWAIT) >= 0) ++sent;
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  zmq_close(sock);
+  zmq_ctx_term(ctx);
+  return sent;
+}
+
+}  // namespace
+
+TEST(Cluster, CurveAdmitsOnlyListedKeys) {
+  if (!zmq_has("curve")) GTEST_SKIP() << "this libzmq has no CURVE";
+  const int port = base_port(6);
+  ScratchDir dir;
+  const RunResult kg = run_anc({"keygen", "--out", dir / "keys", "--nodes", "10"}, dir);
+  ASSERT_EQ(kg.status, 0) << kg.err;
+  const std::string curve = "curve_secret_key = \"keys/node{node}.secret\"\ncurve_public_keys = \"keys/public.keys\"\n";
+  write_text(dir / "c.toml", e3_config("f64", 16, port, "metropolis", 0.005, "", curve));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(8000));
+  const anc::Graph g = anc::make_geometric(10, 0.45, 1);
+  ASSERT_FALSE(g.adjacency[0].empty());
+  const std::string node0_key = read_text(dir / "keys/public.keys").substr(0, 40);
+  const std::string ep = "tcp://127.0.0.1:" + std::to_string(port);
+  std::atomic<bool> stop{false};
+  std::size_t forged_curve = 0, forged_plain = 0;
+  std::thread a([&] { forged_curve = forge(ep, node0_key, g.adjacency[0][0], stop); });
+  std::thread b([&] { forged_plain = forge(ep, "", g.adjacency[0][0], stop); });
+  const RunResult c = run_anc(
+      {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
+  stop = true;
+  a.join();
+  b.join();
+  ASSERT_EQ(c.status, 0) << c.err;
+  const RunResult p =
+      run_anc({"process", "--config", dir / "c.toml", dir / "in.wav", dir / "single.wav", "--quiet"}, dir);
+  ASSERT_EQ(p.status, 0) << p.err;
+  EXPECT_EQ(relative_rms(read_audio(dir / "cluster.wav"), read_audio(dir / "single.wav")), 0.0);
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir / "s.json"));
+  const std::uint64_t denied = j.at("transport").at(0).at("auth_denied").get<std::uint64_t>();
+  std::printf(
+      "CURVE: %zu forged estimates queued by an unlisted key, %zu by a plain client; node 0 refused %llu "
+      "handshakes\n",
+      forged_curve, forged_plain, static_cast<unsigned long long>(denied));
+  EXPECT_GT(denied, 0u);
+  expect_received(read_text(dir / "s.json"));
+  // A secret key that is not node 0's: node 0 refuses to start.
+  fs::copy_file(dir / "keys/node1.secret", dir / "keys/node0.secret", fs::copy_options::overwrite_existing);
+  const RunResult bad =
+      run_anc({"node", "--config", dir / "c.toml", "--node", "0", dir / "in.wav", dir / "e0.wav"}, dir);
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("does not belong to the public key of node 0"), std::string::npos) << bad.err;
+}
+
+namespace {
+
 /// The whole network's tail attenuation (dB, the last 10 %) of a summary.
 double tail_db(const std::string& json_path) {
   const nlohmann::json j = nlohmann::json::parse(read_text(json_path));
@@ -530,6 +624,44 @@ std::uint64_t sum_over_nodes(const std::string& json_path, const char* key) {
 
 }  // namespace
 
+namespace {
+
+/// The E3 scenario of `anc experiment` (make_anc_scenario, seed 7): the
+/// recording x_1..x_10, d_1..d_10 of its trial 0 and the configuration of
+/// its controller (geometric radius 0.45 with the scenario's seed, the
+/// scenario's S, M1 = 16, M2 = 8, Δ = 2) at μ1 = μ2 = mu, f64, blocks of 64.
+struct E3Scenario {
+  std::vector<double> planar;  // 20 channels
+  std::string config(const std::string& combination, int every, double mu, int port,
+                     const std::string& transport_extra = "") const {
+    std::ostringstream c;
+    c.precision(17);
+    c << "[audio]\nblock_size = 64\n[rates]\ndecimation = 2\n[network]\nnodes = 10\ntopology = \"geometric\"\n"
+      << "radius = 0.45\nseed = " << seed << "\ncombination = \"" << combination << "\"\ncombine_every = " << every
+      << "\n[filter]\nkernel = \"f64\"\nlayout = \"reference\"\nfast_taps = 16\nslow_taps = 8\noutput_limit = 100\n"
+      << "mu_fast = " << mu << "\nmu_slow = " << mu << "\n[paths]\nsecondary = [";
+    for (std::size_t i = 0; i < secondary.size(); ++i) c << (i ? ", " : "") << secondary[i];
+    c << "]\n[transport]\nkind = \"zeromq\"\nbase_port = " << port << "\ntimeout_ms = 2000\n" << transport_extra;
+    return c.str();
+  }
+  std::vector<double> secondary;
+  std::uint64_t seed = 7;
+};
+
+E3Scenario e3_scenario(std::size_t frames) {
+  anc::AncScenarioOptions o;
+  o.seed = 7;
+  const anc::AncScenario sc = anc::make_anc_scenario(o);
+  const anc::AncSignals sig = anc::make_anc_signals(sc, frames, o.seed, 0);
+  E3Scenario e;
+  e.secondary = sc.secondary;
+  e.planar = sig.x;
+  e.planar.insert(e.planar.end(), sig.d.begin(), sig.d.end());
+  return e;
+}
+
+}  // namespace
+
 TEST(Cluster, LatestWithLossyLateLinksConvergesNearLockstep) {
   // E3 at μ = 0.04 (where cooperation matters): lockstep, then latest with
   // 30 % of the estimates dropped and the rest sent 4 combine steps late,
@@ -538,11 +670,12 @@ TEST(Cluster, LatestWithLossyLateLinksConvergesNearLockstep) {
   const std::size_t frames = 20000;
   const int every = 16;
   ScratchDir dir;
-  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
-  write_text(dir / "lock.toml", e3_config("f64", every, base_port(7), "metropolis", 0.04));
-  write_text(dir / "late.toml", e3_config("f64", every, base_port(7), "metropolis", 0.04, "",
+  const E3Scenario e3 = e3_scenario(frames);
+  write_wav(dir / "in.wav", 20, 16000, SF_FORMAT_DOUBLE, e3.planar);
+  write_text(dir / "lock.toml", e3.config("metropolis", every, 0.04, base_port(7)));
+  write_text(dir / "late.toml", e3.config("metropolis", every, 0.04, base_port(7),
                                           "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\npace = 1\n"));
-  write_text(dir / "none.toml", e3_config("f64", every, base_port(7), "none", 0.04));
+  write_text(dir / "none.toml", e3.config("none", every, 0.04, base_port(7)));
   const RunResult l = run_anc({"cluster", "--config", dir / "lock.toml", dir / "in.wav", dir / "lock.wav", "--json",
                                dir / "lock.json", "--quiet"},
                               dir);
@@ -565,21 +698,25 @@ TEST(Cluster, LatestWithLossyLateLinksConvergesNearLockstep) {
       lock, late, none, static_cast<unsigned long long>(used), static_cast<unsigned long long>(missing));
   EXPECT_GT(sum_over_nodes(dir / "late.json", "fault_dropped"), 0u);
   EXPECT_GT(used, 0u);
+  EXPECT_EQ(sum_over_nodes(dir / "late.json", "outbox_full"), 0u);  // a block's 4 steps always fit
   EXPECT_LE(std::abs(late - lock), 1.0);
+  EXPECT_GE(none - late, 2.0);  // attenuation in dB is negative: lower is better
 }
 
-TEST(Cluster, LatestWithLossyLateLinksE1Converges) {
+TEST(Cluster, LatestWithLossyLateLinksE1NearLockstep) {
   // E1 through latest (drop 0.3, delay 4), paced at 1/16 of real time (a
-  // combine step per millisecond), against lockstep: it converges (MSD far
-  // below the 0 dB of the start); how far from lockstep is printed.
+  // combine step per millisecond), against lockstep. Blocks of 8 frames: a
+  // node publishes and combines a block's steps together, so a neighbour's
+  // estimate is up to a block plus the delay old at a combine, and an old
+  // estimate slows the network's convergence (docs/networking.md).
   const std::size_t frames = 2000;
   ScratchDir dir;
   const E1Case e1 = e1_case(frames);
   write_wav(dir / "in.wav", 2 * kE1Nodes, 16000, SF_FORMAT_DOUBLE, e1.planar);
-  write_text(dir / "lock.toml", e1_config("f64", base_port(0)));
-  write_text(
-      dir / "late.toml",
-      e1_config("f64", base_port(0), "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\npace = 0.0625\n"));
+  write_text(dir / "lock.toml", e1_config("f64", base_port(0), "", 8));
+  write_text(dir / "late.toml",
+             e1_config("f64", base_port(0),
+                       "sync = \"latest\"\nmax_staleness = 8\ndrop = 0.3\ndelay = 4\npace = 0.0625\n", 8));
   double msd[2] = {0, 0};
   const char* names[2] = {"lock", "late"};
   for (int i = 0; i < 2; ++i) {
@@ -592,10 +729,11 @@ TEST(Cluster, LatestWithLossyLateLinksE1Converges) {
     ASSERT_GT(msd[i], 0.0);
   }
   const double lock = 10.0 * std::log10(msd[0]), late = 10.0 * std::log10(msd[1]);
-  std::printf("E1 MSD: lockstep %.2f dB, latest (drop 0.3, delay 4, paced) %.2f dB\n", lock, late);
+  std::printf("E1 MSD: lockstep %.2f dB, latest (drop 0.3, delay 4, paced, blocks of 8) %.2f dB\n", lock, late);
   EXPECT_GT(sum_over_nodes(dir / "late.json", "fault_dropped"), 0u);
   EXPECT_GT(sum_over_nodes(dir / "late.json", "estimates_used"), 0u);
-  EXPECT_LT(late, -15.0);
+  EXPECT_EQ(sum_over_nodes(dir / "late.json", "outbox_full"), 0u);
+  EXPECT_LE(late - lock, 3.0);
 }
 
 namespace {

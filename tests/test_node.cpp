@@ -14,6 +14,11 @@
 //   with max_staleness 0, never used (the same as dropping the link from
 //   step 0), and with max_staleness 1 is used every step;
 // - a block spanning several combine steps is split at them;
+// - latest with blocks of 64 frames at combine_every 1 (64 steps a block,
+//   published before anything is sent, a neighbour's arriving together):
+//   with pools of exchange_slots() no estimate is lost to a full pool and
+//   every combine after the first block uses every neighbour's newest one,
+//   which the pools of one step per slot would not;
 // - Q15 (NodeEngine<int16_t> on EngineQ15): lockstep equals the
 //   single-process EngineQ15 bit for bit (DMLMS and FxDMLMS, combine_every
 //   1 and 3, slow rate), and a node that hears no neighbour has them all
@@ -397,6 +402,106 @@ TEST(NodeEngine, LatestSplitsBlocksAtCombineSteps) {
   std::size_t differ = 0;
   for (std::size_t i = 0; i < s.frames; ++i) differ += e0[i] != ref[i];
   EXPECT_EQ(differ, 0u);
+}
+
+namespace {
+
+/// Latest, blocks of `block` frames processed whole (combine_every 1: a
+/// step per frame), every estimate a node published in a block delivered
+/// after it, as a network thread that runs between blocks delivers them.
+/// Pools: exchange_slots() when `sized`, else 8 slots (per neighbour in).
+struct WholeBlocks {
+  std::size_t out_full = 0, in_full = 0, dropped = 0, missing = 0, used = 0;
+};
+
+WholeBlocks run_whole_blocks(bool sized, std::size_t block, std::size_t staleness) {
+  NetCase s;
+  s.frames = 20 * block;
+  const EngineConfig c = network_config(s);
+  const Signals<double> sig = signals<double>(s);
+  std::vector<std::unique_ptr<NodeEngine<double>>> nodes;
+  for (std::uint32_t k = 0; k < s.nodes; ++k) {
+    NodeConfig nc;
+    nc.network = c;
+    nc.node = k;
+    nc.sync = SyncMode::latest;
+    nc.max_staleness = staleness;
+    if (sized) nc.out_slots = nc.in_slots_per_neighbour = exchange_slots(c, block, 0);
+    nodes.push_back(std::make_unique<NodeEngine<double>>(nc));
+  }
+  WholeBlocks r;
+  std::vector<double> e(s.nodes * s.frames);
+  for (std::size_t t = 0; t < s.frames; t += block) {
+    for (std::size_t k = 0; k < s.nodes; ++k) {
+      BlockIo<double> io;
+      io.frames = block;
+      io.x = {sig.x.data() + k * s.frames + t, s.frames};
+      io.d = {sig.d.data() + k * s.frames + t, s.frames};
+      io.e = {e.data() + k * s.frames + t, s.frames};
+      nodes[k]->process(io);
+    }
+    for (auto& node : nodes) {
+      EstimateMsg m;
+      while (node->exchange().next_outgoing(m)) {
+        for (std::uint32_t l : node->out_neighbours()) {
+          std::uint32_t slot = 0;
+          double* dst = nodes[l]->exchange().acquire_incoming(slot);
+          if (!dst) {
+            ++r.dropped;
+            continue;
+          }
+          std::copy_n(node->exchange().outgoing_values(m.slot), node->exchange().values(), dst);
+          nodes[l]->exchange().deliver({slot, m.sender, m.step});
+        }
+        node->exchange().release_outgoing(m.slot);
+      }
+    }
+  }
+  for (auto& node : nodes) {
+    r.out_full += node->exchange().out_full.load();
+    r.in_full += node->exchange().in_full.load();
+    r.missing += node->stats().missing;
+    r.used += node->stats().used;
+  }
+  for (double v : e) EXPECT_TRUE(std::isfinite(v));
+  return r;
+}
+
+}  // namespace
+
+TEST(NodeEngine, LatestPoolsHoldAWholeBlockOfSteps) {
+  const std::size_t block = 64;
+  NetCase s;
+  const EngineConfig c = network_config(s);
+  EXPECT_EQ(combine_steps_per_block(c, block), block + 1);
+  EngineConfig slow = c;
+  slow.update = Update::slow_rate;
+  slow.combine_every = 4;
+  EXPECT_EQ(combine_steps_per_block(slow, block), block / 8 + 1);
+  std::size_t in_links = 0;  // Σ_k |in-neighbours of k|
+  {
+    NodeConfig nc;
+    nc.network = c;
+    for (std::uint32_t k = 0; k < s.nodes; ++k) {
+      nc.node = k;
+      in_links += NodeEngine<double>(nc).in_neighbours().size();
+    }
+  }
+  ASSERT_GT(in_links, 0u);
+  // Sized: nothing lost; a combine of the first block's steps 0..62 has
+  // nothing yet (step 63's combine runs at the next block with step 63
+  // itself), every later one the neighbour's newest, at most 64 steps old.
+  const WholeBlocks sized = run_whole_blocks(true, block, block);
+  EXPECT_EQ(sized.out_full, 0u);
+  EXPECT_EQ(sized.in_full, 0u);
+  EXPECT_EQ(sized.dropped, 0u);
+  EXPECT_EQ(sized.missing, (block - 1) * in_links);
+  EXPECT_GT(sized.used, 0u);
+  // Eight slots: a block publishes its first 8 steps only, and the newest
+  // estimate a neighbour holds is 56 steps older than it could be.
+  const WholeBlocks small = run_whole_blocks(false, block, block);
+  EXPECT_GT(small.out_full, 0u);
+  EXPECT_GT(small.missing, 10 * sized.missing);
 }
 
 TEST(NodeEngine, LockstepEqualsSingleProcessQ15) {

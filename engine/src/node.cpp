@@ -47,6 +47,16 @@ EngineConfig node_engine_config(const EngineConfig& net, std::uint32_t node) {
   return c;
 }
 
+std::size_t combine_steps_per_block(const EngineConfig& net, std::size_t block_frames) {
+  const std::size_t per_step = std::max<std::size_t>(1, net.combine_every) *
+                               (net.update == Update::slow_rate ? std::max<std::size_t>(1, net.decimation) : 1);
+  return block_frames / per_step + 1;
+}
+
+std::size_t exchange_slots(const EngineConfig& net, std::size_t block_frames, std::size_t delay) {
+  return 2 * combine_steps_per_block(net, block_frames) + delay + 8;
+}
+
 template <class T>
 struct NodeEngine<T>::State {
   static constexpr bool q15 = std::is_same_v<T, std::int16_t>;
@@ -73,7 +83,7 @@ struct NodeEngine<T>::State {
   Exchange<T> ex;
 
   static std::size_t in_slots(const NodeConfig& c, std::size_t neighbours) {
-    return c.in_slots ? c.in_slots : std::max<std::size_t>(8, 8 * neighbours);
+    return c.in_slots ? c.in_slots : std::max<std::size_t>(8, c.in_slots_per_neighbour * neighbours);
   }
 
   explicit State(const NodeConfig& c, std::vector<std::uint32_t> in, std::vector<std::uint32_t> out)

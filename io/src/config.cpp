@@ -28,9 +28,21 @@ constexpr std::string_view kNetworkKeys[] = {"nodes", "topology",    "radius",  
 constexpr std::string_view kFilterKeys[] = {"kernel",     "fast_taps",    "slow_taps", "mu_fast",  "mu_slow",
                                             "normalized", "epsilon",      "leakage",   "update",   "post_shift",
                                             "layout",     "output_limit", "mode",      "algorithm"};
-constexpr std::string_view kTransportKeys[] = {
-    "kind",  "endpoints", "base_port",          "sync",       "timeout_ms", "max_staleness", "heartbeat_ms", "drop",
-    "delay", "seed",      "fault_exit_at_step", "fault_node", "pace"};
+constexpr std::string_view kTransportKeys[] = {"kind",
+                                               "endpoints",
+                                               "base_port",
+                                               "sync",
+                                               "timeout_ms",
+                                               "max_staleness",
+                                               "heartbeat_ms",
+                                               "drop",
+                                               "delay",
+                                               "seed",
+                                               "fault_exit_at_step",
+                                               "fault_node",
+                                               "pace",
+                                               "curve_secret_key",
+                                               "curve_public_keys"};
 constexpr std::string_view kPathsKeys[] = {"secondary",
                                            "secondary_file",
                                            "secondary_model",
@@ -180,7 +192,7 @@ std::vector<DroppedLink> read_drop_links(TomlSection& net, std::size_t n) {
 }
 
 /// [transport]: networked nodes (anc node, anc cluster).
-void read_transport(TomlSection& t, RunConfig& rc) {
+void read_transport(TomlSection& t, const std::string& name, RunConfig& rc) {
   TransportSettings& ts = rc.transport;
   ts.kind = t.string("kind", "inproc");
   if (ts.kind != "inproc" && ts.kind != "zeromq") t.fail("kind", "must be inproc or zeromq");
@@ -202,6 +214,19 @@ void read_transport(TomlSection& t, RunConfig& rc) {
   ts.fault_exit_at_step = t.integer("fault_exit_at_step", -1, -1);
   ts.fault_node = t.integer("fault_node", -1, -1, static_cast<std::int64_t>(rc.engine.nodes) - 1);
   ts.pace = t.number("pace", 0.0, 0.0, false, 1000.0);
+  // CURVE: file names relative to the configuration file's directory.
+  const std::filesystem::path base = std::filesystem::path(name).parent_path();
+  const auto file = [&](const char* key) {
+    const std::string v = t.string(key, "");
+    if (t.has(key) && v.empty()) t.fail(key, "must name a file");
+    return v.empty() ? v : (base / v).string();
+  };
+  ts.curve_secret_key = file("curve_secret_key");
+  ts.curve_public_keys = file("curve_public_keys");
+  if (ts.curve_secret_key.empty() != ts.curve_public_keys.empty())
+    t.fail(ts.curve_secret_key.empty() ? "curve_public_keys" : "curve_secret_key",
+           "needs transport." + std::string(ts.curve_secret_key.empty() ? "curve_secret_key" : "curve_public_keys") +
+               " too (CURVE takes both)");
   t.reject_unknown();
 }
 
@@ -596,7 +621,7 @@ RunConfig parse_config(std::string_view text, const std::string& name) {
   TomlSection paths = section("paths");
   read_paths(paths, name, rc);
   TomlSection transport = section("transport");
-  read_transport(transport, rc);
+  read_transport(transport, name, rc);
   TomlSection online = section("online_model");
   read_online(online, rc);
   TomlSection change = section("path_change");

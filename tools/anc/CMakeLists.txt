@@ -8,7 +8,7 @@ find_package(tomlplusplus REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 add_library(anc_cli STATIC cli.cpp demo.cpp process.cpp experiment.cpp bench.cpp
   devices.cpp live.cpp live_report.cpp identify.cpp plant.cpp live_config.cpp
-  node.cpp cluster.cpp node_common.cpp process_floors.cpp bench_net.cpp room_config.cpp)
+  node.cpp cluster.cpp keygen.cpp node_common.cpp process_floors.cpp bench_net.cpp room_config.cpp)
 target_include_directories(anc_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(anc_cli PUBLIC anc::sim anc::io anc::net anc::audio anc::bench_support CLI11::CLI11
   tomlplusplus::tomlplusplus PRIVATE anc::options nlohmann_json::nlohmann_json)

@@ -24,6 +24,7 @@ int run(int argc, char** argv) {
   add_bench(app);
   add_node(app);
   add_cluster(app);
+  add_keygen(app);
   // The bash completion script (the build writes it; not in the help).
   if (argc == 2 && std::string_view(argv[1]) == "--bash-completion") {
     std::fputs(bash_completion(app).c_str(), stdout);

@@ -26,5 +26,6 @@ void add_process(CLI::App& app);
 void add_bench(CLI::App& app);
 void add_node(CLI::App& app);
 void add_cluster(CLI::App& app);
+void add_keygen(CLI::App& app);
 
 }  // namespace anc::cli

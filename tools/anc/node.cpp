@@ -70,7 +70,8 @@ int run_node_as(const NodeOptions& o, const io::RunConfig& rc, const std::string
   nc.node = o.node;
   nc.sync = rc.transport.sync == "latest" ? SyncMode::latest : SyncMode::lockstep;
   nc.max_staleness = nc.sync == SyncMode::latest ? rc.transport.max_staleness : 0;
-  nc.out_slots = 8 + rc.transport.delay;
+  nc.out_slots = exchange_slots(rc.engine, rc.block_size, rc.transport.delay);
+  nc.in_slots_per_neighbour = nc.out_slots;
   NodeEngine<T> node(nc);
 
   const int fmt = io::output_format(in.format(), io::SampleFormat::same, o.output, 1, in.sample_rate());

@@ -94,6 +94,8 @@ void write_node_stats(const std::string& path, std::size_t node, std::uint64_t f
   j["estimates_missing"] = s.missing;
   j["late"] = s.stale;
   j["inbox_full"] = t.inbox_full;
+  j["outbox_full"] = t.outbox_full;
+  j["auth_denied"] = t.auth_denied;
   std::uint64_t sent = 0, received = 0, send_full = 0, dropped = 0;
   nlohmann::json lost = nlohmann::json::array(), links = nlohmann::json::array();
   for (const net::LinkStats& l : t.links) {

@@ -12,6 +12,7 @@
 #include <condition_variable>
 #include <cstring>
 #include <deque>
+#include <fstream>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -32,7 +33,8 @@ std::int64_t now_ns() {
 }
 
 /// One neighbour (in or out): its socket, what we heard from it, counters.
-struct Peer {
+template <class T>
+struct PeerOf {
   std::uint32_t node = 0;
   bool sends_to_us = false;  // an in-neighbour
   bool we_send = false;      // an out-neighbour
@@ -42,10 +44,31 @@ struct Peer {
   std::atomic<std::uint64_t> sent{0}, send_full{0}, dropped{0}, received{0};
   bool lost = false;  // processing thread only
   std::uint64_t lost_at = 0;
+  // latest: the newest estimate that found the node's pool full (network thread only)
+  bool held = false;
+  std::uint64_t held_step = 0;
+  std::vector<T> held_values;
 };
+
+constexpr const char* kZapEndpoint = "inproc://zeromq.zap.01";
+
+bool is_z85_key(const std::string& k) {
+  if (k.size() != 40) return false;
+  std::uint8_t bin[32];
+  return zmq_z85_decode(bin, k.c_str()) != nullptr;
+}
+
+std::string trim(const std::string& s) {
+  const auto a = s.find_first_not_of(" \t\r\n");
+  if (a == std::string::npos) return "";
+  const auto b = s.find_last_not_of(" \t\r\n");
+  return s.substr(a, b - a + 1);
+}
 
 template <class T>
 class ZmqTransport final : public Transport<T> {
+  using Peer = PeerOf<T>;
+
  public:
   ZmqTransport(NodeEngine<T>& node, const io::TransportSettings& s, std::uint64_t hash, LogFn log)
       : node_(node),
@@ -75,16 +98,23 @@ class ZmqTransport final : public Transport<T> {
     for (std::uint32_t l : node.out_neighbours()) peers_[peer_of_[l]]->we_send = true;
     scratch_.resize(node.exchange().values());
     rng_.seed(s.seed * 1000003ull + self_);
+    if (s.curve()) load_keys(net.nodes);
   }
 
   ~ZmqTransport() override {
     if (running_) finish(true);
+    stop_zap();
   }
 
   void start() override {
+    if (s_.curve()) start_zap();
     pull_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::pull);
     pull_->set(zmq::sockopt::rcvhwm, 10000);
     pull_->set(zmq::sockopt::linger, 0);
+    if (s_.curve()) {
+      pull_->set(zmq::sockopt::curve_server, 1);
+      pull_->set(zmq::sockopt::curve_secretkey, secret_);
+    }
     const std::string ep = s_.endpoint(self_);
     try {
       pull_->bind(ep);
@@ -95,6 +125,11 @@ class ZmqTransport final : public Transport<T> {
       p->push = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::push);
       p->push->set(zmq::sockopt::sndhwm, 1000);
       p->push->set(zmq::sockopt::linger, 2000);
+      if (s_.curve()) {
+        p->push->set(zmq::sockopt::curve_serverkey, publics_[p->node]);
+        p->push->set(zmq::sockopt::curve_publickey, publics_[self_]);
+        p->push->set(zmq::sockopt::curve_secretkey, secret_);
+      }
       p->push->connect(s_.endpoint(p->node));
     }
     const std::string wake_ep = "inproc://anc-wake-" + std::to_string(reinterpret_cast<std::uintptr_t>(this));
@@ -165,6 +200,7 @@ class ZmqTransport final : public Transport<T> {
       thread_.join();
     }
     running_ = false;
+    stop_zap();
     wake_tx_.reset();
     wake_rx_.reset();
     pull_.reset();
@@ -190,7 +226,9 @@ class ZmqTransport final : public Transport<T> {
       st.rejected = rejected_;
     }
     st.inbox_full = node_.exchange().in_full.load();
+    st.outbox_full = node_.exchange().out_full.load();
     st.late = node_.stats().stale;
+    st.auth_denied = auth_denied_.load();
     return st;
   }
 
@@ -222,6 +260,86 @@ class ZmqTransport final : public Transport<T> {
   std::mt19937_64 rng_;
   std::uint64_t wait_step_ = UINT64_MAX;
   std::int64_t wait_since_ = 0;
+  // CURVE
+  std::string secret_;                 // this node's secret key, Z85
+  std::vector<std::string> publics_;   // every node's public key, Z85
+  std::vector<std::string> admitted_;  // binary public key of each peer (32 bytes), or empty
+  std::unique_ptr<zmq::socket_t> zap_;
+  std::thread zap_thread_;
+  std::atomic<bool> zap_stop_{false};
+  std::atomic<std::uint64_t> auth_denied_{0};
+
+  void load_keys(std::size_t nodes) {
+    if (!curve_available())
+      throw std::runtime_error("node " + std::to_string(self_) +
+                               ": transport.curve_secret_key is set, but this libzmq has no CURVE support");
+    const std::string file = s_.secret_key_file(self_);
+    secret_ = read_key_file(file);
+    publics_ = read_public_keys(s_.curve_public_keys, nodes);
+    if (curve_public_key(secret_) != publics_[self_])
+      throw std::runtime_error("node " + std::to_string(self_) + ": the secret key in " + file +
+                               " does not belong to the public key of node " + std::to_string(self_) + " in " +
+                               s_.curve_public_keys);
+    admitted_.assign(nodes, std::string());
+    for (const auto& p : peers_) {
+      std::string bin(32, '\0');
+      zmq_z85_decode(reinterpret_cast<std::uint8_t*>(bin.data()), publics_[p->node].c_str());
+      admitted_[p->node] = bin;
+    }
+  }
+
+  /// The ZAP handler (RFC 27) of this node's context, bound before the
+  /// CURVE server socket so that no handshake passes unchecked. It admits a
+  /// neighbour's public key, with the neighbour's index as the user id.
+  void start_zap() {
+    zap_ = std::make_unique<zmq::socket_t>(ctx_, zmq::socket_type::rep);
+    zap_->set(zmq::sockopt::linger, 0);
+    zap_->bind(kZapEndpoint);
+    zap_thread_ = std::thread([this] { zap_loop(); });
+  }
+
+  void stop_zap() {
+    if (!zap_thread_.joinable()) return;
+    zap_stop_ = true;
+    zap_thread_.join();
+    zap_.reset();
+  }
+
+  void zap_loop() {
+    while (!zap_stop_.load()) {
+      zmq::pollitem_t item{zap_->handle(), 0, ZMQ_POLLIN, 0};
+      zmq::poll(&item, 1, std::chrono::milliseconds(50));
+      if (!(item.revents & ZMQ_POLLIN)) continue;
+      std::vector<zmq::message_t> req;
+      for (;;) {
+        zmq::message_t part;
+        if (!zap_->recv(part, zmq::recv_flags::none)) break;
+        const bool more = part.more();
+        req.push_back(std::move(part));
+        if (!more) break;
+      }
+      // version, request id, domain, address, identity, mechanism, credentials
+      int who = -1;
+      if (req.size() >= 7 && req[5].to_string() == "CURVE" && req[6].size() == 32) {
+        const std::string key = req[6].to_string();
+        for (std::size_t l = 0; l < admitted_.size(); ++l)
+          if (!admitted_[l].empty() && admitted_[l] == key) who = static_cast<int>(l);
+      }
+      if (who < 0) auth_denied_.fetch_add(1);
+      const std::string id = req.size() > 1 ? req[1].to_string() : std::string();
+      const std::string user = who >= 0 ? std::to_string(who) : std::string();
+      const std::string parts[] = {"1.0", id, who >= 0 ? "200" : "400", who >= 0 ? "OK" : "key not admitted", user, ""};
+      for (std::size_t i = 0; i < 6; ++i)
+        (void)zap_->send(zmq::buffer(parts[i]), i < 5 ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    }
+  }
+
+  /// CURVE: the neighbour whose key the connection of `msg` authenticated.
+  bool sent_by_key_owner(zmq::message_t& msg, std::uint32_t sender) {
+    if (!s_.curve()) return true;
+    const char* uid = zmq_msg_gets(msg.handle(), "User-Id");
+    return uid && std::to_string(sender) == uid;
+  }
 
   void log(const std::string& line) {
     if (log_) log_(line);
@@ -352,6 +470,11 @@ class ZmqTransport final : public Transport<T> {
         rejected_.add(r);
         continue;
       }
+      if (!sent_by_key_owner(msg, h.sender)) {
+        std::lock_guard lk(stats_mu_);
+        rejected_.add(Reject::unknown_sender);
+        continue;
+      }
       Peer& p = *peers_[peer_of_[h.sender]];
       p.last_heard.store(now_ns());
       if (h.kind == MsgKind::hello) {
@@ -364,21 +487,45 @@ class ZmqTransport final : public Transport<T> {
       } else if (h.kind == MsgKind::bye) {
         p.bye.store(true);
       } else if (p.sends_to_us) {
-        std::uint32_t slot = 0;
-        if (T* dst = node_.exchange().acquire_incoming(slot)) {
-          std::copy(scratch_.begin(), scratch_.end(), dst);
-          node_.exchange().deliver({slot, h.sender, h.step});
-          p.received.fetch_add(1);
-        }
+        p.received.fetch_add(1);
+        if (!deliver(h.sender, h.step, scratch_.data()) && !inline_) hold_newest(p, h.step);
       }
       if (!inline_) signal();
     }
+  }
+
+  /// Hands an estimate to the node; false when every incoming slot is
+  /// taken (counted in the exchange's in_full).
+  bool deliver(std::uint32_t sender, std::uint64_t step, const T* values) {
+    std::uint32_t slot = 0;
+    T* dst = node_.exchange().acquire_incoming(slot);
+    if (!dst) return false;
+    std::copy_n(values, scratch_.size(), dst);
+    node_.exchange().deliver({slot, sender, step});
+    return true;
+  }
+
+  /// Latest: the node has not collected for a while and its pool is full.
+  /// Only a neighbour's newest estimate matters then, so it is kept here
+  /// (replacing an older one kept before) and handed over as soon as a slot
+  /// is free, instead of being lost while older ones wait in the pool.
+  void hold_newest(Peer& p, std::uint64_t step) {
+    if (p.held && p.held_step >= step) return;
+    p.held_values.assign(scratch_.begin(), scratch_.end());
+    p.held_step = step;
+    p.held = true;
+  }
+
+  void deliver_held() {
+    for (auto& p : peers_)
+      if (p->held && deliver(p->node, p->held_step, p->held_values.data())) p->held = false;
   }
 
   void loop() {
     auto next_hb = Clock::now();
     for (;;) {
       const bool stop = stopping_.load();
+      deliver_held();
       send_outgoing(stop);
       if (stop) {
         if (!abrupt_.load()) send_control(MsgKind::bye);
@@ -403,6 +550,50 @@ class ZmqTransport final : public Transport<T> {
 };
 
 }  // namespace
+
+bool curve_available() { return zmq_has("curve") != 0; }
+
+CurveKeyPair curve_keypair() {
+  if (!curve_available()) throw std::runtime_error("this libzmq has no CURVE support (zmq_has(\"curve\") is 0)");
+  char pub[41], sec[41];
+  if (zmq_curve_keypair(pub, sec) != 0) throw std::runtime_error("zmq_curve_keypair failed");
+  return {pub, sec};
+}
+
+std::string curve_public_key(const std::string& secret_z85) {
+  char pub[41];
+  if (!is_z85_key(secret_z85) || zmq_curve_public(pub, secret_z85.c_str()) != 0)
+    throw std::runtime_error("not a CURVE secret key (40 Z85 characters)");
+  return pub;
+}
+
+std::string read_key_file(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot read the key file");
+  std::string line;
+  std::getline(f, line);
+  line = trim(line);
+  if (!is_z85_key(line)) throw std::runtime_error(path + ": line 1 is not a CURVE key (40 Z85 characters)");
+  return line;
+}
+
+std::vector<std::string> read_public_keys(const std::string& path, std::size_t nodes) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error(path + ": cannot read the public key file");
+  std::vector<std::string> keys;
+  std::string line;
+  for (std::size_t no = 1; std::getline(f, line); ++no) {
+    line = trim(line);
+    if (line.empty() || line[0] == '#') continue;
+    if (!is_z85_key(line))
+      throw std::runtime_error(path + ":" + std::to_string(no) + ": not a CURVE public key (40 Z85 characters)");
+    keys.push_back(line);
+  }
+  if (keys.size() != nodes)
+    throw std::runtime_error(path + ": " + std::to_string(keys.size()) + " public keys, the network has " +
+                             std::to_string(nodes) + " nodes (one per line, node 0 first)");
+  return keys;
+}
 
 template <class T>
 std::unique_ptr<Transport<T>> make_zmq_transport(NodeEngine<T>& node, const io::TransportSettings& settings,

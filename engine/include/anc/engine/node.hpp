@@ -53,9 +53,25 @@ struct NodeConfig {
   std::uint32_t node = 0;  // k
   SyncMode sync = SyncMode::lockstep;
   std::size_t max_staleness = 0;  // latest: combine steps
-  std::size_t out_slots = 8;      // Exchange pool sizes
-  std::size_t in_slots = 0;       // 0: 8 per neighbour
+  /// Exchange pool sizes. A block publishes every combine step it spans
+  /// before the network thread can send any of them, and a neighbour's
+  /// block arrives the same way: size them with exchange_slots() so that
+  /// no estimate of a block is lost to a full pool (counted, never silent).
+  std::size_t out_slots = 8;
+  std::size_t in_slots = 0;  // 0: in_slots_per_neighbour per neighbour
+  std::size_t in_slots_per_neighbour = 8;
 };
+
+/// The combine steps that a block of `block_frames` frames can end
+/// (combine_every adaptations per step, every frame or every Δ-th one with
+/// update = slow_rate), plus one for a block that straddles a step.
+std::size_t combine_steps_per_block(const EngineConfig& network, std::size_t block_frames);
+
+/// Exchange slots for blocks of `block_frames` frames with estimates held
+/// `delay` steps before sending: the steps of two blocks (a neighbour may
+/// run a block ahead), the delay, and 8 to spare; per neighbour for the
+/// incoming pool, in total for the outgoing one.
+std::size_t exchange_slots(const EngineConfig& network, std::size_t block_frames, std::size_t delay);
 
 /// What a node's combines used (NodeEngine::stats).
 struct NodeStats {

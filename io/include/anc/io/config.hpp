@@ -49,6 +49,18 @@ struct TransportSettings {
   std::int64_t fault_exit_at_step = -1;  // the node exits abruptly before publishing this step
   std::int64_t fault_node = -1;          // which node does (-1: every node)
   double pace = 0.0;                     // offline nodes at this multiple of real time (0: as fast as they can)
+  /// CURVE (both or neither; resolved against the configuration file's
+  /// directory): this node's secret key file, "{node}" standing for its
+  /// index, and the file of every node's public key, line k for node k.
+  std::string curve_secret_key, curve_public_keys;
+  bool curve() const { return !curve_secret_key.empty(); }
+  /// curve_secret_key with "{node}" replaced by k.
+  std::string secret_key_file(std::size_t k) const {
+    std::string f = curve_secret_key;
+    for (std::size_t at = f.find("{node}"); at != std::string::npos; at = f.find("{node}", at))
+      f.replace(at, 6, std::to_string(k));
+    return f;
+  }
 
   std::string endpoint(std::size_t k) const {
     return endpoints.empty() ? "tcp://127.0.0.1:" + std::to_string(base_port + static_cast<int>(k)) : endpoints[k];

@@ -14,6 +14,15 @@
 // kind) for timeout_ms while this node waits for it is lost (lockstep).
 // A full send queue (ZMQ_SNDHWM) is counted, never silent.
 //
+// CURVE (transport.curve_secret_key, curve_public_keys): the PULL socket is
+// a CURVE server that admits, through a ZAP handler of the transport's own
+// (inproc://zeromq.zap.01), only the public keys of this node's neighbours,
+// and tags each connection with the neighbour's index; an estimate or hello
+// whose sender is not the node its key belongs to is rejected
+// (unknown_sender). Every PUSH socket is a CURVE client with this node's
+// key pair and the neighbour's public key. Refused handshakes are counted
+// (auth_denied).
+//
 // Threads: start(), wait_step(), notify() and finish() are called from the
 // processing thread, between blocks, never from inside process(). With
 // sync = "latest" a network thread of the transport's own does the socket
@@ -46,11 +55,31 @@ struct LinkStats {
 };
 
 struct TransportStats {
-  std::vector<LinkStats> links;  // one per neighbour (in or out), ascending
-  RejectCounts rejected;         // malformed or foreign messages, by class
-  std::uint64_t inbox_full = 0;  // valid estimates dropped: the node was not collecting
-  std::uint64_t late = 0;        // estimates that arrived too late for their combine
+  std::vector<LinkStats> links;   // one per neighbour (in or out), ascending
+  RejectCounts rejected;          // malformed or foreign messages, by class
+  std::uint64_t inbox_full = 0;   // valid estimates dropped: the node was not collecting
+  std::uint64_t outbox_full = 0;  // own estimates not queued for sending: every outgoing slot in flight
+  std::uint64_t late = 0;         // estimates that arrived too late for their combine
+  std::uint64_t auth_denied = 0;  // CURVE handshakes refused: a key that is no neighbour's
 };
+
+/// Whether this libzmq supports CURVE (zmq_has("curve")).
+bool curve_available();
+/// A new CURVE key pair, Z85 text (40 characters each). Throws
+/// std::runtime_error when libzmq lacks CURVE.
+struct CurveKeyPair {
+  std::string public_key, secret_key;
+};
+CurveKeyPair curve_keypair();
+/// The public key (Z85) of a secret key (Z85); throws on a malformed key.
+std::string curve_public_key(const std::string& secret_z85);
+/// Reads a key file: its first line, trimmed, 40 Z85 characters. Throws
+/// naming the file.
+std::string read_key_file(const std::string& path);
+/// Reads a public key file: one key per line for nodes 0 … nodes − 1
+/// (blank lines and lines starting with # skipped). Throws naming the file
+/// and line.
+std::vector<std::string> read_public_keys(const std::string& path, std::size_t nodes);
 
 /// Called with one line for the log (stderr in the tools).
 using LogFn = std::function<void(const std::string&)>;
