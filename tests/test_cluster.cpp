@@ -19,7 +19,8 @@
 // - a mismatched configuration between nodes is refused at start-up;
 // - a node that dies (transport.fault_exit_at_step) is lost by its
 //   neighbours at that step: the survivors equal `anc process` with
-//   network.drop_link at the same step (the single-process oracle), the
+//   network.drop_link at the same step (the single-process oracle; f64, and
+//   Q15 bit-identical), the
 //   dead node's channel holds what it produced and zeros after, and
 //   anc cluster exits with status 4 naming it;
 // - hostile traffic: a thread floods node 0's endpoint with random bytes,
@@ -372,13 +373,16 @@ TEST(Cluster, NodesWithDifferentConfigurationsRefuseToStart) {
   for (pid_t pid : kids) ::waitpid(pid, nullptr, 0);
 }
 
-TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) {
+namespace {
+
+void expect_death_equals_dropped_links(const std::string& kernel) {
   const int port = base_port(5);
   const std::uint32_t dead = 3;
   const int step = 200, every = 16;
   const std::size_t frames = 8000, death_frame = static_cast<std::size_t>(step * every);
+  const double scale = kernel == "q15" ? 0.1 : 0.5;  // Q15: within full scale
   ScratchDir dir;
-  write_text(dir / "c.toml", e3_config("f64", every, port, "metropolis", 0.005, "",
+  write_text(dir / "c.toml", e3_config(kernel, every, port, "metropolis", 0.005, "",
                                        "fault_node = 3\nfault_exit_at_step = " + std::to_string(step) + "\n"));
   // The oracle: every neighbour of node 3 drops it at the same step.
   const anc::Graph g = anc::make_geometric(10, 0.45, 1);
@@ -387,9 +391,9 @@ TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) {
   drops << "drop_link = [";
   for (std::uint32_t k : g.adjacency[dead]) drops << "[" << k << ", " << dead << ", " << step << "], ";
   drops << "]\n";
-  write_text(dir / "oracle.toml", e3_config("f64", every, port, "metropolis", 0.005, drops.str()));
-  write_text(dir / "intact.toml", e3_config("f64", every, port));
-  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames));
+  write_text(dir / "oracle.toml", e3_config(kernel, every, port, "metropolis", 0.005, drops.str()));
+  write_text(dir / "intact.toml", e3_config(kernel, every, port));
+  write_wav(dir / "in.wav", 10, 16000, SF_FORMAT_DOUBLE, e3_input(frames, scale));
   const RunResult c = run_anc(
       {"cluster", "--config", dir / "c.toml", dir / "in.wav", dir / "cluster.wav", "--json", dir / "s.json"}, dir);
   ASSERT_EQ(c.status, 4) << c.err;
@@ -421,11 +425,20 @@ TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) {
       moved += m * m;
       den += oracle.at(t, k) * oracle.at(t, k);
     }
-  std::printf("node 3 dies at step 200: survivors vs oracle relative RMS %.3g; the loss moves them by %.3g\n",
-              std::sqrt(num / den), std::sqrt(moved / den));
+  std::printf("%s: node 3 dies at step 200: survivors vs oracle relative RMS %.3g; the loss moves them by %.3g\n",
+              kernel.c_str(), std::sqrt(num / den), std::sqrt(moved / den));
   EXPECT_LE(std::sqrt(num / den), 1e-12);
-  EXPECT_GT(std::sqrt(moved / den), 1e-6);  // the loss is visible: the oracle is not the intact run
+  EXPECT_GT(std::sqrt(moved / den), 1e-6);   // the loss is visible: the oracle is not the intact run
+  if (kernel == "q15") {
+    EXPECT_EQ(num, 0.0);  // Q15: bit-identical
+  }
 }
+
+}  // namespace
+
+TEST(Cluster, ANodeDiesAndTheSurvivorsEqualTheDroppedLinks) { expect_death_equals_dropped_links("f64"); }
+
+TEST(Cluster, Q15NodeDiesAndTheSurvivorsEqualTheDroppedLinks) { expect_death_equals_dropped_links("q15"); }
 
 namespace {
 

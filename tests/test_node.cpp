@@ -22,7 +22,8 @@
 // - Q15 (NodeEngine<int16_t> on EngineQ15): lockstep equals the
 //   single-process EngineQ15 bit for bit (DMLMS and FxDMLMS, combine_every
 //   1 and 3, slow rate), and a node that hears no neighbour has them all
-//   reassigned to c_kk = 2^15 exactly: it equals a one-node EngineQ15.
+//   reassigned to c_kk = 2^15 exactly: it equals a one-node EngineQ15;
+//   a lost Q15 neighbour equals EngineQ15 with network.drop_link.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -530,6 +531,47 @@ TEST(NodeEngine, LockstepEqualsSingleProcessQ15) {
   std::size_t differ = 0;
   for (std::size_t i = 0; i < a.size(); ++i) differ += a[i] != b[i];
   EXPECT_GT(differ, 0u);
+}
+
+TEST(NodeEngine, Q15LostNeighbourEqualsDroppedLink) {
+  // EngineQ15 with network.drop_link moves the integer weight c_lk to c_kk
+  // at that combine, as the Q15 node does for a lost neighbour: bit for bit.
+  NetCase s;
+  s.combine_every = 2;
+  EngineConfig c = network_config_q15(s);
+  const Signals<std::int16_t> sig = signals_q15(s);
+  const std::uint32_t dead = 2;
+  const std::uint64_t step = 150;
+  Cluster<std::int16_t> cluster(c, SyncMode::lockstep, 0);
+  cluster.dies = dead;
+  cluster.death_step = step;
+  cluster.run(sig, s.frames, 64);
+  std::size_t losses = 0;
+  for (std::uint32_t k = 0; k < s.nodes; ++k)
+    if (k != dead && c.combination(dead, k) != 0.0) {
+      c.drop_links.push_back({k, dead, step});
+      EXPECT_EQ(cluster.nodes[k]->stats().lost, 1u);
+      ++losses;
+    }
+  ASSERT_GT(losses, 0u);
+  expect_same(cluster.e, single_process_q15(c, sig, s.frames), s.nodes, s.frames, dead);
+  const std::vector<std::int16_t> full = single_process_q15(network_config_q15(s), sig, s.frames);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < cluster.e.size(); ++i) differ += cluster.e[i] != full[i];
+  EXPECT_GT(differ, 0u);  // the loss is visible
+  // Every link of node 0 dropped at step 0: c_00 = 2^15, a one-node EngineQ15.
+  EngineConfig all = network_config_q15(s);
+  for (std::uint32_t l = 1; l < s.nodes; ++l)
+    if (all.combination(l, 0) != 0.0) all.drop_links.push_back({0, l, 0});
+  const std::vector<std::int16_t> dropped = single_process_q15(all, sig, s.frames);
+  EngineConfig one = node_engine_config(all, 0);
+  Signals<std::int16_t> sig0;
+  sig0.x.assign(sig.x.begin(), sig.x.begin() + static_cast<std::ptrdiff_t>(s.frames));
+  sig0.d.assign(sig.d.begin(), sig.d.begin() + static_cast<std::ptrdiff_t>(s.frames));
+  const std::vector<std::int16_t> alone = single_process_q15(one, sig0, s.frames);
+  std::size_t differ0 = 0;
+  for (std::size_t i = 0; i < s.frames; ++i) differ0 += dropped[i] != alone[i];
+  EXPECT_EQ(differ0, 0u);
 }
 
 TEST(NodeEngine, Q15NodeThatHearsNobodyKeepsItsWholeWeight) {

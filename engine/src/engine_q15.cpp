@@ -136,9 +136,11 @@ struct EngineQ15::State {
   std::vector<q15_t> err;
 
   std::vector<std::uint32_t> nb_row, nb_col;
-  std::vector<std::int32_t> nb_c;  // Q15 in [0, 32768], columns sum to 32768
-  bool pairs16 = true;             // every nb_c < 32768 (fits int16: the SSE2 combine)
-  bool identity = false;           // every column is c_kk = 32768 alone: the combine copies φ to w
+  std::vector<std::int32_t> nb_c;   // Q15 in [0, 32768], columns sum to 32768
+  std::vector<std::int32_t> nb_c0;  // as built (network.drop_link changes nb_c)
+  bool pairs16 = true;              // every nb_c < 32768 (fits int16: the SSE2 combine)
+  bool identity = false;            // every column is c_kk = 32768 alone: the combine copies φ to w
+  std::uint64_t combines = 0;       // since the reset (network.drop_link's steps)
 
   std::size_t until_slow = 0, until_combine = 0;
   std::uint64_t samples = 0, blocks = 0;
@@ -223,10 +225,31 @@ struct EngineQ15::State {
       return;
     }
     if (!detail::combine_due(until_combine, cfg.combine_every, w, phi, h, psi)) return;
+    if (!cfg.drop_links.empty()) apply_drops();
+    ++combines;
     for (std::size_t k = 0; k < n; ++k) {
       const std::uint32_t b = nb_row[k], cnt = nb_row[k + 1] - nb_row[k];
       combine_columns_q15(wk(k), m1, phi, m1, nb_col.data() + b, nb_c.data() + b, cnt, pairs16);
       combine_columns_q15(hk(k), m2, psi, m2, nb_col.data() + b, nb_c.data() + b, cnt, pairs16);
+    }
+  }
+
+  /// network.drop_link at this combine: node k's integer weight c_lk moves
+  /// to c_kk, as a networked Q15 node reassigns a lost neighbour's, so the
+  /// column still sums to exactly 2^15 (c_kk = 2^15 is representable; the
+  /// SSE2 pairs then give way to the int32 combine).
+  void apply_drops() noexcept {
+    for (const DroppedLink& d : cfg.drop_links) {
+      if (d.step != combines) continue;
+      std::size_t self = nb_row[d.node + 1], other = nb_row[d.node + 1];
+      for (std::uint32_t j = nb_row[d.node]; j < nb_row[d.node + 1]; ++j) {
+        if (nb_col[j] == d.node) self = j;
+        if (nb_col[j] == d.neighbour) other = j;
+      }
+      if (other == nb_row[d.node + 1] || self == nb_row[d.node + 1]) continue;  // not a neighbour
+      nb_c[self] += nb_c[other];
+      nb_c[other] = 0;
+      pairs16 = pairs16 && nb_c[self] < 32768;
     }
   }
 
@@ -453,11 +476,11 @@ EngineQ15::EngineQ15(const EngineConfig& config) {
     }
     st.nb_row[k + 1] = static_cast<std::uint32_t>(st.nb_col.size());
   }
-  for (const std::int32_t v : st.nb_c) st.pairs16 = st.pairs16 && v < 32768;
   st.identity = true;
   for (std::size_t k = 0; k < st.n; ++k)
     st.identity = st.identity && st.nb_row[k + 1] - st.nb_row[k] == 1 && st.nb_col[st.nb_row[k]] == k &&
                   st.nb_c[st.nb_row[k]] == dsp::kQ15One;
+  st.nb_c0 = st.nb_c;
   s_ = std::move(s);
   reset();
 }
@@ -473,6 +496,10 @@ void EngineQ15::reset() noexcept {
   for (auto& p : st.plant) p.reset();
   st.until_slow = st.cfg.phase;
   st.until_combine = st.cfg.combine_every - 1;
+  st.nb_c = st.nb_c0;
+  st.pairs16 = true;
+  for (const std::int32_t v : st.nb_c) st.pairs16 = st.pairs16 && v < 32768;
+  st.combines = 0;
   st.samples = 0;
   st.blocks = 0;
 }

@@ -212,8 +212,8 @@ std::optional<ConfigIssue> find_config_issue(const EngineConfig& c, SampleFormat
       return issue("network.drop_link", "network.drop_link: [" + std::to_string(d.node) + ", " +
                                             std::to_string(d.neighbour) + ", " + std::to_string(d.step) +
                                             "] must name two different nodes < network.nodes");
-    if (c.strategy != Strategy::diffusion || f == SampleFormat::q15)
-      return issue("network.drop_link", "network.drop_link: only diffusion with kernel f32 or f64");
+    if (c.strategy != Strategy::diffusion)
+      return issue("network.drop_link", "network.drop_link: only with network.strategy = diffusion");
   }
   if (Issue i = check_coupled(c, f)) return i;
   if (Issue i = check_online(c, f)) return i;
