@@ -45,8 +45,19 @@ set_source_files_properties(src/reference_backend.cpp src/coupled_backend.cpp sr
 # portable build; the fast variants contract into FMAs.
 set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
   PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
+# Under AddressSanitizer they do not: contraction across statements is done
+# per basic block, and the sanitizer's shadow checks split the blocks of the
+# block loop's paths at different places, so an a·b + c fuses into an FMA in
+# one path and not in another, and a stream cut into blocks of 1 differs by
+# an ulp from one cut into blocks of 64. That build checks memory and
+# undefined behaviour (the block-split and reference tests run there too);
+# the fused kernels' results are the GCC build's tests.
+set(anc_fast_contract "-ffp-contract=fast")
+if(ANC_SANITIZE MATCHES "address")
+  set(anc_fast_contract "-ffp-contract=off")
+endif()
 set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
-  PROPERTIES COMPILE_OPTIONS "-ffp-contract=fast;-Wno-psabi")
+  PROPERTIES COMPILE_OPTIONS "${anc_fast_contract};-Wno-psabi")
 # The node-major kernel fuses where its source says so (MulAdd) and nowhere
 # else, so its results do not depend on the compiler. It loops over runtime
 # tap counts; unrolled it is faster at large sizes (docs/performance.md).
