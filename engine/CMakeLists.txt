@@ -12,8 +12,7 @@ add_library(anc_engine
   src/optimized_backends.cpp
   src/validate.cpp
   src/soa_core.cpp
-  src/soa_kernel_generic.cpp
-  src/soa_kernel_fast_generic.cpp
+  src/soa_kernel.cpp
   src/taps_core.cpp
   src/taps_kernel.cpp
   src/simd_dispatch.cpp
@@ -39,41 +38,14 @@ target_compile_definitions(anc_engine PRIVATE HWY_DISABLED_TARGETS=HWY_SSSE3)
 # they do not fuse what the exact kernels round twice (GCC contracts by
 # default in C++ even with -std=c++20).
 set_source_files_properties(src/reference_backend.cpp src/coupled_backend.cpp src/soa_core.cpp src/node.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
-# The SoA kernels: one translation unit per instruction set and variant,
-# dispatched at run time (soa_select). The exact variants have no FP
-# contraction, so they match the scalar reference path bit for bit on the
-# portable build; the fast variants contract into FMAs.
-set_source_files_properties(src/soa_kernel_generic.cpp src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
-  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
-# Under AddressSanitizer they do not: contraction across statements is done
-# per basic block, and the sanitizer's shadow checks split the blocks of the
-# block loop's paths at different places, so an a·b + c fuses into an FMA in
-# one path and not in another, and a stream cut into blocks of 1 differs by
-# an ulp from one cut into blocks of 64. That build checks memory and
-# undefined behaviour (the block-split and reference tests run there too);
-# the fused kernels' results are the GCC build's tests.
-set(anc_fast_contract "-ffp-contract=fast")
-if(ANC_SANITIZE MATCHES "address")
-  set(anc_fast_contract "-ffp-contract=off")
-endif()
-set_source_files_properties(src/soa_kernel_fast_generic.cpp src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp
-  PROPERTIES COMPILE_OPTIONS "${anc_fast_contract};-Wno-psabi")
+# The SoA kernel: both variants fuse where the source says so (MulAdd, the
+# fast one only) and nowhere else, so the exact one matches the scalar
+# reference path bit for bit on every target.
+set_source_files_properties(src/soa_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi")
 # The node-major kernel fuses where its source says so (MulAdd) and nowhere
 # else, so its results do not depend on the compiler. It loops over runtime
 # tap counts; unrolled it is faster at large sizes (docs/performance.md).
 set_source_files_properties(src/taps_kernel.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-Wno-psabi;-funroll-loops")
-# The AVX2 and AVX-512 builds of the kernels exist on x86 only (soa_core.hpp,
-# ANC_ISA_KERNELS); elsewhere the generic ones run.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
-  target_sources(anc_engine PRIVATE
-    src/soa_kernel_avx2.cpp src/soa_kernel_avx512.cpp
-    src/soa_kernel_fast_avx2.cpp src/soa_kernel_fast_avx512.cpp)
-  foreach(v soa_kernel_ soa_kernel_fast_)
-    set_property(SOURCE src/${v}avx2.cpp APPEND PROPERTY COMPILE_OPTIONS -mavx2 -mfma)
-    set_property(SOURCE src/${v}avx512.cpp APPEND PROPERTY COMPILE_OPTIONS
-      -mavx512f -mavx512vl -mavx512dq -mavx2 -mfma)
-  endforeach()
-endif()
 if(ANC_WITH_SIM)
   add_subdirectory(sim)
 endif()

@@ -90,26 +90,6 @@ EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept {
   return Simd::generic;
 }
 
-template <class T>
-SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
-#if ANC_ISA_KERNELS
-  switch (resolve_simd(want)) {
-    case EngineConfig::Simd::avx512:
-      *name = exact ? "soa-avx512-exact" : "soa-avx512";
-      return exact ? &soa_block_avx512<T> : &soa_block_fast_avx512<T>;
-    case EngineConfig::Simd::avx2:
-      *name = exact ? "soa-avx2-exact" : "soa-avx2";
-      return exact ? &soa_block_avx2<T> : &soa_block_fast_avx2<T>;
-    default:
-      break;
-  }
-#else
-  (void)want;
-#endif
-  *name = exact ? "soa-generic-exact" : "soa-generic";
-  return exact ? &soa_block_generic<T> : &soa_block_fast_generic<T>;
-}
-
 /// Sizes every line and scratch row of the core and carves them out of one
 /// 64-byte aligned buffer (rows are whole vectors of P lanes).
 template <class T>
@@ -125,7 +105,7 @@ void SoaStore<T>::carve(const SoaWant<T>* lines, std::size_t nlines, bool own_s)
   // stalls the loads of din/xin behind the stores to eout/yout).
   const std::size_t io_rows = (kSoaSubBlock + 3) * 5;
   rows += c.m1 + c.m2 + c.ls + c.lp + c.n + 1 + 1 + std::max<std::size_t>(8, c.m1 + c.m2) + 2 + 1 + io_rows;
-  // Filters ahead of the frames (soa_kernel.inc, prepare): blocks of 8
+  // Filters ahead of the frames (soa_prepare-inl.h): blocks of 8
   // outputs, the decimator's Δ frames apart, read up to 7·Δ rows past the
   // newest frame.
   c.lin_pad = 8 * std::max<std::size_t>(1, c.factor);

@@ -13,10 +13,8 @@
 // restoring the position (used when a centralized watchdog trip forces the
 // sample to be re-run in reference order).
 //
-// This header is included by the ISA-specific kernel translation units
-// (soa_kernel_*.cpp), which are compiled with different -m flags. To keep
-// them free of ODR hazards the struct is plain data: no member functions, no
-// standard-library types; every helper of the kernels has internal linkage.
+// The kernel (soa_kernel.cpp) is written once in Highway ops and compiled for
+// every Highway target; the core is plain data that every build of it reads.
 // Real-time: the kernels never allocate, lock, throw or make system calls.
 #pragma once
 
@@ -25,14 +23,6 @@
 
 #include "anc/engine/engine.hpp"
 #include "block_sched.hpp"
-
-// The ISA-specific kernels (AVX2, AVX-512) are built, and selected at run
-// time, on x86 with GCC or Clang only; elsewhere only the generic ones exist.
-#if (defined(__GNUC__) || defined(__clang__)) && (defined(__x86_64__) || defined(__i386__))
-#  define ANC_ISA_KERNELS 1
-#else
-#  define ANC_ISA_KERNELS 0
-#endif
 
 namespace anc::detail {
 
@@ -126,21 +116,6 @@ struct SoaCore : CoreOptions<T> {
 template <class T>
 using SoaBlockFn = void (*)(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
 
-// ISA variants: exact (reference summation order, soa_kernel_<isa>.cpp) and
-// fast (partial sums and FMA, soa_kernel_fast_<isa>.cpp).
-template <class T>
-void soa_block_generic(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void soa_block_avx2(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void soa_block_avx512(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void soa_block_fast_generic(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void soa_block_fast_avx2(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-template <class T>
-void soa_block_fast_avx512(SoaCore<T>&, const BlockIo<T>&, BlockSched<T>&) noexcept;
-
 // Portable helpers (soa_core.cpp): not on the per-sample path except
 // soa_reset_lane, which a watchdog trip calls.
 template <class T>
@@ -158,8 +133,10 @@ template <class T>
 void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
 /// `want` resolved against this CPU: avx512, avx2 or generic (never best).
 EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept;
-/// The fastest kernel this CPU runs, and its name ("soa-avx512", "soa-avx2",
-/// "soa-generic"; "-exact" appended for the reference-order variant).
+/// The kernel of the Highway target simd_choose picks for `want`
+/// (soa_kernel.cpp), exact (reference summation order) or fast (partial
+/// sums and MulAdd), and its name (simd_names: "soa-avx512", "soa-avx2",
+/// "soa-sse4", "soa-neon", ...; "-exact" appended for the exact variant).
 template <class T>
 SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept;
 

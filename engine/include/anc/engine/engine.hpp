@@ -290,11 +290,12 @@ class Engine {
   /// Samples of node k's e and y clamped to ±watchdog_output_limit so far.
   std::uint64_t limited_samples(std::size_t k) const noexcept;
   std::uint64_t samples_processed() const noexcept;
-  /// "reference", "soa-generic", "soa-avx2" or "soa-avx512" ("-exact" appended
-  /// when EngineConfig::bit_exact), or "taps-" and the Highway target the
-  /// dispatcher picked (EngineConfig::Layout::tap_lanes): "taps-avx512"
-  /// (Highway's AVX3), "taps-avx2", "taps-sse4", "taps-neon", "taps-sve",
-  /// "taps-sve2", "taps-sve_256", "taps-sve2_128", "taps-scalar".
+  /// "reference", or "soa-" (EngineConfig::Layout::node_lanes; "-exact"
+  /// appended when EngineConfig::bit_exact) or "taps-"
+  /// (EngineConfig::Layout::tap_lanes) and the Highway target the dispatcher
+  /// picked: "avx512" (Highway's AVX3), "avx2", "sse4", "neon", "sve",
+  /// "sve2", "sve_256", "sve2_128", "emu128", "scalar"; e.g. "soa-avx512",
+  /// "soa-neon-exact", "taps-avx2".
   const char* kernel_name() const noexcept;
 
  private:
