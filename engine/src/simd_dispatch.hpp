@@ -2,10 +2,11 @@
 // Internal: which Highway target the optimized kernels run, and the entry of
 // a Highway dispatch table (HWY_EXPORT) for it.
 //
-// The kernels (soa_kernel.cpp, taps_kernel.cpp) are written once in Highway
+// The kernels (soa_kernel-inl.h, taps_kernel.cpp) are written once in Highway
 // ops and compiled by foreach_target.h for every target Highway can attain
-// here (x86: AVX-512 as Highway's AVX3, AVX2, SSE4, SSSE3, scalar; aarch64:
-// SVE2, SVE, their fixed-width 128/256-bit variants, NEON). simd_choose
+// here but those engine/CMakeLists.txt disables (x86: AVX-512 as Highway's
+// AVX3, AVX2, SSE4 and the 128-bit emulation EMU128; aarch64: SVE2, SVE,
+// their fixed-width 128/256-bit variants, NEON). simd_choose
 // resolves EngineConfig::Simd against the targets compiled and the targets
 // this CPU supports (hwy::SupportedTargets):
 //   best, avx512  the best target (avx512: nothing better exists);

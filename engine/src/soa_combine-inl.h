@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The adapt-then-combine rows of the SoA kernel (soa_kernel.cpp): φ rows =
+// The adapt-then-combine rows of the SoA kernel (soa_kernel-inl.h): φ rows =
 // keep·w + step·r, then w ← Σ_l c_lk φ_l (or w ← φ without a combine). Per
 // Highway target (see soa_simd-inl.h).
 //

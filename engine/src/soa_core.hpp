@@ -13,7 +13,7 @@
 // restoring the position (used when a centralized watchdog trip forces the
 // sample to be re-run in reference order).
 //
-// The kernel (soa_kernel.cpp) is written once in Highway ops and compiled for
+// The kernel (soa_kernel-inl.h) is written once in Highway ops and compiled for
 // every Highway target; the core is plain data that every build of it reads.
 // Real-time: the kernels never allocate, lock, throw or make system calls.
 #pragma once
@@ -134,7 +134,7 @@ void soa_weight_energies(const SoaCore<T>& c, T* out) noexcept;
 /// `want` resolved against this CPU: avx512, avx2 or generic (never best).
 EngineConfig::Simd resolve_simd(EngineConfig::Simd want) noexcept;
 /// The kernel of the Highway target simd_choose picks for `want`
-/// (soa_kernel.cpp), exact (reference summation order) or fast (partial
+/// (soa_kernel-inl.h), exact (reference summation order) or fast (partial
 /// sums and MulAdd), and its name (simd_names: "soa-avx512", "soa-avx2",
 /// "soa-sse4", "soa-neon", ...; "-exact" appended for the exact variant).
 template <class T>

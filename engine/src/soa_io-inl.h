@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The planar ↔ SoA copies of the SoA kernel (soa_kernel.cpp): a sub-block's
+// The planar ↔ SoA copies of the SoA kernel (soa_kernel-inl.h): a sub-block's
 // inputs transposed into rows of lanes, with the check for non-finite input,
 // and its outputs transposed back, with the telemetry sums. Per Highway
 // target (see soa_simd-inl.h).

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The SoA kernel's view of the core (soa_kernel.cpp): the row stride, the
+// The SoA kernel's view of the core (soa_kernel-inl.h): the row stride, the
 // delay lines, the regressors and the dot products over them. Per Highway
 // target (see soa_simd-inl.h).
 //

@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: Apache-2.0
-// The weight-independent filters of the SoA kernel (soa_kernel.cpp), ahead
+// The weight-independent filters of the SoA kernel (soa_kernel-inl.h), ahead
 // of the frames of a sub-block. Per Highway target (see soa_simd-inl.h).
 //
 // The decimator u, x′ = ŝ∗x and f = ŝ∗ū do not depend on the weights, so
 // they are computed for the whole sub-block before its frames run, in blocks
-// of kFir outputs: each source row is loaded once per chunk of up to 8 taps
-// and feeds every output of the block it belongs to, and the taps of a chunk
-// stay in registers. Every output sums its taps in ascending order with one
+// of kFir outputs and chunks of 8, 4, 2 or 1 taps: the taps of a chunk stay
+// in registers and, for the filters over consecutive frames (x′, f), each
+// source row is loaded once per chunk and feeds every output of the block
+// it belongs to. Every output sums its taps in ascending order with one
 // accumulator: the reference order, in both variants (the fast one fuses).
 // Scalable targets (SVE) have no arrays of vectors: one output at a time.
 #if defined(ANC_ENGINE_SOA_PREPARE_INL_H_) == defined(HWY_TARGET_TOGGLE)
@@ -17,6 +18,7 @@
 #  endif
 
 #  include <cstddef>
+#  include <utility>
 
 #  include "soa_lines-inl.h"
 
@@ -24,6 +26,68 @@ HWY_BEFORE_NAMESPACE();
 namespace anc::detail {
 namespace HWY_NAMESPACE {
 namespace soa {
+
+/// Outputs of the blocks of kFir frames the filters ahead compute at once.
+inline constexpr std::size_t kFir = 8;
+
+#  if !HWY_HAVE_SCALABLE
+// The blocks of kFir outputs, a chunk of TC taps tv[0..TC) at a time, for
+// the outputs whose windows start at rows low + (kFir − 1 − r)·s (output r),
+// rows p elements apart. Free functions of the sample type and the variant
+// only (not of the lane count), each compiled once and called, so that no
+// caller inlines the unrolled chunks: the accumulators and taps are local
+// arrays of constant indices, which the compiler keeps in registers.
+
+/// Output r's term for row I of a window of stride 1 (when row I is in it).
+template <class T, bool X, std::size_t TC, std::size_t I, std::size_t R>
+HWY_INLINE void fir_term(V<T> (&a)[kFir], const V<T> (&tv)[8], V<T> row) noexcept {
+  constexpr long j = static_cast<long>(I) - static_cast<long>(kFir - 1 - R);
+  if constexpr (j >= 0 && j < static_cast<long>(TC)) a[R] = madd<X>(tv[j], row, a[R]);
+}
+template <class T, bool X, std::size_t TC, std::size_t I, std::size_t... R>
+HWY_INLINE void fir_shared_row(V<T> (&a)[kFir], const V<T> (&tv)[8], const T* low, std::size_t p,
+                               std::index_sequence<R...> /*outputs*/) noexcept {
+  const V<T> row = vload(low + I * p);
+  (fir_term<T, X, TC, I, R>(a, tv, row), ...);
+}
+template <class T, bool X, std::size_t TC, std::size_t... I>
+HWY_INLINE void fir_shared_rows(V<T> (&a)[kFir], const V<T> (&tv)[8], const T* low, std::size_t p,
+                                std::index_sequence<I...> /*rows*/) noexcept {
+  (fir_shared_row<T, X, TC, I>(a, tv, low, p, std::make_index_sequence<kFir>()), ...);
+}
+/// Stride 1: the rows the outputs share are loaded once.
+template <class T, bool X, std::size_t TC>
+HWY_NOINLINE void fir_shared(V<T> (&acc)[kFir], const V<T> (&taps)[8], const T* low, std::size_t p) noexcept {
+  V<T> a[kFir], tv[8];
+#    pragma GCC unroll 8
+  for (std::size_t r = 0; r < kFir; ++r) a[r] = acc[r], tv[r] = taps[r];
+  fir_shared_rows<T, X, TC>(a, tv, low, p, std::make_index_sequence<kFir - 1 + TC>());
+#    pragma GCC unroll 8
+  for (std::size_t r = 0; r < kFir; ++r) acc[r] = a[r];
+}
+/// Any stride s: each output loads its own rows.
+template <class T, bool X, std::size_t TC>
+HWY_NOINLINE void fir_strided(V<T> (&acc)[kFir], const V<T> (&taps)[8], const T* low, std::size_t s,
+                              std::size_t p) noexcept {
+  V<T> a[kFir], tv[8];
+#    pragma GCC unroll 8
+  for (std::size_t r = 0; r < kFir; ++r) a[r] = acc[r], tv[r] = taps[r];
+#    pragma GCC unroll 8
+  for (std::size_t j = 0; j < TC; ++j)
+#    pragma GCC unroll 8
+    for (std::size_t r = 0; r < kFir; ++r) a[r] = madd<X>(tv[j], vload(low + ((kFir - 1 - r) * s + j) * p), a[r]);
+#    pragma GCC unroll 8
+  for (std::size_t r = 0; r < kFir; ++r) acc[r] = a[r];
+}
+template <class T, bool X, std::size_t TC>
+HWY_INLINE void fir_chunk(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low, std::size_t s, std::size_t p) noexcept {
+  if (s == 1) {
+    fir_shared<T, X, TC>(acc, tv, low, p);
+  } else {
+    fir_strided<T, X, TC>(acc, tv, low, s, p);
+  }
+}
+#  endif
 
 template <class T, std::size_t CH, bool X>
 struct Prep : Lines<T, CH, X> {
@@ -35,7 +99,6 @@ struct Prep : Lines<T, CH, X> {
   using B::sc;
   using B::slot;
   using B::W;
-  static constexpr std::size_t kFir = 8;
 
   /// One output over the window at win: Σ_j tap_j ⊙ win[j·P() + q·W], tap_j
   /// = rows[j·P() + q·W] (per-lane taps) or splat(scalars[j]).
@@ -47,82 +110,30 @@ struct Prep : Lines<T, CH, X> {
   }
 
 #  if !HWY_HAVE_SCALABLE
-  /// Chunk of TC taps tv[0..TC) for the kFir outputs whose windows start at
-  /// rows low + (kFir − 1 − r)·S (output r), S > 0 compile-time: the rows
-  /// shared by the outputs are loaded once.
-  template <std::size_t S, std::size_t TC, std::size_t I = 0>
-  HWY_INLINE void fir_rows(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low) const noexcept {
-    if constexpr (I < (kFir - 1) * S + TC) {
-      const V<T> row = vload(low + I * P());
-      fir_row<S, TC, I>(acc, tv, row);
-      fir_rows<S, TC, I + 1>(acc, tv, low);
-    }
-  }
-  template <std::size_t S, std::size_t TC, std::size_t I, std::size_t R = 0>
-  static HWY_INLINE void fir_row(V<T> (&acc)[kFir], const V<T> (&tv)[8], V<T> row) noexcept {
-    if constexpr (R < kFir) {
-      constexpr long j = static_cast<long>(I) - static_cast<long>((kFir - 1 - R) * S);
-      if constexpr (j >= 0 && j < static_cast<long>(TC)) acc[R] = madd<X>(tv[j], row, acc[R]);
-      fir_row<S, TC, I, R + 1>(acc, tv, row);
-    }
-  }
-  /// The same for a run-time stride s (no row sharing).
-  template <std::size_t TC>
-  HWY_INLINE void fir_strided(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low, std::size_t s) const noexcept {
-#    pragma GCC unroll 8
-    for (std::size_t r = 0; r < kFir; ++r)
-#    pragma GCC unroll 8
-      for (std::size_t j = 0; j < TC; ++j) acc[r] = madd<X>(tv[j], vload(low + ((kFir - 1 - r) * s + j) * P()), acc[r]);
-  }
-  template <std::size_t TC>
-  void fir_chunk(V<T> (&acc)[kFir], const V<T> (&tv)[8], const T* low, std::size_t s) const noexcept {
-    if (s == 1) {
-      fir_rows<1, TC>(acc, tv, low);
-    } else if (s == 2) {
-      fir_rows<2, TC>(acc, tv, low);
-    } else {
-      fir_strided<TC>(acc, tv, low, s);
-    }
-  }
   /// acc[r] = Σ_{j<len} tap_j ⊙ lin[(low_row + (kFir − 1 − r)·s + j)·P() + q·W]
-  /// (taps as fir_one).
+  /// (taps as fir_one), in chunks of 8, 4, 2 and 1 taps (fir_chunk).
   void fir_block(V<T> (&acc)[kFir], const T* lin, std::size_t low_row, std::size_t s, const T* rows, const T* scalars,
                  std::size_t len, std::size_t q) const noexcept {
 #    pragma GCC unroll 8
     for (std::size_t r = 0; r < kFir; ++r) acc[r] = vzero<T>();
-    for (std::size_t j0 = 0; j0 < len; j0 += 8) {
-      const std::size_t tc = (len - j0 < 8) ? len - j0 : 8;
+    for (std::size_t j0 = 0; j0 < len;) {
+      const std::size_t left = len - j0;
+      const std::size_t tc = left >= 8 ? 8 : left >= 4 ? 4 : left >= 2 ? 2 : 1;
       V<T> tv[8];
 #    pragma GCC unroll 8
       for (std::size_t j = 0; j < 8; ++j)
         tv[j] = (j >= tc) ? vzero<T>() : rows ? vload(rows + (j0 + j) * P() + q * W()) : splat(scalars[j0 + j]);
       const T* low = lin + (low_row + j0) * P() + q * W();
-      switch (tc) {
-        case 1:
-          fir_chunk<1>(acc, tv, low, s);
-          break;
-        case 2:
-          fir_chunk<2>(acc, tv, low, s);
-          break;
-        case 3:
-          fir_chunk<3>(acc, tv, low, s);
-          break;
-        case 4:
-          fir_chunk<4>(acc, tv, low, s);
-          break;
-        case 5:
-          fir_chunk<5>(acc, tv, low, s);
-          break;
-        case 6:
-          fir_chunk<6>(acc, tv, low, s);
-          break;
-        case 7:
-          fir_chunk<7>(acc, tv, low, s);
-          break;
-        default:
-          fir_chunk<8>(acc, tv, low, s);
-          break;
+      if (tc == 8) {
+        fir_chunk<T, X, 8>(acc, tv, low, s, P());
+      } else if (tc == 4) {
+        fir_chunk<T, X, 4>(acc, tv, low, s, P());
+      } else if (tc == 2) {
+        fir_chunk<T, X, 2>(acc, tv, low, s, P());
+      } else {
+        fir_chunk<T, X, 1>(acc, tv, low, s, P());
       }
+      j0 += tc;
     }
   }
 #  endif

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// The vector helpers of the SoA kernel (soa_kernel.cpp), in Highway ops.
+// The vector helpers of the SoA kernel (soa_kernel-inl.h), in Highway ops.
 // Included once per Highway target by foreach_target.h (the guard toggles
 // with HWY_TARGET_TOGGLE), so everything here lives in the target's own
 // namespace: code built for one target cannot be picked for another.

@@ -1,9 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 // The per-block kernel of the nodes-in-lanes engine path (soa_core.hpp),
-// written once in Highway ops and compiled by foreach_target.h for every
-// Highway target (simd_dispatch.hpp); soa_select picks one through the
-// HWY_EXPORT tables at the end of this file. The layers of the kernel, each
-// deriving from the one before: soa_lines-inl.h (lines, dot products),
+// written once in Highway ops; compiled for every Highway target by
+// foreach_target.h in soa_kernel_f32.cpp and soa_kernel_f64.cpp (one sample
+// type each, which halves what one compiler process holds), which export it
+// through HWY_EXPORT tables (simd_dispatch.hpp). The layers of the kernel,
+// each deriving from the one before: soa_lines-inl.h (lines, dot products),
 // soa_prepare-inl.h (the filters ahead of the frames), soa_io-inl.h (planar
 // ↔ SoA copies), soa_combine-inl.h (adapt and combine rows), and here the
 // sample and the block.
@@ -24,20 +25,25 @@
 //   compiler.
 //
 // Real-time: no allocation, no locks, no exceptions, no system calls.
-#undef HWY_TARGET_INCLUDE
-#define HWY_TARGET_INCLUDE "soa_kernel.cpp"
-#include <hwy/foreach_target.h>  // IWYU pragma: keep
-#include <hwy/highway.h>
+#if defined(ANC_ENGINE_SOA_KERNEL_INL_H_) == defined(HWY_TARGET_TOGGLE)
+#  ifdef ANC_ENGINE_SOA_KERNEL_INL_H_
+#    undef ANC_ENGINE_SOA_KERNEL_INL_H_
+#  else
+#    define ANC_ENGINE_SOA_KERNEL_INL_H_
+#  endif
 
-#include "simd_dispatch.hpp"
-#include "soa_combine-inl.h"
-#include "soa_core.hpp"
+#  include <hwy/highway.h>
+
+#  include <cstddef>
+#  include <cstdint>
+
+#  include "soa_combine-inl.h"
+#  include "soa_core.hpp"
 
 HWY_BEFORE_NAMESPACE();
 namespace anc::detail {
 namespace HWY_NAMESPACE {
 namespace soa {
-namespace {
 
 template <class T>
 inline bool finite(T v) noexcept {
@@ -405,7 +411,7 @@ struct Kernel : Combine<T, CH, X> {
 /// compile-time stride, else any.
 template <class T, bool X>
 void soa_block(SoaCore<T>& core, const BlockIo<T>& io, BlockSched<T>& sched) noexcept {
-#if !HWY_HAVE_SCALABLE
+#  if !HWY_HAVE_SCALABLE
   constexpr std::size_t kW = hn::MaxLanes(D<T>());
   if constexpr (kW * sizeof(T) == 64) {
     if (core.lanes == kW) {
@@ -419,47 +425,13 @@ void soa_block(SoaCore<T>& core, const BlockIo<T>& io, BlockSched<T>& sched) noe
       return;
     }
   }
-#endif
+#  endif
   Kernel<T, 0, X>(core, sched).block(io);
 }
 
-}  // namespace
 }  // namespace soa
-
-// What the dispatch tables hold: the kernels themselves are noexcept, which
-// HWY_EXPORT's first-call wrapper cannot take.
-SoaBlockFn<float> soa_kernel_f32() { return &soa::soa_block<float, false>; }
-SoaBlockFn<float> soa_kernel_f32_exact() { return &soa::soa_block<float, true>; }
-SoaBlockFn<double> soa_kernel_f64() { return &soa::soa_block<double, false>; }
-SoaBlockFn<double> soa_kernel_f64_exact() { return &soa::soa_block<double, true>; }
-
 }  // namespace HWY_NAMESPACE
 }  // namespace anc::detail
 HWY_AFTER_NAMESPACE();
 
-#if HWY_ONCE
-namespace anc::detail {
-
-HWY_EXPORT(soa_kernel_f32);
-HWY_EXPORT(soa_kernel_f32_exact);
-HWY_EXPORT(soa_kernel_f64);
-HWY_EXPORT(soa_kernel_f64_exact);
-
-template <class T>
-SoaBlockFn<T> soa_select(EngineConfig::Simd want, bool exact, const char** name) noexcept {
-  const std::int64_t target = simd_choose(want);
-  const SimdNames names = simd_names(target);
-  *name = exact ? names.soa_exact : names.soa;
-  const std::size_t i = simd_table_index(target);
-  if constexpr (sizeof(T) == sizeof(float)) {
-    return exact ? HWY_DISPATCH_TABLE(soa_kernel_f32_exact)[i]() : HWY_DISPATCH_TABLE(soa_kernel_f32)[i]();
-  } else {
-    return exact ? HWY_DISPATCH_TABLE(soa_kernel_f64_exact)[i]() : HWY_DISPATCH_TABLE(soa_kernel_f64)[i]();
-  }
-}
-
-template SoaBlockFn<float> soa_select<float>(EngineConfig::Simd, bool, const char**) noexcept;
-template SoaBlockFn<double> soa_select<double>(EngineConfig::Simd, bool, const char**) noexcept;
-
-}  // namespace anc::detail
-#endif  // HWY_ONCE
+#endif  // ANC_ENGINE_SOA_KERNEL_INL_H_
