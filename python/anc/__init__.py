@@ -44,13 +44,22 @@ EXPERIMENTS = tuple(_anc._experiment_names())
 def experiment(name, trials=100, seed=7, threads=0, iterations=None, error_snr=None, progress=None):
     """Runs the experiment `name` of `anc experiment` (one of EXPERIMENTS:
     e1-topology, e1-stepsize, e1-learning, e3-topology, e3-learning,
-    e3-stepsize) and returns {"curves": {name: numpy array}, "summary": {...}}:
+    e3-stepsize, e4-coupling, path-change) and returns
+    {"curves": {name: numpy array}, "summary": {...}}:
     the trial-averaged curves in linear units (the CLI's CSV has them in dB,
     10·log10), and the scenario, steady states and labels. Results do not
     depend on `threads` (0 = all cores). `iterations` (None: E1 2000, E3
     20000) is the CLI's --iterations; `error_snr` (E3 only: None, a number or
     (lo, hi) in dB) its --error-snr; `progress(done, total)` is called after
     each trial.
+
+    e4-coupling (the coupled room, `iterations` default 40000) gives
+    attenuation_db_<controller> against curves["coupling"] (in dB, as the
+    CLI's e4_coupling.csv), the multichannel Wiener floor and the learning
+    curves at the last coupling value. path-change (fixed length: 10 s at
+    8 kHz, the change at 5 s) gives the per-window residuals of the fixed
+    and the online model, the model error and the auxiliary-noise RMS, and
+    the figures of merit in the summary.
 
     e3-stepsize is one sweep: the search for FxDMLMS's largest converging
     step, then every curve on the step grid up to it; `anc experiment

@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The paper's scenarios (SPEC §7) as arrays: anc.scenario.e1() and e3()."""
+"""The paper's scenarios (SPEC §7) and the coupled room (SPEC §12) as arrays:
+anc.scenario.e1(), e3() and e4()."""
 
 from types import SimpleNamespace as _Namespace
 
@@ -31,3 +32,18 @@ def e1(seed=7, trial=0, frames=2000):
     w_opt, h_opt and output_gain (E[z_k²] = σ²_k · output_gain).
     """
     return _Namespace(**_anc._scenario_e1(seed, trial, frames))
+
+
+def e4(seed=7):
+    """E4 (the coupled room of `anc experiment e4-coupling`): one source and
+    N = 8 nodes in a 6 × 4 × 3 m shoebox (beta 0.5, fs 2 kHz), every
+    loudspeaker reaching every error microphone.
+
+    Returns a namespace with graph; room_size, beta, sample_rate, source,
+    speakers and mics (positions in m); primary (N, taps): p_l from the
+    source to mic l; secondary: one (N², taps) array per coupling value, row
+    l·N + k the path s_lk from speaker k to mic l (the row order of
+    paths.secondary_matrix_file); couplings; d_power and, per coupling,
+    floor_power and floor_db (the multichannel Wiener floor).
+    """
+    return _Namespace(**_anc._scenario_e4(seed))

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
-// The simulator from Python: the paper's scenarios (E1, E3) as arrays, the
-// Wiener floor, and the experiments of `anc experiment` (anc::experiment)
-// returning their curves (linear units, trial-averaged) and a summary.
+// The simulator from Python: the paper's scenarios (E1, E3) and the coupled
+// room (E4) as arrays, the Wiener floor, and the experiments of
+// `anc experiment` (anc::experiment) returning their curves (linear units,
+// trial-averaged) and a summary.
 #include <pybind11/complex.h>
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
@@ -13,6 +14,8 @@
 #include <vector>
 
 #include "anc/sim/experiment.hpp"
+#include "anc/sim/experiment_e4.hpp"
+#include "anc/sim/path_change.hpp"
 #include "anc/sim/scenario.hpp"
 #include "anc/sim/wiener.hpp"
 #include "bindings.hpp"
@@ -176,6 +179,140 @@ py::dict scenario_e1(std::uint64_t seed, std::uint64_t trial, std::size_t frames
   return d;
 }
 
+/// Rows (one vector each) as a (rows, columns) array, short rows zero-padded.
+py::array_t<double> rows_array(const std::vector<std::vector<double>>& rows) {
+  std::size_t cols = 0;
+  for (const auto& r : rows) cols = std::max(cols, r.size());
+  py::array_t<double> a({rows.size(), cols});
+  auto w = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    for (std::size_t j = 0; j < cols; ++j) w(i, j) = j < rows[i].size() ? rows[i][j] : 0.0;
+  return a;
+}
+
+py::array_t<double> points_array(const std::vector<Point3>& p) {
+  py::array_t<double> a({p.size(), std::size_t{3}});
+  auto w = a.mutable_unchecked<2>();
+  for (std::size_t i = 0; i < p.size(); ++i)
+    for (std::size_t j = 0; j < 3; ++j) w(i, j) = p[i][j];
+  return a;
+}
+
+ex::E4Options e4_options(std::uint64_t seed, std::size_t iterations) {
+  ex::E4Options o;
+  o.seed = seed;
+  if (iterations) o.iterations = iterations;
+  return o;
+}
+
+py::dict e4_scenario_dict(const ex::E4Scenario& sc) {
+  const ex::E4Options& o = sc.options;
+  py::dict d;
+  d["graph"] = graph_dict(sc.graph);
+  d["room_size"] = py::make_tuple(o.room.size[0], o.room.size[1], o.room.size[2]);
+  d["beta"] = o.room.beta;
+  d["sample_rate"] = o.room.sample_rate;
+  d["source"] = py::make_tuple(sc.layout.source[0], sc.layout.source[1], sc.layout.source[2]);
+  d["speakers"] = points_array(sc.layout.speakers);
+  d["mics"] = points_array(sc.layout.mics);
+  d["primary"] = rows_array(sc.primary);
+  py::list secondary;
+  for (const auto& m : sc.secondary) secondary.append(rows_array(m));
+  d["secondary"] = secondary;
+  d["couplings"] = array1(o.couplings);
+  d["d_power"] = array1(sc.d_power);
+  d["floor_power"] = array1(sc.floor_power);
+  d["floor_db"] = array1(sc.floor_db());
+  d["seed"] = o.seed;
+  d["iterations"] = o.iterations;
+  return d;
+}
+
+/// anc.scenario.e4: the coupled room, its paths at every coupling value and
+/// the multichannel Wiener floors.
+py::dict scenario_e4(std::uint64_t seed) {
+  ex::E4Scenario sc;
+  {
+    py::gil_scoped_release release;
+    sc = ex::make_e4_scenario(e4_options(seed, 0));
+  }
+  return e4_scenario_dict(sc);
+}
+
+/// anc.experiment("e4-coupling"): attenuation against coupling per
+/// controller, the learning curves at the last coupling value.
+py::dict e4_experiment(const ex::RunOptions& run, std::uint64_t seed, std::size_t iterations, py::dict summary) {
+  ex::E4Scenario sc;
+  ex::E4Result r;
+  {
+    py::gil_scoped_release release;
+    sc = ex::make_e4_scenario(e4_options(seed, iterations));
+    r = ex::run_e4(sc, run);
+  }
+  py::dict curves, resets, diverged;
+  curves["coupling"] = array1(sc.options.couplings);
+  curves["wiener_floor_db"] = array1(sc.floor_db());
+  const auto& algs = ex::e4_algorithms();
+  for (std::size_t a = 0; a < algs.size(); ++a) {
+    const std::string n = to_string(algs[a]);
+    std::vector<double> att;
+    std::vector<std::uint64_t> res, div;
+    for (const ex::E4Point& p : r.points[a]) {
+      att.push_back(p.attenuation_db);
+      res.push_back(p.resets);
+      div.push_back(p.diverged_trials);
+    }
+    curves[py::str("attenuation_db_" + n)] = array1(att);
+    resets[py::str(n)] = res;
+    diverged[py::str(n)] = div;
+    curves[py::str("residual_" + r.learning.names[a])] = array1(r.learning.values[a]);
+  }
+  curves["primary"] = array1(r.primary);
+  summary["scenario"] = e4_scenario_dict(sc);
+  summary["watchdog_resets"] = resets;
+  summary["diverged_trials"] = diverged;
+  return py::dict(py::arg("curves") = curves, py::arg("summary") = summary);
+}
+
+/// anc.experiment("path-change"): fixed model against online modelling
+/// through a change of the secondary paths, per window.
+py::dict path_change_experiment(const ex::RunOptions& run, std::uint64_t seed, py::dict summary) {
+  ex::PathChangeOptions o;
+  o.scenario.seed = seed;
+  ex::PathChangeResult r;
+  ex::PathChangeSummary m;
+  {
+    py::gil_scoped_release release;
+    r = ex::run_path_change(o, run);
+    m = ex::summarize(r);
+  }
+  py::dict curves;
+  curves["time"] = array1(r.time);
+  curves["primary"] = array1(r.primary);
+  curves["residual_fixed"] = array1(r.fixed);
+  curves["residual_online"] = array1(r.online);
+  curves["residual_ideal_before"] = array1(r.ideal_before);
+  curves["residual_ideal_after"] = array1(r.ideal_after);
+  curves["model_error_online"] = array1(r.model_error);
+  curves["model_error_fixed"] = array1(r.fixed_model_error);
+  curves["noise_rms_online"] = array1(r.noise_rms);
+  summary["change_at"] = o.change_at;
+  summary["extra_delay"] = o.extra_delay;
+  summary["gain"] = o.gain;
+  summary["before_db"] = m.before_db;
+  summary["fixed_before_db"] = m.fixed_before_db;
+  summary["fixed_after_db"] = m.fixed_after_db;
+  summary["online_after_db"] = m.online_after_db;
+  summary["online_at_3s_db"] = m.online_at_3s_db;
+  summary["recovery_s"] = m.recovery_s;
+  summary["model_error_end_db"] = m.model_error_end_db;
+  summary["cost_before_db"] = m.cost_before_db;
+  summary["cost_after_db"] = m.cost_after_db;
+  summary["fixed_resets"] = m.fixed_resets;
+  summary["online_resets"] = m.online_resets;
+  return py::dict(py::arg("curves") = curves, py::arg("summary") = summary);
+}
+
 /// error_snr: None (noiseless error microphones), a number (dB, every node)
 /// or (lo, hi) (dB, per node ~ U[lo, hi]), as --error-snr DB or LO:HI.
 void set_error_snr(ex::E3Options& o, const py::object& snr) {
@@ -227,6 +364,11 @@ py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t s
   }
   if (!error_snr.is_none() && name.rfind("e3-", 0) != 0)
     throw py::value_error("experiment: error_snr applies to the E3 experiments only");
+  if (name == "e4-coupling") return e4_experiment(run, seed, iterations, summary);
+  if (name == "path-change") {
+    if (iterations) throw py::value_error("experiment: path-change has a fixed length (10 s at 8 kHz)");
+    return path_change_experiment(run, seed, summary);
+  }
   ex::E3Options e3o = e3_options(seed, iterations, 0);
   set_error_snr(e3o, error_snr);
   if (name == "e3-stepsize") {
@@ -346,6 +488,7 @@ py::dict experiment(const std::string& name, std::size_t trials, std::uint64_t s
 void bind_sim(py::module_& m) {
   m.def("_scenario_e3", &scenario_e3, py::arg("seed"), py::arg("trial"), py::arg("frames"), py::arg("floor_record"));
   m.def("_scenario_e1", &scenario_e1, py::arg("seed"), py::arg("trial"), py::arg("frames"));
+  m.def("_scenario_e4", &scenario_e4, py::arg("seed"));
   m.def("wiener_floor", &wiener_floor, py::arg("x"), py::arg("d"), py::arg("secondary"), py::arg("config"),
         py::arg("skip") = 0,
         R"(The Wiener bound of one node (SPEC §6): the least mean-square residual

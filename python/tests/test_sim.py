@@ -149,10 +149,35 @@ def test_e3_stepsize_equals_the_cli_csv(tmp_path, anc_exe):
         assert s["probes"][0]["mu"] == 0.0025 and s["probes"][0]["converged"]
 
 
+def test_e4_coupling_equals_the_cli_csv(tmp_path, anc_exe):
+    it = 3000
+    r = run_anc(anc_exe, "experiment", "e4-coupling", "--trials", 1, "--iterations", it, "--out", tmp_path,
+                "--no-plot", "--threads", 2)
+    assert r.returncode == 0, r.stderr
+    with open(tmp_path / "e4_coupling.csv") as f:
+        rows = list(csv.DictReader(f))
+    got = anc.experiment("e4-coupling", trials=1, iterations=it, threads=1)
+    c, s = got["curves"], got["summary"]
+    assert [f"{v:.17g}" for v in c["coupling"]] == [row["coupling"] for row in rows]
+    assert [f"{v:.6f}" for v in c["wiener_floor_db"]] == [row["wiener_floor_db"] for row in rows]
+    for n in ("fxdmlms", "adfxlms", "multichannel", "none"):
+        assert [f"{v:.6f}" for v in c["attenuation_db_" + n]] == [row["attenuation_db_" + n] for row in rows], n
+        assert s["watchdog_resets"][n] == [int(row["resets_" + n]) for row in rows], n
+        assert len(c["residual_" + n]) == it
+    # The scenario on its own has the experiment's room and floors.
+    sc = anc.scenario.e4(seed=7)
+    np.testing.assert_array_equal(sc.floor_db, s["scenario"]["floor_db"])
+    n = sc.graph["degree"].__len__()
+    assert n == 8 and sc.primary.shape[0] == n and all(m.shape[0] == n * n for m in sc.secondary)
+    assert np.all(sc.secondary[0][[l * n + k for l in range(n) for k in range(n) if l != k]] == 0)  # coupling 0
+
+
 def test_experiment_bad_name():
     assert anc.EXPERIMENTS == ("e1-topology", "e1-stepsize", "e1-learning", "e3-topology", "e3-learning",
-                               "e3-stepsize")
-    with pytest.raises(ValueError, match="unknown name 'e9' .*e3-stepsize"):
+                               "e3-stepsize", "e4-coupling", "path-change")
+    with pytest.raises(ValueError, match="fixed length"):
+        anc.experiment("path-change", iterations=100)
+    with pytest.raises(ValueError, match="unknown name 'e9' .*path-change"):
         anc.experiment("e9")
     with pytest.raises(ValueError, match="E3 experiments only"):
         anc.experiment("e1-learning", error_snr=20)

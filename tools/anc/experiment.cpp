@@ -43,18 +43,6 @@ namespace {
 namespace fs = std::filesystem;
 namespace ex = anc::experiment;
 
-/// The paper's experiments (shared with the Python module), then E4 and
-/// path-change, which only the CLI runs.
-const std::vector<std::string>& cli_experiments() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> v = ex::experiment_names();
-    v.emplace_back("e4-coupling");
-    v.emplace_back("path-change");
-    return v;
-  }();
-  return names;
-}
-
 /// e3-stepsize's search and grid (the library's defaults).
 const ex::E3StepsizeSearch kStepsizeSearch{};
 /// The error-microphone SNR of e3-stepsize's second sweep when --error-snr is absent.
@@ -787,7 +775,7 @@ void run_experiment(const ExperimentOptions& o) {
     set_error_snr(check, o.error_snr);
   }
   check_out_dir(cx.dir);  // before the simulation, not after it
-  const std::vector<std::string> names = o.name == "all" ? cli_experiments() : std::vector<std::string>{o.name};
+  const std::vector<std::string> names = o.name == "all" ? ex::experiment_names() : std::vector<std::string>{o.name};
   const std::size_t threads = o.threads ? o.threads : std::max(1u, std::thread::hardware_concurrency());
   cx.summary << "# anc experiment " << o.name << "\n\n"
              << "Command options: trials = " << o.trials << ", seed = " << o.seed
@@ -831,7 +819,7 @@ void run_experiment(const ExperimentOptions& o) {
 void add_experiment(CLI::App& app) {
   auto opt = std::make_shared<ExperimentOptions>();
   CLI::App* sub = app.add_subcommand("experiment", "Reproduce the paper's experiments: CSV, PNG figures, summary.md");
-  std::vector<std::string> choices = cli_experiments();
+  std::vector<std::string> choices = ex::experiment_names();
   choices.push_back("all");
   sub->add_option("name", opt->name, "Experiment")->required()->check(CLI::IsMember(choices));
   sub->add_option("--trials", opt->trials, "Monte-Carlo trials")->check(CLI::Range(1, 1000000))->capture_default_str();

@@ -142,8 +142,8 @@ std::vector<Variant> e3_learning_experiment_variants(const E3Scenario& sc) {
 }
 
 const std::vector<std::string>& experiment_names() {
-  static const std::vector<std::string> names = {"e1-topology", "e1-stepsize", "e1-learning",
-                                                 "e3-topology", "e3-learning", "e3-stepsize"};
+  static const std::vector<std::string> names = {"e1-topology", "e1-stepsize", "e1-learning", "e3-topology",
+                                                 "e3-learning", "e3-stepsize", "e4-coupling", "path-change"};
   return names;
 }
 
