@@ -428,7 +428,7 @@ void expect_death_equals_dropped_links(const std::string& kernel) {
   std::printf("%s: node 3 dies at step 200: survivors vs oracle relative RMS %.3g; the loss moves them by %.3g\n",
               kernel.c_str(), std::sqrt(num / den), std::sqrt(moved / den));
   EXPECT_LE(std::sqrt(num / den), 1e-12);
-  EXPECT_GT(std::sqrt(moved / den), 1e-6);   // the loss is visible: the oracle is not the intact run
+  EXPECT_GT(std::sqrt(moved / den), 1e-6);  // the loss is visible: the oracle is not the intact run
   if (kernel == "q15") {
     EXPECT_EQ(num, 0.0);  // Q15: bit-identical
   }
