@@ -376,7 +376,7 @@ identify() {
   pids+=("$id")
   wait_exit "$id" 20
   stop_plant
-  [ "$st" -eq 1 ] && ((SECONDS - t0 <= 25)) && pass "identify, plant never connects: exit 1 after $((SECONDS - t0)) s" ||
+  [ "$st" -eq 1 ] && ((SECONDS - t0 <= 15)) && pass "identify, plant never connects: exit 1 after $((SECONDS - t0)) s" ||
     { failed "identify, plant never connects: status $st after $((SECONDS - t0)) s"; cat "$work/silent.err"; }
   grep -q 'error inputs stayed silent for 10 s: nothing is connected to anc_identify.s inputs.*plant.engines.*no model written' \
     "$work/silent.err" && [ ! -e "$work/silent.txt" ] && pass "identify, plant never connects: the hint, no model" ||
@@ -425,8 +425,8 @@ names() {
     { failed "the plant and the second engine"; cat "$work/two_plant.err"; }
   expect "the second engine: not ok, no attenuation figure" "$work/second.json" "not r['ok'] and r['total_attenuation_db'] is None"
   wait_exit "$first" 15
-  expect "the first engine ran its 5 s, attenuating" "$work/first.json" \
-    "r['seconds'] >= 4.9 and r['total_attenuation_db'] is not None and r['total_attenuation_db'] < -10"
+  expect "the first engine ran its 5 s, ok, attenuating" "$work/first.json" \
+    "r['ok'] and r['seconds'] >= 4.9 and r['total_attenuation_db'] is not None and r['total_attenuation_db'] < -10"
   sleep 1
   stop_plant
   grep -q 'anc plant: anc_live left at' "$work/two_plant.err" && ! grep -qx 'anc plant: *' "$work/two_plant.err" &&
