@@ -124,10 +124,10 @@ if(ANC_BUILD_TOOLS)
   add_test(NAME live_loopback_coupled
     COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live_coupled.sh $<TARGET_FILE:anc_rtcheck>)
   set_tests_properties(live_loopback_coupled PROPERTIES TIMEOUT 240 RUN_SERIAL TRUE LABELS "timing;replaces_allocator")
-  # Faults of the live loop, a few seconds each (tests/test_live_faults.sh).
-  foreach(fault server-kill silence nonfinite nodes period-mismatch limit identify names messages)
+  # Faults of the live loop, a few seconds each (tools/live/test_live_faults.sh).
+  foreach(fault server-kill silence nonfinite nodes period-mismatch limit)
     add_test(NAME live_fault_${fault}
-      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_live_faults.sh $<TARGET_FILE:anc> ${fault})
+      COMMAND ${PROJECT_SOURCE_DIR}/tools/live/test_live_faults.sh $<TARGET_FILE:anc> ${fault})
     set_tests_properties(live_fault_${fault} PROPERTIES TIMEOUT 120 RUN_SERIAL TRUE LABELS timing)
   endforeach()
 endif()

@@ -13,7 +13,6 @@
 // margin and the recovery.
 #include <gtest/gtest.h>
 
-#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -29,7 +28,6 @@
 #include "anc/sim/image_source.hpp"
 #include "anc/sim/room.hpp"
 #include "anc/sim/scenario.hpp"
-#include "duration_histogram.hpp"
 #include "live_common.hpp"
 #include "live_config.hpp"
 #include "live_report.hpp"
@@ -534,51 +532,6 @@ TEST(LiveConfig, CoupledModelRowsAndAlgorithm) {
   const std::string room = write_file("coupled_room.toml", base + "[room]\nsize = [4.0, 3.0, 2.5]\n");
   EXPECT_NE(load_error(room).find("[room] is not used live"), std::string::npos) << load_error(room);
   for (const std::string& f : {cfg, four, two, inline_model, plant, room}) std::remove(f.c_str());
-}
-
-}  // namespace
-}  // namespace anc
-
-namespace anc {
-namespace {
-
-/// The nearest-rank quantile of a sorted sample: the reference.
-double nearest_rank(const std::vector<double>& sorted, double q) {
-  const auto last = static_cast<double>(sorted.size() - 1);
-  return sorted[static_cast<std::size_t>(std::min(q * last + 0.5, last))];
-}
-
-// anc live's callback durations: the fixed-size histogram's p50 / p99 / max
-// against the exact quantiles of the same values, over a spread of 7 decades
-// (log-normal around 20 µs plus rare stalls of ms), and its size does not
-// depend on the number of values.
-TEST(LiveSummary, CallbackHistogramQuantilesMatchTheExactOnes) {
-  cli::DurationHistogram h;
-  const std::size_t bins = h.bins();
-  Rng rng(11, 0);
-  std::vector<double> v;
-  for (std::size_t i = 0; i < 200000; ++i) {
-    double us = 20.0 * std::exp(0.6 * rng.gaussian());
-    if (i % 997 == 0) us = 1000.0 + 4000.0 * rng.uniform();
-    if (i == 12345) us = 0.05;  // below the first bin's edge
-    v.push_back(us);
-    h.add(us);
-  }
-  std::sort(v.begin(), v.end());
-  EXPECT_EQ(h.count(), v.size());
-  EXPECT_EQ(h.max(), v.back());
-  EXPECT_EQ(h.bins(), bins);
-  for (double q : {0.0005, 0.01, 0.5, 0.9, 0.99, 0.999, 1.0}) {
-    const double exact = nearest_rank(v, q), got = h.quantile(q);
-    EXPECT_NEAR(got / exact, 1.0, 0.0026) << "q " << q << ": " << got << " against " << exact;
-  }
-  cli::DurationHistogram empty;
-  EXPECT_EQ(empty.quantile(0.5), 0.0);
-  EXPECT_EQ(empty.max(), 0.0);
-  cli::DurationHistogram one;
-  one.add(37.5);
-  EXPECT_DOUBLE_EQ(one.quantile(0.99), 37.5);  // clamped to the largest value
-  EXPECT_NEAR(one.quantile(0.0), 37.5, 37.5 * 0.0026);
 }
 
 }  // namespace

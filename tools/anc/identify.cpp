@@ -30,14 +30,6 @@
 namespace anc::cli {
 namespace {
 
-/// No signal on the error inputs for this long after the start: nothing is connected.
-constexpr double kSilentSeconds = 10.0;
-/// A node whose NLMS residual stays above this (the probe explains under
-/// 4.5 % of e's power) identified nothing: its output does not reach its
-/// error input. A path that carries the probe gives −3 to −20 dB; a path of
-/// zero gives 0 dB or above (the misadjustment adds to e).
-constexpr double kIdentifiedDb = -0.2;
-
 struct IdentifyOptions {
   std::string config, out, device;
   double seconds = 0.0;  // 0 = [identify] seconds
@@ -78,11 +70,9 @@ void run_identify(const IdentifyOptions& o) {
   const IdentifySettings& s = lc.identify;
   const std::size_t n = lc.run.engine.nodes;
   const double seconds = o.seconds > 0 ? o.seconds : s.seconds;
-  check_client_name_free(s.client_name, "identify.client_name", o.config);
   audio::AudioSystem audio(s.client_name);
   const std::string dev_spec = o.device.empty() ? lc.live.device : o.device;
-  const int device = audio.find_device(dev_spec, static_cast<int>(2 * n), static_cast<int>(n),
-                                       o.device.empty() ? "live.device = \"" + dev_spec + "\" (" + o.config + ")" : "");
+  const int device = audio.find_device(dev_spec, static_cast<int>(2 * n), static_cast<int>(n));
   double rate = lc.sample_rate;
   for (const auto& d : audio.devices())
     if (d.index == device && rate <= 0.0) rate = d.default_rate;
@@ -120,19 +110,11 @@ void run_identify(const IdentifyOptions& o) {
       stream.abandon();  // PortAudio's stop would wait on the lost server for good
       throw std::runtime_error("anc identify: " + lost + "; no model written");
     }
-    if (proc.identifier().active_samples() == 0 && wall > kSilentSeconds) {
-      char m[512];
-      std::snprintf(m, sizeof m,
-                    "anc identify: the error inputs stayed silent for %.0f s: nothing is connected to %s's inputs "
-                    "(is `anc plant` running on this JACK server, and does its plant.engines list a prefix of "
-                    "identify.client_name \"%s\"? with another plant or room, connect e_k to in_%zu+k-1); no model "
-                    "written",
-                    kSilentSeconds, s.client_name.c_str(), s.client_name.c_str(), n);
-      throw std::runtime_error(m);
-    }
-    if (wall > seconds + kSilentSeconds + 30.0) {
-      throw std::runtime_error("anc identify: the measurement did not end (audio stream stalled); no model written");
-    }
+    if (wall > seconds + 30.0)
+      throw std::runtime_error(
+          proc.identifier().active_samples() == 0
+              ? "anc identify: the error inputs stayed silent for 30 s (is the plant running and connected?)"
+              : "anc identify: the audio stream stalled");
   }
   if (!stream.stop())
     throw std::runtime_error(
@@ -144,26 +126,12 @@ void run_identify(const IdentifyOptions& o) {
     for (double v : r) e += v * v;
     return e;
   };
-  std::string unidentified;
   for (std::size_t k = 0; k < n; ++k) {
     const std::vector<double> own = proc.identifier().model(k);
     const std::size_t dly = bulk_delay(own);
-    const double energy = energy_of(own), res = proc.identifier().residual_db(k);
     std::printf("anc identify: node %zu: bulk delay %zu samples (%.2f ms), energy %.3f, residual %.1f dB of e\n", k + 1,
-                dly, 1e3 * static_cast<double>(dly) / rate, energy, res);
-    if (!(res <= kIdentifiedDb) || !(energy > 0.0)) unidentified += " " + std::to_string(k + 1);
+                dly, 1e3 * static_cast<double>(dly) / rate, energy_of(own), proc.identifier().residual_db(k));
     if (!s.matrix) rows.push_back(own);
-  }
-  if (!unidentified.empty()) {
-    char m[640];
-    std::snprintf(m, sizeof m,
-                  "anc identify: nothing identified for node%s%s: the probe explains less than %.0f %% of e's power "
-                  "(residual above %.1f dB of e), so the output does not reach that error input (is out_k-1 "
-                  "connected to the plant's y_k, and does its secondary path carry sound?) or the noise drowns the "
-                  "probe (raise identify.level or identify.seconds); no model written",
-                  unidentified.find(' ', 1) == std::string::npos ? "" : "s", unidentified.c_str(),
-                  100.0 * (1.0 - std::pow(10.0, kIdentifiedDb / 10.0)), kIdentifiedDb);
-    throw std::runtime_error(m);
   }
   if (s.matrix) {
     for (std::size_t l = 0; l < n; ++l) {

@@ -76,18 +76,12 @@ struct LiveSetup {
   std::size_t loop_delay = 0;
   double mu_bound = 1.0;
   std::optional<LoopFigures> model_loop;  // the loop the model was measured in (its file's header)
-  std::string device_source;              // where the device spec came from, for messages
 };
 
 LiveSetup load_setup(const LiveOptions& o) {
   LiveSetup s;
   s.lc = load_live_config(o.config, o.model);
-  s.device_source = "live.device = \"" + s.lc.live.device + "\" (" + o.config + ")";
-  if (!o.device.empty()) {
-    s.lc.live.device = o.device;
-    s.device_source.clear();  // --device
-  }
-  if (!s.lc.model_note.empty()) std::fprintf(stderr, "anc live: note: %s\n", s.lc.model_note.c_str());
+  if (!o.device.empty()) s.lc.live.device = o.device;
   EngineConfig& c = s.lc.run.engine;
   if (c.secondary_model.empty() && c.secondary_model_matrix.empty())
     throw std::runtime_error(o.config +
@@ -117,7 +111,6 @@ LiveSetup load_setup(const LiveOptions& o) {
                  "model phase error at the loop delay of %zu samples (bulk delay of the model); it may diverge on "
                  "tonal noise (the supervisor then lowers it)\n",
                  std::max(c.mu_fast, c.mu_slow), s.mu_bound, kPhaseMargin * 180.0 / kPi, s.loop_delay);
-  check_client_name_free(s.lc.live.client_name, "live.client_name", o.config);
   return s;
 }
 
@@ -128,10 +121,9 @@ struct DeviceChoice {
   std::string name;
 };
 
-DeviceChoice choose_device(audio::AudioSystem& audio, const LiveSetup& s, std::size_t n) {
-  const LiveConfig& lc = s.lc;
+DeviceChoice choose_device(audio::AudioSystem& audio, const LiveConfig& lc, std::size_t n) {
   DeviceChoice d;
-  d.device = audio.find_device(lc.live.device, static_cast<int>(2 * n), static_cast<int>(n), s.device_source);
+  d.device = audio.find_device(lc.live.device, static_cast<int>(2 * n), static_cast<int>(n));
   d.rate = lc.sample_rate;
   for (const auto& info : audio.devices())
     if (info.index == d.device) {
@@ -167,7 +159,7 @@ class LiveSession {
         n_(c_.nodes),
         engine_(c_),
         audio_(lc_.live.client_name),
-        dev_(choose_device(audio_, setup_, n_)),
+        dev_(choose_device(audio_, lc_, n_)),
         processor_(engine_),
         stream_(audio_, stream_options(lc_, dev_, n_), processor_),
         supervisor_(lc_.live.supervisor, n_, c_.mu_fast, c_.mu_slow, c_.normalized ? setup_.mu_bound : 0.0),
@@ -186,6 +178,7 @@ class LiveSession {
         mu2_(c_.mu_slow),
         on_at_(warmup_ ? lc_.live.warmup_seconds : 0.0) {
     csv_ << "time_s,node,residual_db,attenuation_db,weight_norm,watchdog_resets,callback_us_max,xruns\n";
+    callback_us_.reserve(1 << 16);
   }
 
   /// Start, the control loop until --duration, a stop request or a failed
@@ -236,7 +229,7 @@ class LiveSession {
       exit_code_ = 1;
     }
     audio::CallbackRecord r;
-    while (stream_.records().try_pop(r)) callback_us_.add(r.us);
+    while (stream_.records().try_pop(r)) callback_us_.push_back(r.us);
     return result();
   }
 
@@ -256,8 +249,7 @@ class LiveSession {
     while (stream_.records().try_pop(r)) {
       frames_ += r.frames;
       period_ = r.frames;
-      callback_us_.add(r.us);
-      last_us_ = r.us;
+      callback_us_.push_back(r.us);
       cb_max_interval_ = std::max(cb_max_interval_, r.us);
     }
   }
@@ -423,7 +415,7 @@ class LiveSession {
       s += buf;
       status_acc_[k] = {};
     }
-    const double last_us = static_cast<double>(last_us_);
+    const double last_us = callback_us_.empty() ? 0.0 : static_cast<double>(callback_us_.back());
     char total[32] = "--";
     if (known) std::snprintf(total, sizeof total, "%.1f", power_db(num) - power_db(den));
     std::snprintf(buf, sizeof buf, " | total %s dB | cb %.0f us | xruns %llu%s%s", total, last_us,
@@ -565,7 +557,7 @@ class LiveSession {
   LiveSupervisor supervisor_;
 
   std::ostringstream csv_;
-  DurationHistogram callback_us_;  // fixed size: flat memory over any run length
+  std::vector<float> callback_us_;
   std::uint64_t frames_ = 0, period_ = 0, divergences_ = 0, silent_events_ = 0, nonfinite_inputs_ = 0;
   std::vector<NodeAccum> ref_, status_acc_, csv_acc_;
   std::vector<std::vector<double>> history_;  // per csv row: node means (for the final summary)
@@ -578,7 +570,7 @@ class LiveSession {
   double first_silent_ = -1.0;                 // when the inputs first went silent
   std::vector<float> weight_norm_;
   std::vector<std::uint32_t> resets_;
-  float cb_max_interval_ = 0.f, last_us_ = 0.f;
+  float cb_max_interval_ = 0.f;
   bool loop_checked_ = false, lost_ = false;
   bool warmup_, warm_done_, frozen_ = false, bypass_ = false, silent_ = false, row_void_ = false, gave_up_ = false;
   bool tty_status_ = isatty(STDERR_FILENO) != 0;

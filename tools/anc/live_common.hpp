@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // Helpers shared by the live subcommands (live, identify, plant): stop
-// signals, the attenuation of a run's tail, dB, writing a file through a
-// temporary name.
+// signals, percentiles, dB, writing a file through a temporary name.
 // Non-real-time code only.
 #pragma once
 
@@ -91,6 +90,15 @@ inline LiveTail summarize_tail(const std::vector<std::vector<double>>& rows, con
   }
   out.total = all_known ? power_db(num) - power_db(den) : kUnknown;
   return out;
+}
+
+/// q in [0, 1] of an unsorted sample (copied); 0 for an empty one.
+inline double percentile(std::vector<float> v, double q) {
+  if (v.empty()) return 0.0;
+  const auto i = static_cast<std::size_t>(
+      std::min(q * static_cast<double>(v.size() - 1) + 0.5, static_cast<double>(v.size() - 1)));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(i), v.end());
+  return static_cast<double>(v[i]);
 }
 
 /// Writes `text` to `path` through `path.tmp` + rename, so that no partial

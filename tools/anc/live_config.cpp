@@ -1,13 +1,11 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "live_config.hpp"
 
-#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <sstream>
 
-#include "anc/audio/jack_client.hpp"
 #include "anc/engine/validate.hpp"
 #include "anc/io/taps_file.hpp"
 #include "anc/io/toml_section.hpp"
@@ -21,39 +19,7 @@ std::string resolve(const std::string& file, const std::filesystem::path& base) 
   return p.string();
 }
 
-/// "" when every row has the same length; else which rows are shorter.
-std::string ragged_note(const std::vector<std::vector<double>>& rows, const std::string& file) {
-  std::size_t longest = 0;
-  for (const auto& r : rows) longest = std::max(longest, r.size());
-  std::string shorter;
-  for (std::size_t i = 0; i < rows.size(); ++i)
-    if (rows[i].size() < longest)
-      shorter += (shorter.empty() ? "" : ", ") + std::string("row ") + std::to_string(i + 1) + " has " +
-                 std::to_string(rows[i].size());
-  if (shorter.empty()) return {};
-  return file + ": the rows of the secondary-path model differ in length (" + shorter + " taps, the longest " +
-         std::to_string(longest) + "); the shorter rows are zero-padded to " + std::to_string(longest) + " taps";
-}
-
 }  // namespace
-
-void check_client_name(const std::string& name, const std::string& key, const std::string& file) {
-  if (name.empty()) throw io::ConfigError(file + ": " + key + " must not be empty");
-  if (name.find(':') != std::string::npos)
-    throw io::ConfigError(file + ": " + key + " = \"" + name +
-                          "\" must not contain ':' (it separates client and port)");
-  if (name.size() > audio::jack_client_name_limit())
-    throw io::ConfigError(file + ": " + key + " = \"" + name + "\" is longer than JACK's " +
-                          std::to_string(audio::jack_client_name_limit()) + " characters");
-}
-
-void check_client_name_free(const std::string& name, const std::string& key, const std::string& file) {
-  if (audio::jack_name_status(name) == audio::JackName::taken)
-    throw std::runtime_error("the JACK client name " + name + " (" + key + " in " + file +
-                             ") is taken: another client of that name is running (a second anc live or anc identify?)"
-                             "; stop it or give this one another " +
-                             key);
-}
 
 void check_float_taps(const std::vector<std::vector<double>>& rows, const std::string& file, const std::string& what) {
   constexpr double kFloatMax = static_cast<double>(std::numeric_limits<float>::max());
@@ -81,7 +47,7 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     LiveSettings& s = lc.live;
     s.device = t.string("device", s.device);
     s.client_name = t.string("client_name", s.client_name);
-    check_client_name(s.client_name, "live.client_name", path);
+    if (s.client_name.empty()) t.fail("client_name", "must not be empty");
     s.frames_per_block = static_cast<std::size_t>(t.integer("frames_per_block", 0, 0, 8192));
     s.warmup_seconds = t.number("warmup_seconds", s.warmup_seconds, 0.0, false, 3600.0);
     s.status_interval = t.number("status_interval", s.status_interval, 0.01, false, 60.0);
@@ -103,7 +69,7 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
     io::TomlSection t(root["identify"].as_table(), "identify", path);
     IdentifySettings& s = lc.identify;
     s.client_name = t.string("client_name", s.client_name);
-    check_client_name(s.client_name, "identify.client_name", path);
+    if (s.client_name.empty()) t.fail("client_name", "must not be empty");
     s.seconds = t.number("seconds", s.seconds, 0.0, true, 3600.0);
     s.level = t.number("level", s.level, 0.0, true, 1.0);
     s.taps = static_cast<std::size_t>(t.integer("taps", static_cast<std::int64_t>(s.taps), 1, 65536));
@@ -203,7 +169,6 @@ LiveConfig load_live_config(const std::string& path, const std::string& model_ov
   if (c.coupled())
     if (const auto issue = find_config_issue(c, SampleFormat::floating))
       throw io::ConfigError(model_name + ": " + issue->message);
-  lc.model_note = ragged_note(c.coupled() ? c.secondary_model_matrix : c.secondary_model, model_name);
   return lc;
 }
 

@@ -45,18 +45,7 @@ struct LiveConfig {
   IdentifySettings identify;
   double sample_rate = 0.0;  // [audio] sample_rate, 0 = the device's default
   std::string model_file;    // the ŝ taps file read (--secondary-model or live.secondary_model_file), or ""
-  std::string model_note;    // the model's rows differ in length (zero-padded to the longest), or ""
 };
-
-/// Throws io::ConfigError "file: table.client_name ..." when `name` cannot
-/// be a JACK client name (empty, too long for JACK, or with ':').
-void check_client_name(const std::string& name, const std::string& key, const std::string& file);
-
-/// Before the audio system opens its JACK client: throws std::runtime_error
-/// when a JACK client of exactly `name` is already connected (JACK would
-/// rename ours "name-01", and the plant would find two engines). No JACK
-/// server: nothing to check.
-void check_client_name_free(const std::string& name, const std::string& key, const std::string& file);
 
 /// Throws io::ConfigError naming `file`, the row and the tap when a tap of
 /// `rows` is not finite as a 32-bit float (1e308 is a double, not a float):

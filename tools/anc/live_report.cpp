@@ -28,9 +28,9 @@ LiveTotals totals(const LiveResult& r) {
   for (std::size_t i = 0; i < r.history_t.size(); ++i)
     if (r.history_t[i] >= tl.tail_from && i < r.history_void.size() && r.history_void[i]) ++tl.void_rows;
   tl.period_us = r.rate > 0 && r.period ? 1e6 * static_cast<double>(r.period) / r.rate : 0.0;
-  tl.p50 = r.callback_us.quantile(0.5);
-  tl.p99 = r.callback_us.quantile(0.99);
-  tl.max_us = r.callback_us.max();
+  tl.p50 = percentile(r.callback_us, 0.5);
+  tl.p99 = percentile(r.callback_us, 0.99);
+  for (float v : r.callback_us) tl.max_us = std::max(tl.max_us, static_cast<double>(v));
   return tl;
 }
 
@@ -105,7 +105,7 @@ void print_live_summary(const LiveResult& r) {
   }
   std::printf("  callback: p50 %.1f us, p99 %.1f us, max %.1f us = %.3f / %.3f / %.3f of the period; %zu callbacks\n",
               tl.p50, tl.p99, tl.max_us, pus > 0 ? tl.p50 / pus : 0.0, pus > 0 ? tl.p99 / pus : 0.0,
-              pus > 0 ? tl.max_us / pus : 0.0, static_cast<std::size_t>(r.callback_us.count()));
+              pus > 0 ? tl.max_us / pus : 0.0, r.callback_us.size());
   std::printf(
       "  xruns %llu, watchdog resets %u, non-finite outputs %llu, non-finite inputs %llu, silent-input events %llu, "
       "dropped records %llu\n",
@@ -141,7 +141,7 @@ std::string live_summary_json(const LiveResult& r) {
   js["callback_us"] = {{"p50", json_number(tl.p50)},
                        {"p99", json_number(tl.p99)},
                        {"max", json_number(tl.max_us)},
-                       {"count", r.callback_us.count()}};
+                       {"count", r.callback_us.size()}};
   js["xruns"] = r.xruns;
   js["watchdog_resets"] = r.watchdog_resets;
   js["nonfinite_outputs"] = r.nonfinite_outputs;

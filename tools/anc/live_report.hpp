@@ -13,8 +13,6 @@
 #include <string>
 #include <vector>
 
-#include "duration_histogram.hpp"
-
 namespace anc::cli {
 
 struct LiveResult {
@@ -30,7 +28,7 @@ struct LiveResult {
   std::vector<char> history_void;             // a silent or non-finite block fell in the row (it never counts)
   std::vector<std::uint64_t> history_resets;  // the engine's watchdog resets (all nodes) so far, at the row
   std::vector<double> reference;              // ANC-off mean e² per node (0: none heard)
-  DurationHistogram callback_us;              // every callback's duration (fixed size)
+  std::vector<float> callback_us;             // every callback's duration
   std::uint64_t xruns = 0, dropped_records = 0, nonfinite_outputs = 0, silent_events = 0, divergences = 0;
   std::uint64_t nonfinite_inputs = 0;  // blocks whose mean e² was not finite
   double output_limit = 1.0;           // filter.output_limit (full scale)

@@ -28,7 +28,6 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
-#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -79,10 +78,7 @@ PlantConfig load_plant_config(const std::string& path) {
   r.nodes = static_cast<std::size_t>(p.integer("nodes", 4, 1, kRoomMaxNodes));
   c.sample_rate = p.number("sample_rate", 0.0, 0.0, false, 1e6);
   c.client_name = p.string("client_name", c.client_name);
-  check_client_name(c.client_name, "plant.client_name", path);
   c.engines = p.strings("engines", c.engines);
-  for (std::size_t i = 0; i < c.engines.size(); ++i)
-    check_client_name(c.engines[i], "plant.engines[" + std::to_string(i + 1) + "]", path);
   c.anc_off_seconds = p.number("anc_off_seconds", c.anc_off_seconds, 0.0, false, 3600.0);
   c.report_interval = p.number("report_interval", c.report_interval, 0.01, false, 60.0);
   r.sensor_noise = p.number("sensor_noise", 0.0, 0.0, false, 10.0);
@@ -253,23 +249,10 @@ bool wire_engine(audio::JackClient& jc, const std::string& engine, std::size_t n
   for (std::size_t j = 0; j < 2 * n; ++j)
     if (!jc.connect_only_source(jc.output_name(j < n ? 2 * j : 2 * (j - n) + 1), in_name(j)))
       return false;  // the engine is leaving
-  // Engine → plant last: the feedback edge (one period of delay). y_k hears
-  // this engine only (JACK would sum any other source into it).
+  // Engine → plant last: the feedback edge (one period of delay).
   for (std::size_t k = 0; k < n; ++k)
-    if (!jc.connect_only_destination(out_name(k), jc.input_name(k)) ||
-        !jc.connect_only_source(out_name(k), jc.input_name(k)))
-      return false;
+    if (!jc.connect_only_destination(out_name(k), jc.input_name(k))) return false;
   return true;
-}
-
-/// A JACK port-name regular expression matching `s` literally.
-std::string regex_literal(const std::string& s) {
-  std::string out;
-  for (const char ch : s) {
-    if (std::string_view("\\^$.|?*+()[]{}").find(ch) != std::string_view::npos) out += '\\';
-    out += ch;
-  }
-  return out;
 }
 
 struct PlantOptions {
@@ -381,40 +364,21 @@ class PlantLoop {
 
   /// Wires the first engine client found (by [plant] engines prefix) and
   /// reports engines arriving and leaving.
-  /// One engine at a time: the one connected keeps the plant while it stays;
-  /// other matching clients are named once and left unconnected.
   void connect_engines(double t) {
-    std::vector<std::string> clients;
-    for (const auto& prefix : c_.engines)
-      for (const auto& port : jc_.find_ports("^" + regex_literal(prefix) + "[^:]*:in_0$", true)) {
-        const std::string client = port.substr(0, port.find(':'));
-        if (client != self_ && std::find(clients.begin(), clients.end(), client) == clients.end())
-          clients.push_back(client);
-      }
-    const auto current = std::find(clients.begin(), clients.end(), connected_);
-    if (current != clients.end()) std::rotate(clients.begin(), current, current + 1);  // it goes first
     std::string found;
-    for (const auto& client : clients) {
-      if (!found.empty()) {
-        if (std::find(others_shown_.begin(), others_shown_.end(), client) == others_shown_.end()) {
-          std::fprintf(stderr,
-                       "anc plant: client %s also matches plant.engines; not connected (the plant serves one engine, "
-                       "%s)\n",
-                       client.c_str(), found.c_str());
-          others_shown_.push_back(client);
+    for (const auto& prefix : c_.engines) {
+      for (const auto& port : jc_.find_ports("^" + prefix + "[^:]*:in_0$", true)) {
+        const std::string client = port.substr(0, port.find(':'));
+        if (client == self_) continue;
+        std::string problem;
+        if (wire_engine(jc_, client, n_, problem)) {
+          found = client;
+        } else if (problem != problem_shown_) {
+          std::fprintf(stderr, "anc plant: %s\n", problem.c_str());
+          problem_shown_ = problem;
         }
-        continue;
       }
-      std::string problem;
-      if (wire_engine(jc_, client, n_, problem)) {
-        found = client;
-      } else if (!problem.empty() && problem == problem_seen_ && problem != problem_shown_) {
-        // Empty: the client is leaving. Shown once it held for two scans
-        // (an engine arriving registers its ports one by one).
-        std::fprintf(stderr, "anc plant: %s\n", problem.c_str());
-        problem_shown_ = problem;
-      }
-      if (found.empty()) problem_seen_ = problem;
+      if (!found.empty()) break;
     }
     if (found != connected_) {
       if (!found.empty())
@@ -459,8 +423,7 @@ class PlantLoop {
   RoomStatistics stats_;
   std::vector<std::string> interval_client_;   // per timeline entry
   std::vector<std::uint64_t> interval_xruns_;  // JACK xruns during the interval
-  std::string connected_, problem_shown_, problem_seen_;
-  std::vector<std::string> others_shown_;  // matching clients left unconnected, named once
+  std::string connected_, problem_shown_;
   std::uint64_t xruns_seen_ = 0;
   std::chrono::steady_clock::time_point last_scan_;
   int exit_code_ = 0;

@@ -92,7 +92,7 @@ std::vector<DeviceInfo> AudioSystem::devices() const {
   return out;
 }
 
-int AudioSystem::find_device(const std::string& spec, int inputs, int outputs, const std::string& source) const {
+int AudioSystem::find_device(const std::string& spec, int inputs, int outputs) const {
   const auto devs = devices();
   const auto fits = [&](const DeviceInfo& d) { return d.max_inputs >= inputs && d.max_outputs >= outputs; };
   const auto need = [&](const DeviceInfo& d) {
@@ -100,13 +100,6 @@ int AudioSystem::find_device(const std::string& spec, int inputs, int outputs, c
            " inputs and " + std::to_string(d.max_outputs) + " outputs; " + std::to_string(inputs) + " and " +
            std::to_string(outputs) + " are needed";
   };
-  const auto known = [&] {
-    std::string names;
-    for (const auto& d : devs) names += (names.empty() ? "" : ", ") + std::to_string(d.index) + " \"" + d.name + "\"";
-    return names.empty() ? std::string("no audio device is there (is the JACK server running?)")
-                         : "the devices are " + names + " (see `anc devices`)";
-  };
-  const std::string what = source.empty() ? "--device \"" + spec + "\"" : source;
   const DeviceInfo* found = nullptr;
   if (spec.empty()) {
     const PaDeviceIndex def = Pa_GetDefaultInputDevice();
@@ -115,27 +108,27 @@ int AudioSystem::find_device(const std::string& spec, int inputs, int outputs, c
     for (const auto& d : devs)
       if (fits(d)) return d.index;
     throw std::runtime_error("no audio device has " + std::to_string(inputs) + " inputs and " +
-                             std::to_string(outputs) + " outputs; " + known());
+                             std::to_string(outputs) + " outputs (see `anc devices`)");
   }
   char* end = nullptr;
   const long idx = std::strtol(spec.c_str(), &end, 10);
   if (end && *end == '\0') {
     for (const auto& d : devs)
       if (d.index == idx) found = &d;
-    if (!found) throw std::runtime_error(what + ": no device with that index; " + known());
+    if (!found) throw std::runtime_error("--device " + spec + ": no device with that index (see `anc devices`)");
   } else {
     for (const auto& d : devs)
       if (d.name == spec) found = &d;
     if (!found) {
       for (const auto& d : devs) {
         if (d.name.find(spec) == std::string::npos) continue;
-        if (found) throw std::runtime_error(what + " matches several devices; " + known());
+        if (found) throw std::runtime_error("--device \"" + spec + "\" matches several devices (see `anc devices`)");
         found = &d;
       }
     }
-    if (!found) throw std::runtime_error(what + ": no such device; " + known());
+    if (!found) throw std::runtime_error("--device \"" + spec + "\": no such device (see `anc devices`)");
   }
-  if (!fits(*found)) throw std::runtime_error(what + ": " + need(*found));
+  if (!fits(*found)) throw std::runtime_error("--device " + spec + ": " + need(*found));
   return found->index;
 }
 
@@ -161,19 +154,9 @@ DuplexStream::DuplexStream(const AudioSystem&, const StreamOptions& options, Blo
   const unsigned long fpb =
       options.frames_per_block ? static_cast<unsigned long>(options.frames_per_block) : paFramesPerBufferUnspecified;
   PaStream* s = nullptr;
-  const PaError err = Pa_OpenStream(&s, &in, &out, options.sample_rate, fpb, paClipOff, &trampoline, this);
-  char what[256];
-  std::snprintf(what, sizeof what, "opening \"%s\" at %.0f Hz with %d inputs, %d outputs", info->name,
-                options.sample_rate, options.inputs, options.outputs);
-  if (err == paInvalidSampleRate) {
-    char rate[160];
-    std::snprintf(rate, sizeof rate,
-                  ": the device runs at %.0f Hz (on JACK: the server's rate), not %.0f Hz; set [audio] sample_rate "
-                  "to %.0f or leave it out",
-                  info->defaultSampleRate, options.sample_rate, info->defaultSampleRate);
-    throw std::runtime_error(what + std::string(rate));
-  }
-  check(err, what);
+  check(Pa_OpenStream(&s, &in, &out, options.sample_rate, fpb, paClipOff, &trampoline, this),
+        "opening \"" + std::string(info->name) + "\" at " + std::to_string(options.sample_rate) + " Hz with " +
+            std::to_string(options.inputs) + " inputs, " + std::to_string(options.outputs) + " outputs");
   stream_ = s;
   if (const PaStreamInfo* si = Pa_GetStreamInfo(s)) {
     input_latency_ = si->inputLatency;

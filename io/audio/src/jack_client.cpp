@@ -3,7 +3,6 @@
 
 #include <jack/jack.h>
 
-#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -22,38 +21,11 @@ int xrun_trampoline(void* arg) {
 }
 void shutdown_trampoline(void* arg) { static_cast<JackClient*>(arg)->on_shutdown(); }
 
-/// A failed open under JackUseExactName that reached the server: JACK 2
-/// reports a taken name as JackServerError, JACK 1 as JackNameNotUnique;
-/// JackServerFailed means there is no server.
-bool name_refused(jack_status_t status) {
-  return (status & JackNameNotUnique) || ((status & JackServerError) && !(status & JackServerFailed));
-}
-
-void quiet(const char*) {}
-void to_stderr(const char* msg) { std::fprintf(stderr, "%s\n", msg); }  // what libjack does by default
-
 }  // namespace
-
-JackName jack_name_status(const std::string& name) {
-  jack_status_t status{};
-  jack_set_error_function(&quiet);  // a refused name is the answer here, not an error to print
-  jack_client_t* c =
-      jack_client_open(name.c_str(), static_cast<jack_options_t>(JackNoStartServer | JackUseExactName), &status);
-  jack_set_error_function(&to_stderr);
-  if (c) {
-    jack_client_close(c);
-    return JackName::free;
-  }
-  return name_refused(status) ? JackName::taken : JackName::no_server;
-}
-
-std::size_t jack_client_name_limit() { return static_cast<std::size_t>(jack_client_name_size()) - 1; }
 
 JackClient::JackClient(const std::string& name) {
   jack_status_t status{};
-  client_ = jack_client_open(name.c_str(), static_cast<jack_options_t>(JackNoStartServer | JackUseExactName), &status);
-  if (!client_ && name_refused(status))
-    throw std::runtime_error("the JACK client name " + name + " is taken (another client of that name is running)");
+  client_ = jack_client_open(name.c_str(), JackNoStartServer, &status);
   if (!client_)
     throw std::runtime_error(
         "cannot connect to the JACK server (is jackd running? JACK_DEFAULT_SERVER=" +
@@ -133,14 +105,14 @@ bool JackClient::port_exists(const std::string& port) const {
 bool JackClient::connect_only_source(const std::string& src, const std::string& dst) {
   jack_client_t* c = jc(client_);
   jack_port_t* dp = jack_port_by_name(c, dst.c_str());
-  jack_port_t* sp = jack_port_by_name(c, src.c_str());
-  if (!dp || !sp) return false;
+  if (!dp) return false;
   if (const char** conns = jack_port_get_all_connections(c, dp)) {
     for (const char** q = conns; *q; ++q)
       if (src != *q) jack_disconnect(c, *q, dst.c_str());
     jack_free(conns);
   }
-  if (!jack_port_connected_to(sp, dst.c_str())) jack_connect(c, src.c_str(), dst.c_str());
+  if (!jack_port_connected_to(jack_port_by_name(c, src.c_str()), dst.c_str()))
+    jack_connect(c, src.c_str(), dst.c_str());
   return true;
 }
 

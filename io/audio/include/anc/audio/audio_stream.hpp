@@ -64,13 +64,11 @@ class AudioSystem {
   std::vector<HostApiInfo> host_apis() const;
   std::vector<DeviceInfo> devices() const;
 
-  /// Resolves a device spec: "" = the default input device if it is duplex
-  /// with enough channels, else the first device that has them; a number =
-  /// that index; otherwise an exact name, then a unique name substring.
-  /// Throws std::runtime_error naming the spec as `source` says where it came
-  /// from (e.g. `live.device = "x" (C.toml)`; "" = `--device "x"`), the
-  /// device, what is missing and the devices there are.
-  int find_device(const std::string& spec, int inputs, int outputs, const std::string& source = "") const;
+  /// Resolves --device: "" = the default input device if it is duplex with
+  /// enough channels, else the first device that has them; a number = that
+  /// index; otherwise an exact name, then a unique name substring. Throws
+  /// std::runtime_error naming the device and what is missing.
+  int find_device(const std::string& spec, int inputs, int outputs) const;
 };
 
 /// Planar channels: channel k starts at data + k·stride.

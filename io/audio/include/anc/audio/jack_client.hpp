@@ -32,18 +32,9 @@ class JackProcessor {
                                     std::size_t frames) noexcept = 0;
 };
 
-/// Whether a JACK client of exactly this name could be opened now: `free`,
-/// `taken` (a client of that name is connected; JACK would rename a new one
-/// "name-01"), or `no_server`. Opens and closes a client of that name.
-enum class JackName { free, taken, no_server };
-JackName jack_name_status(const std::string& name);
-/// The longest client name JACK accepts (characters).
-std::size_t jack_client_name_limit();
-
 class JackClient {
  public:
-  /// Connects to a running server (never starts one) under exactly `name`;
-  /// throws if there is no server or a client of that name exists.
+  /// Connects to a running server (never starts one); throws if there is none.
   explicit JackClient(const std::string& name);
   ~JackClient();
   JackClient(const JackClient&) = delete;

@@ -26,31 +26,13 @@
 #   limit        forced divergence (sign-flipped model, no supervisor) with
 #                filter.output_limit = 1 and 0.25: the plant's recorded
 #                loudspeaker peak reaches the limit and never exceeds it.
-#   identify     anc identify against a plant that never connects it (its
-#                plant.engines lists another name): exits 1 within 10 s of
-#                silence, with a hint naming the client and plant.engines;
-#                against a plant whose secondary path is 0 (the probe never
-#                reaches e): "nothing identified", exit 1, no model written.
-#   names        a second anc live (and anc identify) under a JACK client name
-#                in use is refused before any audio; two engines that both
-#                match plant.engines: the plant connects one, names the
-#                other once, and the other's inputs stay silent (not ok); no
-#                empty "anc plant:" line when an engine leaves; a plant file
-#                with client_name = "" or an engines entry with ':' is
-#                refused naming the key; a regex character in an engines
-#                prefix is taken literally.
-#   messages     no --device and live.device naming no device: the message
-#                names live.device and the file, and lists the devices;
-#                [audio] sample_rate 48000 on the 16 kHz server: the message
-#                names the server's rate; a model file with rows of
-#                different lengths: a note that they are zero-padded.
 #   nonfinite    a model tap of 1e308 (a double, no float) is refused at
 #                start; a model of 1e30 (the watchdog keeps resetting) and a
 #                plant secondary path of 1e30 (non-finite error powers) end
 #                not ok, with JSON and CSV that parse (no inf, no NaN).
 set -uo pipefail
 anc=$1 case=$2
-here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 cfg=$here/tools/live
 work=$(mktemp -d /tmp/anc_live_fault.XXXXXX)
 export JACK_NO_AUDIO_RESERVATION=1
@@ -365,128 +347,6 @@ for l in open('$work/model.txt'): print(' '.join('1e30' if float(v) else '0' for
   stop_jack
 }
 
-identify() {
-  start_jack identify
-  # The plant connects only clients named other*: anc identify stays silent.
-  sed 's/^\[plant\]/[plant]\nengines = ["other"]/' "$cfg/plant_tonal.toml" >"$work/plant_other.toml"
-  start_plant other "$work/plant_other.toml"
-  local t0=$SECONDS
-  "$anc" identify --config "$cfg/live.toml" --out "$work/silent.txt" --seconds 2 >"$work/silent.out" 2>"$work/silent.err" &
-  local id=$!
-  pids+=("$id")
-  wait_exit "$id" 20
-  stop_plant
-  [ "$st" -eq 1 ] && ((SECONDS - t0 <= 15)) && pass "identify, plant never connects: exit 1 after $((SECONDS - t0)) s" ||
-    { failed "identify, plant never connects: status $st after $((SECONDS - t0)) s"; cat "$work/silent.err"; }
-  grep -q 'error inputs stayed silent for 10 s: nothing is connected to anc_identify.s inputs.*plant.engines.*no model written' \
-    "$work/silent.err" && [ ! -e "$work/silent.txt" ] && pass "identify, plant never connects: the hint, no model" ||
-    { failed "identify, plant never connects: message or model file"; cat "$work/silent.err"; }
-  # A plant whose loudspeakers do not reach its microphones.
-  sed 's/^secondary_delay = 4/secondary_delay = 4\nsecondary = [0]/' "$cfg/plant_tonal.toml" >"$work/plant_zero.toml"
-  start_plant zero "$work/plant_zero.toml"
-  "$anc" identify --config "$cfg/live.toml" --out "$work/zero.txt" --seconds 2 >"$work/zero.out" 2>"$work/zero.err" &
-  id=$!
-  pids+=("$id")
-  wait_exit "$id" 25
-  stop_plant
-  [ "$st" -eq 1 ] && grep -q 'nothing identified for nodes 1 2 3 4: .*no model written' "$work/zero.err" &&
-    [ ! -e "$work/zero.txt" ] && pass "identify, secondary path 0: nothing identified, exit 1, no model" ||
-    { failed "identify, secondary path 0: status $st"; cat "$work/zero.err" "$work/zero.out"; }
-  stop_jack
-}
-
-names() {
-  start_jack names
-  model
-  start_plant two
-  sleep 1.2
-  live first "$cfg/live.toml" 5
-  local first=$live
-  sleep 1
-  # The same client name again: refused before it opens any audio.
-  "$anc" live --config "$cfg/live.toml" --secondary-model "$work/model.txt" --duration 2 >"$work/dup.out" 2>"$work/dup.err"
-  st=$?
-  [ "$st" -eq 1 ] && grep -q 'JACK client name anc_live (live.client_name in .*) is taken' "$work/dup.err" &&
-    ! grep -q 'conflits\|Cannot connect' "$work/dup.err" &&
-    pass "a second anc live under the name in use: refused, one message" || { failed "duplicate live name: status $st"; cat "$work/dup.err"; }
-  sed 's/^\[identify\]/[identify]\nclient_name = "anc_live"/' "$cfg/live.toml" >"$work/id_dup.toml"
-  "$anc" identify --config "$work/id_dup.toml" --out "$work/dup.txt" --seconds 1 >"$work/iddup.out" 2>"$work/iddup.err"
-  st=$?
-  [ "$st" -eq 1 ] && grep -q 'JACK client name anc_live (identify.client_name in .*) is taken' "$work/iddup.err" &&
-    pass "anc identify under a name in use: refused" || { failed "duplicate identify name: status $st"; cat "$work/iddup.err"; }
-  # Another name that plant.engines matches: the plant keeps the one it has.
-  sed 's/^\[live\]/[live]\nclient_name = "anc_live_b"/' "$cfg/live.toml" >"$work/live_b.toml"
-  live second "$work/live_b.toml" 2.5
-  wait_exit "$live" 15
-  [ "$st" -ne 0 ] && [ "$st" -ne 124 ] && pass "the second engine: exit status $st (its inputs stay silent)" ||
-    failed "the second engine: exit status $st"
-  grep -q 'client anc_live_b also matches plant.engines; not connected (the plant serves one engine, anc_live)' \
-    "$work/two_plant.err" && pass "the plant names the second engine and leaves it unconnected" ||
-    { failed "the plant and the second engine"; cat "$work/two_plant.err"; }
-  expect "the second engine: not ok, no attenuation figure" "$work/second.json" "not r['ok'] and r['total_attenuation_db'] is None"
-  wait_exit "$first" 15
-  expect "the first engine ran its 5 s, ok, attenuating" "$work/first.json" \
-    "r['ok'] and r['seconds'] >= 4.9 and r['total_attenuation_db'] is not None and r['total_attenuation_db'] < -10"
-  sleep 1
-  stop_plant
-  grep -q 'anc plant: anc_live left at' "$work/two_plant.err" && ! grep -qx 'anc plant: *' "$work/two_plant.err" &&
-    pass "an engine leaving: named, no empty line" || { failed "engine leaving"; cat "$work/two_plant.err"; }
-  stop_jack
-  # Plant files: client_name and engines are JACK client names.
-  local bad
-  for bad in 'client_name = ""|plant.client_name must not be empty' \
-    'engines = ["anc_live", "a:b"]|plant.engines\[2\] = "a:b" must not contain' \
-    'engines = [""]|plant.engines\[1\] must not be empty'; do
-    sed "s/^\[plant\]/[plant]\n${bad%%|*}/" "$cfg/plant_tonal.toml" >"$work/plant_bad.toml"
-    "$anc" plant --config "$work/plant_bad.toml" --duration 1 >/dev/null 2>"$work/plant_bad.err"
-    st=$?
-    [ "$st" -ne 0 ] && grep -q "plant_bad.toml: ${bad#*|}" "$work/plant_bad.err" &&
-      pass "plant file ${bad%%|*}: refused, naming the key" || { failed "plant file ${bad%%|*}: status $st"; cat "$work/plant_bad.err"; }
-  done
-  # A prefix with regex characters is literal: "anc_li.e" matches no anc_live.
-  start_jack literal
-  sed 's/^\[plant\]/[plant]\nengines = ["anc_li.e"]/' "$cfg/plant_tonal.toml" >"$work/plant_dot.toml"
-  start_plant dot "$work/plant_dot.toml"
-  sleep 1.2
-  live dot "$cfg/live.toml" 2
-  wait_exit "$live" 15
-  stop_plant
-  ! grep -q 'connected to anc_live' "$work/dot_plant.err" && [ "$st" -ne 0 ] &&
-    pass "engines = [\"anc_li.e\"] is a literal prefix (anc_live not connected)" || { failed "regex prefix"; cat "$work/dot_plant.err"; }
-  stop_jack
-}
-
-messages() {
-  start_jack messages
-  model
-  sed 's/^device = "system"/device = "nosuch"/' "$cfg/live.toml" >"$work/live_nodev.toml"
-  "$anc" live --config "$work/live_nodev.toml" --secondary-model "$work/model.txt" --duration 1 >/dev/null 2>"$work/nodev.err"
-  st=$?
-  [ "$st" -eq 1 ] && grep -q 'live.device = "nosuch" (.*live_nodev.toml): no such device; the devices are 0 "system"' "$work/nodev.err" &&
-    ! grep -q -- '--device' "$work/nodev.err" && pass "no --device: the message names live.device and its file, lists the devices" ||
-    { failed "unknown device message: status $st"; cat "$work/nodev.err"; }
-  "$anc" identify --config "$work/live_nodev.toml" --out "$work/nodev.txt" --seconds 1 >/dev/null 2>"$work/idnodev.err"
-  grep -q 'live.device = "nosuch" (.*live_nodev.toml): no such device' "$work/idnodev.err" &&
-    pass "anc identify: the same message" || { failed "identify unknown device"; cat "$work/idnodev.err"; }
-  "$anc" live --config "$work/live_nodev.toml" --device nosuch2 --secondary-model "$work/model.txt" --duration 1 >/dev/null 2>"$work/nodev2.err"
-  grep -q -- '--device "nosuch2": no such device' "$work/nodev2.err" && pass "--device given: the message names --device" ||
-    { failed "--device message"; cat "$work/nodev2.err"; }
-  sed 's/^sample_rate = 16000/sample_rate = 48000/' "$cfg/live.toml" >"$work/live48.toml"
-  "$anc" live --config "$work/live48.toml" --secondary-model "$work/model.txt" --duration 1 >/dev/null 2>"$work/r48.err"
-  st=$?
-  [ "$st" -eq 1 ] && grep -q 'at 48000 Hz .*the device runs at 16000 Hz.*set \[audio\] sample_rate to 16000' "$work/r48.err" &&
-    pass "sample rate 48000 on a 16 kHz server: both rates named" || { failed "sample-rate message: status $st"; cat "$work/r48.err"; }
-  # Rows of different lengths: said, then zero-padded.
-  /usr/bin/python3 -c "
-rows = [l.split() for l in open('$work/model.txt')]
-rows[2] = rows[2][:70]
-print('\n'.join(' '.join(r) for r in rows))" >"$work/model_ragged.txt"
-  "$anc" live --config "$cfg/live.toml" --secondary-model "$work/model_ragged.txt" --duration 0.5 >/dev/null 2>"$work/ragged.err"
-  grep -q 'note: .*model_ragged.txt: the rows of the secondary-path model differ in length (row 3 has 70 taps, the longest 76); the shorter rows are zero-padded' \
-    "$work/ragged.err" && pass "a ragged model: the note names the row and both lengths" || { failed "ragged model"; cat "$work/ragged.err"; }
-  stop_jack
-}
-
 case $case in
   server-kill)
     server_kill_live KILL
@@ -498,9 +358,6 @@ case $case in
   nodes) nodes ;;
   period-mismatch) period_mismatch ;;
   limit) limit ;;
-  identify) identify ;;
-  names) names ;;
-  messages) messages ;;
   *) echo "test_live_faults.sh: unknown case $case" >&2; exit 2 ;;
 esac
 [ "$fail" -eq 0 ] && rm -rf "$work" || echo "files kept in $work"
