@@ -21,6 +21,9 @@ function(anc_add_test name)
   if(ARG_LABEL)
     list(APPEND props LABELS ${ARG_LABEL})
   endif()
+  if(ARG_LABEL STREQUAL "timing")
+    list(APPEND props RUN_SERIAL TRUE)  # real-time paced: no other test beside them
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
 endfunction()
 
